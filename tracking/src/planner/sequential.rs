@@ -1,0 +1,40 @@
+//! Sequential greedy, and the decentralized greedy built from it.
+//!
+//! A sequential greedy visits robots in a fixed order and gives each its best primitive
+//! given the choices before it. In Decent-gre every robot runs one over its 1-hop
+//! neighbours in ascending id order, itself last, and executes its own choice: it needs the
+//! coverage sets of its neighbourhood and nothing else.
+
+use super::best_primitive;
+use crate::Primitive;
+use crate::coverage::{CoverageTable, CoveredTargets};
+use crate::graph::CommGraph;
+
+/// Visits `order` (robot indices into `table`) and returns each robot's choice, in order.
+pub fn sequential_greedy(table: &CoverageTable, order: &[usize]) -> Vec<Primitive> {
+    let mut covered = CoveredTargets::new(table.target_bound());
+    order
+        .iter()
+        .map(|&robot| {
+            let (_, p) = best_primitive(table, robot, &covered);
+            covered.insert(table.set(robot, p));
+            p
+        })
+        .collect()
+}
+
+/// What robot `robot` executes under Decent-gre on `graph`.
+pub fn decent_choice(table: &CoverageTable, graph: &CommGraph, robot: usize) -> Primitive {
+    let mut order: Vec<usize> = graph.neighbors(robot).iter().map(|&j| j as usize).collect();
+    order.push(robot);
+    *sequential_greedy(table, &order)
+        .last()
+        .expect("the order holds the robot itself")
+}
+
+/// Every robot's Decent-gre choice.
+pub fn decent(table: &CoverageTable, graph: &CommGraph) -> Vec<Primitive> {
+    (0..table.robots())
+        .map(|r| decent_choice(table, graph, r))
+        .collect()
+}
