@@ -1,1 +1,14 @@
-pub use tracking;
+//! The world of multi-robot target tracking: scenarios, instances, how the world moves, and
+//! what robots' sensors report of it.
+//!
+//! This crate is the truth that robots cannot see. It knows nothing of learning: the
+//! policies that consume its observations live elsewhere.
+
+pub mod instance;
+pub mod scenario;
+mod sensing;
+pub mod world;
+
+pub use instance::{Instance, InstanceError};
+pub use scenario::{Scenario, ScenarioError};
+pub use world::World;

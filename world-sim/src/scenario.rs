@@ -1,0 +1,320 @@
+//! Scenarios: the geometry, density, ranges and motion of a tracking problem, as data.
+//!
+//! A scenario is a TOML file; the presets in `world-sim/scenarios/` are compiled in and
+//! selected by name (`paper`, `paper-text`), any other path is read from disk. Unknown keys
+//! and out-of-range values are errors naming the file and the key.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use tracking::{Geometry, Grid};
+
+/// The shipped presets: `(name, TOML text)`.
+pub const PRESETS: [(&str, &str); 2] = [
+    ("paper", include_str!("../scenarios/paper.toml")),
+    ("paper-text", include_str!("../scenarios/paper-text.toml")),
+];
+
+/// A tracking problem, without a team size: the map grows with the team.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub map: MapRule,
+    pub targets: TargetSpec,
+    pub robots: RobotSpec,
+    pub features: FeatureSpec,
+}
+
+/// How the map's size follows from the number of robots.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "rule", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum MapRule {
+    /// A square of side `floor(sqrt(area_per_robot * N))`: constant density as N grows.
+    AreaPerRobot { area_per_robot: f64 },
+    /// A fixed `width` x `height` map for any N.
+    Fixed { width: u32, height: u32 },
+}
+
+/// Where targets are and how they move.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSpec {
+    /// Probability that a cell holds a target.
+    pub density: f64,
+    pub motion: TargetMotion,
+    /// Largest move per step along each axis, in cells.
+    #[serde(default)]
+    pub speed: u32,
+}
+
+/// How targets move between the steps of an episode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TargetMotion {
+    /// Targets never move.
+    Static,
+    /// Each step, each axis moves by a uniform integer in `-speed..=speed`, clipped.
+    RandomWalk,
+}
+
+/// The robots' motion, camera and radios.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// Cells flown by a moving primitive (`d_m`).
+    pub move_length: u32,
+    /// Cells the camera sees on each side of the flown segment.
+    pub half_width: u32,
+    /// Range of the robot-detecting sensor (`r_s`).
+    pub sensing_range: f32,
+    /// Range of the radio (`r_c`).
+    pub communication_range: f32,
+    /// Redraw instances whose communication graph has no edge (as the paper's code does).
+    #[serde(default)]
+    pub require_link: bool,
+}
+
+/// How much of an observation the learned policies' features keep.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FeatureSpec {
+    pub nearest_robots: usize,
+    pub nearest_targets: usize,
+}
+
+/// A scenario that could not be read or is not valid.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("unknown scenario `{0}`: not a preset ({presets}) nor an existing .toml file", presets = preset_names())]
+    Unknown(String),
+    #[error("cannot read scenario file {path}: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("scenario file {path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("scenario file {path}: key `{key}` {problem}")]
+    Invalid {
+        path: String,
+        key: &'static str,
+        problem: String,
+    },
+}
+
+fn preset_names() -> String {
+    PRESETS.map(|(n, _)| n).join(", ")
+}
+
+impl Scenario {
+    /// A preset by name, or a scenario file by path.
+    pub fn resolve(name_or_path: &str) -> Result<Scenario, ScenarioError> {
+        if let Some((name, text)) = PRESETS.iter().find(|(n, _)| *n == name_or_path) {
+            return Scenario::parse(text, &format!("<preset {name}>"));
+        }
+        let path = Path::new(name_or_path);
+        if path.extension().is_some_and(|e| e == "toml") || path.exists() {
+            return Scenario::load(path);
+        }
+        Err(ScenarioError::Unknown(name_or_path.to_owned()))
+    }
+
+    /// Reads and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+            path: shown.clone(),
+            source,
+        })?;
+        Scenario::parse(&text, &shown)
+    }
+
+    /// Parses and validates scenario TOML; `origin` names it in errors.
+    pub fn parse(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+        let scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            path: origin.to_owned(),
+            message: e.to_string().trim_end().replace('\n', " "),
+        })?;
+        scenario.validate(origin)?;
+        Ok(scenario)
+    }
+
+    fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
+        let invalid = |key: &'static str, problem: String| ScenarioError::Invalid {
+            path: origin.to_owned(),
+            key,
+            problem,
+        };
+        match self.map {
+            MapRule::AreaPerRobot { area_per_robot } => {
+                if !(area_per_robot.is_finite() && area_per_robot >= 1.0) {
+                    return Err(invalid(
+                        "map.area_per_robot",
+                        format!("must be a number >= 1, got {area_per_robot}"),
+                    ));
+                }
+            }
+            MapRule::Fixed { width, height } => {
+                if !(1..=65_536).contains(&width) {
+                    return Err(invalid(
+                        "map.width",
+                        format!("must be in 1..=65536, got {width}"),
+                    ));
+                }
+                if !(1..=65_536).contains(&height) {
+                    return Err(invalid(
+                        "map.height",
+                        format!("must be in 1..=65536, got {height}"),
+                    ));
+                }
+            }
+        }
+        let density = self.targets.density;
+        if !(density.is_finite() && (0.0..=1.0).contains(&density)) {
+            return Err(invalid(
+                "targets.density",
+                format!("must be in [0, 1], got {density}"),
+            ));
+        }
+        if self.targets.speed > 1000 {
+            return Err(invalid(
+                "targets.speed",
+                format!(
+                    "must be at most 1000 cells per step, got {}",
+                    self.targets.speed
+                ),
+            ));
+        }
+        let r = &self.robots;
+        if !(1..=10_000).contains(&r.move_length) {
+            return Err(invalid(
+                "robots.move_length",
+                format!("must be in 1..=10000, got {}", r.move_length),
+            ));
+        }
+        if r.half_width > 10_000 {
+            return Err(invalid(
+                "robots.half_width",
+                format!("must be at most 10000, got {}", r.half_width),
+            ));
+        }
+        for (key, value) in [
+            ("robots.sensing_range", r.sensing_range),
+            ("robots.communication_range", r.communication_range),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(invalid(
+                    key,
+                    format!("must be a positive number, got {value}"),
+                ));
+            }
+        }
+        if r.communication_range > r.sensing_range {
+            return Err(invalid(
+                "robots.communication_range",
+                format!(
+                    "must not exceed robots.sensing_range ({}): a robot must sense every robot it talks to, got {}",
+                    r.sensing_range, r.communication_range
+                ),
+            ));
+        }
+        if !(1..=64).contains(&self.features.nearest_robots) {
+            return Err(invalid(
+                "features.nearest_robots",
+                format!("must be in 1..=64, got {}", self.features.nearest_robots),
+            ));
+        }
+        if !(1..=256).contains(&self.features.nearest_targets) {
+            return Err(invalid(
+                "features.nearest_targets",
+                format!("must be in 1..=256, got {}", self.features.nearest_targets),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The map for a team of `robots`.
+    pub fn grid(&self, robots: usize) -> Grid {
+        match self.map {
+            MapRule::AreaPerRobot { area_per_robot } => {
+                let side = ((area_per_robot * robots as f64).sqrt().floor() as u32).max(1);
+                Grid::new(side, side)
+            }
+            MapRule::Fixed { width, height } => Grid::new(width, height),
+        }
+    }
+
+    /// Motion and camera geometry on the map for a team of `robots`.
+    pub fn geometry(&self, robots: usize) -> Geometry {
+        self.geometry_on(self.grid(robots))
+    }
+
+    /// Motion and camera geometry on a given map.
+    pub fn geometry_on(&self, grid: Grid) -> Geometry {
+        Geometry {
+            grid,
+            move_length: self.robots.move_length,
+            half_width: self.robots.half_width,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_parse() {
+        for (name, _) in PRESETS {
+            let s = Scenario::resolve(name).unwrap();
+            assert_eq!(s.name, name);
+        }
+    }
+
+    #[test]
+    fn paper_map_sides_follow_the_public_code() {
+        let s = Scenario::resolve("paper").unwrap();
+        for (n, side) in [
+            (4, 44),
+            (6, 54),
+            (8, 63),
+            (10, 70),
+            (20, 100),
+            (30, 122),
+            (40, 141),
+            (50, 158),
+            (100, 223),
+        ] {
+            assert_eq!(s.grid(n), Grid::new(side, side), "N = {n}");
+        }
+    }
+
+    #[test]
+    fn unknown_key_names_file_and_key() {
+        let text = PRESETS[0].1.replace("speed = 1", "speed = 1\nsped = 2");
+        let err = Scenario::parse(&text, "my.toml").unwrap_err().to_string();
+        assert!(err.contains("my.toml") && err.contains("sped"), "{err}");
+    }
+
+    #[test]
+    fn out_of_range_value_names_the_key() {
+        let text = PRESETS[0]
+            .1
+            .replace("density = 0.020202020202020204", "density = 1.5");
+        let err = Scenario::parse(&text, "my.toml").unwrap_err().to_string();
+        assert!(
+            err.contains("my.toml") && err.contains("targets.density"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn unknown_name_is_an_error() {
+        assert!(matches!(
+            Scenario::resolve("nope"),
+            Err(ScenarioError::Unknown(_))
+        ));
+    }
+}
