@@ -1,0 +1,3 @@
+//! Expert data, training, evaluation and the paper's figures.
+
+pub mod dataset;
