@@ -1,0 +1,108 @@
+//! Inference speed: feature extraction, one robot's staged compute, and the batched forward
+//! of a team of 100 on the flex and ndarray CPU backends.
+//!
+//! `cargo bench -p models --bench inference`
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use burn::prelude::*;
+use criterion::{Criterion, criterion_group, criterion_main};
+use models::{
+    Bundle, FeatureConfig, FeatureSet, Gnn, GnnConfig, Manifest, Neighbour, RobotInference,
+    StagedModel, Step, Training, feature_tensor, gso_tensor,
+};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::hint::black_box;
+use std::sync::Arc;
+
+fn bundle(set: FeatureSet) -> Bundle {
+    let device = Device::flex();
+    device.seed(1);
+    let config = GnnConfig::for_features(set);
+    let gnn = Gnn::new(&config, &device).unwrap();
+    Bundle::from_gnn(
+        Manifest::new(config, FeatureConfig::paper(set), Training::default()),
+        &gnn,
+    )
+    .unwrap()
+}
+
+fn features(c: &mut Criterion) {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let inst = common::instance(&mut rng, 20, 100, 2.0 / 99.0);
+    for set in FeatureSet::ALL {
+        let config = FeatureConfig::paper(set);
+        let mut out = vec![0.0; config.width()];
+        c.bench_function(&format!("features/{set} x20 robots"), |b| {
+            b.iter(|| {
+                for obs in &inst.observations {
+                    config.extract_into(black_box(obs), &mut out);
+                }
+                black_box(&out);
+            })
+        });
+    }
+}
+
+/// One robot's whole decision with three neighbours, compute only (messages are ready).
+fn staged(c: &mut Criterion) {
+    for set in FeatureSet::ALL {
+        let model = Arc::new(StagedModel::new(&bundle(set)));
+        let x = vec![0.2; model.config().input];
+        let v8 = [vec![0.1f32; 8], vec![0.3; 8], vec![0.5; 8]];
+        let v32 = [vec![0.1f32; 32], vec![0.3; 32], vec![0.5; 32]];
+        let inbox = |v: &[Vec<f32>; 3]| -> Vec<Neighbour<'_>> {
+            v.iter()
+                .enumerate()
+                .map(|(i, v)| Neighbour {
+                    id: i as u32,
+                    degree: 2,
+                    vector: v,
+                })
+                .collect()
+        };
+        let (in8, in32) = (inbox(&v8), inbox(&v32));
+        let mut robot = RobotInference::new(Arc::clone(&model));
+        c.bench_function(&format!("staged/{set} one robot, 3 neighbours"), |b| {
+            b.iter(|| {
+                robot.start(black_box(&x), 3).unwrap();
+                robot.absorb(0, 1, &in8).unwrap();
+                match robot.absorb(1, 1, &in32).unwrap() {
+                    Step::Done { action, .. } => black_box(action),
+                    Step::Send(_) => unreachable!(),
+                };
+            })
+        });
+    }
+}
+
+#[allow(deprecated)]
+fn batched(c: &mut Criterion) {
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let inst = common::instance(&mut rng, 100, 223, 2.0 / 99.0);
+    let bundle = bundle(FeatureSet::Paper);
+    let config = bundle.manifest().features;
+    let rows: Vec<f32> = inst
+        .observations
+        .iter()
+        .flat_map(|o| config.extract(o))
+        .collect();
+    for (name, device) in [("flex", Device::flex()), ("ndarray", Device::ndarray())] {
+        let gnn = bundle.gnn(&device);
+        let gso = bundle.manifest().architecture.gso;
+        c.bench_function(&format!("batched/{name} N=100 forward"), |b| {
+            b.iter(|| {
+                let logits = gnn.forward(
+                    feature_tensor(&rows, config.width(), &device),
+                    gso_tensor(gso, &inst.graph, &device),
+                );
+                black_box(logits.into_data())
+            })
+        });
+    }
+}
+
+criterion_group!(benches, features, staged, batched);
+criterion_main!(benches);

@@ -1,0 +1,258 @@
+//! The graph neural network as a burn module: the batched path used to train and evaluate.
+//!
+//! Per robot, an MLP (ReLU after every layer) turns features into a local vector; graph
+//! filters mix vectors over the communication graph, `y = relu(b + sum_{k<K} S^k x H_k)`;
+//! a linear head gives five logits. With `K = 2` taps a filter needs one exchange with the
+//! neighbours, which is the paper's one hop.
+//!
+//! The module computes exactly what the per-robot [`staged`](crate::staged) path computes
+//! (the same order of operations up to floating-point summation order), which the tests
+//! check to 1e-4.
+
+use crate::gso::GsoRule;
+use crate::weights::{Dense, GraphFilterWeights, Weights, WeightsError};
+use crate::{ACTIONS, FeatureSet};
+use burn::module::Param;
+use burn::nn::{Linear, LinearConfig};
+use burn::prelude::*;
+use burn::tensor::activation::relu;
+use serde::{Deserialize, Serialize};
+
+/// The architecture: every size, the number of taps and the shift operator.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GnnConfig {
+    /// Feature vector length.
+    pub input: usize,
+    /// Widths of the per-robot MLP's layers.
+    pub mlp: Vec<usize>,
+    /// Output widths of the graph filters.
+    pub filters: Vec<usize>,
+    /// `K`: taps per filter, `S^0 .. S^{K-1}`; `K - 1` exchanges with neighbours per filter.
+    pub taps: usize,
+    /// How neighbours' vectors are weighted.
+    pub gso: GsoRule,
+}
+
+impl GnnConfig {
+    /// The paper's sizes (MLP 32-16-8, filters 32 and 128, `K = 2`) for `input` features,
+    /// with the symmetric degree-normalized operator.
+    pub fn paper(input: usize) -> GnnConfig {
+        GnnConfig {
+            input,
+            mlp: vec![32, 16, 8],
+            filters: vec![32, 128],
+            taps: 2,
+            gso: GsoRule::Symmetric,
+        }
+    }
+
+    /// The paper's sizes for the feature set `set`.
+    pub fn for_features(set: FeatureSet) -> GnnConfig {
+        GnnConfig::paper(set.width())
+    }
+
+    /// Checks that every size and the tap count are at least 1.
+    pub fn validate(&self) -> Result<(), WeightsError> {
+        let zero = |what: String| Err(WeightsError::ZeroSize { what });
+        if self.input == 0 {
+            return zero("input".into());
+        }
+        if self.taps == 0 {
+            return zero("taps".into());
+        }
+        for (i, &w) in self.mlp.iter().enumerate() {
+            if w == 0 {
+                return zero(format!("mlp layer {i}"));
+            }
+        }
+        for (i, &w) in self.filters.iter().enumerate() {
+            if w == 0 {
+                return zero(format!("filter {i}"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Number of scalar parameters.
+    pub fn parameter_count(&self) -> usize {
+        Weights::layout(self)
+            .iter()
+            .map(|(_, s)| s.iter().product::<usize>())
+            .sum()
+    }
+
+    /// Width of the vector entering filter `l`.
+    pub fn filter_input(&self, l: usize) -> usize {
+        match l {
+            0 => self.mlp.last().copied().unwrap_or(self.input),
+            _ => self.filters[l - 1],
+        }
+    }
+}
+
+/// One graph filter: tap `k` is a bias-free linear map `H_k`, except tap 0 which carries `b`.
+#[derive(Module, Debug)]
+pub struct GraphFilter {
+    taps: Vec<Linear>,
+}
+
+impl GraphFilter {
+    /// `relu(b + sum_k S^k x H_k)` for `x: [B, N, F]`, `s: [B, N, N]`.
+    fn forward(&self, x: Tensor<3>, s: &Tensor<3>) -> Tensor<3> {
+        let mut z = x;
+        let mut y = self.taps[0].forward(z.clone());
+        for tap in &self.taps[1..] {
+            z = s.clone().matmul(z);
+            y = y + tap.forward(z.clone());
+        }
+        relu(y)
+    }
+}
+
+/// The network. Create it with [`Gnn::new`] (random) or [`Gnn::from_weights`].
+#[derive(Module, Debug)]
+pub struct Gnn {
+    mlp: Vec<Linear>,
+    filters: Vec<GraphFilter>,
+    head: Linear,
+}
+
+impl Gnn {
+    /// A freshly initialized network (burn's default initializers). Seed the device first
+    /// (`device.seed(..)`) for reproducible weights.
+    pub fn new(config: &GnnConfig, device: &Device) -> Result<Gnn, WeightsError> {
+        config.validate()?;
+        let mut width = config.input;
+        let mut mlp = Vec::with_capacity(config.mlp.len());
+        for &out in &config.mlp {
+            mlp.push(LinearConfig::new(width, out).init(device));
+            width = out;
+        }
+        let mut filters = Vec::with_capacity(config.filters.len());
+        for &out in &config.filters {
+            let taps = (0..config.taps)
+                .map(|k| LinearConfig::new(width, out).with_bias(k == 0).init(device))
+                .collect();
+            filters.push(GraphFilter { taps });
+            width = out;
+        }
+        let head = LinearConfig::new(width, ACTIONS).init(device);
+        Ok(Gnn { mlp, filters, head })
+    }
+
+    /// The network holding `weights`, on `device` (an autodiff device makes it trainable).
+    pub fn from_weights(weights: &Weights, device: &Device) -> Gnn {
+        let matrix = |w: &[f32], rows: usize, cols: usize| -> Param<Tensor<2>> {
+            Param::from_data(TensorData::new(w.to_vec(), [rows, cols]), device)
+        };
+        let vector = |b: &[f32]| -> Param<Tensor<1>> {
+            Param::from_data(TensorData::new(b.to_vec(), [b.len()]), device)
+        };
+        let dense = |d: &Dense| Linear {
+            weight: matrix(&d.weight, d.input, d.output),
+            bias: Some(vector(&d.bias)),
+        };
+        let filters = weights
+            .filters
+            .iter()
+            .map(|f| GraphFilter {
+                taps: f
+                    .taps
+                    .iter()
+                    .enumerate()
+                    .map(|(k, h)| Linear {
+                        weight: matrix(h, f.input, f.output),
+                        bias: (k == 0).then(|| vector(&f.bias)),
+                    })
+                    .collect(),
+            })
+            .collect();
+        Gnn {
+            mlp: weights.mlp.iter().map(dense).collect(),
+            filters,
+            head: dense(&weights.head),
+        }
+    }
+
+    /// The parameters as plain arrays (what a [`Bundle`](crate::Bundle) stores).
+    pub fn to_weights(&self) -> Weights {
+        fn values<const D: usize>(p: &Param<Tensor<D>>) -> Vec<f32> {
+            p.val()
+                .into_data()
+                .convert::<f32>()
+                .into_vec::<f32>()
+                .expect("float parameters convert to f32")
+        }
+        let dense = |l: &Linear| {
+            let [input, output] = l.weight.val().dims();
+            Dense {
+                input,
+                output,
+                weight: values(&l.weight),
+                bias: l
+                    .bias
+                    .as_ref()
+                    .map(values)
+                    .unwrap_or_else(|| vec![0.0; output]),
+            }
+        };
+        let filters = self
+            .filters
+            .iter()
+            .map(|f| {
+                let [input, output] = f.taps[0].weight.val().dims();
+                GraphFilterWeights {
+                    input,
+                    output,
+                    taps: f.taps.iter().map(|t| values(&t.weight)).collect(),
+                    bias: f.taps[0]
+                        .bias
+                        .as_ref()
+                        .map(values)
+                        .unwrap_or_else(|| vec![0.0; output]),
+                }
+            })
+            .collect();
+        Weights {
+            mlp: self.mlp.iter().map(dense).collect(),
+            filters,
+            head: dense(&self.head),
+        }
+    }
+
+    /// Logits `[B, N, 5]` for a batch of `B` teams of `N` robots: features `x: [B, N, F]`,
+    /// shift operators `s: [B, N, N]` (see [`gso_tensor`]). Teams of different sizes can share
+    /// a batch by padding with isolated robots (zero rows and columns of `s`) whose outputs
+    /// the loss ignores.
+    pub fn forward_batch(&self, x: Tensor<3>, s: Tensor<3>) -> Tensor<3> {
+        let mut h = x;
+        for layer in &self.mlp {
+            h = relu(layer.forward(h));
+        }
+        for filter in &self.filters {
+            h = filter.forward(h, &s);
+        }
+        self.head.forward(h)
+    }
+
+    /// Logits `[N, 5]` for one team: features `[N, F]`, shift operator `[N, N]`.
+    pub fn forward(&self, x: Tensor<2>, s: Tensor<2>) -> Tensor<2> {
+        let logits = self.forward_batch(x.unsqueeze_dim(0), s.unsqueeze_dim(0));
+        logits.squeeze_dim(0)
+    }
+}
+
+/// The team's shift operator `[N, N]` on `device`, by `rule` from its neighbour lists: the
+/// same weights each robot computes in the staged path.
+pub fn gso_tensor(rule: GsoRule, graph: &tracking::graph::CommGraph, device: &Device) -> Tensor<2> {
+    let n = graph.len();
+    Tensor::from_data(TensorData::new(rule.dense(graph), [n, n]), device)
+}
+
+/// Features `[N, F]` on `device` from row-major values.
+pub fn feature_tensor(features: &[f32], width: usize, device: &Device) -> Tensor<2> {
+    assert_eq!(features.len() % width, 0, "features are not whole rows");
+    let n = features.len() / width;
+    Tensor::from_data(TensorData::new(features.to_vec(), [n, width]), device)
+}

@@ -1,0 +1,378 @@
+//! One robot's share of a forward pass, driven exchange by exchange: the run-time path.
+//!
+//! A robot knows only its features and, per exchange, what its neighbours send. The forward
+//! pass of the [`Gnn`](crate::Gnn) splits along those exchanges:
+//!
+//! 1. [`RobotInference::start`]: the local MLP, then tap 0 of filter 0. Returns the first
+//!    [`Message`] to broadcast, tagged `(layer 0, hop 1)`.
+//! 2. [`RobotInference::absorb`] with the neighbours' messages of that tag: combines them with
+//!    the shift-operator weights (own degree, and the degree each neighbour sends), applies
+//!    that hop's tap, and returns the next message, until the last filter is done.
+//! 3. The last `absorb` applies the head and returns [`Step::Done`] with the logits and the
+//!    action (argmax, ties to the lowest index).
+//!
+//! A filter with `K` taps takes `K - 1` exchanges; at hop `k` a robot sends `S^{k-1} x`
+//! restricted to itself, which its neighbours combine into `S^k x`. Everything is plain `f32`
+//! arithmetic on preallocated buffers: a step of the paper's network is a few microseconds.
+
+use crate::bundle::Bundle;
+use crate::features::FeatureConfig;
+use crate::gnn::GnnConfig;
+use crate::weights::{Weights, accumulate};
+use crate::{ACTIONS, argmax};
+use std::sync::Arc;
+use thiserror::Error;
+use tracking::graph::CommGraph;
+use tracking::{Primitive, RobotId};
+
+/// A call that does not fit the inference's current stage or shapes.
+#[derive(Debug, Error, PartialEq, Eq)]
+pub enum StagedError {
+    #[error("features have length {found}, the network reads {expected}")]
+    FeatureLength { expected: usize, found: usize },
+    #[error("absorb called before start")]
+    NotStarted,
+    #[error("absorb called after the inference finished")]
+    Finished,
+    #[error(
+        "messages tagged (layer {found_layer}, hop {found_hop}) while waiting for (layer {layer}, hop {hop})"
+    )]
+    WrongStage {
+        layer: usize,
+        hop: usize,
+        found_layer: usize,
+        found_hop: usize,
+    },
+    #[error("neighbour {id} sent a vector of length {found}, expected {expected}")]
+    VectorLength {
+        id: RobotId,
+        expected: usize,
+        found: usize,
+    },
+    #[error("neighbour {id} appears twice in one exchange")]
+    DuplicateNeighbour { id: RobotId },
+}
+
+/// A bundle's network, ready for per-robot inference. Share it between steps (and swap it
+/// when new weights arrive) through an `Arc`.
+#[derive(Clone, Debug)]
+pub struct StagedModel {
+    config: GnnConfig,
+    features: FeatureConfig,
+    weights: Weights,
+    width: usize,
+}
+
+impl StagedModel {
+    pub fn new(bundle: &Bundle) -> StagedModel {
+        let config = bundle.manifest().architecture.clone();
+        let width = std::iter::once(config.input)
+            .chain(config.mlp.iter().copied())
+            .chain(config.filters.iter().copied())
+            .chain([ACTIONS])
+            .max()
+            .unwrap_or(ACTIONS);
+        StagedModel {
+            config,
+            features: bundle.manifest().features,
+            weights: bundle.weights().clone(),
+            width,
+        }
+    }
+
+    pub fn config(&self) -> &GnnConfig {
+        &self.config
+    }
+
+    /// The features this network reads: extract with `model.features().extract(&obs)`.
+    pub fn features(&self) -> &FeatureConfig {
+        &self.features
+    }
+
+    /// Number of exchanges with neighbours per decision: `filters * (K - 1)`.
+    pub fn exchanges(&self) -> usize {
+        self.config.filters.len() * (self.config.taps - 1)
+    }
+}
+
+/// What a robot broadcasts to its neighbours at one exchange.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Message<'a> {
+    pub layer: usize,
+    /// `1..K`.
+    pub hop: usize,
+    /// The sender's degree, for the receivers' shift-operator weights.
+    pub degree: u32,
+    pub vector: &'a [f32],
+}
+
+/// A message received from neighbour `id`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Neighbour<'a> {
+    pub id: RobotId,
+    pub degree: u32,
+    pub vector: &'a [f32],
+}
+
+/// What to do next.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Step<'a> {
+    /// Broadcast this message, collect the neighbours' messages of the same tag, and pass
+    /// them to [`RobotInference::absorb`].
+    Send(Message<'a>),
+    /// The decision.
+    Done {
+        logits: [f32; ACTIONS],
+        action: Primitive,
+    },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Stage {
+    Idle,
+    Waiting { layer: usize, hop: usize },
+    Done,
+}
+
+/// One robot's inference state; reuse it across steps (each [`start`](Self::start) resets
+/// it), so buffers are allocated once.
+#[derive(Clone, Debug)]
+pub struct RobotInference {
+    model: Arc<StagedModel>,
+    degree: u32,
+    stage: Stage,
+    /// Input of the current filter.
+    x: Vec<f32>,
+    /// The vector sent at the current hop.
+    z: Vec<f32>,
+    /// Combination of the neighbours' vectors.
+    mixed: Vec<f32>,
+    /// `b + sum_k (S^k x) H_k` so far.
+    acc: Vec<f32>,
+    order: Vec<usize>,
+    logits: [f32; ACTIONS],
+}
+
+impl RobotInference {
+    pub fn new(model: Arc<StagedModel>) -> RobotInference {
+        let w = model.width;
+        RobotInference {
+            model,
+            degree: 0,
+            stage: Stage::Idle,
+            x: vec![0.0; w],
+            z: vec![0.0; w],
+            mixed: vec![0.0; w],
+            acc: vec![0.0; w],
+            order: Vec::new(),
+            logits: [0.0; ACTIONS],
+        }
+    }
+
+    pub fn model(&self) -> &Arc<StagedModel> {
+        &self.model
+    }
+
+    /// Begins a decision from this robot's `features` and its `degree` (the number of
+    /// neighbours within `r_c` it sees, which it also sends to them).
+    pub fn start(&mut self, features: &[f32], degree: u32) -> Result<Step<'_>, StagedError> {
+        let model = Arc::clone(&self.model);
+        let input = model.config.input;
+        if features.len() != input {
+            return Err(StagedError::FeatureLength {
+                expected: input,
+                found: features.len(),
+            });
+        }
+        self.degree = degree;
+        let mut width = input;
+        self.x[..width].copy_from_slice(features);
+        for dense in &model.weights.mlp {
+            let out = &mut self.acc[..dense.output];
+            dense.apply(&self.x[..width], out);
+            width = dense.output;
+            relu_into(&self.acc[..width], &mut self.x[..width]);
+        }
+        Ok(self.begin_layer(&model, 0))
+    }
+
+    /// Absorbs the neighbours' messages tagged `(layer, hop)` (any order; a neighbour that
+    /// missed its deadline is simply absent) and moves to the next exchange or the decision.
+    pub fn absorb(
+        &mut self,
+        layer: usize,
+        hop: usize,
+        neighbours: &[Neighbour<'_>],
+    ) -> Result<Step<'_>, StagedError> {
+        let (want_layer, want_hop) = match self.stage {
+            Stage::Idle => return Err(StagedError::NotStarted),
+            Stage::Done => return Err(StagedError::Finished),
+            Stage::Waiting { layer, hop } => (layer, hop),
+        };
+        if (layer, hop) != (want_layer, want_hop) {
+            return Err(StagedError::WrongStage {
+                layer: want_layer,
+                hop: want_hop,
+                found_layer: layer,
+                found_hop: hop,
+            });
+        }
+        let model = Arc::clone(&self.model);
+        let filter = &model.weights.filters[layer];
+        let width = filter.input;
+        for n in neighbours {
+            if n.vector.len() != width {
+                return Err(StagedError::VectorLength {
+                    id: n.id,
+                    expected: width,
+                    found: n.vector.len(),
+                });
+            }
+        }
+        // Sum in ascending id order, as the batched product does, whatever the arrival order.
+        self.order.clear();
+        self.order.extend(0..neighbours.len());
+        self.order.sort_unstable_by_key(|&i| neighbours[i].id);
+        if let Some(w) = self
+            .order
+            .windows(2)
+            .find(|w| neighbours[w[0]].id == neighbours[w[1]].id)
+        {
+            return Err(StagedError::DuplicateNeighbour {
+                id: neighbours[w[0]].id,
+            });
+        }
+        let mixed = &mut self.mixed[..width];
+        mixed.fill(0.0);
+        for &i in &self.order {
+            let n = &neighbours[i];
+            let s = model.config.gso.weight(self.degree, n.degree);
+            for (m, v) in mixed.iter_mut().zip(n.vector) {
+                *m += s * v;
+            }
+        }
+        accumulate(
+            &filter.taps[hop],
+            filter.output,
+            mixed,
+            &mut self.acc[..filter.output],
+        );
+        if hop + 1 < model.config.taps {
+            self.z[..width].copy_from_slice(mixed);
+            self.stage = Stage::Waiting {
+                layer,
+                hop: hop + 1,
+            };
+            return Ok(self.send(layer, hop + 1, width));
+        }
+        relu_into(&self.acc[..filter.output], &mut self.x[..filter.output]);
+        Ok(self.begin_layer(&model, layer + 1))
+    }
+
+    /// The logits once [`Step::Done`] was returned.
+    pub fn logits(&self) -> Option<[f32; ACTIONS]> {
+        (self.stage == Stage::Done).then_some(self.logits)
+    }
+
+    /// Starts filter `layer` (its tap 0), skipping filters with no exchange, or applies the
+    /// head after the last one. `self.x` holds the filter's input.
+    fn begin_layer(&mut self, model: &StagedModel, mut layer: usize) -> Step<'_> {
+        while let Some(filter) = model.weights.filters.get(layer) {
+            let acc = &mut self.acc[..filter.output];
+            acc.copy_from_slice(&filter.bias);
+            accumulate(&filter.taps[0], filter.output, &self.x[..filter.input], acc);
+            if model.config.taps > 1 {
+                self.z[..filter.input].copy_from_slice(&self.x[..filter.input]);
+                self.stage = Stage::Waiting { layer, hop: 1 };
+                return self.send(layer, 1, filter.input);
+            }
+            relu_into(&self.acc[..filter.output], &mut self.x[..filter.output]);
+            layer += 1;
+        }
+        let head = &model.weights.head;
+        head.apply(&self.x[..head.input], &mut self.logits);
+        self.stage = Stage::Done;
+        Step::Done {
+            logits: self.logits,
+            action: argmax(&self.logits),
+        }
+    }
+
+    fn send(&self, layer: usize, hop: usize, width: usize) -> Step<'_> {
+        Step::Send(Message {
+            layer,
+            hop,
+            degree: self.degree,
+            vector: &self.z[..width],
+        })
+    }
+}
+
+fn relu_into(from: &[f32], to: &mut [f32]) {
+    for (t, f) in to.iter_mut().zip(from) {
+        *t = f.max(0.0);
+    }
+}
+
+/// Runs the staged path for a whole team in one process, passing messages along `graph` as
+/// the robot processes would: the reference the runtime is tested against, and a way to
+/// evaluate the exact run-time arithmetic without processes. `features` holds one row per
+/// robot.
+pub fn simulate_team(
+    model: &Arc<StagedModel>,
+    features: &[f32],
+    graph: &CommGraph,
+) -> Result<Vec<[f32; ACTIONS]>, StagedError> {
+    let n = graph.len();
+    let input = model.config.input;
+    if features.len() != n * input {
+        return Err(StagedError::FeatureLength {
+            expected: n * input,
+            found: features.len(),
+        });
+    }
+    let mut robots: Vec<RobotInference> = (0..n)
+        .map(|_| RobotInference::new(Arc::clone(model)))
+        .collect();
+    // The messages of the current exchange, one per robot (None once a robot is done).
+    let mut outbox: Vec<Option<(usize, usize, u32, Vec<f32>)>> = Vec::with_capacity(n);
+    let mut logits = vec![[0.0; ACTIONS]; n];
+    let record = |step: Step<'_>, i: usize, logits: &mut Vec<[f32; ACTIONS]>| match step {
+        Step::Send(m) => Some((m.layer, m.hop, m.degree, m.vector.to_vec())),
+        Step::Done { logits: l, .. } => {
+            logits[i] = l;
+            None
+        }
+    };
+    for (i, robot) in robots.iter_mut().enumerate() {
+        let degree = graph.neighbors(i).len() as u32;
+        let step = robot.start(&features[i * input..(i + 1) * input], degree)?;
+        outbox.push(record(step, i, &mut logits));
+    }
+    while outbox.iter().any(Option::is_some) {
+        let mut next = Vec::with_capacity(n);
+        for (i, robot) in robots.iter_mut().enumerate() {
+            let Some((layer, hop, _, _)) = &outbox[i] else {
+                next.push(None);
+                continue;
+            };
+            let inbox: Vec<Neighbour<'_>> = graph
+                .neighbors(i)
+                .iter()
+                .filter_map(|&j| {
+                    outbox[j as usize]
+                        .as_ref()
+                        .map(|(_, _, degree, v)| Neighbour {
+                            id: j,
+                            degree: *degree,
+                            vector: v,
+                        })
+                })
+                .collect();
+            let step = robot.absorb(*layer, *hop, &inbox)?;
+            next.push(record(step, i, &mut logits));
+        }
+        outbox = next;
+    }
+    Ok(logits)
+}

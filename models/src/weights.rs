@@ -1,0 +1,293 @@
+//! The network's parameters as plain `f32` arrays.
+//!
+//! This is the form weights are stored in, shipped over IPC, validated, and used by the
+//! per-robot [`staged`](crate::staged) inference; the burn [`Gnn`](crate::Gnn) converts to and
+//! from it. Keeping it free of burn lets a robot process validate and run a bundle with no
+//! tensor library, and gives every tensor one stable name.
+//!
+//! Tensor names and shapes (matrices are `[input, output]`, row-major, so `y = b + x W`):
+//! - `mlp.{i}.weight`, `mlp.{i}.bias`: the per-robot MLP, ReLU after every layer;
+//! - `filter.{l}.tap.{k}.weight` (`k = 0..K`), `filter.{l}.bias`: graph filter `l`,
+//!   `y = relu(b + sum_k S^k x H_k)`;
+//! - `head.weight`, `head.bias`: the linear map to the five logits.
+
+use crate::ACTIONS;
+use crate::gnn::GnnConfig;
+use thiserror::Error;
+
+/// Weights that do not fit an architecture, or that hold unusable numbers.
+#[derive(Debug, Error, PartialEq)]
+pub enum WeightsError {
+    #[error("architecture: {what} must be at least 1")]
+    ZeroSize { what: String },
+    #[error("tensor `{name}` is missing")]
+    Missing { name: String },
+    #[error("tensor `{name}` is not part of the architecture")]
+    Unexpected { name: String },
+    #[error("tensor `{name}` has shape {found:?}, the architecture needs {expected:?}")]
+    Shape {
+        name: String,
+        expected: Vec<usize>,
+        found: Vec<usize>,
+    },
+    #[error("tensor `{name}` holds a non-finite value ({value}) at index {index}")]
+    NonFinite {
+        name: String,
+        index: usize,
+        value: f32,
+    },
+}
+
+/// A fully connected layer: `y = b + x W`, `W` of shape `[input, output]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dense {
+    pub input: usize,
+    pub output: usize,
+    /// Row-major `[input, output]`.
+    pub weight: Vec<f32>,
+    pub bias: Vec<f32>,
+}
+
+impl Dense {
+    /// `out = b + x W`.
+    pub fn apply(&self, x: &[f32], out: &mut [f32]) {
+        out.copy_from_slice(&self.bias);
+        accumulate(&self.weight, self.output, x, out);
+    }
+}
+
+/// `out += x W` for `W` row-major with `cols` columns: row by row, so the inner loop runs
+/// over contiguous memory and vectorizes.
+pub(crate) fn accumulate(weight: &[f32], cols: usize, x: &[f32], out: &mut [f32]) {
+    for (xi, row) in x.iter().zip(weight.chunks_exact(cols)) {
+        if *xi == 0.0 {
+            continue;
+        }
+        for (o, w) in out.iter_mut().zip(row) {
+            *o += xi * w;
+        }
+    }
+}
+
+/// One graph filter: `K` tap matrices `H_k` of shape `[input, output]` and one bias.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GraphFilterWeights {
+    pub input: usize,
+    pub output: usize,
+    /// `taps[k]` is `H_k`, row-major `[input, output]`.
+    pub taps: Vec<Vec<f32>>,
+    pub bias: Vec<f32>,
+}
+
+/// All parameters of a [`Gnn`](crate::Gnn).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Weights {
+    pub mlp: Vec<Dense>,
+    pub filters: Vec<GraphFilterWeights>,
+    pub head: Dense,
+}
+
+/// A named tensor: name, shape, values.
+pub type NamedTensor<'a> = (String, Vec<usize>, &'a [f32]);
+
+impl Weights {
+    /// Every tensor's name and shape for `config`, in a fixed order.
+    pub fn layout(config: &GnnConfig) -> Vec<(String, Vec<usize>)> {
+        let mut layout = Vec::new();
+        let mut width = config.input;
+        for (i, &out) in config.mlp.iter().enumerate() {
+            layout.push((format!("mlp.{i}.weight"), vec![width, out]));
+            layout.push((format!("mlp.{i}.bias"), vec![out]));
+            width = out;
+        }
+        for (l, &out) in config.filters.iter().enumerate() {
+            for k in 0..config.taps {
+                layout.push((format!("filter.{l}.tap.{k}.weight"), vec![width, out]));
+            }
+            layout.push((format!("filter.{l}.bias"), vec![out]));
+            width = out;
+        }
+        layout.push(("head.weight".into(), vec![width, ACTIONS]));
+        layout.push(("head.bias".into(), vec![ACTIONS]));
+        layout
+    }
+
+    /// Builds weights for `config` from named tensors, checking that every tensor is present
+    /// with the right shape and finite values, and that there are no others.
+    pub fn from_tensors<'a>(
+        config: &GnnConfig,
+        tensors: impl IntoIterator<Item = NamedTensor<'a>>,
+    ) -> Result<Weights, WeightsError> {
+        config.validate()?;
+        let layout = Weights::layout(config);
+        let mut found: std::collections::HashMap<String, (Vec<usize>, &[f32])> =
+            std::collections::HashMap::new();
+        for (name, shape, values) in tensors {
+            if !layout.iter().any(|(n, _)| *n == name) {
+                return Err(WeightsError::Unexpected { name });
+            }
+            found.insert(name, (shape, values));
+        }
+        let mut take = |name: &str, expected: &[usize]| -> Result<Vec<f32>, WeightsError> {
+            let (shape, values) = found.remove(name).ok_or_else(|| WeightsError::Missing {
+                name: name.to_string(),
+            })?;
+            if shape != expected || values.len() != expected.iter().product::<usize>() {
+                return Err(WeightsError::Shape {
+                    name: name.to_string(),
+                    expected: expected.to_vec(),
+                    found: shape,
+                });
+            }
+            check_finite(name, values)?;
+            Ok(values.to_vec())
+        };
+
+        let mut width = config.input;
+        let mut mlp = Vec::with_capacity(config.mlp.len());
+        for (i, &out) in config.mlp.iter().enumerate() {
+            mlp.push(Dense {
+                input: width,
+                output: out,
+                weight: take(&format!("mlp.{i}.weight"), &[width, out])?,
+                bias: take(&format!("mlp.{i}.bias"), &[out])?,
+            });
+            width = out;
+        }
+        let mut filters = Vec::with_capacity(config.filters.len());
+        for (l, &out) in config.filters.iter().enumerate() {
+            let taps = (0..config.taps)
+                .map(|k| take(&format!("filter.{l}.tap.{k}.weight"), &[width, out]))
+                .collect::<Result<_, _>>()?;
+            filters.push(GraphFilterWeights {
+                input: width,
+                output: out,
+                taps,
+                bias: take(&format!("filter.{l}.bias"), &[out])?,
+            });
+            width = out;
+        }
+        let head = Dense {
+            input: width,
+            output: ACTIONS,
+            weight: take("head.weight", &[width, ACTIONS])?,
+            bias: take("head.bias", &[ACTIONS])?,
+        };
+        Ok(Weights { mlp, filters, head })
+    }
+
+    /// Every tensor with its name and shape, in [`Weights::layout`] order.
+    pub fn tensors(&self) -> Vec<NamedTensor<'_>> {
+        let mut out = Vec::new();
+        for (i, d) in self.mlp.iter().enumerate() {
+            out.push((
+                format!("mlp.{i}.weight"),
+                vec![d.input, d.output],
+                &d.weight[..],
+            ));
+            out.push((format!("mlp.{i}.bias"), vec![d.output], &d.bias[..]));
+        }
+        for (l, f) in self.filters.iter().enumerate() {
+            for (k, h) in f.taps.iter().enumerate() {
+                out.push((
+                    format!("filter.{l}.tap.{k}.weight"),
+                    vec![f.input, f.output],
+                    &h[..],
+                ));
+            }
+            out.push((format!("filter.{l}.bias"), vec![f.output], &f.bias[..]));
+        }
+        let h = &self.head;
+        out.push(("head.weight".into(), vec![h.input, h.output], &h.weight[..]));
+        out.push(("head.bias".into(), vec![h.output], &h.bias[..]));
+        out
+    }
+
+    /// Checks these weights against `config`: shapes, and finite values.
+    pub fn validate(&self, config: &GnnConfig) -> Result<(), WeightsError> {
+        Weights::from_tensors(config, self.tensors()).map(|_| ())
+    }
+
+    /// Total number of scalar parameters.
+    pub fn parameter_count(&self) -> usize {
+        self.tensors().iter().map(|(_, _, v)| v.len()).sum()
+    }
+}
+
+fn check_finite(name: &str, values: &[f32]) -> Result<(), WeightsError> {
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(WeightsError::NonFinite {
+            name: name.to_string(),
+            index,
+            value: values[index],
+        }),
+        None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::FeatureSet;
+
+    fn counting(config: &GnnConfig) -> Vec<(String, Vec<usize>, Vec<f32>)> {
+        Weights::layout(config)
+            .into_iter()
+            .map(|(n, s)| {
+                let len = s.iter().product::<usize>();
+                (n, s, (0..len).map(|i| i as f32 * 1e-3).collect())
+            })
+            .collect()
+    }
+
+    fn borrow(t: &[(String, Vec<usize>, Vec<f32>)]) -> Vec<NamedTensor<'_>> {
+        t.iter()
+            .map(|(n, s, v)| (n.clone(), s.clone(), &v[..]))
+            .collect()
+    }
+
+    #[test]
+    fn paper_architecture_has_about_twelve_thousand_parameters() {
+        let config = GnnConfig::paper(FeatureSet::Paper.width());
+        let tensors = counting(&config);
+        let w = Weights::from_tensors(&config, borrow(&tensors)).unwrap();
+        assert_eq!(w.parameter_count(), 12_125);
+        assert_eq!(config.parameter_count(), 12_125);
+        let back: Vec<_> = w.tensors().into_iter().map(|(n, s, _)| (n, s)).collect();
+        assert_eq!(back, Weights::layout(&config));
+    }
+
+    #[test]
+    fn rejects_wrong_shape_missing_extra_and_nan() {
+        let config = GnnConfig::paper(60);
+        let mut tensors = counting(&config);
+        tensors[0].1 = vec![61, 32];
+        assert!(matches!(
+            Weights::from_tensors(&config, borrow(&tensors)),
+            Err(WeightsError::Shape { name, .. }) if name == "mlp.0.weight"
+        ));
+
+        let mut tensors = counting(&config);
+        tensors.pop();
+        assert_eq!(
+            Weights::from_tensors(&config, borrow(&tensors)),
+            Err(WeightsError::Missing {
+                name: "head.bias".into()
+            })
+        );
+
+        let mut tensors = counting(&config);
+        tensors.push(("extra".into(), vec![1], vec![0.0]));
+        assert!(matches!(
+            Weights::from_tensors(&config, borrow(&tensors)),
+            Err(WeightsError::Unexpected { .. })
+        ));
+
+        let mut tensors = counting(&config);
+        tensors[3].2[7] = f32::INFINITY;
+        assert!(matches!(
+            Weights::from_tensors(&config, borrow(&tensors)),
+            Err(WeightsError::NonFinite { index: 7, .. })
+        ));
+    }
+}

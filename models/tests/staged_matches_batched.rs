@@ -1,0 +1,180 @@
+//! The central invariant of the runtime: one robot's staged inference, fed its neighbours'
+//! messages, gives the same logits (to 1e-4) and the same action as one batched burn forward
+//! of the same bundle on the same features and graph.
+
+mod common;
+
+use burn::prelude::*;
+use models::gnn::{feature_tensor, gso_tensor};
+use models::staged::simulate_team;
+use models::{
+    Bundle, FeatureConfig, FeatureSet, Gnn, GnnConfig, GsoRule, Manifest, StagedModel, argmax,
+    bundle::Training,
+};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::sync::Arc;
+
+fn bundle(set: FeatureSet, gso: GsoRule, taps: usize, seed: u64) -> Bundle {
+    let device = Device::flex();
+    device.seed(seed);
+    let mut config = GnnConfig::for_features(set);
+    config.gso = gso;
+    config.taps = taps;
+    let gnn = Gnn::new(&config, &device).unwrap();
+    let manifest = Manifest::new(config, FeatureConfig::paper(set), Training::default());
+    Bundle::from_gnn(manifest, &gnn).unwrap()
+}
+
+#[test]
+fn staged_equals_batched_on_random_instances() {
+    let device = Device::flex();
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut robots_checked = 0;
+    let mut linked = 0;
+    for set in FeatureSet::ALL {
+        for gso in GsoRule::ALL {
+            for taps in [1, 2, 3] {
+                let bundle = bundle(set, gso, taps, robots_checked as u64);
+                let gnn = bundle.gnn(&device);
+                let staged = Arc::new(StagedModel::new(&bundle));
+                let features = bundle.manifest().features;
+                for (n, side) in [(1, 30), (6, 25), (20, 45), (40, 60)] {
+                    let inst = common::instance(&mut rng, n, side, 2.0 / 99.0);
+                    assert_eq!(
+                        common::observed_degrees(&inst),
+                        (0..n)
+                            .map(|i| inst.graph.neighbors(i).len() as u32)
+                            .collect::<Vec<_>>(),
+                        "a robot counts the same neighbours the team graph has"
+                    );
+                    let rows: Vec<f32> = inst
+                        .observations
+                        .iter()
+                        .flat_map(|o| features.extract(o))
+                        .collect();
+                    let batched = gnn
+                        .forward(
+                            feature_tensor(&rows, features.width(), &device),
+                            gso_tensor(gso, &inst.graph, &device),
+                        )
+                        .into_data()
+                        .into_vec::<f32>()
+                        .unwrap();
+                    let local = simulate_team(&staged, &rows, &inst.graph).unwrap();
+                    for (i, logits) in local.iter().enumerate() {
+                        let reference = &batched[i * 5..(i + 1) * 5];
+                        for (a, b) in logits.iter().zip(reference) {
+                            assert!(
+                                (a - b).abs() <= 1e-4,
+                                "{set}/{gso}/K={taps} robot {i}: {logits:?} vs {reference:?}"
+                            );
+                        }
+                        assert_eq!(
+                            argmax(logits),
+                            argmax(reference),
+                            "{set}/{gso}/K={taps} robot {i}: {logits:?} vs {reference:?}"
+                        );
+                        robots_checked += 1;
+                    }
+                    linked += inst.graph.edge_count();
+                }
+            }
+        }
+    }
+    assert_eq!(robots_checked, 2 * 3 * 3 * 67);
+    assert!(linked > 200, "the instances exercise the exchanges");
+}
+
+#[test]
+fn messages_arrive_in_any_order() {
+    use models::{Neighbour, RobotInference, Step};
+    let bundle = bundle(FeatureSet::Rich, GsoRule::Symmetric, 2, 3);
+    let model = Arc::new(StagedModel::new(&bundle));
+    let features = vec![0.3; model.config().input];
+    let vectors: Vec<Vec<f32>> = (0..4).map(|i| vec![i as f32 * 0.25; 8]).collect();
+    let run = |order: &[usize]| {
+        let mut robot = RobotInference::new(Arc::clone(&model));
+        let Step::Send(m) = robot.start(&features, 4).unwrap() else {
+            panic!("K = 2 exchanges")
+        };
+        assert_eq!((m.layer, m.hop, m.degree, m.vector.len()), (0, 1, 4, 8));
+        let inbox: Vec<_> = order
+            .iter()
+            .map(|&j| Neighbour {
+                id: j as u32 + 10,
+                degree: j as u32 + 1,
+                vector: &vectors[j],
+            })
+            .collect();
+        let Step::Send(m) = robot.absorb(0, 1, &inbox).unwrap() else {
+            panic!("second filter")
+        };
+        assert_eq!((m.layer, m.hop, m.vector.len()), (1, 1, 32));
+        let second = vec![0.1; 32];
+        let inbox = [Neighbour {
+            id: 10,
+            degree: 1,
+            vector: &second,
+        }];
+        match robot.absorb(1, 1, &inbox).unwrap() {
+            Step::Done { logits, action } => {
+                assert_eq!(action, argmax(&logits));
+                assert_eq!(robot.logits(), Some(logits));
+                logits
+            }
+            Step::Send(_) => panic!("two filters, one hop each"),
+        }
+    };
+    let forward = run(&[0, 1, 2, 3]);
+    assert_eq!(forward, run(&[3, 1, 0, 2]));
+}
+
+#[test]
+fn out_of_turn_and_malformed_messages_are_rejected() {
+    use models::{Neighbour, RobotInference, StagedError};
+    let bundle = bundle(FeatureSet::Paper, GsoRule::Mean, 2, 4);
+    let model = Arc::new(StagedModel::new(&bundle));
+    assert_eq!(model.exchanges(), 2);
+    let mut robot = RobotInference::new(Arc::clone(&model));
+    assert_eq!(robot.absorb(0, 1, &[]), Err(StagedError::NotStarted));
+    assert_eq!(
+        robot.start(&[0.0; 59], 1).err(),
+        Some(StagedError::FeatureLength {
+            expected: 60,
+            found: 59
+        })
+    );
+    robot.start(&[0.5; 60], 1).unwrap();
+    assert!(matches!(
+        robot.absorb(1, 1, &[]),
+        Err(StagedError::WrongStage {
+            layer: 0,
+            hop: 1,
+            ..
+        })
+    ));
+    let short = [0.0; 7];
+    let ok = [0.0; 8];
+    let n = |id, vector| Neighbour {
+        id,
+        degree: 1,
+        vector,
+    };
+    assert_eq!(
+        robot.absorb(0, 1, &[n(2, &short)]),
+        Err(StagedError::VectorLength {
+            id: 2,
+            expected: 8,
+            found: 7
+        })
+    );
+    assert_eq!(
+        robot.absorb(0, 1, &[n(2, &ok), n(2, &ok)]),
+        Err(StagedError::DuplicateNeighbour { id: 2 })
+    );
+    robot.absorb(0, 1, &[n(2, &ok)]).unwrap();
+    robot.absorb(1, 1, &[]).unwrap();
+    assert_eq!(robot.absorb(1, 1, &[]), Err(StagedError::Finished));
+    assert!(robot.logits().is_some());
+}
