@@ -4,6 +4,7 @@
 //! This crate is the truth that robots cannot see. It knows nothing of learning: the
 //! policies that consume its observations live elsewhere.
 
+pub mod compare;
 pub mod instance;
 pub mod scenario;
 mod sensing;

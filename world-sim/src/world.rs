@@ -162,7 +162,7 @@ fn bernoulli_cells(cells: u64, p: f64, rng: &mut impl Rng, mut chosen: impl FnMu
         // P(gap = k) = (1 - p)^k p: the number of failures before the next success.
         let u: f64 = 1.0 - rng.random::<f64>(); // in (0, 1]
         let gap = (u.ln() / log_q).floor();
-        if !(gap < (cells - next) as f64) {
+        if gap.is_nan() || gap >= (cells - next) as f64 {
             return;
         }
         next += gap as u64;

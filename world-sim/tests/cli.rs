@@ -1,0 +1,325 @@
+//! The `world-sim` binary: output shapes, and bad input ending in one line and exit code 2.
+
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn world_sim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_world-sim"))
+        .args(args)
+        .env_remove("RUST_LOG")
+        .output()
+        .expect("the binary runs")
+}
+
+/// A fresh scratch directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("world-sim-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("a scratch directory");
+    dir
+}
+
+/// Asserts exit code 2, no panic, and one stderr line containing every one of `words`.
+fn assert_bad_input(out: &Output, words: &[&str]) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(
+        stderr.trim_end().lines().count(),
+        1,
+        "not one line: {stderr:?}"
+    );
+    for w in words {
+        assert!(stderr.contains(w), "`{w}` missing from {stderr:?}");
+    }
+    assert!(
+        out.stdout.is_empty(),
+        "stdout: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+}
+
+fn write(dir: &std::path::Path, name: &str, text: &str) -> String {
+    let path = dir.join(name);
+    std::fs::write(&path, text).expect("write");
+    path.display().to_string()
+}
+
+const GOOD: &str = r#"{"scenario": "paper", "width": 44, "height": 44,
+    "robots": [[10, 10], [16, 10], [30, 30], [5, 40]],
+    "targets": [[10, 10], [12, 14], [16, 2], [30, 36], [40, 30], [5, 30], [0, 0]]}"#;
+
+#[test]
+fn instance_prints_a_valid_instance_and_is_reproducible() {
+    let a = world_sim(&[
+        "instance",
+        "--scenario",
+        "paper",
+        "--robots",
+        "6",
+        "--seed",
+        "3",
+    ]);
+    assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
+    let v: Value = serde_json::from_slice(&a.stdout).unwrap();
+    assert_eq!(v["scenario"], "paper");
+    assert_eq!(v["width"], 54);
+    assert_eq!(v["height"], 54);
+    assert_eq!(v["robots"].as_array().unwrap().len(), 6);
+    assert!(!v["targets"].as_array().unwrap().is_empty());
+    let b = world_sim(&[
+        "instance",
+        "--scenario",
+        "paper",
+        "--robots",
+        "6",
+        "--seed",
+        "3",
+    ]);
+    assert_eq!(a.stdout, b.stdout);
+    let c = world_sim(&[
+        "instance",
+        "--scenario",
+        "paper",
+        "--robots",
+        "6",
+        "--seed",
+        "4",
+    ]);
+    assert_ne!(a.stdout, c.stdout);
+}
+
+#[test]
+fn instance_out_writes_a_file_that_solve_reads() {
+    let dir = scratch("out");
+    let file = dir.join("i.json").display().to_string();
+    let out = world_sim(&["instance", "--robots", "8", "--seed", "1", "--out", &file]);
+    assert!(out.status.success());
+    assert!(out.stdout.is_empty());
+    let out = world_sim(&["solve", "--instance", &file, "--planner", "greedy"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["actions"].as_array().unwrap().len(), 8);
+}
+
+#[test]
+fn solve_prints_planner_actions_covered_and_seconds() {
+    let dir = scratch("solve");
+    let file = write(&dir, "good.json", GOOD);
+    let mut covered = std::collections::HashMap::new();
+    for planner in ["opt", "greedy", "decent", "myopic", "random"] {
+        let out = world_sim(&[
+            "solve",
+            "--instance",
+            &file,
+            "--planner",
+            planner,
+            "--seed",
+            "2",
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["planner"], planner);
+        let actions = v["actions"].as_array().unwrap();
+        assert_eq!(actions.len(), 4);
+        assert!(actions.iter().all(|a| a.as_u64().is_some_and(|a| a < 5)));
+        assert!(v["seconds"].as_f64().is_some_and(|s| s >= 0.0));
+        covered.insert(planner, v["covered"].as_u64().unwrap());
+        if planner == "random" {
+            assert!(
+                actions.iter().all(|a| a.as_u64() != Some(0)),
+                "random never stays"
+            );
+        }
+    }
+    assert!(covered["opt"] >= covered["greedy"]);
+    assert!(covered["greedy"] >= covered["random"]);
+}
+
+#[test]
+fn compare_writes_the_json_schema() {
+    let dir = scratch("compare");
+    let json = dir.join("r.json").display().to_string();
+    let out = world_sim(&[
+        "compare",
+        "--scenario",
+        "paper",
+        "--robots",
+        "4,6",
+        "--trials",
+        "5",
+        "--planners",
+        "opt,greedy,decent,myopic,random",
+        "--seed",
+        "1",
+        "--json",
+        &json,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains("average over N"), "{table}");
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["scenario"], "paper");
+    assert_eq!(v["trials"], 5);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 10);
+    for (row, (n, planner)) in rows.iter().zip(
+        [4, 6]
+            .into_iter()
+            .flat_map(|n| ["opt", "greedy", "decent", "myopic", "random"].map(move |p| (n, p))),
+    ) {
+        assert_eq!(row["robots"], n);
+        assert_eq!(row["planner"], planner);
+        for key in ["mean_covered", "ratio_to_greedy", "mean_seconds"] {
+            assert!(row[key].as_f64().is_some(), "{key} in {row}");
+        }
+        if planner == "greedy" {
+            assert_eq!(row["ratio_to_greedy"], 1.0);
+        }
+        if planner == "opt" {
+            assert!(row["ratio_to_greedy"].as_f64().unwrap() >= 1.0);
+        }
+    }
+    assert_eq!(v["average"].as_array().unwrap().len(), 5);
+}
+
+#[test]
+fn unknown_scenario_is_bad_input() {
+    assert_bad_input(
+        &world_sim(&["instance", "--scenario", "nope", "--robots", "4"]),
+        &["nope"],
+    );
+    assert_bad_input(
+        &world_sim(&[
+            "compare",
+            "--scenario",
+            "nope",
+            "--robots",
+            "4",
+            "--trials",
+            "1",
+        ]),
+        &["nope"],
+    );
+}
+
+#[test]
+fn unknown_planner_is_bad_input() {
+    let dir = scratch("planner");
+    let file = write(&dir, "good.json", GOOD);
+    assert_bad_input(
+        &world_sim(&["solve", "--instance", &file, "--planner", "best"]),
+        &["best"],
+    );
+    assert_bad_input(
+        &world_sim(&[
+            "compare",
+            "--robots",
+            "4",
+            "--trials",
+            "1",
+            "--planners",
+            "greedy,best",
+        ]),
+        &["best"],
+    );
+}
+
+#[test]
+fn empty_teams_and_bad_team_lists_are_bad_input() {
+    assert_bad_input(&world_sim(&["instance", "--robots", "0"]), &["0"]);
+    assert_bad_input(
+        &world_sim(&["compare", "--robots", "4,0", "--trials", "1"]),
+        &["0"],
+    );
+    assert_bad_input(
+        &world_sim(&["compare", "--robots", "4,x", "--trials", "1"]),
+        &["x"],
+    );
+    assert_bad_input(
+        &world_sim(&["compare", "--robots", "4,,6", "--trials", "1"]),
+        &["team size"],
+    );
+    assert_bad_input(&world_sim(&["compare", "--trials", "1"]), &["--robots"]);
+}
+
+#[test]
+fn robot_outside_the_map_is_bad_input() {
+    let dir = scratch("outside");
+    let file = write(&dir, "outside.json", &GOOD.replace("[5, 40]", "[5, 44]"));
+    assert_bad_input(
+        &world_sim(&["solve", "--instance", &file, "--planner", "greedy"]),
+        &["outside.json", "robots[3]"],
+    );
+}
+
+#[test]
+fn wrong_field_types_are_bad_input() {
+    let dir = scratch("types");
+    let file = write(
+        &dir,
+        "types.json",
+        &GOOD.replace("\"width\": 44", "\"width\": \"wide\""),
+    );
+    assert_bad_input(
+        &world_sim(&["solve", "--instance", &file, "--planner", "greedy"]),
+        &["types.json"],
+    );
+    let file = write(&dir, "trunc.json", &GOOD[..40]);
+    assert_bad_input(
+        &world_sim(&["solve", "--instance", &file, "--planner", "greedy"]),
+        &["trunc.json"],
+    );
+    let file = write(
+        &dir,
+        "scenario.json",
+        &GOOD.replace("\"paper\"", "\"nowhere\""),
+    );
+    assert_bad_input(
+        &world_sim(&["solve", "--instance", &file, "--planner", "greedy"]),
+        &["nowhere"],
+    );
+}
+
+#[test]
+fn missing_instance_file_is_bad_input() {
+    assert_bad_input(
+        &world_sim(&[
+            "solve",
+            "--instance",
+            "/nonexistent/i.json",
+            "--planner",
+            "opt",
+        ]),
+        &["/nonexistent/i.json"],
+    );
+}
+
+#[test]
+fn opt_on_a_large_team_needs_force() {
+    assert_bad_input(
+        &world_sim(&[
+            "compare",
+            "--robots",
+            "20",
+            "--trials",
+            "1",
+            "--planners",
+            "opt",
+        ]),
+        &["--force"],
+    );
+}
