@@ -1,0 +1,86 @@
+//! The command line: the launch flags.
+
+use crate::policy::Policy;
+use clap::{Args, Parser};
+use std::path::PathBuf;
+
+/// Starts world-sim and N robot processes, supervises them, and reports the run.
+///
+/// With no arguments it runs the shipped default: 20 robots running the GNN with the
+/// shipped weights, 200 steps of the paper's scenario. Flags override the launch file.
+#[derive(Debug, Parser)]
+#[command(name = "launch", version)]
+pub struct Cli {
+    #[command(flatten)]
+    pub launch: LaunchArgs,
+}
+
+/// What a launch can be told on the command line; every flag also exists in the file.
+#[derive(Clone, Debug, Default, Args)]
+pub struct LaunchArgs {
+    /// TOML launch file (same keys as these flags, plus `respawn` and `[[robot]]` overrides).
+    #[arg(long, value_name = "FILE")]
+    pub file: Option<PathBuf>,
+    /// Team size [default: 20].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub robots: Option<u32>,
+    /// Steps of the episode [default: 200].
+    #[arg(long, value_name = "T", value_parser = clap::value_parser!(u64).range(1..))]
+    pub steps: Option<u64>,
+    /// Policy of every robot [default: gnn].
+    #[arg(long, value_enum)]
+    pub policy: Option<Policy>,
+    /// GNN weights bundle [default: the shipped weights].
+    #[arg(long, value_name = "FILE")]
+    pub weights: Option<PathBuf>,
+    /// Scenario preset name or scenario file [default: paper].
+    #[arg(long, value_name = "NAME|FILE")]
+    pub scenario: Option<String>,
+    /// Run name: isolates this run's shared memory from any other run [default: run-<pid>].
+    #[arg(long, value_name = "NAME")]
+    pub run: Option<String>,
+    /// Seed of the episode's instance.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Per-step deadline for the team's actions, in milliseconds.
+    #[arg(long, value_name = "D")]
+    pub deadline_ms: Option<u64>,
+    /// Per-hop deadline of a robot waiting on its neighbours, in microseconds.
+    #[arg(long, value_name = "D")]
+    pub hop_deadline_us: Option<u64>,
+    /// Write the run's report as JSON to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
+    /// Keep the per-step record (JSON lines) in FILE [default: a temporary file].
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<PathBuf>,
+    /// Restart a robot that dies while the simulator runs.
+    #[arg(long, overrides_with = "no_respawn")]
+    pub respawn: bool,
+    /// Do not restart dead robots (overrides `respawn = true` in the file).
+    #[arg(long, overrides_with = "respawn")]
+    pub no_respawn: bool,
+    /// Restarts allowed per robot [default: 3].
+    #[arg(long, value_name = "K")]
+    pub max_respawns: Option<u32>,
+    /// Run the `world-sim` and `robot-node` binaries found in DIR instead of this binary.
+    #[arg(long, value_name = "DIR")]
+    pub bin_dir: Option<PathBuf>,
+    /// How long children get to exit after SIGTERM before SIGKILL, in milliseconds.
+    #[arg(long, value_name = "MS", default_value_t = 5000)]
+    pub stop_timeout_ms: u64,
+    /// How long world-sim gets to become ready, in milliseconds.
+    #[arg(long, value_name = "MS", default_value_t = 60_000)]
+    pub ready_timeout_ms: u64,
+}
+
+impl LaunchArgs {
+    /// `Some(true)` for `--respawn`, `Some(false)` for `--no-respawn`, `None` if neither.
+    pub fn respawn_flag(&self) -> Option<bool> {
+        match (self.respawn, self.no_respawn) {
+            (true, _) => Some(true),
+            (_, true) => Some(false),
+            _ => None,
+        }
+    }
+}

@@ -1,0 +1,244 @@
+//! The resolved team: launch file, flags and defaults merged once, so the supervisor and the
+//! report read one value for each setting.
+
+use crate::cli::LaunchArgs;
+use crate::launch_file::{LaunchFile, LaunchFileError};
+use crate::policy::Policy;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// The shipped default run: the README's command.
+pub const DEFAULT_ROBOTS: u32 = 20;
+pub const DEFAULT_STEPS: u64 = 200;
+pub const DEFAULT_POLICY: Policy = Policy::Gnn;
+pub const DEFAULT_SCENARIO: &str = "paper";
+pub const DEFAULT_MAX_RESPAWNS: u32 = 3;
+
+/// Everything a launch needs, after merging.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TeamConfig {
+    pub robots: u32,
+    pub steps: u64,
+    pub policy: Policy,
+    pub weights: Option<PathBuf>,
+    pub scenario: String,
+    /// The radio range robots are told, read from the scenario so both sides agree.
+    pub communication_range: f32,
+    pub run: String,
+    pub seed: Option<u64>,
+    pub deadline_ms: Option<u64>,
+    pub hop_deadline_us: Option<u64>,
+    pub report: Option<PathBuf>,
+    pub record: Option<PathBuf>,
+    pub respawn: bool,
+    pub max_respawns: u32,
+    pub overrides: BTreeMap<u32, RobotSettings>,
+    pub stop_timeout: Duration,
+    pub ready_timeout: Duration,
+}
+
+/// One robot's deviations from the team's settings.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RobotSettings {
+    pub policy: Option<Policy>,
+    pub weights: Option<PathBuf>,
+    pub hop_deadline_us: Option<u64>,
+    pub args: Vec<String>,
+}
+
+/// A launch that cannot start as configured.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error(transparent)]
+    File(#[from] LaunchFileError),
+    #[error(transparent)]
+    Scenario(#[from] world_sim::ScenarioError),
+    #[error("invalid --run `{name}`: {problem}")]
+    RunName { name: String, problem: String },
+    #[error("robot {id} is overridden in the launch file but the team has {robots} robots")]
+    OverrideOutOfTeam { id: u32, robots: u32 },
+}
+
+/// `Err(problem)` unless `name` is a valid run name (it prefixes iceoryx2 files and names
+/// the lock file), by the wire protocol's one rule.
+pub fn check_run_name(name: &str) -> Result<(), String> {
+    tracking::wire::RunName::new(name)
+        .map(drop)
+        .map_err(|e| e.to_string())
+}
+
+impl TeamConfig {
+    /// Merges flags over the launch file (if `--file`) over the defaults.
+    pub fn resolve(args: &LaunchArgs) -> Result<TeamConfig, ConfigError> {
+        let file = match &args.file {
+            Some(path) => LaunchFile::load(path)?,
+            None => LaunchFile::default(),
+        };
+        TeamConfig::merge(args, file)
+    }
+
+    /// Flags win over `file`; what neither sets takes the shipped default.
+    pub fn merge(args: &LaunchArgs, file: LaunchFile) -> Result<TeamConfig, ConfigError> {
+        let robots = args
+            .robots
+            .or(file.robots.map(|r| r.into_inner() as u32))
+            .unwrap_or(DEFAULT_ROBOTS);
+        let run = args
+            .run
+            .clone()
+            .or(file.run.map(|r| r.into_inner()))
+            .unwrap_or_else(|| format!("run-{}", std::process::id()));
+        check_run_name(&run).map_err(|problem| ConfigError::RunName {
+            name: run.clone(),
+            problem,
+        })?;
+        let scenario = args
+            .scenario
+            .clone()
+            .or(file.scenario)
+            .unwrap_or_else(|| DEFAULT_SCENARIO.to_owned());
+        let communication_range = world_sim::Scenario::resolve(&scenario)?
+            .robots
+            .communication_range;
+        let mut overrides = BTreeMap::new();
+        for over in file.robot {
+            let id = over.id.into_inner();
+            if id >= robots {
+                return Err(ConfigError::OverrideOutOfTeam { id, robots });
+            }
+            overrides.insert(
+                id,
+                RobotSettings {
+                    policy: over.policy,
+                    weights: over.weights,
+                    hop_deadline_us: over.hop_deadline_us,
+                    args: over.args,
+                },
+            );
+        }
+        Ok(TeamConfig {
+            robots,
+            steps: args
+                .steps
+                .or(file.steps.map(|s| s.into_inner()))
+                .unwrap_or(DEFAULT_STEPS),
+            policy: args.policy.or(file.policy).unwrap_or(DEFAULT_POLICY),
+            weights: args.weights.clone().or(file.weights),
+            scenario,
+            communication_range,
+            run,
+            seed: args.seed.or(file.seed),
+            deadline_ms: args.deadline_ms.or(file.deadline_ms),
+            hop_deadline_us: args.hop_deadline_us.or(file.hop_deadline_us),
+            report: args.report.clone().or(file.report),
+            record: args.record.clone().or(file.record),
+            respawn: args.respawn_flag().or(file.respawn).unwrap_or(false),
+            max_respawns: args
+                .max_respawns
+                .or(file.max_respawns)
+                .unwrap_or(DEFAULT_MAX_RESPAWNS),
+            overrides,
+            stop_timeout: Duration::from_millis(args.stop_timeout_ms),
+            ready_timeout: Duration::from_millis(args.ready_timeout_ms),
+        })
+    }
+
+    /// The policy robot `id` runs.
+    pub fn policy_of(&self, id: u32) -> Policy {
+        self.overrides
+            .get(&id)
+            .and_then(|o| o.policy)
+            .unwrap_or(self.policy)
+    }
+
+    /// Every policy the team runs, for the report.
+    pub fn policies(&self) -> Vec<Policy> {
+        let mut all: Vec<Policy> = (0..self.robots).map(|id| self.policy_of(id)).collect();
+        all.sort_by_key(|p| p.as_str());
+        all.dedup();
+        all
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    fn args(line: &[&str]) -> LaunchArgs {
+        crate::cli::Cli::parse_from(std::iter::once("launch").chain(line.iter().copied())).launch
+    }
+
+    #[test]
+    fn no_arguments_is_the_shipped_default() {
+        let c = TeamConfig::merge(&args(&[]), LaunchFile::default()).unwrap();
+        assert_eq!(c.robots, 20);
+        assert_eq!(c.steps, 200);
+        assert_eq!(c.policy, Policy::Gnn);
+        assert_eq!(c.scenario, "paper");
+        assert_eq!(c.weights, None);
+        assert_eq!(c.communication_range, 10.0);
+        assert!(!c.respawn);
+        assert!(c.run.starts_with("run-"));
+    }
+
+    #[test]
+    fn flags_override_the_file() {
+        let file = LaunchFile::parse(
+            "robots = 8\nsteps = 10\npolicy = \"myopic\"\nrespawn = true\nrun = \"f\"\n",
+            "t.toml",
+        )
+        .unwrap();
+        let c = TeamConfig::merge(
+            &args(&["--robots", "4", "--no-respawn", "--run", "x"]),
+            file,
+        )
+        .unwrap();
+        assert_eq!(c.robots, 4);
+        assert_eq!(c.steps, 10);
+        assert_eq!(c.policy, Policy::Myopic);
+        assert!(!c.respawn);
+        assert_eq!(c.run, "x");
+    }
+
+    #[test]
+    fn overrides_apply_per_robot() {
+        let file = LaunchFile::parse(
+            "robots = 3\npolicy = \"decent\"\n[[robot]]\nid = 2\npolicy = \"random\"\n",
+            "t.toml",
+        )
+        .unwrap();
+        let c = TeamConfig::merge(&args(&[]), file).unwrap();
+        assert_eq!(c.policy_of(0), Policy::Decent);
+        assert_eq!(c.policy_of(2), Policy::Random);
+        assert_eq!(c.policies(), [Policy::Decent, Policy::Random]);
+    }
+
+    #[test]
+    fn override_beyond_a_smaller_flag_team_is_rejected() {
+        let file = LaunchFile::parse("[[robot]]\nid = 5\n", "t.toml").unwrap();
+        let e = TeamConfig::merge(&args(&["--robots", "4"]), file).unwrap_err();
+        assert!(matches!(
+            e,
+            ConfigError::OverrideOutOfTeam { id: 5, robots: 4 }
+        ));
+    }
+
+    #[test]
+    fn run_names_are_checked() {
+        assert!(check_run_name("demo_1-a").is_ok());
+        assert!(check_run_name("").is_err());
+        assert!(check_run_name("../x").is_err());
+        assert!(check_run_name(&"a".repeat(49)).is_err());
+        let e = TeamConfig::merge(&args(&["--run", "a b"]), LaunchFile::default()).unwrap_err();
+        assert!(e.to_string().starts_with("invalid --run `a b`"), "{e}");
+    }
+
+    #[test]
+    fn unknown_scenario_is_an_error() {
+        let e = TeamConfig::merge(&args(&["--scenario", "nowhere"]), LaunchFile::default())
+            .unwrap_err();
+        assert!(matches!(e, ConfigError::Scenario(_)));
+    }
+}

@@ -1,0 +1,133 @@
+//! The launcher: starts world-sim and N robot-node processes from a launch file or flags,
+//! supervises them, removes the run's shared memory, and reports the run.
+//!
+//! The library holds every piece so that tests and other binaries can drive a launch; the
+//! `launch` binary is [`main`].
+
+pub mod cleanup;
+pub mod cli;
+pub mod config;
+pub mod launch_file;
+pub mod lock;
+pub mod percentile;
+pub mod policy;
+pub mod program;
+pub mod report;
+pub mod summary;
+pub mod supervise;
+
+use anyhow::{Context, bail};
+use clap::Parser;
+use cli::LaunchArgs;
+use config::TeamConfig;
+use nix::sys::signal::Signal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use supervise::End;
+use tracking::wire::{RunName, run_is_active};
+
+/// The `launch` command: parse, launch, report; errors end as one line on stderr.
+pub fn main() -> ExitCode {
+    let cli = cli::Cli::parse();
+    init_tracing();
+    match launch(&cli.launch) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("launch: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn init_tracing() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
+}
+
+/// One launch, from flags to the printed summary; the exit code says how the run ended.
+pub fn launch(args: &LaunchArgs) -> anyhow::Result<ExitCode> {
+    let config = TeamConfig::resolve(args)?;
+    let run = RunName::new(&config.run)?;
+    let program = program::Program::new(args.bin_dir.clone())
+        .context("cannot locate the simulator and robot programs")?;
+    program.check().map_err(anyhow::Error::msg)?;
+    let lock = lock::RunLock::acquire(&config.run)?;
+    if run_is_active(&run)? {
+        bail!(
+            "run `{run}` already has live iceoryx2 processes (started without this launcher?); choose another --run"
+        );
+    }
+    let cleanup = cleanup::CleanupOnDrop(run.clone());
+    cleanup::remove_run_resources(&run)
+        .with_context(|| format!("cannot remove the leftovers of an earlier run `{run}`"))?;
+    let record = RecordFile::new(&config, &lock)?;
+
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .context("cannot start the async runtime")?;
+    let supervisor =
+        supervise::Supervisor::new(config.clone(), run.clone(), program, record.path.clone());
+    let outcome = runtime.block_on(supervisor.run());
+    drop(runtime);
+
+    let summary = summary::Summary::from_file(&record.path)?;
+    let report = report::Report::new(&config, &summary, &outcome);
+    print!("{}", report.table());
+    if let Some(path) = &config.report {
+        report
+            .write_atomically(path)
+            .with_context(|| format!("cannot write the report {}", path.display()))?;
+    }
+    drop(cleanup);
+    drop(lock);
+    Ok(match outcome.end {
+        End::Completed => ExitCode::SUCCESS,
+        End::Interrupted { signal } => ExitCode::from(interrupted_code(signal)),
+        End::SimulatorFailed { reason } | End::StartFailed { reason } => {
+            eprintln!("launch: {reason}");
+            ExitCode::FAILURE
+        }
+    })
+}
+
+/// Where world-sim records the run: `--record`, or a temporary file removed afterwards.
+struct RecordFile {
+    path: PathBuf,
+    temporary: bool,
+}
+
+impl RecordFile {
+    fn new(config: &TeamConfig, lock: &lock::RunLock) -> anyhow::Result<RecordFile> {
+        let (path, temporary) = match &config.record {
+            Some(path) => (path.clone(), false),
+            None => (lock.path().with_extension("record.jsonl"), true),
+        };
+        // world-sim appends; a stale record would mix two runs into one summary.
+        match std::fs::remove_file(&path) {
+            Ok(()) => tracing::info!("replacing the earlier record {}", path.display()),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => {
+                return Err(e).with_context(|| format!("cannot replace {}", path.display()));
+            }
+        }
+        Ok(RecordFile { path, temporary })
+    }
+}
+
+impl Drop for RecordFile {
+    fn drop(&mut self) {
+        if self.temporary {
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
+}
+
+/// The exit code of a launch interrupted by `signal`, as a shell reports it.
+pub fn interrupted_code(signal: Signal) -> u8 {
+    128 + signal as u8
+}

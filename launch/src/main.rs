@@ -1,0 +1,5 @@
+//! `launch`: see the library.
+
+fn main() -> std::process::ExitCode {
+    launch::main()
+}

@@ -1,0 +1,330 @@
+//! The run's report: the summary's figures with what the launcher saw, printed as a table
+//! and written as JSON (atomically, so a reader never sees half a report and a failed write
+//! never destroys the previous one).
+
+use crate::config::TeamConfig;
+use crate::percentile::Quantiles;
+use crate::summary::Summary;
+use crate::supervise::{Death, End, Outcome};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+
+/// The JSON report of a run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Report {
+    pub run: String,
+    pub robots: u32,
+    /// Steps recorded.
+    pub steps: u64,
+    pub steps_requested: u64,
+    /// The team's policy; see `policies` when robots override it.
+    pub policy: String,
+    pub policies: Vec<String>,
+    pub scenario: String,
+    /// `completed`, `interrupted`, `simulator failed` or `start failed`.
+    pub end: &'static str,
+    /// Why it did not complete, when it did not.
+    pub end_reason: Option<String>,
+    pub coverage_ratio: Option<f64>,
+    pub covered: u64,
+    pub greedy_covered: u64,
+    pub missed_actions: u64,
+    pub decision_latency_us: Option<Quantiles>,
+    pub compute_us: Option<Quantiles>,
+    pub wait_us: Option<Quantiles>,
+    pub team_step_latency_us: Option<Quantiles>,
+    pub weights_versions: Vec<serde_json::Value>,
+    pub mixed_version_steps: u64,
+    pub per_robot: Vec<RobotReport>,
+    pub deaths: Vec<Death>,
+    pub respawns: usize,
+    pub unreadable_record_lines: u64,
+    /// Processes that could not be reaped (always empty unless something is badly wrong).
+    pub unreaped: Vec<String>,
+}
+
+/// One robot's medians.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RobotReport {
+    pub id: u32,
+    pub policy: String,
+    pub steps: usize,
+    pub decision_p50_us: Option<f64>,
+    pub compute_p50_us: Option<f64>,
+    pub wait_p50_us: Option<f64>,
+}
+
+impl Report {
+    pub fn new(config: &TeamConfig, summary: &Summary, outcome: &Outcome) -> Report {
+        let (end, end_reason) = match &outcome.end {
+            End::Completed => ("completed", None),
+            End::Interrupted { signal } => ("interrupted", Some(format!("got {signal}"))),
+            End::SimulatorFailed { reason } => ("simulator failed", Some(reason.clone())),
+            End::StartFailed { reason } => ("start failed", Some(reason.clone())),
+        };
+        Report {
+            run: config.run.clone(),
+            robots: config.robots,
+            steps: summary.steps,
+            steps_requested: config.steps,
+            policy: config.policy.to_string(),
+            policies: config.policies().iter().map(|p| p.to_string()).collect(),
+            scenario: config.scenario.clone(),
+            end,
+            end_reason,
+            coverage_ratio: summary.coverage_ratio,
+            covered: summary.covered,
+            greedy_covered: summary.greedy_covered,
+            missed_actions: summary.missed_actions,
+            decision_latency_us: summary.decision_us,
+            compute_us: summary.compute_us,
+            wait_us: summary.wait_us,
+            team_step_latency_us: summary.team_step_us,
+            weights_versions: summary.weights_versions.clone(),
+            mixed_version_steps: summary.mixed_version_steps,
+            per_robot: summary
+                .per_robot
+                .iter()
+                .map(|(&id, f)| RobotReport {
+                    id,
+                    policy: config.policy_of(id).to_string(),
+                    steps: f.steps,
+                    decision_p50_us: f.decision_p50_us,
+                    compute_p50_us: f.compute_p50_us,
+                    wait_p50_us: f.wait_p50_us,
+                })
+                .collect(),
+            deaths: outcome.deaths.clone(),
+            respawns: outcome.deaths.iter().filter(|d| d.respawned).count(),
+            unreadable_record_lines: summary.unreadable_lines,
+            unreaped: outcome.unreaped.clone(),
+        }
+    }
+
+    /// Writes the report as pretty JSON to `path` through a temporary file and a rename.
+    pub fn write_atomically(&self, path: &Path) -> std::io::Result<()> {
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        let name = path.file_name().ok_or_else(|| {
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "report path has no file name",
+            )
+        })?;
+        let mut temp_name = std::ffi::OsString::from(".");
+        temp_name.push(name);
+        temp_name.push(format!(".{}.tmp", std::process::id()));
+        let temp = dir.join(temp_name);
+        let result = (|| {
+            let mut file = std::fs::File::create(&temp)?;
+            serde_json::to_writer_pretty(&mut file, self)?;
+            file.write_all(b"\n")?;
+            file.sync_all()?;
+            std::fs::rename(&temp, path)
+        })();
+        if result.is_err() {
+            let _ = std::fs::remove_file(&temp);
+        }
+        result
+    }
+
+    /// The human summary printed at the end of a run.
+    pub fn table(&self) -> String {
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "run {}: {} robots, policy {}, scenario {}, {} of {} steps, {}{}",
+            self.run,
+            self.robots,
+            self.policies.join("+"),
+            self.scenario,
+            self.steps,
+            self.steps_requested,
+            self.end,
+            self.end_reason
+                .as_ref()
+                .map(|r| format!(" ({r})"))
+                .unwrap_or_default()
+        );
+        let coverage = match self.coverage_ratio {
+            Some(r) => format!(
+                "{:.3} of greedy ({} / {} targets)",
+                r, self.covered, self.greedy_covered
+            ),
+            None => "n/a".into(),
+        };
+        let _ = writeln!(out, "coverage        {coverage}");
+        let _ = writeln!(out, "missed actions  {}", self.missed_actions);
+        let versions: Vec<String> = self
+            .weights_versions
+            .iter()
+            .map(|v| v.to_string())
+            .collect();
+        let _ = writeln!(
+            out,
+            "weights         {}{}",
+            if versions.is_empty() {
+                "n/a".into()
+            } else {
+                versions.join(", ")
+            },
+            if self.mixed_version_steps > 0 {
+                format!(" ({} steps mixed versions)", self.mixed_version_steps)
+            } else {
+                String::new()
+            }
+        );
+        let _ = writeln!(
+            out,
+            "latency (us)            {:>10} {:>10} {:>10} {:>10}",
+            "p50", "p90", "p99", "max"
+        );
+        for (name, q) in [
+            ("decision (per robot)", &self.decision_latency_us),
+            ("compute", &self.compute_us),
+            ("waiting on neighbours", &self.wait_us),
+            ("team step", &self.team_step_latency_us),
+        ] {
+            let _ = match q {
+                Some(q) => writeln!(
+                    out,
+                    "  {name:<22}{:>10.1} {:>10.1} {:>10.1} {:>10.1}",
+                    q.p50, q.p90, q.p99, q.max
+                ),
+                None => writeln!(out, "  {name:<22}{:>10}", "n/a"),
+            };
+        }
+        for d in &self.deaths {
+            let _ = writeln!(
+                out,
+                "robot {} died during step {}: {}{}",
+                d.id,
+                d.step,
+                d.status,
+                if d.respawned { ", respawned" } else { "" }
+            );
+        }
+        if !self.unreaped.is_empty() {
+            let _ = writeln!(out, "NOT REAPED: {}", self.unreaped.join(", "));
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::launch_file::LaunchFile;
+    use clap::Parser;
+    use nix::sys::signal::Signal;
+
+    const RECORD: &str = r#"{"step": 0, "covered": 9, "greedy_covered": 10, "missing": [], "team_latency_us": 100, "robots": [{"id": 0, "decision_us": 5, "compute_us": 2, "wait_us": 3, "weights_version": 1}, {"id": 1, "decision_us": 7, "compute_us": 3, "wait_us": 4, "weights_version": 1}]}
+{"step": 1, "covered": 10, "greedy_covered": 10, "missing": [1], "team_latency_us": 200, "robots": [{"id": 0, "decision_us": 6, "compute_us": 2, "wait_us": 4, "weights_version": 1}]}"#;
+
+    fn report(end: End, deaths: Vec<Death>) -> Report {
+        let args = crate::cli::Cli::parse_from([
+            "launch", "--robots", "2", "--steps", "5", "--run", "t", "--policy", "decent",
+        ])
+        .launch;
+        let config = TeamConfig::merge(&args, LaunchFile::default()).unwrap();
+        let summary = Summary::from_lines(RECORD.lines());
+        Report::new(
+            &config,
+            &summary,
+            &Outcome {
+                end,
+                deaths,
+                unreaped: vec![],
+            },
+        )
+    }
+
+    #[test]
+    fn json_has_the_contract_fields() {
+        let r = report(End::Completed, vec![]);
+        let json = serde_json::to_value(&r).unwrap();
+        assert_eq!(json["robots"], 2);
+        assert_eq!(json["steps"], 2);
+        assert_eq!(json["policy"], "decent");
+        assert_eq!(json["coverage_ratio"], 0.95);
+        assert_eq!(json["missed_actions"], 1);
+        assert_eq!(json["end"], "completed");
+        for key in ["decision_latency_us", "compute_us", "team_step_latency_us"] {
+            for q in ["p50", "p90", "p99", "max"] {
+                assert!(json[key][q].is_number(), "{key}.{q}");
+            }
+        }
+        assert_eq!(json["decision_latency_us"]["p50"], 6.0);
+        assert_eq!(json["team_step_latency_us"]["max"], 200.0);
+        assert_eq!(json["weights_versions"], serde_json::json!([1]));
+        assert_eq!(json["per_robot"][1]["decision_p50_us"], 7.0);
+        assert_eq!(json["deaths"], serde_json::json!([]));
+    }
+
+    #[test]
+    fn deaths_and_interruptions_are_reported() {
+        let death = Death {
+            id: 1,
+            status: "signal 9 (SIGKILL)".into(),
+            step: 1,
+            respawned: true,
+        };
+        let r = report(
+            End::Interrupted {
+                signal: Signal::SIGINT,
+            },
+            vec![death],
+        );
+        assert_eq!(r.end, "interrupted");
+        assert_eq!(r.respawns, 1);
+        let table = r.table();
+        assert!(table.contains("robot 1 died during step 1: signal 9 (SIGKILL), respawned"));
+        assert!(table.contains("interrupted (got SIGINT)"), "{table}");
+        let json = serde_json::to_value(&r).unwrap();
+        assert_eq!(json["deaths"][0]["id"], 1);
+        assert_eq!(json["deaths"][0]["respawned"], true);
+    }
+
+    #[test]
+    fn table_shows_the_figures() {
+        let table = report(End::Completed, vec![]).table();
+        assert!(
+            table.contains("0.950 of greedy (19 / 20 targets)"),
+            "{table}"
+        );
+        assert!(table.contains("missed actions  1"), "{table}");
+        assert!(table.contains("decision (per robot)"), "{table}");
+    }
+
+    #[test]
+    fn write_is_atomic_and_replaces() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("report.json");
+        std::fs::write(&path, "old").unwrap();
+        let r = report(End::Completed, vec![]);
+        r.write_atomically(&path).unwrap();
+        let back: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        assert_eq!(back["run"], "t");
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, ["report.json"], "no temporary file left");
+    }
+
+    #[test]
+    fn write_into_a_missing_folder_fails() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("missing-dir").join("report.json");
+        assert!(
+            report(End::Completed, vec![])
+                .write_atomically(&path)
+                .is_err()
+        );
+    }
+}

@@ -1,0 +1,269 @@
+//! What a run did, computed from world-sim's per-step record (one JSON object per line).
+//!
+//! The record is the single source of the figures: it is flushed per step, so the same code
+//! summarizes a finished run, an interrupted one and one whose simulator crashed.
+
+use crate::percentile::Quantiles;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::io::BufRead;
+use std::path::Path;
+
+/// One line of the record. Unknown fields are ignored so the record can grow.
+#[derive(Clone, Debug, Deserialize)]
+pub struct StepRecord {
+    pub step: u64,
+    pub covered: u64,
+    pub greedy_covered: u64,
+    #[serde(default)]
+    pub missing: Vec<u32>,
+    pub team_latency_us: Option<f64>,
+    #[serde(default)]
+    pub robots: Vec<RobotStep>,
+}
+
+/// One robot's timings in one step; absent fields are a robot that did not answer.
+#[derive(Clone, Debug, Deserialize)]
+pub struct RobotStep {
+    pub id: u32,
+    pub decision_us: Option<f64>,
+    pub compute_us: Option<f64>,
+    pub wait_us: Option<f64>,
+    pub weights_version: Option<serde_json::Value>,
+}
+
+/// A record that could not be read at all.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    #[error("cannot read record {path}: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+}
+
+/// The figures of a run.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Summary {
+    pub steps: u64,
+    /// The last step number recorded, if any.
+    pub last_step: Option<u64>,
+    pub covered: u64,
+    pub greedy_covered: u64,
+    /// `covered / greedy_covered` summed over steps; `None` if greedy covered nothing.
+    pub coverage_ratio: Option<f64>,
+    pub missed_actions: u64,
+    pub decision_us: Option<Quantiles>,
+    pub compute_us: Option<Quantiles>,
+    pub wait_us: Option<Quantiles>,
+    pub team_step_us: Option<Quantiles>,
+    pub per_robot: BTreeMap<u32, RobotFigures>,
+    /// Distinct weights versions, in the order they first appear.
+    pub weights_versions: Vec<serde_json::Value>,
+    /// Steps in which robots reported more than one weights version.
+    pub mixed_version_steps: u64,
+    /// Lines that were not a step record (a line cut by a crash, for instance).
+    pub unreadable_lines: u64,
+}
+
+/// One robot's medians.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RobotFigures {
+    pub steps: usize,
+    pub decision_p50_us: Option<f64>,
+    pub compute_p50_us: Option<f64>,
+    pub wait_p50_us: Option<f64>,
+}
+
+impl Summary {
+    /// Summarizes the record at `path`; a missing record is an empty run.
+    pub fn from_file(path: &Path) -> Result<Summary, RecordError> {
+        let read_error = |source| RecordError::Read {
+            path: path.display().to_string(),
+            source,
+        };
+        let file = match std::fs::File::open(path) {
+            Ok(file) => file,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Summary::default()),
+            Err(e) => return Err(read_error(e)),
+        };
+        let mut lines = Vec::new();
+        for line in std::io::BufReader::new(file).lines() {
+            lines.push(line.map_err(read_error)?);
+        }
+        Ok(Summary::from_lines(lines.iter().map(String::as_str)))
+    }
+
+    /// Summarizes record lines; blank lines are skipped, unparsable ones counted.
+    pub fn from_lines<'a>(lines: impl IntoIterator<Item = &'a str>) -> Summary {
+        let mut unreadable = 0;
+        let records: Vec<StepRecord> = lines
+            .into_iter()
+            .filter(|l| !l.trim().is_empty())
+            .filter_map(|l| match serde_json::from_str(l) {
+                Ok(r) => Some(r),
+                Err(e) => {
+                    unreadable += 1;
+                    tracing::warn!("skipping a record line that is not a step: {e}");
+                    None
+                }
+            })
+            .collect();
+        let mut summary = Summary::from_records(&records);
+        summary.unreadable_lines = unreadable;
+        summary
+    }
+
+    /// Summarizes parsed steps.
+    pub fn from_records(records: &[StepRecord]) -> Summary {
+        let mut s = Summary {
+            steps: records.len() as u64,
+            last_step: records.iter().map(|r| r.step).max(),
+            ..Summary::default()
+        };
+        let (mut decision, mut compute, mut wait, mut team) = (vec![], vec![], vec![], vec![]);
+        let mut by_robot: BTreeMap<u32, [Vec<f64>; 3]> = BTreeMap::new();
+        for r in records {
+            s.covered += r.covered;
+            s.greedy_covered += r.greedy_covered;
+            s.missed_actions += r.missing.len() as u64;
+            team.extend(r.team_latency_us);
+            let mut versions_this_step: Vec<&serde_json::Value> = vec![];
+            for robot in &r.robots {
+                let mine = by_robot.entry(robot.id).or_default();
+                for (all, own, value) in [
+                    (&mut decision, 0, robot.decision_us),
+                    (&mut compute, 1, robot.compute_us),
+                    (&mut wait, 2, robot.wait_us),
+                ] {
+                    if let Some(v) = value {
+                        all.push(v);
+                        mine[own].push(v);
+                    }
+                }
+                if let Some(v) = &robot.weights_version {
+                    if !versions_this_step.contains(&v) {
+                        versions_this_step.push(v);
+                    }
+                    if !s.weights_versions.contains(v) {
+                        s.weights_versions.push(v.clone());
+                    }
+                }
+            }
+            if versions_this_step.len() > 1 {
+                s.mixed_version_steps += 1;
+            }
+        }
+        s.coverage_ratio =
+            (s.greedy_covered > 0).then(|| s.covered as f64 / s.greedy_covered as f64);
+        s.decision_us = Quantiles::of(decision);
+        s.compute_us = Quantiles::of(compute);
+        s.wait_us = Quantiles::of(wait);
+        s.team_step_us = Quantiles::of(team);
+        s.per_robot = by_robot
+            .into_iter()
+            .map(|(id, [d, c, w])| {
+                let figures = RobotFigures {
+                    steps: d.len().max(c.len()).max(w.len()),
+                    decision_p50_us: Quantiles::of(d).map(|q| q.p50),
+                    compute_p50_us: Quantiles::of(c).map(|q| q.p50),
+                    wait_p50_us: Quantiles::of(w).map(|q| q.p50),
+                };
+                (id, figures)
+            })
+            .collect();
+        s
+    }
+}
+
+/// The last step number in the record at `path`, read from its tail so that it stays cheap
+/// on a long run. Used to say at which step a robot died.
+pub fn last_recorded_step(path: &Path) -> Option<u64> {
+    use std::io::{Read, Seek, SeekFrom};
+    const TAIL: u64 = 256 * 1024;
+    let mut file = std::fs::File::open(path).ok()?;
+    let len = file.metadata().ok()?.len();
+    file.seek(SeekFrom::Start(len.saturating_sub(TAIL))).ok()?;
+    let mut tail = Vec::new();
+    file.read_to_end(&mut tail).ok()?;
+    String::from_utf8_lossy(&tail)
+        .lines()
+        .rev()
+        .find_map(|l| serde_json::from_str::<StepRecord>(l).ok())
+        .map(|r| r.step)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const RECORD: &str = r#"{"step": 0, "covered": 40, "greedy_covered": 50, "missing": [], "team_latency_us": 300, "actions": [1, 2], "robots": [{"id": 0, "decision_us": 10, "compute_us": 4, "wait_us": 6, "weights_version": 1}, {"id": 1, "decision_us": 20, "compute_us": 5, "wait_us": 15, "weights_version": 1}]}
+{"step": 1, "covered": 45, "greedy_covered": 50, "missing": [1], "team_latency_us": 900, "actions": [3, 0], "robots": [{"id": 0, "decision_us": 30, "compute_us": 6, "wait_us": 24, "weights_version": 1}, {"id": 1}]}
+
+{"step": 2, "covered": 50, "greedy_covered": 50, "missing": [], "team_latency_us": 600, "actions": [0, 0], "robots": [{"id": 0, "decision_us": 40, "compute_us": 7, "wait_us": 33, "weights_version": 2}, {"id": 1, "decision_us": 50, "compute_us": 8, "wait_us": 42, "weights_version": 2}]}
+{"step": 3, "covered": 4"#;
+
+    #[test]
+    fn handwritten_record() {
+        let s = Summary::from_lines(RECORD.lines());
+        assert_eq!(s.steps, 3);
+        assert_eq!(s.last_step, Some(2));
+        assert_eq!((s.covered, s.greedy_covered), (135, 150));
+        assert_eq!(s.coverage_ratio, Some(0.9));
+        assert_eq!(s.missed_actions, 1);
+        assert_eq!(s.unreadable_lines, 1, "the cut last line");
+        // decisions 10, 20, 30, 40, 50: p50 rank 3, p90 and p99 rank 5.
+        let d = s.decision_us.unwrap();
+        assert_eq!(
+            (d.p50, d.p90, d.p99, d.max, d.count),
+            (30.0, 50.0, 50.0, 50.0, 5)
+        );
+        let c = s.compute_us.unwrap();
+        assert_eq!((c.p50, c.max), (6.0, 8.0));
+        let w = s.wait_us.unwrap();
+        assert_eq!((w.p50, w.max), (24.0, 42.0));
+        // team 300, 900, 600: p50 rank 2 of sorted 300, 600, 900.
+        let t = s.team_step_us.unwrap();
+        assert_eq!((t.p50, t.p90, t.max), (600.0, 900.0, 900.0));
+        assert_eq!(
+            s.weights_versions,
+            [serde_json::json!(1), serde_json::json!(2)]
+        );
+        assert_eq!(s.mixed_version_steps, 0);
+        // robot 0: 10, 30, 40 -> 30; robot 1: 20, 50 -> 20.
+        assert_eq!(s.per_robot[&0].decision_p50_us, Some(30.0));
+        assert_eq!(s.per_robot[&0].steps, 3);
+        assert_eq!(s.per_robot[&1].decision_p50_us, Some(20.0));
+        assert_eq!(s.per_robot[&1].steps, 2);
+    }
+
+    #[test]
+    fn a_step_with_two_versions_is_counted() {
+        let line = r#"{"step": 0, "covered": 1, "greedy_covered": 1, "team_latency_us": 1, "robots": [{"id": 0, "weights_version": 1}, {"id": 1, "weights_version": 2}]}"#;
+        assert_eq!(Summary::from_lines([line]).mixed_version_steps, 1);
+    }
+
+    #[test]
+    fn empty_record_has_no_figures() {
+        let s = Summary::from_lines([]);
+        assert_eq!(s.steps, 0);
+        assert_eq!(s.coverage_ratio, None);
+        assert_eq!(s.decision_us, None);
+        assert_eq!(s.last_step, None);
+    }
+
+    #[test]
+    fn missing_file_is_an_empty_run() {
+        let s = Summary::from_file(Path::new("/nonexistent/record.jsonl")).unwrap();
+        assert_eq!(s, Summary::default());
+    }
+
+    #[test]
+    fn last_step_skips_a_cut_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("r.jsonl");
+        std::fs::write(&path, RECORD).unwrap();
+        assert_eq!(last_recorded_step(&path), Some(2));
+        assert_eq!(last_recorded_step(&dir.path().join("none")), None);
+    }
+}

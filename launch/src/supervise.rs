@@ -1,0 +1,462 @@
+//! Supervision of one run: world-sim first, then the robots once it is ready; every child
+//! reaped; signals forwarded; a dead robot reported (and restarted if asked); a dead
+//! simulator stops the team.
+//!
+//! Each child is owned by one task that both reaps it and delivers signals to it, so a
+//! signal can never reach a pid that was already reaped and reused. Children run in their
+//! own process groups, so a terminal's Ctrl-C reaches only the launcher, which then stops
+//! the team in order; and they get SIGTERM if the launcher itself dies.
+
+use crate::config::TeamConfig;
+use crate::program::Program;
+use crate::summary::last_recorded_step;
+use nix::sys::signal::Signal;
+use nix::unistd::Pid;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::process::{ExitStatus, Stdio};
+use std::time::Duration;
+use tokio::io::{AsyncBufReadExt, BufReader};
+use tokio::process::{Child, ChildStdout, Command};
+use tokio::signal::unix::{SignalKind, signal};
+use tokio::sync::mpsc;
+use tokio::time::{Instant, sleep, sleep_until};
+use tracking::wire::{RunName, SIM_NODE, live_nodes};
+
+/// How often readiness of world-sim is polled.
+const READY_POLL: Duration = Duration::from_millis(20);
+
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum End {
+    /// world-sim finished its episode and exited 0.
+    Completed,
+    /// world-sim failed (or never became ready); the team was stopped.
+    SimulatorFailed { reason: String },
+    /// The launcher got this signal; the team was stopped.
+    Interrupted { signal: Signal },
+    /// A process could not be started; whatever had started was stopped.
+    StartFailed { reason: String },
+}
+
+/// A robot process that failed (non-zero exit or a signal) while the simulator still ran.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Death {
+    pub id: u32,
+    /// Its exit status, e.g. `signal 9 (SIGKILL)` or `exit code 1`.
+    pub status: String,
+    /// The step the simulator was on: the one after the last recorded step.
+    pub step: u64,
+    pub respawned: bool,
+}
+
+/// What supervision saw.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outcome {
+    pub end: End,
+    pub deaths: Vec<Death>,
+    /// Children still alive after SIGKILL and the final wait (should always be empty).
+    pub unreaped: Vec<String>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+enum Who {
+    Simulator,
+    Robot(u32),
+}
+
+impl std::fmt::Display for Who {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Who::Simulator => f.write_str("world-sim"),
+            Who::Robot(id) => write!(f, "robot {id}"),
+        }
+    }
+}
+
+struct Exited {
+    who: Who,
+    status: std::io::Result<ExitStatus>,
+}
+
+/// A running child, reached through the task that owns it.
+struct Running {
+    signals: mpsc::UnboundedSender<Signal>,
+}
+
+/// Supervises one run of `config`, the simulator writing its record to `record`.
+pub struct Supervisor {
+    config: TeamConfig,
+    run: RunName,
+    program: Program,
+    record: PathBuf,
+    running: BTreeMap<Who, Running>,
+    exits_tx: mpsc::UnboundedSender<Exited>,
+    exits: mpsc::UnboundedReceiver<Exited>,
+    respawns: BTreeMap<u32, u32>,
+    deaths: Vec<Death>,
+}
+
+/// Signals the launcher reacts to.
+struct Signals {
+    interrupt: tokio::signal::unix::Signal,
+    terminate: tokio::signal::unix::Signal,
+}
+
+impl Signals {
+    fn install() -> std::io::Result<Signals> {
+        Ok(Signals {
+            interrupt: signal(SignalKind::interrupt())?,
+            terminate: signal(SignalKind::terminate())?,
+        })
+    }
+
+    async fn next(&mut self) -> Signal {
+        tokio::select! {
+            _ = self.interrupt.recv() => Signal::SIGINT,
+            _ = self.terminate.recv() => Signal::SIGTERM,
+        }
+    }
+}
+
+enum Ready {
+    Yes,
+    Exited(std::io::Result<ExitStatus>),
+    TimedOut,
+    Signal(Signal),
+}
+
+impl Supervisor {
+    pub fn new(config: TeamConfig, run: RunName, program: Program, record: PathBuf) -> Supervisor {
+        let (exits_tx, exits) = mpsc::unbounded_channel();
+        Supervisor {
+            config,
+            run,
+            program,
+            record,
+            running: BTreeMap::new(),
+            exits_tx,
+            exits,
+            respawns: BTreeMap::new(),
+            deaths: Vec::new(),
+        }
+    }
+
+    /// Runs the team to its end; every child has been reaped when this returns.
+    pub async fn run(mut self) -> Outcome {
+        let mut signals = match Signals::install() {
+            Ok(s) => s,
+            Err(e) => {
+                return self.outcome(End::StartFailed {
+                    reason: format!("cannot install signal handlers: {e}"),
+                });
+            }
+        };
+        let end = self.start_and_watch(&mut signals).await;
+        let unreaped = self.stop_all(&mut signals).await;
+        Outcome {
+            unreaped,
+            ..self.outcome(end)
+        }
+    }
+
+    fn outcome(&mut self, end: End) -> Outcome {
+        Outcome {
+            end,
+            deaths: std::mem::take(&mut self.deaths),
+            unreaped: Vec::new(),
+        }
+    }
+
+    async fn start_and_watch(&mut self, signals: &mut Signals) -> End {
+        let ready = match self.start_simulator() {
+            Ok(()) => self.wait_ready(signals).await,
+            Err(reason) => return End::StartFailed { reason },
+        };
+        match ready {
+            Ready::Yes => {}
+            Ready::Signal(signal) => return End::Interrupted { signal },
+            Ready::Exited(status) => {
+                return End::SimulatorFailed {
+                    reason: format!(
+                        "world-sim exited before it was ready: {}",
+                        describe(&status)
+                    ),
+                };
+            }
+            Ready::TimedOut => {
+                return End::SimulatorFailed {
+                    reason: format!(
+                        "world-sim was not ready within {:?}",
+                        self.config.ready_timeout
+                    ),
+                };
+            }
+        }
+        tracing::info!(run = %self.config.run, "world-sim is ready; starting {} robots", self.config.robots);
+        for id in 0..self.config.robots {
+            if let Err(reason) = self.start_robot(id) {
+                return End::StartFailed { reason };
+            }
+        }
+        self.watch(signals).await
+    }
+
+    fn start_simulator(&mut self) -> Result<(), String> {
+        let mut command = self.program.simulator(&self.config, &self.record);
+        command.stdout(Stdio::piped());
+        let mut child = self.spawn(Who::Simulator, command)?;
+        if let Some(stdout) = child.stdout.take() {
+            tokio::spawn(forward_simulator_stdout(stdout));
+        }
+        self.adopt(Who::Simulator, child);
+        Ok(())
+    }
+
+    fn start_robot(&mut self, id: u32) -> Result<(), String> {
+        let mut command = self.program.robot(&self.config, id);
+        command.stdout(Stdio::inherit());
+        let child = self.spawn(Who::Robot(id), command)?;
+        self.adopt(Who::Robot(id), child);
+        Ok(())
+    }
+
+    fn spawn(&self, who: Who, mut command: Command) -> Result<Child, String> {
+        command
+            .stdin(Stdio::null())
+            .stderr(Stdio::inherit())
+            .process_group(0)
+            .kill_on_drop(true);
+        // SAFETY: prctl is async-signal-safe and touches no memory of the parent.
+        unsafe {
+            command.pre_exec(|| {
+                nix::sys::prctl::set_pdeathsig(Signal::SIGTERM).map_err(std::io::Error::from)
+            });
+        }
+        let child = command
+            .spawn()
+            .map_err(|e| format!("cannot start {who} ({:?}): {e}", command.as_std()))?;
+        tracing::debug!(%who, pid = child.id(), "started");
+        Ok(child)
+    }
+
+    /// Hands `child` to a task that reaps it and delivers the signals sent to it.
+    fn adopt(&mut self, who: Who, mut child: Child) {
+        let (signals, mut incoming) = mpsc::unbounded_channel::<Signal>();
+        let exits = self.exits_tx.clone();
+        tokio::spawn(async move {
+            let status = loop {
+                tokio::select! {
+                    status = child.wait() => break status,
+                    Some(signal) = incoming.recv() => {
+                        if let Some(pid) = child.id() {
+                            // A failure means it is already gone; its exit is on its way.
+                            let _ = nix::sys::signal::kill(Pid::from_raw(pid as i32), signal);
+                        }
+                    }
+                }
+            };
+            let _ = exits.send(Exited { who, status });
+        });
+        self.running.insert(who, Running { signals });
+    }
+
+    /// Waits until world-sim's iceoryx2 node is alive: robots started before it would only
+    /// wait for it, but a simulator that fails on start is then reported as such.
+    async fn wait_ready(&mut self, signals: &mut Signals) -> Ready {
+        let deadline = Instant::now() + self.config.ready_timeout;
+        loop {
+            if simulator_alive(&self.run) {
+                return Ready::Yes;
+            }
+            tokio::select! {
+                Some(exit) = self.exits.recv() => {
+                    self.running.remove(&exit.who);
+                    return Ready::Exited(exit.status);
+                }
+                signal = signals.next() => return Ready::Signal(signal),
+                _ = sleep(READY_POLL) => {
+                    if Instant::now() >= deadline {
+                        return Ready::TimedOut;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Until the simulator ends or a signal arrives.
+    async fn watch(&mut self, signals: &mut Signals) -> End {
+        loop {
+            tokio::select! {
+                Some(exit) = self.exits.recv() => {
+                    self.running.remove(&exit.who);
+                    match exit.who {
+                        Who::Simulator => return match exit.status {
+                            Ok(status) if status.success() => {
+                                self.drain(signals).await;
+                                End::Completed
+                            }
+                            status => End::SimulatorFailed {
+                                reason: format!(
+                                    "world-sim died during step {}: {}",
+                                    self.current_step(),
+                                    describe(&status)
+                                ),
+                            },
+                        },
+                        // A robot exits 0 only once world-sim told it to stop (or vanished):
+                        // its exit may be seen before world-sim's own.
+                        Who::Robot(id) if matches!(&exit.status, Ok(s) if s.success()) => {
+                            tracing::debug!("robot {id} ended its episode");
+                        }
+                        Who::Robot(id) => self.robot_died(id, &exit.status),
+                    }
+                }
+                signal = signals.next() => return End::Interrupted { signal },
+            }
+        }
+    }
+
+    fn current_step(&self) -> u64 {
+        last_recorded_step(&self.record).map_or(0, |s| s + 1)
+    }
+
+    fn robot_died(&mut self, id: u32, status: &std::io::Result<ExitStatus>) {
+        let step = self.current_step();
+        let used = self.respawns.get(&id).copied().unwrap_or(0);
+        let respawn = self.config.respawn && used < self.config.max_respawns;
+        tracing::warn!(
+            "robot {id} died during step {step}: {}{}",
+            describe(status),
+            if respawn { "; restarting it" } else { "" }
+        );
+        let respawned = respawn
+            && match self.start_robot(id) {
+                Ok(()) => {
+                    self.respawns.insert(id, used + 1);
+                    true
+                }
+                Err(reason) => {
+                    tracing::error!("{reason}");
+                    false
+                }
+            };
+        self.deaths.push(Death {
+            id,
+            status: describe(status),
+            step,
+            respawned,
+        });
+    }
+
+    /// After a completed episode robots are told to stop by world-sim; give them time.
+    async fn drain(&mut self, signals: &mut Signals) {
+        let deadline = Instant::now() + self.config.stop_timeout;
+        while !self.running.is_empty() {
+            tokio::select! {
+                Some(exit) = self.exits.recv() => {
+                    self.running.remove(&exit.who);
+                    if !matches!(&exit.status, Ok(s) if s.success()) {
+                        tracing::warn!("{} ended after the episode: {}", exit.who, describe(&exit.status));
+                    }
+                }
+                _ = sleep_until(deadline) => {
+                    let late: Vec<String> = self.running.keys().map(Who::to_string).collect();
+                    tracing::warn!("still running {:?} after the episode: {}; stopping them", self.config.stop_timeout, late.join(", "));
+                    return;
+                }
+                _ = signals.next() => return,
+            }
+        }
+    }
+
+    /// SIGTERM to every child, SIGKILL to those left after the stop timeout (or at once on
+    /// a second signal), and reap them all. Returns those that could not be reaped.
+    async fn stop_all(&mut self, signals: &mut Signals) -> Vec<String> {
+        if self.running.is_empty() {
+            return Vec::new();
+        }
+        tracing::info!("stopping {} processes", self.running.len());
+        self.signal_all(Signal::SIGTERM);
+        let deadline = Instant::now() + self.config.stop_timeout;
+        let mut killed = false;
+        while !self.running.is_empty() {
+            tokio::select! {
+                Some(exit) = self.exits.recv() => {
+                    tracing::debug!("{} stopped: {}", exit.who, describe(&exit.status));
+                    self.running.remove(&exit.who);
+                }
+                _ = sleep_until(deadline), if !killed => {
+                    tracing::warn!("{} processes ignored SIGTERM; killing them", self.running.len());
+                    self.signal_all(Signal::SIGKILL);
+                    killed = true;
+                }
+                _ = signals.next(), if !killed => {
+                    self.signal_all(Signal::SIGKILL);
+                    killed = true;
+                }
+                _ = sleep(Duration::from_secs(10)), if killed => break,
+            }
+        }
+        self.running.keys().map(Who::to_string).collect()
+    }
+
+    fn signal_all(&self, signal: Signal) {
+        for running in self.running.values() {
+            let _ = running.signals.send(signal);
+        }
+    }
+}
+
+/// Whether the run has a live world-sim node.
+fn simulator_alive(run: &RunName) -> bool {
+    match live_nodes(run) {
+        Ok(nodes) => nodes.iter().any(|n| n == SIM_NODE),
+        Err(e) => {
+            tracing::debug!("cannot list the run's nodes yet: {e}");
+            false
+        }
+    }
+}
+
+/// Forwards world-sim's stdout to the log; reads to the end so the pipe never fills and
+/// blocks the simulator.
+async fn forward_simulator_stdout(stdout: ChildStdout) {
+    let mut lines = BufReader::new(stdout).lines();
+    while let Ok(Some(line)) = lines.next_line().await {
+        tracing::info!(target: "world-sim", "{line}");
+    }
+}
+
+/// An exit status in words: `exit code 1`, `signal 9 (SIGKILL)`.
+pub fn describe(status: &std::io::Result<ExitStatus>) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    match status {
+        Err(e) => format!("unknown ({e})"),
+        Ok(s) => match (s.code(), s.signal()) {
+            (Some(code), _) => format!("exit code {code}"),
+            (None, Some(n)) => match Signal::try_from(n) {
+                Ok(sig) => format!("signal {n} ({sig})"),
+                Err(_) => format!("signal {n}"),
+            },
+            (None, None) => format!("{s}"),
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::os::unix::process::ExitStatusExt;
+
+    #[test]
+    fn statuses_in_words() {
+        assert_eq!(describe(&Ok(ExitStatus::from_raw(1 << 8))), "exit code 1");
+        assert_eq!(describe(&Ok(ExitStatus::from_raw(9))), "signal 9 (SIGKILL)");
+        assert_eq!(
+            describe(&Ok(ExitStatus::from_raw(15))),
+            "signal 15 (SIGTERM)"
+        );
+    }
+}
