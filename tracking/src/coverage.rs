@@ -277,6 +277,29 @@ mod tests {
     }
 
     #[test]
+    fn sets_are_exactly_the_targets_inside_each_sweep() {
+        // A deterministic scatter of targets (some on shared cells) and robots near borders.
+        let g = paper(60);
+        let targets: Vec<Cell> = (0..400)
+            .map(|i: i32| Cell::new((i * 37 + i / 7) % 60, (i * 11 + i * i) % 60))
+            .collect();
+        let robots: Vec<Cell> = (0..30)
+            .map(|i: i32| Cell::new((i * 23) % 60, (i * 41 + 3) % 60))
+            .collect();
+        let index = TargetIndex::new(&targets, 60);
+        let table = CoverageTable::build(&g, &robots, &index, targets.len());
+        for (r, &robot) in robots.iter().enumerate() {
+            for p in Primitive::ALL {
+                let rect = g.sweep(robot, p);
+                let expected: Vec<u32> = (0..targets.len() as u32)
+                    .filter(|&t| rect.contains(targets[t as usize]))
+                    .collect();
+                assert_eq!(table.set(r, p).members(), &expected[..], "robot {r} {p}");
+            }
+        }
+    }
+
+    #[test]
     fn objective_counts_distinct_targets() {
         let table = CoverageTable::from_sets([
             [vec![], vec![1, 2], vec![], vec![], vec![]],
