@@ -5,9 +5,10 @@
 //! [`Observation`] a robot's sensors report, the communication [`graph`], and the
 //! submodular [`planner`]s that choose one primitive per robot.
 //!
-//! The crate knows nothing about learning, processes or transport: it is plain data and
-//! algorithms, so that the simulator, the data set, the evaluation and the robot runtime
-//! all call the same code.
+//! The crate knows nothing about learning: it is plain data and algorithms, so that the
+//! simulator, the data set, the evaluation and the robot runtime all call the same code. The
+//! one piece of transport, [`wire`], is here for the same reason: every process of a run
+//! speaks the same payloads and service names.
 
 pub mod coverage;
 pub mod geometry;
@@ -15,6 +16,7 @@ pub mod graph;
 pub mod observation;
 pub mod planner;
 pub mod primitive;
+pub mod wire;
 
 pub use coverage::{CoverageSet, CoverageTable, CoveredTargets};
 pub use geometry::{Cell, Geometry, Grid, Rect};

@@ -8,6 +8,7 @@ pub mod compare;
 pub mod instance;
 pub mod scenario;
 mod sensing;
+pub mod serve;
 pub mod world;
 
 pub use instance::{Instance, InstanceError};

@@ -97,6 +97,8 @@ enum Command {
         #[arg(long, default_value_t = 2, value_parser = at_least_one)]
         threads: usize,
     },
+    /// Play an episode with robot-node processes over iceoryx2 and record every step.
+    Serve(world_sim::serve::ServeArgs),
 }
 
 /// Largest team `compare` runs opt on without `--force`: measured on `paper`, opt's median
@@ -236,7 +238,29 @@ fn run(command: Command) -> Result<()> {
             seed,
             threads,
         } => throughput(&scenario, robots, instances, seed, threads),
+        Command::Serve(args) => serve(&args),
     }
+}
+
+fn serve(args: &world_sim::serve::ServeArgs) -> Result<()> {
+    use world_sim::serve::ServeError;
+    let summary = world_sim::serve::run_serve(args).map_err(|e| match e {
+        ServeError::Scenario(_) | ServeError::NoInstance { .. } | ServeError::AlreadyServed(_) => {
+            bad_input(e)
+        }
+        e => e.into(),
+    })?;
+    println!(
+        "{}",
+        serde_json::json!({
+            "steps": summary.steps,
+            "covered": summary.covered,
+            "greedy_covered": summary.greedy_covered,
+            "coverage_ratio": summary.ratio(),
+            "missing": summary.missing,
+        })
+    );
+    Ok(())
 }
 
 fn resolve(scenario: &str) -> Result<Scenario> {

@@ -1,0 +1,71 @@
+//! Where a robot's chosen primitive goes, with what the decision cost.
+
+use std::io::Write;
+use std::time::Duration;
+use tracking::{Primitive, RobotId};
+
+/// A robot's action at one step and its timings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ActionReport {
+    pub step: u64,
+    pub robot: RobotId,
+    pub primitive: Primitive,
+    /// Observation received -> action handed to the actuator.
+    pub decision: Duration,
+    /// The decision minus waiting on and sending to neighbours.
+    pub compute: Duration,
+    /// Blocked waiting on neighbours.
+    pub wait: Duration,
+    pub weights_version: u32,
+    /// Neighbours within communication range.
+    pub neighbours: u32,
+    /// Neighbour messages that missed their deadline.
+    pub missed: u32,
+}
+
+/// An actuator that can no longer take actions.
+#[derive(Debug, thiserror::Error)]
+pub enum ActuatorError {
+    #[error("writing actions: {0}")]
+    Io(#[from] std::io::Error),
+    #[error("actuator transport: {0}")]
+    Transport(String),
+}
+
+/// A sink for a robot's actions: world-sim ([`crate::ipc::IpcActuator`]), motors, a file.
+pub trait Actuator {
+    fn act(&mut self, report: &ActionReport) -> Result<(), ActuatorError>;
+}
+
+/// Recording actuator: keeps every report.
+impl Actuator for Vec<ActionReport> {
+    fn act(&mut self, report: &ActionReport) -> Result<(), ActuatorError> {
+        self.push(*report);
+        Ok(())
+    }
+}
+
+/// Writes one JSON line per action.
+pub struct JsonLinesActuator<W>(pub W);
+
+impl<W: Write> Actuator for JsonLinesActuator<W> {
+    fn act(&mut self, r: &ActionReport) -> Result<(), ActuatorError> {
+        let line = serde_json::json!({
+            "step": r.step,
+            "robot": r.robot,
+            "primitive": r.primitive.index(),
+            "decision_us": micros(r.decision),
+            "compute_us": micros(r.compute),
+            "wait_us": micros(r.wait),
+            "weights_version": r.weights_version,
+        });
+        writeln!(self.0, "{line}")?;
+        self.0.flush()?;
+        Ok(())
+    }
+}
+
+/// Microseconds with nanosecond resolution.
+pub fn micros(d: Duration) -> f64 {
+    d.as_nanos() as f64 / 1000.0
+}

@@ -1,0 +1,64 @@
+//! Actions to world-sim: one sample on the run's action service, then a wake-up.
+
+use super::{IpcError, port_error};
+use crate::actuator::{ActionReport, Actuator, ActuatorError};
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use tracking::wire::{Ipc, RunName, Topic, Wake, WireAction, open_topic, open_wake};
+
+pub struct IpcActuator {
+    run_id: u64,
+    publisher: Publisher<Ipc, WireAction, ()>,
+    wake: Notifier<Ipc>,
+}
+
+impl IpcActuator {
+    pub(crate) fn new(
+        node: &iceoryx2::node::Node<Ipc>,
+        run: &RunName,
+    ) -> Result<IpcActuator, IpcError> {
+        let service = open_topic::<WireAction>(node, run, Topic::Action)?;
+        let publisher = service
+            .publisher_builder()
+            .create()
+            .map_err(|e| port_error("create the action publisher", e))?;
+        let wake = open_wake(node, run, Wake::Sim)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| port_error("create the world-sim notifier", e))?;
+        Ok(IpcActuator {
+            run_id: run.id(),
+            publisher,
+            wake,
+        })
+    }
+}
+
+fn nanos(d: std::time::Duration) -> u64 {
+    u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
+}
+
+impl Actuator for IpcActuator {
+    fn act(&mut self, r: &ActionReport) -> Result<(), ActuatorError> {
+        let action = WireAction {
+            run: self.run_id,
+            step: r.step,
+            robot: r.robot,
+            primitive: r.primitive as u8,
+            decision_ns: nanos(r.decision),
+            compute_ns: nanos(r.compute),
+            wait_ns: nanos(r.wait),
+            weights_version: r.weights_version,
+            neighbours: r.neighbours,
+            missed: r.missed,
+            ..WireAction::default()
+        };
+        self.publisher
+            .send_copy(action)
+            .map_err(|e| ActuatorError::Transport(format!("send action: {e:?}")))?;
+        self.wake
+            .notify()
+            .map_err(|e| ActuatorError::Transport(format!("wake world-sim: {e:?}")))?;
+        Ok(())
+    }
+}

@@ -1,0 +1,65 @@
+//! The iceoryx2 implementations of [`Sensor`](crate::Sensor), [`Radio`](crate::Radio) and
+//! [`Actuator`](crate::Actuator): one robot process on a host shared with world-sim and
+//! its team. Services, payloads and limits come from [`tracking::wire`].
+//!
+//! Every wait blocks on an iceoryx2 event listener (no spinning): world-sim wakes a robot's
+//! sensor after publishing its observation, a neighbour wakes its radio after sending.
+
+mod actuator;
+mod radio;
+mod sensor;
+
+pub use actuator::IpcActuator;
+pub use radio::IpcRadio;
+pub use sensor::IpcSensor;
+
+use std::fmt::Debug;
+use std::rc::Rc;
+use std::time::Duration;
+use tracking::RobotId;
+use tracking::wire::{Ipc, RunName, WireError, robot_node_name};
+
+/// Failure to set up or use the robot's iceoryx2 ports.
+#[derive(Debug, thiserror::Error)]
+pub enum IpcError {
+    #[error(transparent)]
+    Wire(#[from] WireError),
+    #[error("iceoryx2 could not {what}: {detail}")]
+    Port { what: String, detail: String },
+}
+
+pub(crate) fn port_error(what: &str, e: impl Debug) -> IpcError {
+    IpcError::Port {
+        what: what.to_owned(),
+        detail: format!("{e:?}"),
+    }
+}
+
+/// A robot's three iceoryx2 endpoints, sharing one node.
+pub struct IpcRobot {
+    pub sensor: IpcSensor,
+    pub radio: IpcRadio,
+    pub actuator: IpcActuator,
+}
+
+/// Creates robot `id`'s node and ports in run `run`. The sensor's wake listener is created
+/// last: world-sim takes it as the sign that the robot is ready. `startup_grace` is how
+/// long the robot waits for world-sim to appear before giving up.
+pub fn connect(run: &RunName, id: RobotId, startup_grace: Duration) -> Result<IpcRobot, IpcError> {
+    let node: Rc<iceoryx2::node::Node<Ipc>> = Rc::new(run.node(&robot_node_name(id))?);
+    let radio = IpcRadio::new(Rc::clone(&node), run, id)?;
+    let actuator = IpcActuator::new(&node, run)?;
+    let sensor = IpcSensor::new(Rc::clone(&node), run, id, startup_grace)?;
+    Ok(IpcRobot {
+        sensor,
+        radio,
+        actuator,
+    })
+}
+
+/// Only robot `id`'s radio, for a robot whose sensor and actuator are not world-sim's (a
+/// replay, real hardware).
+pub fn connect_radio(run: &RunName, id: RobotId) -> Result<IpcRadio, IpcError> {
+    let node = Rc::new(run.node(&robot_node_name(id))?);
+    IpcRadio::new(node, run, id)
+}

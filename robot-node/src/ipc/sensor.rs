@@ -1,0 +1,160 @@
+//! Observations from world-sim: the robot's observation service, its wake-up event, and the
+//! run's control service (stop).
+//!
+//! The sensor ends its stream when world-sim says stop, when a termination signal arrives,
+//! or when world-sim's node is no longer alive: a robot never outlives its world by more than
+//! a liveness period.
+
+use super::{IpcError, port_error};
+use crate::sensor::{Sensed, Sensor, SensorError, admit};
+use iceoryx2::node::Node;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::subscriber::Subscriber;
+use std::rc::Rc;
+use std::time::{Duration, Instant};
+use tracking::RobotId;
+use tracking::wire::{
+    CONTROL_STOP, Ipc, ObservationGuard, RunName, SIM_NODE, Topic, Wake, WireControl,
+    WireObservation, decode_observation, live_nodes, open_topic, open_wake,
+};
+
+/// How often an idle robot checks that world-sim is alive (and longest single wait).
+const LIVENESS_PERIOD: Duration = Duration::from_millis(200);
+
+pub struct IpcSensor {
+    node: Rc<Node<Ipc>>,
+    run: RunName,
+    robot: RobotId,
+    observations: Subscriber<Ipc, WireObservation, ()>,
+    control: Subscriber<Ipc, WireControl, ()>,
+    wake: Listener<Ipc>,
+    guard: ObservationGuard,
+    started: Instant,
+    startup_grace: Duration,
+    sim_seen: bool,
+    last_check: Instant,
+}
+
+impl IpcSensor {
+    pub(crate) fn new(
+        node: Rc<Node<Ipc>>,
+        run: &RunName,
+        robot: RobotId,
+        startup_grace: Duration,
+    ) -> Result<IpcSensor, IpcError> {
+        let control = open_topic::<WireControl>(&node, run, Topic::Control)?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port_error("subscribe to control", e))?;
+        let observations = open_topic::<WireObservation>(&node, run, Topic::Observation(robot))?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port_error("subscribe to observations", e))?;
+        let wake = open_wake(&node, run, Wake::Sensor(robot))?
+            .listener_builder()
+            .create()
+            .map_err(|e| port_error("listen for observations", e))?;
+        let now = Instant::now();
+        Ok(IpcSensor {
+            node,
+            run: run.clone(),
+            robot,
+            observations,
+            control,
+            wake,
+            guard: ObservationGuard::new(run.id(), robot),
+            started: now,
+            startup_grace,
+            sim_seen: false,
+            last_check: now,
+        })
+    }
+
+    fn stop_requested(&self) -> Result<bool, SensorError> {
+        let mut stop = false;
+        while let Some(sample) = self.control.receive().map_err(transport)? {
+            if sample.run == self.run.id() && sample.kind == CONTROL_STOP {
+                stop = true;
+            }
+        }
+        Ok(stop)
+    }
+
+    /// The newest admissible observation waiting, if any; older ones are skipped.
+    fn newest(&mut self) -> Result<Option<Sensed>, SensorError> {
+        let mut newest: Option<Sensed> = None;
+        while let Some(sample) = self.observations.receive().map_err(transport)? {
+            let received = Instant::now();
+            let (obs, repairs) = decode_observation(&sample);
+            for repair in repairs {
+                tracing::warn!(
+                    robot = self.robot,
+                    step = obs.step,
+                    "observation repaired: {repair}"
+                );
+            }
+            let run = sample.run;
+            drop(sample);
+            if let Some(observation) = admit(&mut self.guard, run, obs, "world-sim") {
+                if let Some(old) = &newest {
+                    tracing::warn!(
+                        robot = self.robot,
+                        step = old.observation.step,
+                        "fell behind: step skipped"
+                    );
+                }
+                newest = Some(Sensed {
+                    observation,
+                    received,
+                });
+            }
+        }
+        Ok(newest)
+    }
+
+    /// Whether world-sim should be considered gone.
+    fn sim_gone(&mut self) -> bool {
+        if self.last_check.elapsed() < LIVENESS_PERIOD {
+            return false;
+        }
+        self.last_check = Instant::now();
+        let alive = live_nodes(&self.run)
+            .map(|names| names.iter().any(|n| n == SIM_NODE))
+            .unwrap_or(true);
+        if alive {
+            self.sim_seen = true;
+            return false;
+        }
+        self.sim_seen || self.started.elapsed() > self.startup_grace
+    }
+}
+
+fn transport(e: impl std::fmt::Debug) -> SensorError {
+    SensorError::Transport(format!("{e:?}"))
+}
+
+impl Sensor for IpcSensor {
+    fn next(&mut self) -> Result<Option<Sensed>, SensorError> {
+        loop {
+            if let Some(sensed) = self.newest()? {
+                self.sim_seen = true;
+                return Ok(Some(sensed));
+            }
+            if self.stop_requested()? {
+                tracing::info!(robot = self.robot, "world-sim said stop");
+                return Ok(None);
+            }
+            if self.node.wait(Duration::ZERO).is_err() {
+                tracing::info!(robot = self.robot, "termination requested");
+                return Ok(None);
+            }
+            if self.sim_gone() {
+                tracing::warn!(robot = self.robot, "world-sim is gone");
+                return Ok(None);
+            }
+            self.wake
+                .timed_wait(|_| {}, LIVENESS_PERIOD)
+                .map_err(transport)?;
+        }
+    }
+}

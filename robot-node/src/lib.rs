@@ -1,0 +1,28 @@
+//! One robot process: [`Sensor`] -> [`Policy`] (talking through a [`Radio`]) -> [`Actuator`].
+//!
+//! A robot sees only what its sensor reports and talks only to the robots within
+//! communication range, so this crate never depends on the simulator: the simulated sensor is
+//! one [`Sensor`] among others, and the same loop runs against a real one.
+//!
+//! - [`sensor`]: where observations come from (world-sim over iceoryx2, a file replay).
+//! - [`radio`]: neighbour messaging (iceoryx2, in-process).
+//! - [`neighbourhood`]: tagged exchanges with per-hop deadlines on top of a radio.
+//! - [`policy`]: `decent`, `myopic`, `random` (and `gnn`, staged inference hop by hop).
+//! - [`actuator`]: where the chosen primitive goes, with its timings.
+//! - [`robot`]: the loop, and what each step cost.
+//! - [`ipc`]: the iceoryx2 sensor, radio and actuator.
+
+pub mod actuator;
+pub mod ipc;
+pub mod neighbourhood;
+pub mod policy;
+pub mod radio;
+pub mod robot;
+pub mod sensor;
+
+pub use actuator::{ActionReport, Actuator, ActuatorError};
+pub use neighbourhood::{Neighbourhood, StepTiming};
+pub use policy::{Decision, Policy, PolicyError, PolicyKind};
+pub use radio::{InProcessNet, InProcessRadio, Message, Radio, RadioError};
+pub use robot::{Robot, RobotError, RunSummary};
+pub use sensor::{ReplaySensor, ScriptedSensor, Sensed, Sensor, SensorError};

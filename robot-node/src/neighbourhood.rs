@@ -1,0 +1,192 @@
+//! Tagged exchanges with the neighbours: send own message, gather theirs by a deadline.
+//!
+//! Every exchange of a step has a [`Tag`]. A message whose tag is older than the exchange in
+//! progress is late and dropped, so an old step never leaks into a newer one; a newer one is
+//! kept until its exchange comes. A neighbour that misses one deadline is not waited for
+//! again in the same step: a dead or stalled robot costs one deadline per step, not one per
+//! hop.
+
+use crate::radio::{Message, Radio, RadioError, Tag};
+use std::time::{Duration, Instant};
+use tracking::RobotId;
+
+/// Early messages kept at most; beyond it the oldest are dropped.
+const MAX_EARLY: usize = 4096;
+
+/// What communication cost in the current step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StepTiming {
+    /// Blocked waiting for neighbours.
+    pub wait: Duration,
+    /// Spent handing messages to the radio.
+    pub send: Duration,
+    /// Neighbour messages that missed their deadline.
+    pub missed: u32,
+    /// Messages dropped because their exchange was over.
+    pub late: u32,
+}
+
+/// A robot's exchanges with its neighbours over a [`Radio`].
+pub struct Neighbourhood {
+    radio: Box<dyn Radio>,
+    hop_deadline: Duration,
+    step: u64,
+    early: Vec<Message>,
+    inbox: Vec<Message>,
+    timing: StepTiming,
+    dropped: Vec<RobotId>,
+}
+
+impl Neighbourhood {
+    /// Exchanges over `radio`, waiting at most `hop_deadline` for each.
+    pub fn new(radio: Box<dyn Radio>, hop_deadline: Duration) -> Neighbourhood {
+        Neighbourhood {
+            radio,
+            hop_deadline,
+            step: 0,
+            early: Vec::new(),
+            inbox: Vec::new(),
+            timing: StepTiming::default(),
+            dropped: Vec::new(),
+        }
+    }
+
+    /// Starts step `step`: forgets older messages and the step's drop-outs and timings.
+    pub fn begin_step(&mut self, step: u64) {
+        self.step = step;
+        let before = self.early.len();
+        self.early.retain(|m| m.tag().step >= step);
+        self.timing = StepTiming {
+            late: (before - self.early.len()) as u32,
+            ..StepTiming::default()
+        };
+        self.dropped.clear();
+    }
+
+    pub fn timing(&self) -> StepTiming {
+        self.timing
+    }
+
+    /// Sends `message` to `neighbours` and returns their messages of the same tag, in
+    /// ascending sender order; neighbours silent by the deadline are missing from it.
+    pub fn exchange(
+        &mut self,
+        neighbours: &[RobotId],
+        message: Message,
+    ) -> Result<Vec<Message>, RadioError> {
+        let tag = message.tag();
+        let sent = Instant::now();
+        self.radio.send(neighbours, &message)?;
+        self.timing.send += sent.elapsed();
+        let expected: Vec<RobotId> = neighbours
+            .iter()
+            .copied()
+            .filter(|id| !self.dropped.contains(id))
+            .collect();
+        let mut got: Vec<Message> = Vec::with_capacity(expected.len());
+        let early = std::mem::take(&mut self.early);
+        for m in early {
+            self.sort(m, tag, &expected, &mut got);
+        }
+        let deadline = Instant::now() + self.hop_deadline;
+        while got.len() < expected.len() {
+            let now = Instant::now();
+            if now >= deadline {
+                break;
+            }
+            self.inbox.clear();
+            self.radio.receive(deadline, &mut self.inbox)?;
+            self.timing.wait += now.elapsed();
+            let inbox = std::mem::take(&mut self.inbox);
+            for m in inbox.iter().cloned() {
+                self.sort(m, tag, &expected, &mut got);
+            }
+            self.inbox = inbox;
+        }
+        for id in expected {
+            if !got.iter().any(|m| m.sender() == id) {
+                tracing::debug!(neighbour = id, ?tag, "missed the hop deadline");
+                self.dropped.push(id);
+                self.timing.missed += 1;
+            }
+        }
+        got.sort_by_key(Message::sender);
+        Ok(got)
+    }
+
+    /// Tells the radio which robots may become neighbours soon.
+    pub fn prepare(&mut self, peers: &[RobotId]) -> Result<(), RadioError> {
+        self.radio.prepare(peers)
+    }
+
+    /// Files `m` as current (for `tag`), early, or late.
+    fn sort(&mut self, m: Message, tag: Tag, expected: &[RobotId], got: &mut Vec<Message>) {
+        let t = m.tag();
+        if t == tag {
+            let sender = m.sender();
+            if expected.contains(&sender) && !got.iter().any(|g| g.sender() == sender) {
+                got.push(m);
+            }
+        } else if t > tag {
+            if self.early.len() == MAX_EARLY {
+                self.early.remove(0);
+            }
+            self.early.push(m);
+        } else {
+            self.timing.late += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::radio::{GnnMessage, InProcessNet};
+
+    fn gnn(step: u64, hop: u16, sender: RobotId, value: f32) -> Message {
+        Message::Gnn(GnnMessage {
+            step,
+            layer: 0,
+            hop,
+            sender,
+            degree: 1,
+            vector: vec![value],
+        })
+    }
+
+    #[test]
+    fn late_messages_are_dropped_and_early_ones_kept() {
+        let net = InProcessNet::new();
+        let mut other = net.radio(1);
+        let mut hood = Neighbourhood::new(Box::new(net.radio(0)), Duration::from_millis(50));
+        // Robot 1 is slow at step 3 and fast at step 5; robot 0 is at step 4.
+        other.send(&[0], &gnn(3, 1, 1, 3.0)).unwrap();
+        other.send(&[0], &gnn(5, 1, 1, 5.0)).unwrap();
+        other.send(&[0], &gnn(4, 1, 1, 4.0)).unwrap();
+        hood.begin_step(4);
+        let got = hood.exchange(&[1], gnn(4, 1, 0, 0.0)).unwrap();
+        assert_eq!(got, vec![gnn(4, 1, 1, 4.0)]);
+        assert_eq!(hood.timing().late, 1);
+        hood.begin_step(5);
+        let got = hood.exchange(&[1], gnn(5, 1, 0, 0.0)).unwrap();
+        assert_eq!(got, vec![gnn(5, 1, 1, 5.0)]);
+    }
+
+    #[test]
+    fn a_silent_neighbour_is_waited_for_once_per_step() {
+        let net = InProcessNet::new();
+        let mut talker = net.radio(2);
+        let _silent = net.radio(1);
+        let mut hood = Neighbourhood::new(Box::new(net.radio(0)), Duration::from_millis(20));
+        hood.begin_step(0);
+        talker.send(&[0], &gnn(0, 1, 2, 1.0)).unwrap();
+        talker.send(&[0], &gnn(0, 2, 2, 2.0)).unwrap();
+        let first = hood.exchange(&[1, 2], gnn(0, 1, 0, 0.0)).unwrap();
+        assert_eq!(first, vec![gnn(0, 1, 2, 1.0)]);
+        let second = hood.exchange(&[1, 2], gnn(0, 2, 0, 0.0)).unwrap();
+        assert_eq!(second, vec![gnn(0, 2, 2, 2.0)]);
+        assert_eq!(hood.timing().missed, 1);
+        hood.begin_step(1);
+        assert_eq!(hood.timing().missed, 0);
+    }
+}

@@ -1,0 +1,165 @@
+//! Neighbour messaging: what a robot sends to and hears from the robots within range.
+//!
+//! The interface is transport-neutral: iceoryx2 on one host ([`crate::ipc::IpcRadio`]), an
+//! in-process hub for tests ([`InProcessRadio`]), a networked middleware between hosts. A
+//! message carries its tag, so the receiver decides what is current, late or early.
+
+use std::collections::{HashMap, VecDeque};
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::Instant;
+use tracking::{RobotId, TargetId};
+
+/// When in a step a message belongs: its step, and for the GNN its layer and hop. Tags order
+/// the exchanges of an episode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Tag {
+    pub step: u64,
+    pub layer: u16,
+    pub hop: u16,
+}
+
+/// The sender's coverage sets at a step, as `(target, primitive mask)` pairs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CoverageMessage {
+    pub step: u64,
+    pub sender: RobotId,
+    pub targets: Vec<(TargetId, u8)>,
+}
+
+/// One GNN exchange: the sender's vector at `(step, layer, hop)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GnnMessage {
+    pub step: u64,
+    pub layer: u16,
+    pub hop: u16,
+    pub sender: RobotId,
+    pub degree: u32,
+    pub vector: Vec<f32>,
+}
+
+/// A message between neighbours.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Message {
+    Coverage(CoverageMessage),
+    Gnn(GnnMessage),
+}
+
+impl Message {
+    pub fn sender(&self) -> RobotId {
+        match self {
+            Message::Coverage(m) => m.sender,
+            Message::Gnn(m) => m.sender,
+        }
+    }
+
+    /// Coverage is exchanged once per step, at layer 0 hop 0; GNN hops start at 1.
+    pub fn tag(&self) -> Tag {
+        match self {
+            Message::Coverage(m) => Tag {
+                step: m.step,
+                layer: 0,
+                hop: 0,
+            },
+            Message::Gnn(m) => Tag {
+                step: m.step,
+                layer: m.layer,
+                hop: m.hop,
+            },
+        }
+    }
+}
+
+/// A radio failure that the robot cannot work around (a lost transport, not a lost message).
+#[derive(Debug, thiserror::Error)]
+#[error("radio: {0}")]
+pub struct RadioError(pub String);
+
+/// A robot's link to its neighbours.
+pub trait Radio {
+    /// Sends `message` to each robot in `to`. A neighbour that is gone is not an error.
+    fn send(&mut self, to: &[RobotId], message: &Message) -> Result<(), RadioError>;
+
+    /// Blocks until at least one message arrived or `deadline` passed, and appends what
+    /// arrived to `into` (nothing at the deadline).
+    fn receive(&mut self, deadline: Instant, into: &mut Vec<Message>) -> Result<(), RadioError>;
+
+    /// A hint that the robots in `peers` may become neighbours soon: a transport can set up
+    /// its links now, off the step's critical path.
+    fn prepare(&mut self, _peers: &[RobotId]) -> Result<(), RadioError> {
+        Ok(())
+    }
+}
+
+#[derive(Default)]
+struct Inboxes {
+    queues: HashMap<RobotId, VecDeque<Message>>,
+}
+
+/// An in-process network: one [`InProcessRadio`] per robot, for tests and single-process
+/// evaluation.
+#[derive(Clone, Default)]
+pub struct InProcessNet {
+    shared: Arc<(Mutex<Inboxes>, Condvar)>,
+}
+
+impl InProcessNet {
+    pub fn new() -> InProcessNet {
+        InProcessNet::default()
+    }
+
+    /// Robot `id`'s radio on this network.
+    pub fn radio(&self, id: RobotId) -> InProcessRadio {
+        self.shared
+            .0
+            .lock()
+            .expect("no radio panicked holding the lock")
+            .queues
+            .entry(id)
+            .or_default();
+        InProcessRadio {
+            id,
+            net: self.clone(),
+        }
+    }
+}
+
+/// One robot's end of an [`InProcessNet`].
+#[derive(Clone)]
+pub struct InProcessRadio {
+    id: RobotId,
+    net: InProcessNet,
+}
+
+impl Radio for InProcessRadio {
+    fn send(&mut self, to: &[RobotId], message: &Message) -> Result<(), RadioError> {
+        let (lock, wake) = &*self.net.shared;
+        let mut inboxes = lock.lock().map_err(|e| RadioError(e.to_string()))?;
+        for id in to {
+            if let Some(queue) = inboxes.queues.get_mut(id) {
+                queue.push_back(message.clone());
+            }
+        }
+        wake.notify_all();
+        Ok(())
+    }
+
+    fn receive(&mut self, deadline: Instant, into: &mut Vec<Message>) -> Result<(), RadioError> {
+        let (lock, wake) = &*self.net.shared;
+        let mut inboxes = lock.lock().map_err(|e| RadioError(e.to_string()))?;
+        loop {
+            let queue = inboxes.queues.entry(self.id).or_default();
+            if !queue.is_empty() {
+                into.extend(queue.drain(..));
+                return Ok(());
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                return Ok(());
+            }
+            inboxes = wake
+                .wait_timeout(inboxes, deadline - now)
+                .map_err(|e| RadioError(e.to_string()))?
+                .0;
+        }
+    }
+}

@@ -1,0 +1,131 @@
+//! Removing what a run leaves behind in `/dev/shm` and the iceoryx2 root directory.
+//!
+//! A process that exits normally removes its own ports; one that is killed leaves its node
+//! and port files. iceoryx2 removes a dead node's resources when asked
+//! ([`DeadNodeView::blocking_remove_stale_resources`]); whatever is left after that (a
+//! service whose last user died mid-creation, for instance) carries the run's file prefix,
+//! so it is removed by name. A run with live nodes is never touched.
+
+use super::service::{Ipc, RunName, WireError, iceoryx};
+use iceoryx2::node::{Node, NodeState, NodeView};
+use iceoryx2::prelude::{CallbackProgression, SemanticString};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// Where POSIX shared memory lives on Linux.
+const SHM_DIR: &str = "/dev/shm";
+/// How long to wait for another process already cleaning up a dead node.
+const CLEANUP_WAIT: Duration = Duration::from_secs(1);
+
+/// What [`cleanup_run`] removed.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct CleanupReport {
+    /// Dead nodes whose resources iceoryx2 removed.
+    pub dead_nodes: usize,
+    /// Dead nodes iceoryx2 could not clean (their files are removed by name instead).
+    pub failed_nodes: usize,
+    /// Files removed by name.
+    pub files: Vec<PathBuf>,
+}
+
+/// The names of the run's live nodes (`world-sim`, `robot-3`, ...).
+pub fn live_nodes(run: &RunName) -> Result<Vec<String>, WireError> {
+    let config = run.config()?;
+    let mut alive = Vec::new();
+    list_nodes(&config, |state| {
+        if let NodeState::Alive(view) = state {
+            alive.push(
+                view.details()
+                    .as_ref()
+                    .map_or_else(String::new, |d| d.name().as_str().to_owned()),
+            );
+        }
+    })?;
+    Ok(alive)
+}
+
+/// Whether any process of `run` is alive: a second run of that name must not start.
+pub fn run_is_active(run: &RunName) -> Result<bool, WireError> {
+    Ok(!live_nodes(run)?.is_empty())
+}
+
+/// Removes every iceoryx2 resource of `run`: first the dead nodes through iceoryx2, then any
+/// file left with the run's prefix. Refuses while a node of the run is alive.
+pub fn cleanup_run(run: &RunName) -> Result<CleanupReport, WireError> {
+    let config = run.config()?;
+    let mut report = CleanupReport::default();
+    let mut alive = 0;
+    list_nodes(&config, |state| match state {
+        NodeState::Alive(_) => alive += 1,
+        NodeState::Dead(view) => match view.blocking_remove_stale_resources(CLEANUP_WAIT) {
+            Ok(()) => report.dead_nodes += 1,
+            Err(e) => {
+                tracing::warn!(run = %run, "iceoryx2 could not clean a dead node: {e:?}");
+                report.failed_nodes += 1;
+            }
+        },
+        NodeState::Inaccessible(_) | NodeState::Undefined(_) => report.failed_nodes += 1,
+    })?;
+    if alive > 0 {
+        return Err(WireError::RunActive {
+            run: run.to_string(),
+            alive,
+        });
+    }
+    for path in leftover_files(run)? {
+        match std::fs::remove_file(&path) {
+            Ok(()) => report.files.push(path),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(source) => return Err(WireError::Io { path, source }),
+        }
+    }
+    Ok(report)
+}
+
+/// Every file in `/dev/shm` and under the iceoryx2 root whose name has the run's prefix.
+pub fn leftover_files(run: &RunName) -> Result<Vec<PathBuf>, WireError> {
+    let config = run.config()?;
+    let prefix = run.file_prefix();
+    let root = String::from_utf8_lossy(config.global.root_path().as_bytes()).into_owned();
+    let mut found = Vec::new();
+    for dir in [Path::new(SHM_DIR), Path::new(&root)] {
+        collect_prefixed(dir, &prefix, &mut found);
+    }
+    found.sort();
+    found.dedup();
+    Ok(found)
+}
+
+fn collect_prefixed(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        let Ok(kind) = entry.file_type() else {
+            continue;
+        };
+        if kind.is_dir() {
+            collect_prefixed(&path, prefix, found);
+        } else if entry.file_name().to_string_lossy().starts_with(prefix) {
+            found.push(path);
+        }
+    }
+}
+
+/// Calls `each` with the state of every node of `config`; a missing node directory means
+/// no nodes.
+fn list_nodes(
+    config: &iceoryx2::config::Config,
+    mut each: impl FnMut(NodeState<Ipc>),
+) -> Result<(), WireError> {
+    let node_dir = String::from_utf8_lossy(config.global.node_dir().as_bytes()).into_owned();
+    if !Path::new(&node_dir).exists() {
+        return Ok(());
+    }
+    Node::<Ipc>::list(config, |state| {
+        each(state);
+        CallbackProgression::Continue
+    })
+    .map_err(|e| iceoryx("list the run's nodes", e))
+}

@@ -1,0 +1,35 @@
+//! The runtime's protocol: payloads, service naming and limits, conversions, and cleanup.
+//!
+//! Every process of a run (world-sim, the robots, the launcher, a coordinator pushing
+//! weights) speaks through this module, so the payload layouts, the service names and the
+//! port limits exist once.
+//!
+//! The services of run `R` (`i` a robot id):
+//!
+//! | service | kind | from -> to |
+//! |---|---|---|
+//! | `tt/R/robot/i/observation` | [`WireObservation`] | world-sim -> robot i |
+//! | `tt/R/robot/i/wake-sensor` | event | world-sim -> robot i, after an observation or stop |
+//! | `tt/R/robot/i/coverage` | [`WireCoverage`] | neighbours -> robot i (decent) |
+//! | `tt/R/robot/i/gnn` | [`WireGnnMessage`] | neighbours -> robot i (gnn) |
+//! | `tt/R/robot/i/wake-radio` | event | neighbours -> robot i, after a message |
+//! | `tt/R/action` | [`WireAction`] | robots -> world-sim |
+//! | `tt/R/wake-sim` | event | robots -> world-sim, after an action |
+//! | `tt/R/control` | [`WireControl`] | world-sim -> robots (stop) |
+//! | `tt/R/weights` | `[u8]` + [`WireWeightsHeader`] | coordinator -> robots |
+
+mod cleanup;
+mod convert;
+mod payload;
+mod service;
+
+pub use cleanup::{CleanupReport, cleanup_run, leftover_files, live_nodes, run_is_active};
+pub use convert::{
+    ObservationGuard, Rejected, Repair, decode_observation, encode_observation,
+    sanitize_observation,
+};
+pub use payload::*;
+pub use service::{
+    EventLimits, EventService, Ipc, PubSub, PubSubLimits, RunName, SIM_NODE, Topic, Wake,
+    WeightsService, WireError, monotonic_ns, open_topic, open_wake, open_weights, robot_node_name,
+};

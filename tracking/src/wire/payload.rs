@@ -1,0 +1,193 @@
+//! The fixed-size payloads that cross process boundaries.
+//!
+//! iceoryx2 shares memory, so a payload is a `#[repr(C)]` value with no pointers: lists are
+//! capped arrays with a count. Each type carries a versioned `type_name` so that two binaries
+//! built from different revisions refuse to connect instead of misreading each other.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Robots a run is sized for: every service's port and node limits admit this many robots.
+pub const MAX_ROBOTS: usize = 128;
+/// Sensed robots an observation carries.
+pub const MAX_SENSED_ROBOTS: usize = 128;
+/// Sensed targets an observation (and a coverage message) carries.
+pub const MAX_SENSED_TARGETS: usize = 512;
+/// Length of the vector a GNN message carries: the widest layer of the network.
+pub const MAX_VECTOR: usize = 128;
+
+/// [`WireControl::kind`]: the episode is over, exit.
+pub const CONTROL_STOP: u32 = 1;
+
+/// A robot seen by the range sensor.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("tt::WireSensedRobot/1")]
+pub struct WireSensedRobot {
+    pub id: u32,
+    pub dx: f32,
+    pub dy: f32,
+}
+
+/// A target seen by the camera, with the mask of primitives that cover it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("tt::WireSensedTarget/1")]
+pub struct WireSensedTarget {
+    pub id: u32,
+    pub dx: f32,
+    pub dy: f32,
+    pub primitives: u8,
+    pub _pad: [u8; 3],
+}
+
+/// Robot `robot`'s observation at `step`, as world-sim publishes it.
+#[derive(Clone, Copy, Debug, ZeroCopySend)]
+#[repr(C)]
+#[type_name("tt::WireObservation/1")]
+pub struct WireObservation {
+    /// Hash of the run name ([`crate::wire::RunName::id`]).
+    pub run: u64,
+    pub step: u64,
+    /// `CLOCK_MONOTONIC` when published ([`crate::wire::monotonic_ns`]): comparable across
+    /// processes on one host.
+    pub stamp_ns: u64,
+    pub robot: u32,
+    /// The weights version the team uses at this step; 0 while none is scheduled.
+    pub weights_version: u32,
+    pub robot_count: u32,
+    pub target_count: u32,
+    pub robots: [WireSensedRobot; MAX_SENSED_ROBOTS],
+    pub targets: [WireSensedTarget; MAX_SENSED_TARGETS],
+}
+
+/// One exchange of the GNN: the sender's vector at `(step, layer, hop)`.
+#[derive(Clone, Copy, Debug, ZeroCopySend)]
+#[repr(C)]
+#[type_name("tt::WireGnnMessage/1")]
+pub struct WireGnnMessage {
+    pub run: u64,
+    pub step: u64,
+    pub layer: u16,
+    pub hop: u16,
+    pub sender: u32,
+    /// The sender's degree, for the receivers' shift-operator weights.
+    pub degree: u32,
+    pub len: u32,
+    pub vector: [f32; MAX_VECTOR],
+}
+
+/// A target id and the primitives of the sender that cover it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("tt::WireCoverageEntry/1")]
+pub struct WireCoverageEntry {
+    pub id: u32,
+    pub primitives: u8,
+    pub _pad: [u8; 3],
+}
+
+/// The sender's five coverage sets at `step`, for the decentralized greedy.
+#[derive(Clone, Copy, Debug, ZeroCopySend)]
+#[repr(C)]
+#[type_name("tt::WireCoverage/1")]
+pub struct WireCoverage {
+    pub run: u64,
+    pub step: u64,
+    pub sender: u32,
+    pub count: u32,
+    pub targets: [WireCoverageEntry; MAX_SENSED_TARGETS],
+}
+
+/// A robot's decision at `step` and what it cost.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("tt::WireAction/1")]
+pub struct WireAction {
+    pub run: u64,
+    pub step: u64,
+    pub robot: u32,
+    /// [`crate::Primitive::index`].
+    pub primitive: u8,
+    pub _pad: [u8; 3],
+    /// Observation received -> action sent.
+    pub decision_ns: u64,
+    /// Computation only: features, planner or network.
+    pub compute_ns: u64,
+    /// Blocked waiting on neighbours.
+    pub wait_ns: u64,
+    pub weights_version: u32,
+    /// Neighbours within communication range this step.
+    pub neighbours: u32,
+    /// Neighbour messages that missed their deadline this step.
+    pub missed: u32,
+    pub _pad2: u32,
+}
+
+/// A command from world-sim (or the launcher) to every robot of the run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("tt::WireControl/1")]
+pub struct WireControl {
+    pub run: u64,
+    /// [`CONTROL_STOP`].
+    pub kind: u32,
+    pub _pad: u32,
+    /// The last step of the episode.
+    pub step: u64,
+}
+
+/// The user header of a weights sample, whose payload is the bundle's bytes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("tt::WireWeightsHeader/1")]
+pub struct WireWeightsHeader {
+    pub run: u64,
+    /// The bundle's version as its sender states it; the receiver validates the bundle.
+    pub version: u32,
+    pub _pad: u32,
+    pub len: u64,
+}
+
+impl WireObservation {
+    /// An observation with nothing sensed.
+    pub fn empty(run: u64, step: u64, robot: u32) -> WireObservation {
+        WireObservation {
+            run,
+            step,
+            stamp_ns: 0,
+            robot,
+            weights_version: 0,
+            robot_count: 0,
+            target_count: 0,
+            robots: [WireSensedRobot::default(); MAX_SENSED_ROBOTS],
+            targets: [WireSensedTarget::default(); MAX_SENSED_TARGETS],
+        }
+    }
+}
+
+impl WireGnnMessage {
+    pub fn empty() -> WireGnnMessage {
+        WireGnnMessage {
+            run: 0,
+            step: 0,
+            layer: 0,
+            hop: 0,
+            sender: 0,
+            degree: 0,
+            len: 0,
+            vector: [0.0; MAX_VECTOR],
+        }
+    }
+}
+
+impl WireCoverage {
+    pub fn empty() -> WireCoverage {
+        WireCoverage {
+            run: 0,
+            step: 0,
+            sender: 0,
+            count: 0,
+            targets: [WireCoverageEntry::default(); MAX_SENSED_TARGETS],
+        }
+    }
+}

@@ -1,0 +1,347 @@
+//! Service naming, isolation and limits: every process of a run opens its services here.
+//!
+//! A run is isolated twice: every service is named `tt/<run>/...`, and every node uses an
+//! iceoryx2 config whose `global.prefix` is `tt.<run>.`, so the files of two runs never share
+//! a name and one run's cleanup never touches another's (a run name has no `.`). iceoryx2
+//! refuses an opener that asks for more ports than the creator reserved, so the limits are
+//! a function of the topic alone, decided once in [`Topic::limits`] and [`Wake::limits`].
+
+use super::payload::{MAX_ROBOTS, WireWeightsHeader};
+use crate::RobotId;
+use iceoryx2::config::Config;
+use iceoryx2::node::{Node, NodeBuilder};
+use iceoryx2::prelude::{FileName, NodeName, SemanticString, ServiceName, ZeroCopySend};
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+use std::fmt::{self, Debug};
+
+/// The iceoryx2 service flavour of every run: inter-process, one thread per port.
+pub type Ipc = iceoryx2::service::ipc::Service;
+/// An opened publish-subscribe service carrying `T`.
+pub type PubSub<T> = publish_subscribe::PortFactory<Ipc, T, ()>;
+/// The opened weights service: bundle bytes with a [`WireWeightsHeader`].
+pub type WeightsService = publish_subscribe::PortFactory<Ipc, [u8], WireWeightsHeader>;
+/// An opened event service.
+pub type EventService = event::PortFactory<Ipc>;
+
+/// The name of world-sim's node in every run: robots watch it to know the world is alive.
+pub const SIM_NODE: &str = "world-sim";
+
+/// The name of robot `id`'s node.
+pub fn robot_node_name(id: RobotId) -> String {
+    format!("robot-{id}")
+}
+
+/// Nodes a service admits: every robot, world-sim, the launcher, a coordinator, respawns.
+const MAX_NODES: usize = MAX_ROBOTS + 8;
+/// Longest run name: keeps every file name well under `NAME_MAX`.
+const MAX_RUN_NAME: usize = 48;
+
+/// Errors of naming, opening and cleaning up a run's services.
+#[derive(Debug, thiserror::Error)]
+pub enum WireError {
+    #[error("run name `{0}` must be 1 to {MAX_RUN_NAME} characters of A-Z, a-z, 0-9, `-` and `_`")]
+    BadRunName(String),
+    #[error("iceoryx2 could not {what}: {detail}")]
+    Iceoryx { what: String, detail: String },
+    #[error("run `{run}` is in use by {alive} live iceoryx2 node(s)")]
+    RunActive { run: String, alive: usize },
+    #[error("could not remove {path}: {source}")]
+    Io {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
+}
+
+pub(crate) fn iceoryx(what: impl Into<String>, detail: impl Debug) -> WireError {
+    WireError::Iceoryx {
+        what: what.into(),
+        detail: format!("{detail:?}"),
+    }
+}
+
+/// A validated run name, and everything derived from it.
+#[derive(Clone, PartialEq, Eq, Hash)]
+pub struct RunName(String);
+
+impl RunName {
+    pub fn new(name: &str) -> Result<RunName, WireError> {
+        let ok = !name.is_empty()
+            && name.len() <= MAX_RUN_NAME
+            && name
+                .bytes()
+                .all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_');
+        if ok {
+            Ok(RunName(name.to_owned()))
+        } else {
+            Err(WireError::BadRunName(name.to_owned()))
+        }
+    }
+
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+
+    /// A 64-bit tag of the run (FNV-1a of the name), carried in every payload so that a
+    /// message that somehow crossed runs is recognised.
+    pub fn id(&self) -> u64 {
+        self.0.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+        })
+    }
+
+    /// The prefix of every file the run's nodes and services create.
+    pub fn file_prefix(&self) -> String {
+        format!("tt.{}.", self.0)
+    }
+
+    /// The iceoryx2 config of the run: iceoryx2's defaults with the run's prefix. Defined in
+    /// code rather than read from an `iceoryx2.toml`, so every process of a run agrees.
+    pub fn config(&self) -> Result<Config, WireError> {
+        let mut config = Config::default();
+        config.global.prefix = FileName::new(self.file_prefix().as_bytes())
+            .map_err(|e| iceoryx("use the run's file prefix", e))?;
+        Ok(config)
+    }
+
+    /// A node of this run named `name` (`world-sim`, `robot-3`, `launch`, ...).
+    pub fn node(&self, name: &str) -> Result<Node<Ipc>, WireError> {
+        let node_name =
+            NodeName::new(name).map_err(|e| iceoryx(format!("name a node `{name}`"), e))?;
+        NodeBuilder::new()
+            .name(&node_name)
+            .config(&self.config()?)
+            .create::<Ipc>()
+            .map_err(|e| iceoryx(format!("create node `{name}`"), e))
+    }
+
+    fn service_name(&self, path: fmt::Arguments<'_>) -> Result<ServiceName, WireError> {
+        let name = format!("tt/{}/{}", self.0, path);
+        ServiceName::new(&name).map_err(|e| iceoryx(format!("name service `{name}`"), e))
+    }
+}
+
+impl fmt::Display for RunName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl Debug for RunName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "RunName({})", self.0)
+    }
+}
+
+impl std::str::FromStr for RunName {
+    type Err = WireError;
+
+    fn from_str(s: &str) -> Result<RunName, WireError> {
+        RunName::new(s)
+    }
+}
+
+/// A publish-subscribe service of a run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Topic {
+    /// world-sim -> robot `i`: its [`WireObservation`](super::WireObservation)s.
+    Observation(RobotId),
+    /// Any neighbour -> robot `i`: [`WireGnnMessage`](super::WireGnnMessage)s (its inbox).
+    Gnn(RobotId),
+    /// Any neighbour -> robot `i`: [`WireCoverage`](super::WireCoverage)s (its inbox).
+    Coverage(RobotId),
+    /// Every robot -> world-sim: [`WireAction`](super::WireAction)s.
+    Action,
+    /// world-sim or the launcher -> every robot: [`WireControl`](super::WireControl).
+    Control,
+    /// A coordinator -> every robot: weights bundles.
+    Weights,
+}
+
+/// An event service of a run: how a process is woken after data was published for it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wake {
+    /// Robot `i`'s sensor: a new observation or a control message.
+    Sensor(RobotId),
+    /// Robot `i`'s radio: a neighbour's message.
+    Radio(RobotId),
+    /// world-sim: an action.
+    Sim,
+}
+
+/// Port, node and buffer limits of a publish-subscribe service.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PubSubLimits {
+    pub publishers: usize,
+    pub subscribers: usize,
+    pub nodes: usize,
+    /// Samples queued per publisher-subscriber connection.
+    pub buffer: usize,
+    pub history: usize,
+}
+
+/// Port and node limits of an event service.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EventLimits {
+    pub notifiers: usize,
+    pub listeners: usize,
+    pub nodes: usize,
+}
+
+impl Topic {
+    /// The limits every process uses for this topic. Inboxes and the action topic admit a
+    /// publisher per robot; a subscriber's buffer holds a few steps of one sender.
+    pub fn limits(self) -> PubSubLimits {
+        let fan_in = PubSubLimits {
+            publishers: MAX_NODES,
+            subscribers: 2,
+            nodes: MAX_NODES,
+            buffer: 8,
+            history: 0,
+        };
+        let fan_out = PubSubLimits {
+            publishers: 4,
+            subscribers: MAX_NODES,
+            nodes: MAX_NODES,
+            buffer: 2,
+            history: 1,
+        };
+        match self {
+            Topic::Observation(_) => PubSubLimits {
+                publishers: 2,
+                subscribers: 2,
+                nodes: MAX_NODES,
+                buffer: 2,
+                history: 0,
+            },
+            Topic::Gnn(_) | Topic::Coverage(_) | Topic::Action => fan_in,
+            Topic::Control => fan_out,
+            Topic::Weights => PubSubLimits {
+                buffer: 1,
+                ..fan_out
+            },
+        }
+    }
+
+    fn path(self, run: &RunName) -> Result<ServiceName, WireError> {
+        match self {
+            Topic::Observation(i) => run.service_name(format_args!("robot/{i}/observation")),
+            Topic::Gnn(i) => run.service_name(format_args!("robot/{i}/gnn")),
+            Topic::Coverage(i) => run.service_name(format_args!("robot/{i}/coverage")),
+            Topic::Action => run.service_name(format_args!("action")),
+            Topic::Control => run.service_name(format_args!("control")),
+            Topic::Weights => run.service_name(format_args!("weights")),
+        }
+    }
+}
+
+impl Wake {
+    pub fn limits(self) -> EventLimits {
+        match self {
+            Wake::Sensor(_) => EventLimits {
+                notifiers: 4,
+                listeners: 2,
+                nodes: MAX_NODES,
+            },
+            Wake::Radio(_) | Wake::Sim => EventLimits {
+                notifiers: MAX_NODES,
+                listeners: 2,
+                nodes: MAX_NODES,
+            },
+        }
+    }
+
+    fn path(self, run: &RunName) -> Result<ServiceName, WireError> {
+        match self {
+            Wake::Sensor(i) => run.service_name(format_args!("robot/{i}/wake-sensor")),
+            Wake::Radio(i) => run.service_name(format_args!("robot/{i}/wake-radio")),
+            Wake::Sim => run.service_name(format_args!("wake-sim")),
+        }
+    }
+}
+
+/// Opens (or creates) `topic` of `run` carrying `T`, with the topic's limits. The payload
+/// type must be the topic's; iceoryx2 refuses a mismatch by its `type_name`.
+pub fn open_topic<T: Debug + ZeroCopySend>(
+    node: &Node<Ipc>,
+    run: &RunName,
+    topic: Topic,
+) -> Result<PubSub<T>, WireError> {
+    let l = topic.limits();
+    node.service_builder(&topic.path(run)?)
+        .publish_subscribe::<T>()
+        .max_publishers(l.publishers)
+        .max_subscribers(l.subscribers)
+        .max_nodes(l.nodes)
+        .subscriber_max_buffer_size(l.buffer)
+        .history_size(l.history)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| iceoryx(format!("open {topic:?} of run `{run}`"), e))
+}
+
+/// Opens (or creates) the run's weights service: a byte slice per bundle.
+pub fn open_weights(node: &Node<Ipc>, run: &RunName) -> Result<WeightsService, WireError> {
+    let l = Topic::Weights.limits();
+    node.service_builder(&Topic::Weights.path(run)?)
+        .publish_subscribe::<[u8]>()
+        .user_header::<WireWeightsHeader>()
+        .max_publishers(l.publishers)
+        .max_subscribers(l.subscribers)
+        .max_nodes(l.nodes)
+        .subscriber_max_buffer_size(l.buffer)
+        .history_size(l.history)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| iceoryx(format!("open the weights of run `{run}`"), e))
+}
+
+/// Opens (or creates) the event service `wake` of `run`, with its limits.
+pub fn open_wake(node: &Node<Ipc>, run: &RunName, wake: Wake) -> Result<EventService, WireError> {
+    let l = wake.limits();
+    node.service_builder(&wake.path(run)?)
+        .event()
+        .max_notifiers(l.notifiers)
+        .max_listeners(l.listeners)
+        .max_nodes(l.nodes)
+        .open_or_create()
+        .map_err(|e| iceoryx(format!("open {wake:?} of run `{run}`"), e))
+}
+
+/// `CLOCK_MONOTONIC` in nanoseconds: one clock for every process on the host, so a stamp
+/// written by one process can be compared with a reading in another.
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_names_are_validated_and_prefixes_unambiguous() {
+        assert!(RunName::new("run-1_a").is_ok());
+        for bad in ["", "a.b", "a/b", "ä", &"x".repeat(49)] {
+            assert!(RunName::new(bad).is_err(), "{bad:?}");
+        }
+        let a = RunName::new("a").unwrap().file_prefix();
+        let ab = RunName::new("a_b").unwrap().file_prefix();
+        assert!(!ab.starts_with(&a));
+        assert_ne!(
+            RunName::new("a").unwrap().id(),
+            RunName::new("b").unwrap().id()
+        );
+    }
+
+    #[test]
+    fn the_monotonic_clock_moves_forward() {
+        let a = monotonic_ns();
+        let b = monotonic_ns();
+        assert!(b >= a && a > 0);
+    }
+}

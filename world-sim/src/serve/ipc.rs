@@ -1,0 +1,193 @@
+//! The team of robot processes, over iceoryx2: per robot an observation publisher and a
+//! notifier on its sensor's wake-up event; one action subscriber woken by the robots; one
+//! control publisher for stop.
+
+use super::{Received, ServeError, Team, port_error};
+use iceoryx2::node::Node;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::PortFactory;
+use std::time::{Duration, Instant};
+use tracking::Observation;
+use tracking::wire::{
+    CONTROL_STOP, EventService, Ipc, PubSub, RunName, SIM_NODE, Topic, Wake, WireAction,
+    WireControl, WireObservation, encode_observation, live_nodes, monotonic_ns, open_topic,
+    open_wake,
+};
+
+/// Poll period while waiting for robots to connect (start-up only).
+const READY_POLL: Duration = Duration::from_millis(10);
+
+struct RobotPorts {
+    observation_service: PubSub<WireObservation>,
+    wake_service: EventService,
+    observations: Publisher<Ipc, WireObservation, ()>,
+    wake: Notifier<Ipc>,
+}
+
+pub struct IpcTeam {
+    run_id: u64,
+    _node: Node<Ipc>,
+    robots: Vec<RobotPorts>,
+    actions: Subscriber<Ipc, WireAction, ()>,
+    wake: Listener<Ipc>,
+    control: Publisher<Ipc, WireControl, ()>,
+    scratch: Box<WireObservation>,
+}
+
+impl IpcTeam {
+    /// Creates world-sim's node and ports for a team of `robots` in `run`; refuses a run
+    /// that already has a live world-sim.
+    pub fn open(run: &RunName, robots: u32) -> Result<IpcTeam, ServeError> {
+        if live_nodes(run)?.iter().any(|n| n == SIM_NODE) {
+            return Err(ServeError::AlreadyServed(run.to_string()));
+        }
+        let node = run.node(SIM_NODE)?;
+        let actions = open_topic::<WireAction>(&node, run, Topic::Action)?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port_error("subscribe to actions", e))?;
+        let wake = open_wake(&node, run, Wake::Sim)?
+            .listener_builder()
+            .create()
+            .map_err(|e| port_error("listen for actions", e))?;
+        let control = open_topic::<WireControl>(&node, run, Topic::Control)?
+            .publisher_builder()
+            .create()
+            .map_err(|e| port_error("publish control", e))?;
+        let robots = (0..robots)
+            .map(|i| {
+                let observation_service =
+                    open_topic::<WireObservation>(&node, run, Topic::Observation(i))?;
+                let observations = observation_service
+                    .publisher_builder()
+                    .create()
+                    .map_err(|e| port_error("publish observations", e))?;
+                let wake_service = open_wake(&node, run, Wake::Sensor(i))?;
+                let wake = wake_service
+                    .notifier_builder()
+                    .create()
+                    .map_err(|e| port_error("create a robot notifier", e))?;
+                Ok(RobotPorts {
+                    observation_service,
+                    wake_service,
+                    observations,
+                    wake,
+                })
+            })
+            .collect::<Result<Vec<_>, ServeError>>()?;
+        Ok(IpcTeam {
+            run_id: run.id(),
+            _node: node,
+            robots,
+            actions,
+            wake,
+            control,
+            scratch: Box::new(WireObservation::empty(run.id(), 0, 0)),
+        })
+    }
+
+    /// Waits until every robot listens for its observations, at most `timeout`; returns the
+    /// robots still absent. A robot creates that listener last, once all its ports exist.
+    pub fn wait_ready(&self, timeout: Duration) -> Vec<u32> {
+        let start = Instant::now();
+        loop {
+            let absent: Vec<u32> = self
+                .robots
+                .iter()
+                .enumerate()
+                .filter(|(_, r)| {
+                    r.observation_service
+                        .dynamic_config()
+                        .number_of_subscribers()
+                        == 0
+                        || r.wake_service.dynamic_config().number_of_listeners() == 0
+                })
+                .map(|(i, _)| i as u32)
+                .collect();
+            if absent.is_empty() || start.elapsed() >= timeout {
+                return absent;
+            }
+            std::thread::sleep(READY_POLL);
+        }
+    }
+}
+
+impl Team for IpcTeam {
+    fn observe(&mut self, _step: u64, observations: &[Observation]) -> Result<(), ServeError> {
+        for (ports, obs) in self.robots.iter().zip(observations) {
+            for repair in encode_observation(obs, self.run_id, monotonic_ns(), &mut self.scratch) {
+                tracing::warn!(
+                    robot = obs.robot,
+                    step = obs.step,
+                    "observation clipped: {repair}"
+                );
+            }
+            ports
+                .observations
+                .send_copy(*self.scratch)
+                .map_err(|e| port_error("publish an observation", e))?;
+            if let Err(e) = ports.wake.notify() {
+                tracing::warn!(robot = obs.robot, "could not wake: {e:?}");
+            }
+        }
+        Ok(())
+    }
+
+    fn collect(
+        &mut self,
+        step: u64,
+        deadline: Instant,
+        actions: &mut [Option<Received>],
+    ) -> Result<u32, ServeError> {
+        let mut late = 0;
+        let mut pending = actions.iter().filter(|a| a.is_none()).count();
+        loop {
+            while let Some(sample) = self
+                .actions
+                .receive()
+                .map_err(|e| port_error("receive actions", e))?
+            {
+                let at = Instant::now();
+                let action = *sample;
+                if action.run != self.run_id {
+                    continue;
+                }
+                if action.step != step {
+                    late += 1;
+                    continue;
+                }
+                if let Some(slot @ None) = actions.get_mut(action.robot as usize) {
+                    *slot = Some(Received { action, at });
+                    pending -= 1;
+                }
+            }
+            let now = Instant::now();
+            if pending == 0 || now >= deadline {
+                return Ok(late);
+            }
+            self.wake
+                .timed_wait(|_| {}, deadline - now)
+                .map_err(|e| port_error("wait for actions", e))?;
+        }
+    }
+
+    fn stop(&mut self, last_step: u64) -> Result<(), ServeError> {
+        self.control
+            .send_copy(WireControl {
+                run: self.run_id,
+                kind: CONTROL_STOP,
+                step: last_step,
+                ..WireControl::default()
+            })
+            .map_err(|e| port_error("publish stop", e))?;
+        for ports in &self.robots {
+            if let Err(e) = ports.wake.notify() {
+                tracing::warn!("could not wake a robot for stop: {e:?}");
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,245 @@
+//! `world-sim serve`: the simulator process of a decentralized run.
+//!
+//! Per step it hands every robot its observation, collects the actions until the deadline (a
+//! missing one counts as staying in place and is reported), scores `f(U)` against the
+//! centralized greedy on the same state, moves robots and targets, and appends a line to the
+//! record. The loop ([`run_episode`]) is written against a [`Team`], so tests can drive it
+//! without processes; [`IpcTeam`] is the team of robot processes over iceoryx2.
+
+mod episode;
+mod ipc;
+mod record;
+
+pub use episode::Episode;
+pub use ipc::IpcTeam;
+pub use record::{RobotRecord, StepRecord};
+
+use crate::{Scenario, ScenarioError};
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+use tracking::planner::greedy;
+use tracking::wire::{MAX_ROBOTS, RunName, WireAction, WireError};
+use tracking::{Observation, Primitive};
+
+/// Arguments of `world-sim serve`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct ServeArgs {
+    /// The run to serve (isolates its iceoryx2 services).
+    #[arg(long)]
+    pub run: RunName,
+    /// Team size.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_ROBOTS as i64))]
+    pub robots: u32,
+    /// Steps to play.
+    #[arg(long)]
+    pub steps: u64,
+    /// A preset (paper, paper-text) or a scenario .toml file.
+    #[arg(long, default_value = "paper")]
+    pub scenario: String,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// How long a step waits for the robots' actions.
+    #[arg(long, default_value_t = 1000)]
+    pub deadline_ms: u64,
+    /// Append one JSON line per step to this file.
+    #[arg(long)]
+    pub record: Option<PathBuf>,
+    /// How long to wait for every robot to connect before the first step.
+    #[arg(long, default_value_t = 30_000)]
+    pub startup_timeout_ms: u64,
+}
+
+/// Why serving failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    #[error(transparent)]
+    Wire(#[from] WireError),
+    #[error("iceoryx2 could not {what}: {detail}")]
+    Port { what: String, detail: String },
+    #[error("scenario `{scenario}` gives no linked instance of {robots} robots")]
+    NoInstance { scenario: String, robots: u32 },
+    #[error("run `{0}` already has a live world-sim")]
+    AlreadyServed(String),
+    #[error("writing the record: {0}")]
+    Record(#[from] std::io::Error),
+}
+
+pub(crate) fn port_error(what: &str, e: impl std::fmt::Debug) -> ServeError {
+    ServeError::Port {
+        what: what.to_owned(),
+        detail: format!("{e:?}"),
+    }
+}
+
+/// An action as world-sim received it.
+#[derive(Clone, Copy, Debug)]
+pub struct Received {
+    pub action: WireAction,
+    pub at: Instant,
+}
+
+/// The robots, as world-sim sees them: something to hand observations to and collect
+/// actions from.
+pub trait Team {
+    /// Hands robot `i` its observation `observations[i]` of `step`.
+    fn observe(&mut self, step: u64, observations: &[Observation]) -> Result<(), ServeError>;
+
+    /// Fills `actions[i]` with robot `i`'s action of `step` until all are in or `deadline`;
+    /// returns how many actions of earlier steps arrived meanwhile.
+    fn collect(
+        &mut self,
+        step: u64,
+        deadline: Instant,
+        actions: &mut [Option<Received>],
+    ) -> Result<u32, ServeError>;
+
+    /// Tells every robot the episode is over after `last_step`.
+    fn stop(&mut self, last_step: u64) -> Result<(), ServeError>;
+}
+
+/// Totals of a served episode.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EpisodeSummary {
+    pub steps: u64,
+    pub covered: u64,
+    pub greedy_covered: u64,
+    pub missing: u64,
+}
+
+impl EpisodeSummary {
+    /// Coverage relative to the centralized greedy on the same states.
+    pub fn ratio(&self) -> f64 {
+        if self.greedy_covered == 0 {
+            1.0
+        } else {
+            self.covered as f64 / self.greedy_covered as f64
+        }
+    }
+}
+
+/// Plays `steps` steps of `episode` with `team`, writing a [`StepRecord`] line per step to
+/// `record`. The team is told to stop at the end, also when a step fails.
+pub fn run_episode(
+    episode: &mut Episode,
+    steps: u64,
+    deadline: Duration,
+    team: &mut impl Team,
+    mut record: Option<&mut dyn Write>,
+) -> Result<EpisodeSummary, ServeError> {
+    let mut summary = EpisodeSummary::default();
+    let mut played = Ok(());
+    for _ in 0..steps {
+        played = play_step(episode, deadline, team, &mut record, &mut summary);
+        if played.is_err() {
+            break;
+        }
+    }
+    let stopped = team.stop(episode.step().saturating_sub(1));
+    played?;
+    stopped?;
+    Ok(summary)
+}
+
+/// One step: observe, collect, score, record, move.
+fn play_step(
+    episode: &mut Episode,
+    deadline: Duration,
+    team: &mut impl Team,
+    record: &mut Option<&mut dyn Write>,
+    summary: &mut EpisodeSummary,
+) -> Result<(), ServeError> {
+    let n = episode.world().robots.len();
+    let step = episode.step();
+    let world = episode.world();
+    let table = world.coverage_table();
+    let observations: Vec<Observation> = (0..n).map(|i| world.observe(&table, i, step)).collect();
+    let mut slots: Vec<Option<Received>> = vec![None; n];
+    let published = Instant::now();
+    team.observe(step, &observations)?;
+    let late = team.collect(step, published + deadline, &mut slots)?;
+    let actions: Vec<Primitive> = slots
+        .iter()
+        .map(|s| {
+            s.and_then(|r| Primitive::from_index(r.action.primitive as usize))
+                .unwrap_or(Primitive::Stay)
+        })
+        .collect();
+    let line = StepRecord {
+        step,
+        covered: table.objective(&actions),
+        greedy_covered: table.objective(&greedy(&table)),
+        missing: (0..n as u32)
+            .filter(|&i| slots[i as usize].is_none())
+            .collect(),
+        late,
+        team_latency_us: slots
+            .iter()
+            .flatten()
+            .map(|r| r.at.duration_since(published))
+            .max()
+            .map_or(0.0, micros),
+        robots: slots
+            .iter()
+            .flatten()
+            .map(|r| RobotRecord {
+                id: r.action.robot,
+                decision_us: r.action.decision_ns as f64 / 1000.0,
+                compute_us: r.action.compute_ns as f64 / 1000.0,
+                wait_us: r.action.wait_ns as f64 / 1000.0,
+                weights_version: r.action.weights_version,
+                neighbours: r.action.neighbours,
+                missed: r.action.missed,
+            })
+            .collect(),
+        actions: actions.iter().map(|&p| p as u8).collect(),
+    };
+    if !line.missing.is_empty() {
+        tracing::warn!(step, missing = ?line.missing, "actions missed the deadline");
+    }
+    summary.steps += 1;
+    summary.covered += line.covered as u64;
+    summary.greedy_covered += line.greedy_covered as u64;
+    summary.missing += line.missing.len() as u64;
+    if let Some(out) = record.as_deref_mut() {
+        serde_json::to_writer(&mut *out, &line).map_err(std::io::Error::from)?;
+        out.write_all(b"\n")?;
+        out.flush()?;
+    }
+    episode.advance(&actions);
+    Ok(())
+}
+
+/// `world-sim serve`: opens the run, waits for the robots, plays the episode, stops the team.
+pub fn run_serve(args: &ServeArgs) -> Result<EpisodeSummary, ServeError> {
+    let scenario = Scenario::resolve(&args.scenario)?;
+    let mut episode =
+        Episode::new(&scenario, args.robots as usize, args.seed).ok_or_else(|| {
+            ServeError::NoInstance {
+                scenario: args.scenario.clone(),
+                robots: args.robots,
+            }
+        })?;
+    let mut record = match &args.record {
+        Some(path) => Some(std::io::BufWriter::new(std::fs::File::create(path)?)),
+        None => None,
+    };
+    let mut team = IpcTeam::open(&args.run, args.robots)?;
+    let absent = team.wait_ready(Duration::from_millis(args.startup_timeout_ms));
+    if !absent.is_empty() {
+        tracing::warn!(?absent, "starting without every robot");
+    }
+    run_episode(
+        &mut episode,
+        args.steps,
+        Duration::from_millis(args.deadline_ms),
+        &mut team,
+        record.as_mut().map(|w| w as &mut dyn Write),
+    )
+}
+
+fn micros(d: Duration) -> f64 {
+    d.as_nanos() as f64 / 1000.0
+}
