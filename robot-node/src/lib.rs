@@ -11,8 +11,10 @@
 //! - [`actuator`]: where the chosen primitive goes, with its timings.
 //! - [`robot`]: the loop, and what each step cost.
 //! - [`ipc`]: the iceoryx2 sensor, radio and actuator.
+//! - [`cli`]: the process's arguments and entry point, hostable by another binary.
 
 pub mod actuator;
+pub mod cli;
 pub mod ipc;
 pub mod neighbourhood;
 pub mod policy;

@@ -1,0 +1,143 @@
+//! The robot process's command line and entry point, in the library so that another binary
+//! (the launcher) can host a robot process without a separate executable.
+
+use crate::actuator::JsonLinesActuator;
+use crate::ipc::{self, IpcError, IpcRobot};
+use crate::policy::{Decent, Myopic, Random};
+use crate::{
+    Actuator, Neighbourhood, Policy, PolicyKind, Radio, ReplaySensor, Robot, RobotError,
+    RunSummary, Sensor,
+};
+use std::path::PathBuf;
+use std::time::Duration;
+use tracking::RobotId;
+use tracking::wire::RunName;
+
+/// Arguments of `robot-node`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct RobotArgs {
+    /// The run this robot belongs to (isolates its iceoryx2 services).
+    #[arg(long)]
+    pub run: RunName,
+    /// This robot's id, 0..N.
+    #[arg(long)]
+    pub id: RobotId,
+    /// gnn, decent, myopic or random.
+    #[arg(long)]
+    pub policy: PolicyKind,
+    /// Weights bundle of the gnn policy.
+    #[arg(long)]
+    pub weights: Option<PathBuf>,
+    /// Robots within this distance are neighbours (the paper's r_c).
+    #[arg(long, default_value_t = 10.0)]
+    pub communication_range: f32,
+    /// How long to wait for the neighbours' messages of one exchange.
+    #[arg(long, default_value_t = 50_000)]
+    pub hop_deadline_us: u64,
+    /// Fault injection: delay every decision by this much.
+    #[arg(long)]
+    pub slow_us: Option<u64>,
+    /// Seed of the random policy (each robot draws its own stream from it).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Read observations from this JSON-lines file instead of world-sim, and print actions
+    /// as JSON lines.
+    #[arg(long)]
+    pub replay: Option<PathBuf>,
+    /// How long to wait for world-sim to appear.
+    #[arg(long, default_value_t = 30_000)]
+    pub startup_grace_ms: u64,
+}
+
+/// Why a robot process could not run its episode.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+    #[error("opening the replay {path}: {source}")]
+    Replay {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("the gnn policy is not available in this build")]
+    GnnUnavailable,
+}
+
+impl NodeError {
+    /// Whether the arguments, not the run, are at fault.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(self, NodeError::Replay { .. } | NodeError::GnnUnavailable)
+    }
+}
+
+fn policy(args: &RobotArgs) -> Result<Box<dyn Policy>, NodeError> {
+    Ok(match args.policy {
+        PolicyKind::Decent => Box::new(Decent {
+            range: args.communication_range,
+        }),
+        PolicyKind::Myopic => Box::new(Myopic),
+        PolicyKind::Random => Box::new(Random::new(args.seed, args.id)),
+        PolicyKind::Gnn => return Err(NodeError::GnnUnavailable),
+    })
+}
+
+/// Runs robot `args.id` until its episode ends.
+pub fn run_robot(args: &RobotArgs) -> Result<RunSummary, NodeError> {
+    let policy = policy(args)?;
+    match &args.replay {
+        Some(path) => {
+            let file = std::fs::File::open(path).map_err(|source| NodeError::Replay {
+                path: path.clone(),
+                source,
+            })?;
+            let radio = ipc::connect_radio(&args.run, args.id)?;
+            drive(
+                args,
+                ReplaySensor::new(args.id, std::io::BufReader::new(file)),
+                radio,
+                JsonLinesActuator(std::io::stdout().lock()),
+                policy,
+            )
+        }
+        None => {
+            let IpcRobot {
+                sensor,
+                radio,
+                actuator,
+            } = ipc::connect(
+                &args.run,
+                args.id,
+                Duration::from_millis(args.startup_grace_ms),
+            )?;
+            drive(args, sensor, radio, actuator, policy)
+        }
+    }
+}
+
+fn drive(
+    args: &RobotArgs,
+    sensor: impl Sensor,
+    radio: impl Radio + 'static,
+    actuator: impl Actuator,
+    policy: Box<dyn Policy>,
+) -> Result<RunSummary, NodeError> {
+    let mut robot = Robot {
+        id: args.id,
+        sensor,
+        actuator,
+        policy,
+        hood: Neighbourhood::new(Box::new(radio), Duration::from_micros(args.hop_deadline_us)),
+        communication_range: args.communication_range,
+        slow: args.slow_us.map(Duration::from_micros),
+    };
+    let summary = robot.run()?;
+    tracing::info!(
+        robot = args.id,
+        steps = summary.steps,
+        policy_errors = summary.policy_errors,
+        "episode over"
+    );
+    Ok(summary)
+}
