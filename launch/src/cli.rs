@@ -1,4 +1,5 @@
-//! The command line: the launch flags.
+//! The command line: the launch flags, and the hidden subcommands the launcher re-executes
+//! itself with to become the simulator or one robot.
 
 use crate::policy::Policy;
 use clap::{Args, Parser};
@@ -9,8 +10,10 @@ use std::path::PathBuf;
 /// With no arguments it runs the shipped default: 20 robots running the GNN with the
 /// shipped weights, 200 steps of the paper's scenario. Flags override the launch file.
 #[derive(Debug, Parser)]
-#[command(name = "launch", version)]
+#[command(name = "launch", version, args_conflicts_with_subcommands = true)]
 pub struct Cli {
+    #[command(subcommand)]
+    pub hosted: Option<crate::hosted::Hosted>,
     #[command(flatten)]
     pub launch: LaunchArgs,
 }
@@ -63,7 +66,8 @@ pub struct LaunchArgs {
     /// Restarts allowed per robot [default: 3].
     #[arg(long, value_name = "K")]
     pub max_respawns: Option<u32>,
-    /// Run the `world-sim` and `robot-node` binaries found in DIR instead of this binary.
+    /// Run the `world-sim` and `robot-node` binaries found in DIR instead of hosting them in
+    /// this binary.
     #[arg(long, value_name = "DIR")]
     pub bin_dir: Option<PathBuf>,
     /// How long children get to exit after SIGTERM before SIGKILL, in milliseconds.

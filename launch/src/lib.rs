@@ -7,6 +7,7 @@
 pub mod cleanup;
 pub mod cli;
 pub mod config;
+pub mod hosted;
 pub mod launch_file;
 pub mod lock;
 pub mod percentile;
@@ -29,7 +30,11 @@ use tracking::wire::{RunName, run_is_active};
 /// The `launch` command: parse, launch, report; errors end as one line on stderr.
 pub fn main() -> ExitCode {
     let cli = cli::Cli::parse();
-    init_tracing();
+    if let Some(hosted) = cli.hosted {
+        init_tracing("warn");
+        return hosted.run();
+    }
+    init_tracing("info");
     match launch(&cli.launch) {
         Ok(code) => code,
         Err(e) => {
@@ -39,9 +44,11 @@ pub fn main() -> ExitCode {
     }
 }
 
-fn init_tracing() {
+/// Logs to stderr, filtered by `RUST_LOG` (else `default`: a hosted robot of a team of 100
+/// should not chat at info).
+fn init_tracing(default: &str) {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)

@@ -2,9 +2,8 @@
 //! (`world-sim serve ...`, `robot-node ...`), run either by re-executing this binary with a
 //! hidden subcommand, or as separate binaries from a folder.
 //!
-//! Re-execution is meant to be the default because `cargo run -p launch` builds only this
-//! package's binary; every robot is still its own OS process. Until world-sim and robot-node
-//! expose library entry points to host, the default is their binaries next to this one.
+//! Re-execution is the default because `cargo run -p launch` builds only this package's
+//! binary; every robot is still its own OS process.
 
 use crate::config::TeamConfig;
 use std::ffi::OsString;
@@ -26,16 +25,14 @@ pub enum Program {
 }
 
 impl Program {
-    /// `--bin-dir` if given, else the folder of this executable.
+    /// `--bin-dir` if given, else this executable.
     pub fn new(bin_dir: Option<PathBuf>) -> std::io::Result<Program> {
-        let dir = match bin_dir {
-            Some(dir) => dir,
-            None => {
-                let exe = std::env::current_exe()?;
-                exe.parent().map(Path::to_path_buf).unwrap_or_default()
-            }
-        };
-        Ok(Program::Binaries { dir })
+        Ok(match bin_dir {
+            Some(dir) => Program::Binaries { dir },
+            None => Program::Hosted {
+                exe: std::env::current_exe()?,
+            },
+        })
     }
 
     /// `Err(message)` when a program this launch needs does not exist.
@@ -47,7 +44,7 @@ impl Program {
             let path = dir.join(name);
             if !path.is_file() {
                 return Err(format!(
-                    "{} not found; build it (`cargo build --release -p world-sim -p robot-node`) or pass --bin-dir",
+                    "{} not found; build it (`cargo build --release -p world-sim -p robot-node`) or drop --bin-dir",
                     path.display()
                 ));
             }

@@ -24,6 +24,9 @@ use tokio::sync::mpsc;
 use tokio::time::{Instant, sleep, sleep_until};
 use tracking::wire::{RunName, SIM_NODE, live_nodes};
 
+/// The exit code of world-sim and robot-node for bad input.
+const BAD_INPUT: i32 = 2;
+
 /// How often readiness of world-sim is polled.
 const READY_POLL: Duration = Duration::from_millis(20);
 
@@ -309,6 +312,13 @@ impl Supervisor {
                         // its exit may be seen before world-sim's own.
                         Who::Robot(id) if matches!(&exit.status, Ok(s) if s.success()) => {
                             tracing::debug!("robot {id} ended its episode");
+                        }
+                        // Exit code 2 is robot-node's "bad arguments": the launch itself is
+                        // wrong (a policy this build lacks, say), and a restart cannot help.
+                        Who::Robot(id) if matches!(&exit.status, Ok(s) if s.code() == Some(BAD_INPUT)) => {
+                            return End::StartFailed {
+                                reason: format!("robot {id} rejected its configuration (exit code {BAD_INPUT}; its message is above)"),
+                            };
                         }
                         Who::Robot(id) => self.robot_died(id, &exit.status),
                     }

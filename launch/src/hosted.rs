@@ -1,0 +1,136 @@
+//! The simulator and a robot, hosted in the launcher's own binary: `launch __world-sim ...`
+//! and `launch __robot ...` take exactly the arguments of `world-sim serve` and `robot-node`,
+//! and end with the same exit codes (0 done, 2 bad input, 1 other failure).
+
+use crate::program::{ROBOT_SUBCOMMAND, SIMULATOR_SUBCOMMAND};
+use std::process::ExitCode;
+
+/// A program the launcher re-executes itself as.
+#[derive(Debug, clap::Subcommand)]
+pub enum Hosted {
+    /// world-sim serve (internal: started by the launcher).
+    #[command(name = SIMULATOR_SUBCOMMAND, hide = true)]
+    WorldSim(world_sim::serve::ServeArgs),
+    /// robot-node (internal: started by the launcher).
+    #[command(name = ROBOT_SUBCOMMAND, hide = true)]
+    Robot(robot_node::cli::RobotArgs),
+}
+
+impl Hosted {
+    /// Runs the hosted program to its end.
+    pub fn run(self) -> ExitCode {
+        match self {
+            Hosted::WorldSim(args) => match world_sim::serve::run_serve(&args) {
+                Ok(summary) => {
+                    tracing::info!(steps = summary.steps, "episode served");
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    use world_sim::serve::ServeError;
+                    eprintln!("world-sim: {e}");
+                    let bad_input = matches!(
+                        e,
+                        ServeError::Scenario(_)
+                            | ServeError::NoInstance { .. }
+                            | ServeError::AlreadyServed(_)
+                    );
+                    ExitCode::from(if bad_input { 2 } else { 1 })
+                }
+            },
+            Hosted::Robot(args) => match robot_node::cli::run_robot(&args) {
+                Ok(_) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("robot-node: {e}");
+                    ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
+                }
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cli::Cli;
+    use crate::config::{RobotSettings, TeamConfig};
+    use crate::launch_file::LaunchFile;
+    use crate::program::{robot_args, simulator_args};
+    use clap::Parser;
+    use std::ffi::OsString;
+    use std::path::Path;
+
+    fn config() -> TeamConfig {
+        let args = Cli::parse_from([
+            "launch",
+            "--run",
+            "r",
+            "--robots",
+            "3",
+            "--seed",
+            "4",
+            "--deadline-ms",
+            "7",
+            "--hop-deadline-us",
+            "900",
+            "--weights",
+            "w.bin",
+        ])
+        .launch;
+        let mut config = TeamConfig::merge(&args, LaunchFile::default()).unwrap();
+        config.overrides.insert(
+            1,
+            RobotSettings {
+                args: vec!["--slow-us".into(), "5".into()],
+                ..RobotSettings::default()
+            },
+        );
+        config
+    }
+
+    fn parse(sub: &str, args: Vec<OsString>) -> Hosted {
+        let line = [OsString::from("launch"), OsString::from(sub)]
+            .into_iter()
+            .chain(args);
+        Cli::try_parse_from(line)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .hosted
+            .expect("a hosted program")
+    }
+
+    #[test]
+    fn the_simulator_command_line_is_world_sims() {
+        let Hosted::WorldSim(args) = parse(
+            SIMULATOR_SUBCOMMAND,
+            simulator_args(&config(), Path::new("/tmp/r.jsonl")),
+        ) else {
+            panic!("not the simulator");
+        };
+        assert_eq!(args.run.as_str(), "r");
+        assert_eq!((args.robots, args.steps, args.seed), (3, 200, 4));
+        assert_eq!(args.deadline_ms, 7);
+        assert_eq!(args.scenario, "paper");
+        assert_eq!(args.record.as_deref(), Some(Path::new("/tmp/r.jsonl")));
+    }
+
+    #[test]
+    fn the_robot_command_line_is_robot_nodes() {
+        let Hosted::Robot(args) = parse(ROBOT_SUBCOMMAND, robot_args(&config(), 1)) else {
+            panic!("not a robot");
+        };
+        assert_eq!(args.run.as_str(), "r");
+        assert_eq!(args.id, 1);
+        assert_eq!(args.communication_range, 10.0);
+        assert_eq!(args.hop_deadline_us, 900);
+        assert_eq!(args.weights.as_deref(), Some(Path::new("w.bin")));
+        assert_eq!(args.slow_us, Some(5));
+    }
+
+    #[test]
+    fn hosted_subcommands_are_hidden() {
+        let help = <Cli as clap::CommandFactory>::command()
+            .render_help()
+            .to_string();
+        assert!(!help.contains(ROBOT_SUBCOMMAND), "{help}");
+        assert!(help.contains("--robots"), "{help}");
+    }
+}

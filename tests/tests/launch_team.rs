@@ -1,0 +1,348 @@
+//! The launcher as a user runs it: a real team of processes started, supervised and stopped
+//! by `launch`, then its report, and nothing left behind (no process, no iceoryx2 file).
+//!
+//! Covers a clean run, a second launch of a running run name, Ctrl-C, a robot killed with
+//! SIGKILL and respawned, and a world-sim that dies.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Output, Stdio};
+use std::sync::Once;
+use std::time::{Duration, Instant};
+use tracking::wire::{RunName, leftover_files};
+
+/// Generous bound against a hung test; never an assertion on speed.
+const HANG: Duration = Duration::from_secs(180);
+
+/// The folder of the launch binary (which hosts world-sim and the robots), built once per
+/// test process.
+fn bin_dir() -> PathBuf {
+    static BUILD: Once = Once::new();
+    BUILD.call_once(|| {
+        let status = Command::new(env!("CARGO"))
+            .args([
+                "build",
+                "-p",
+                "launch",
+                "-p",
+                "robot-node",
+                "-p",
+                "world-sim",
+                "--bins",
+            ])
+            .args(if cfg!(debug_assertions) {
+                &[][..]
+            } else {
+                &["--release"][..]
+            })
+            .status()
+            .expect("cargo runs");
+        assert!(status.success(), "building the binaries failed");
+    });
+    let mut dir = std::env::current_exe().expect("test executable path");
+    dir.pop();
+    if dir.ends_with("deps") {
+        dir.pop();
+    }
+    dir
+}
+
+/// A run name, and a scratch folder, that no other test uses.
+struct Scratch {
+    run: String,
+    dir: PathBuf,
+}
+
+impl Scratch {
+    fn new(test: &str) -> Scratch {
+        let run = format!("lt-{test}-{}", std::process::id());
+        let dir = std::env::temp_dir().join(&run);
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        Scratch { run, dir }
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.dir.join(name)
+    }
+
+    fn launch(&self) -> Command {
+        let mut command = Command::new(bin_dir().join("launch"));
+        command.args(["--run", &self.run]).env("RUST_LOG", "info");
+        command
+    }
+
+    /// `launch` with a decent team of `robots` for `steps`, reporting to `report.json`.
+    fn team(&self, robots: u32, steps: u64) -> Command {
+        let mut command = self.launch();
+        command
+            .args([
+                "--robots",
+                &robots.to_string(),
+                "--steps",
+                &steps.to_string(),
+            ])
+            .args(["--policy", "decent", "--hop-deadline-us", "200000"])
+            .args(["--deadline-ms", "5000", "--stop-timeout-ms", "5000"])
+            .arg("--report")
+            .arg(self.path("report.json"))
+            .arg("--record")
+            .arg(self.path("record.jsonl"));
+        command
+    }
+
+    fn report(&self) -> Value {
+        let text = std::fs::read_to_string(self.path("report.json")).expect("a report");
+        serde_json::from_str(&text).expect("the report is JSON")
+    }
+
+    fn recorded_steps(&self) -> usize {
+        std::fs::read_to_string(self.path("record.jsonl"))
+            .map(|t| t.lines().count())
+            .unwrap_or(0)
+    }
+
+    /// Waits until world-sim has recorded `steps` steps.
+    fn wait_for_steps(&self, steps: usize, launcher: &mut Child) {
+        let start = Instant::now();
+        while self.recorded_steps() < steps {
+            if let Some(status) = launcher.try_wait().unwrap() {
+                panic!("launch ended early: {status}");
+            }
+            assert!(start.elapsed() < HANG, "no progress: the team hangs");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// Nothing of the run is left: no process naming it, no iceoryx2 file.
+    fn assert_nothing_left(&self) {
+        let left = processes_naming(&self.run);
+        assert!(left.is_empty(), "processes left: {left:?}");
+        let files = leftover_files(&RunName::new(&self.run).unwrap()).unwrap();
+        assert!(files.is_empty(), "iceoryx2 files left: {files:?}");
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        for (pid, _) in processes_naming(&self.run) {
+            let _ = Command::new("kill")
+                .args(["-KILL", &pid.to_string()])
+                .status();
+        }
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// Live processes whose command line holds `run` as one argument: `(pid, command line)`.
+fn processes_naming(run: &str) -> Vec<(u32, String)> {
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Some(pid) = entry
+            .file_name()
+            .to_str()
+            .and_then(|s| s.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        let Ok(raw) = std::fs::read(entry.path().join("cmdline")) else {
+            continue;
+        };
+        let args: Vec<String> = raw
+            .split(|&b| b == 0)
+            .map(|a| String::from_utf8_lossy(a).into_owned())
+            .collect();
+        if args.iter().any(|a| a == run) && !is_zombie(&entry.path()) {
+            found.push((pid, args.join(" ")));
+        }
+    }
+    found
+}
+
+fn is_zombie(proc_dir: &Path) -> bool {
+    std::fs::read_to_string(proc_dir.join("stat"))
+        .ok()
+        .and_then(|s| {
+            s.rsplit_once(')')
+                .map(|(_, rest)| rest.trim_start().starts_with('Z'))
+        })
+        .unwrap_or(false)
+}
+
+/// The pid of the one process of `run` whose command line also holds all of `marks`.
+fn pid_of(run: &str, marks: &[&str]) -> u32 {
+    let start = Instant::now();
+    loop {
+        let hits: Vec<u32> = processes_naming(run)
+            .into_iter()
+            .filter(|(_, line)| {
+                let line = format!(" {line} ");
+                marks.iter().all(|m| line.contains(&format!(" {m} ")))
+            })
+            .map(|(pid, _)| pid)
+            .collect();
+        if hits.len() == 1 {
+            return hits[0];
+        }
+        assert!(
+            start.elapsed() < HANG,
+            "no single process with {marks:?}: {hits:?}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn signal(pid: u32, name: &str) {
+    let status = Command::new("kill")
+        .args([&format!("-{name}"), &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success(), "kill -{name} {pid}");
+}
+
+/// Waits for `child` within [`HANG`], killing it (and failing) if it hangs.
+fn finish(mut child: Child) -> Output {
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > HANG {
+            let _ = child.kill();
+            panic!("launch did not end");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn spawn(mut command: Command) -> Child {
+    command
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("launch starts")
+}
+
+fn show(output: &Output) -> String {
+    format!(
+        "status {}\n--- stdout\n{}\n--- stderr\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    )
+}
+
+fn code(status: ExitStatus) -> Option<i32> {
+    status.code()
+}
+
+#[test]
+fn a_team_of_four_runs_and_reports() {
+    let s = Scratch::new("clean");
+    let output = finish(spawn(s.team(4, 6)));
+    assert!(output.status.success(), "{}", show(&output));
+    let report = s.report();
+    assert_eq!(report["robots"], 4);
+    assert_eq!(report["steps"], 6);
+    assert_eq!(report["steps_requested"], 6);
+    assert_eq!(report["policy"], "decent");
+    assert_eq!(report["end"], "completed");
+    assert_eq!(report["missed_actions"], 0, "{}", show(&output));
+    let ratio = report["coverage_ratio"].as_f64().expect("a coverage ratio");
+    assert!(ratio > 0.0 && ratio <= 1.5, "ratio {ratio}");
+    for key in ["decision_latency_us", "compute_us", "team_step_latency_us"] {
+        let q = &report[key];
+        for p in ["p50", "p90", "p99", "max"] {
+            assert!(q[p].as_f64().is_some_and(|v| v >= 0.0), "{key}.{p}: {q}");
+        }
+        assert!(q["p50"].as_f64() <= q["p90"].as_f64());
+        assert!(q["p90"].as_f64() <= q["p99"].as_f64());
+        assert!(q["p99"].as_f64() <= q["max"].as_f64());
+    }
+    assert_eq!(report["per_robot"].as_array().unwrap().len(), 4);
+    assert!(report["weights_versions"].is_array());
+    assert_eq!(report["deaths"], serde_json::json!([]));
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(stdout.contains("of greedy"), "{stdout}");
+    assert!(stdout.contains("team step"), "{stdout}");
+    s.assert_nothing_left();
+}
+
+#[test]
+fn a_second_launch_of_a_running_run_is_refused_and_ctrl_c_stops_the_first() {
+    let s = Scratch::new("twice");
+    let mut first = spawn(s.team(4, 1_000_000));
+    s.wait_for_steps(2, &mut first);
+
+    let second = s.team(4, 5).output().unwrap();
+    assert!(!second.status.success(), "{}", show(&second));
+    let stderr = String::from_utf8_lossy(&second.stderr);
+    assert!(
+        stderr.contains(&format!("run `{}` is already running", s.run)),
+        "{stderr}"
+    );
+    assert!(s.recorded_steps() >= 2, "the first run's record is intact");
+
+    signal(first.id(), "INT");
+    let output = finish(first);
+    assert_eq!(code(output.status), Some(130), "{}", show(&output));
+    let report = s.report();
+    assert_eq!(report["end"], "interrupted");
+    assert!(report["steps"].as_u64().unwrap() >= 2);
+    s.assert_nothing_left();
+}
+
+#[test]
+fn a_killed_robot_is_reported_and_respawned() {
+    let s = Scratch::new("respawn");
+    let file = s.path("team.toml");
+    std::fs::write(&file, "respawn = true\n").unwrap();
+    let mut command = s.team(4, 60);
+    command.arg("--file").arg(&file);
+    let mut launcher = spawn(command);
+    s.wait_for_steps(3, &mut launcher);
+    signal(pid_of(&s.run, &["--id 2"]), "KILL");
+    let output = finish(launcher);
+    assert!(output.status.success(), "{}", show(&output));
+    let report = s.report();
+    assert_eq!(report["end"], "completed");
+    assert_eq!(report["steps"], 60);
+    let deaths = report["deaths"].as_array().unwrap();
+    assert_eq!(deaths.len(), 1, "{report}");
+    assert_eq!(deaths[0]["id"], 2);
+    assert_eq!(deaths[0]["status"], "signal 9 (SIGKILL)");
+    assert_eq!(deaths[0]["respawned"], true);
+    assert!(deaths[0]["step"].as_u64().unwrap() >= 3);
+    assert_eq!(report["respawns"], 1);
+    s.assert_nothing_left();
+}
+
+#[test]
+fn a_dead_simulator_stops_the_team_and_fails_the_launch() {
+    let s = Scratch::new("simdies");
+    let mut launcher = spawn(s.team(4, 1_000_000));
+    s.wait_for_steps(2, &mut launcher);
+    // Only the simulator is told the scenario.
+    signal(pid_of(&s.run, &["--scenario paper"]), "KILL");
+    let output = finish(launcher);
+    assert_eq!(code(output.status), Some(1), "{}", show(&output));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("world-sim died"), "{stderr}");
+    let report = s.report();
+    assert_eq!(report["end"], "simulator failed");
+    assert!(report["steps"].as_u64().unwrap() >= 2);
+    s.assert_nothing_left();
+}
+
+#[test]
+fn a_bad_launch_file_names_file_line_and_key() {
+    let s = Scratch::new("badfile");
+    let file = s.path("team.toml");
+    std::fs::write(&file, "robots = 4\nrespwn = true\n").unwrap();
+    let output = s.launch().arg("--file").arg(&file).output().unwrap();
+    assert_eq!(code(output.status), Some(1));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains(&format!("launch file {}:2:1: key `respwn`", file.display())),
+        "{stderr}"
+    );
+    s.assert_nothing_left();
+}
