@@ -88,13 +88,19 @@ pub fn instance_rng(seed: u64, index: u64) -> ChaCha8Rng {
 }
 
 /// Draws instance `index` and labels it with the expert.
-pub fn example(scenario: &Scenario, robots: usize, seed: u64, index: u64) -> Result<Example, DatasetError> {
-    let world = World::try_generate(scenario, robots, &mut instance_rng(seed, index)).ok_or_else(|| {
-        DatasetError::Unlinkable {
-            scenario: scenario.name.clone(),
-            robots,
-        }
-    })?;
+pub fn example(
+    scenario: &Scenario,
+    robots: usize,
+    seed: u64,
+    index: u64,
+) -> Result<Example, DatasetError> {
+    let world =
+        World::try_generate(scenario, robots, &mut instance_rng(seed, index)).ok_or_else(|| {
+            DatasetError::Unlinkable {
+                scenario: scenario.name.clone(),
+                robots,
+            }
+        })?;
     let labels = planner::greedy(&world.coverage_table());
     Ok(Example { world, labels })
 }
@@ -141,7 +147,10 @@ pub fn generate(
                 })
             })
             .collect();
-        handles.into_iter().map(|h| h.join().expect("generator thread")).collect()
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("generator thread"))
+            .collect()
     });
     progress.finish();
     let mut bytes = Vec::new();
@@ -187,10 +196,11 @@ impl Dataset {
         let manifest_path = dir.join(MANIFEST);
         let text = std::fs::read_to_string(&manifest_path).map_err(io_error(&manifest_path))?;
         let shown = manifest_path.display().to_string();
-        let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| DatasetError::Manifest {
-            path: shown.clone(),
-            message: e.to_string(),
-        })?;
+        let value: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| DatasetError::Manifest {
+                path: shown.clone(),
+                message: e.to_string(),
+            })?;
         if value.get("format").and_then(|f| f.as_str()) != Some(FORMAT_NAME) {
             return Err(DatasetError::Manifest {
                 path: shown,
@@ -201,17 +211,20 @@ impl Dataset {
         if found != FORMAT_VERSION {
             return Err(DatasetError::Version { path: shown, found });
         }
-        let manifest: Manifest = serde_json::from_value(value).map_err(|e| DatasetError::Manifest {
-            path: shown.clone(),
-            message: e.to_string(),
-        })?;
+        let manifest: Manifest =
+            serde_json::from_value(value).map_err(|e| DatasetError::Manifest {
+                path: shown.clone(),
+                message: e.to_string(),
+            })?;
         let data_path = dir.join(INSTANCES);
         let bytes = std::fs::read(&data_path).map_err(io_error(&data_path))?;
         let corrupt = |problem: String| DatasetError::Corrupt {
             path: data_path.display().to_string(),
             problem,
         };
-        if bytes.len() as u64 != manifest.bytes || format!("{:016x}", fnv1a(&bytes)) != manifest.checksum {
+        if bytes.len() as u64 != manifest.bytes
+            || format!("{:016x}", fnv1a(&bytes)) != manifest.checksum
+        {
             return Err(corrupt(format!(
                 "{} bytes with checksum {:016x}, the manifest says {} bytes with checksum {}: truncated or modified",
                 bytes.len(),
@@ -223,7 +236,10 @@ impl Dataset {
         let geometry = manifest
             .scenario
             .geometry_on(tracking::Grid::new(manifest.width, manifest.height));
-        let mut reader = Reader { bytes: &bytes, at: 0 };
+        let mut reader = Reader {
+            bytes: &bytes,
+            at: 0,
+        };
         let mut examples = Vec::with_capacity(manifest.instances);
         for i in 0..manifest.instances {
             let ex = decode(&mut reader, &manifest, geometry)
@@ -286,7 +302,11 @@ fn decode(reader: &mut Reader<'_>, m: &Manifest, geometry: tracking::Geometry) -
         targets.push(cell(at)?);
     }
     let labels = (0..m.robots)
-        .map(|_| reader.byte().and_then(|b| Primitive::from_index(b as usize)))
+        .map(|_| {
+            reader
+                .byte()
+                .and_then(|b| Primitive::from_index(b as usize))
+        })
         .collect::<Option<Vec<_>>>()?;
     let world = World::from_positions(&m.scenario, geometry, robots, targets);
     Some(Example { world, labels })
@@ -344,7 +364,10 @@ mod tests {
         let b = dir.path().join("b");
         generate(&scenario, 20, 300, 5, &a, 2).unwrap();
         generate(&scenario, 20, 300, 5, &b, 1).unwrap();
-        assert_eq!(std::fs::read(a.join(INSTANCES)).unwrap(), std::fs::read(b.join(INSTANCES)).unwrap());
+        assert_eq!(
+            std::fs::read(a.join(INSTANCES)).unwrap(),
+            std::fs::read(b.join(INSTANCES)).unwrap()
+        );
         let set = Dataset::load(&a).unwrap();
         assert_eq!(set.examples.len(), 300);
         for (i, ex) in set.examples.iter().enumerate() {
@@ -382,7 +405,9 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         generate(&scenario, 6, 5, 1, dir.path(), 1).unwrap();
         let path = dir.path().join(MANIFEST);
-        let text = std::fs::read_to_string(&path).unwrap().replace("\"version\": 1", "\"version\": 7");
+        let text = std::fs::read_to_string(&path)
+            .unwrap()
+            .replace("\"version\": 1", "\"version\": 7");
         std::fs::write(&path, text).unwrap();
         let err = Dataset::load(dir.path()).unwrap_err().to_string();
         assert!(err.contains("version 7"), "{err}");

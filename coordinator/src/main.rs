@@ -7,7 +7,10 @@ use std::process::ExitCode;
 use world_sim::Scenario;
 
 #[derive(Parser)]
-#[command(version, about = "Expert data, training, evaluation and the paper's figures")]
+#[command(
+    version,
+    about = "Expert data, training, evaluation and the paper's figures"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -63,9 +66,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             threads,
         } => {
             let scenario = Scenario::resolve(&scenario)?;
-            let threads = threads.unwrap_or_else(|| {
-                std::thread::available_parallelism().map_or(1, |n| n.get())
-            });
+            let threads = threads
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             let start = std::time::Instant::now();
             let manifest = coordinator::dataset::generate(
                 &scenario,
