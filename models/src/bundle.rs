@@ -225,7 +225,7 @@ impl Bundle {
     /// Parses and validates a bundle.
     pub fn from_bytes(bytes: &[u8]) -> Result<Bundle, BundleError> {
         let mut r = Reader { bytes, at: 0 };
-        if r.take("magic", MAGIC.len())? != MAGIC {
+        if r.take("magic", MAGIC.len() as u64)? != MAGIC {
             return Err(BundleError::BadMagic);
         }
         let version = u32::from_le_bytes(r.array("format version")?);

@@ -180,8 +180,7 @@ impl Gnn {
         fn values<const D: usize>(p: &Param<Tensor<D>>) -> Vec<f32> {
             p.val()
                 .into_data()
-                .convert::<f32>()
-                .into_vec::<f32>()
+                .try_into_vec_as::<f32>()
                 .expect("float parameters convert to f32")
         }
         let dense = |l: &Linear| {

@@ -170,13 +170,14 @@ fn non_finite_weights_are_rejected_even_with_a_valid_checksum() {
         }))
     ));
 
-    // Rewrite one value of the tensor section to +inf and fix up the checksum.
+    // Rewrite the last value of the tensor section to +inf and fix up the checksum.
+    // safetensors stores tensors by name, so the last one is `mlp.2.weight` ([16, 8]).
     let (manifest, mut tensors) = parts(&bundle.to_bytes());
     let last = tensors.len() - 4;
     tensors[last..].copy_from_slice(&f32::INFINITY.to_le_bytes());
     let err = Bundle::from_bytes(&assemble(&manifest, &tensors)).unwrap_err();
     assert!(
-        matches!(&err, BundleError::Weights(WeightsError::NonFinite { name, .. }) if name.contains("bias")),
+        matches!(&err, BundleError::Weights(WeightsError::NonFinite { name, index: 127, .. }) if name == "mlp.2.weight"),
         "{err}"
     );
 }

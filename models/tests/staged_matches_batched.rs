@@ -59,7 +59,7 @@ fn staged_equals_batched_on_random_instances() {
                             gso_tensor(gso, &inst.graph, &device),
                         )
                         .into_data()
-                        .into_vec::<f32>()
+                        .try_into_vec_as::<f32>()
                         .unwrap();
                     let local = simulate_team(&staged, &rows, &inst.graph).unwrap();
                     for (i, logits) in local.iter().enumerate() {
