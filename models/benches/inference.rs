@@ -46,6 +46,18 @@ fn features(c: &mut Criterion) {
     }
 }
 
+fn inbox(vectors: &[Vec<f32>]) -> Vec<Neighbour<'_>> {
+    vectors
+        .iter()
+        .enumerate()
+        .map(|(i, v)| Neighbour {
+            id: i as u32,
+            degree: 2,
+            vector: v,
+        })
+        .collect()
+}
+
 /// One robot's whole decision with three neighbours, compute only (messages are ready).
 fn staged(c: &mut Criterion) {
     for set in FeatureSet::ALL {
@@ -53,16 +65,6 @@ fn staged(c: &mut Criterion) {
         let x = vec![0.2; model.config().input];
         let v8 = [vec![0.1f32; 8], vec![0.3; 8], vec![0.5; 8]];
         let v32 = [vec![0.1f32; 32], vec![0.3; 32], vec![0.5; 32]];
-        let inbox = |v: &[Vec<f32>; 3]| -> Vec<Neighbour<'_>> {
-            v.iter()
-                .enumerate()
-                .map(|(i, v)| Neighbour {
-                    id: i as u32,
-                    degree: 2,
-                    vector: v,
-                })
-                .collect()
-        };
         let (in8, in32) = (inbox(&v8), inbox(&v32));
         let mut robot = RobotInference::new(Arc::clone(&model));
         c.bench_function(&format!("staged/{set} one robot, 3 neighbours"), |b| {

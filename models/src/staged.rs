@@ -334,11 +334,23 @@ pub fn simulate_team(
     let mut robots: Vec<RobotInference> = (0..n)
         .map(|_| RobotInference::new(Arc::clone(model)))
         .collect();
-    // The messages of the current exchange, one per robot (None once a robot is done).
-    let mut outbox: Vec<Option<(usize, usize, u32, Vec<f32>)>> = Vec::with_capacity(n);
+    /// A robot's message of the current exchange, owned so that all robots can read it.
+    struct Sent {
+        layer: usize,
+        hop: usize,
+        degree: u32,
+        vector: Vec<f32>,
+    }
+    // One message per robot (None once a robot is done).
+    let mut outbox: Vec<Option<Sent>> = Vec::with_capacity(n);
     let mut logits = vec![[0.0; ACTIONS]; n];
     let record = |step: Step<'_>, i: usize, logits: &mut Vec<[f32; ACTIONS]>| match step {
-        Step::Send(m) => Some((m.layer, m.hop, m.degree, m.vector.to_vec())),
+        Step::Send(m) => Some(Sent {
+            layer: m.layer,
+            hop: m.hop,
+            degree: m.degree,
+            vector: m.vector.to_vec(),
+        }),
         Step::Done { logits: l, .. } => {
             logits[i] = l;
             None
@@ -352,7 +364,7 @@ pub fn simulate_team(
     while outbox.iter().any(Option::is_some) {
         let mut next = Vec::with_capacity(n);
         for (i, robot) in robots.iter_mut().enumerate() {
-            let Some((layer, hop, _, _)) = &outbox[i] else {
+            let Some(Sent { layer, hop, .. }) = &outbox[i] else {
                 next.push(None);
                 continue;
             };
@@ -360,13 +372,11 @@ pub fn simulate_team(
                 .neighbors(i)
                 .iter()
                 .filter_map(|&j| {
-                    outbox[j as usize]
-                        .as_ref()
-                        .map(|(_, _, degree, v)| Neighbour {
-                            id: j,
-                            degree: *degree,
-                            vector: v,
-                        })
+                    outbox[j as usize].as_ref().map(|sent| Neighbour {
+                        id: j,
+                        degree: sent.degree,
+                        vector: &sent.vector,
+                    })
                 })
                 .collect();
             let step = robot.absorb(*layer, *hop, &inbox)?;
