@@ -1,0 +1,182 @@
+//! The paper's Fig. 4 and Table I, from comparison reports.
+//!
+//! Fig. 4 plots, for each policy, the mean decision time (log scale) and the mean targets
+//! covered against the team size, once for the small teams (where Opt runs) and once for
+//! the large ones. Table I is the GNN's coverage as a percentage of greedy's, for every
+//! (trained on N, tested on N) pair.
+
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+use world_sim::compare::Report;
+
+/// A figure that could not be drawn or written.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot draw {path}: {message}")]
+pub struct FigureError {
+    pub path: String,
+    pub message: String,
+}
+
+/// What a panel plots against the team size.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Measure {
+    /// Mean decision time per instance, seconds, log scale.
+    Time,
+    /// Mean targets covered.
+    Covered,
+}
+
+const COLORS: [RGBColor; 6] = [
+    RGBColor(0x1f, 0x77, 0xb4),
+    RGBColor(0xff, 0x7f, 0x0e),
+    RGBColor(0x2c, 0xa0, 0x2c),
+    RGBColor(0xd6, 0x27, 0x28),
+    RGBColor(0x94, 0x67, 0xbd),
+    RGBColor(0x8c, 0x56, 0x4b),
+];
+
+/// Draws one panel of Fig. 4 from `report` as an SVG file at `path`.
+pub fn draw_panel(report: &Report, measure: Measure, title: &str, path: &Path) -> Result<(), FigureError> {
+    let fail = |e: &dyn std::fmt::Display| FigureError {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let mut planners: Vec<&str> = Vec::new();
+    for row in &report.rows {
+        if !planners.contains(&row.planner.as_str()) {
+            planners.push(&row.planner);
+        }
+    }
+    let value = |r: &world_sim::compare::Row| match measure {
+        Measure::Time => r.mean_seconds.max(1e-9),
+        Measure::Covered => r.mean_covered,
+    };
+    let sizes: Vec<f64> = report.rows.iter().map(|r| r.robots as f64).collect();
+    let (x0, x1) = bounds(&sizes);
+    let values: Vec<f64> = report.rows.iter().map(value).collect();
+    let (y0, y1) = bounds(&values);
+    let root = SVGBackend::new(path, (720, 480)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| fail(&e))?;
+    let x_range = (x0 - 0.05 * (x1 - x0).max(1.0))..(x1 + 0.05 * (x1 - x0).max(1.0));
+    let mut series: Vec<(&str, Vec<(f64, f64)>)> = Vec::new();
+    for &planner in &planners {
+        let points = report
+            .rows
+            .iter()
+            .filter(|r| r.planner == planner)
+            .map(|r| (r.robots as f64, value(r)))
+            .collect();
+        series.push((planner, points));
+    }
+    let y_label = match measure {
+        Measure::Time => "time per decision (s)",
+        Measure::Covered => "targets covered",
+    };
+    macro_rules! draw {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .x_desc("robots")
+                .y_desc(y_label)
+                .draw()
+                .map_err(|e| fail(&e))?;
+            for (i, (planner, points)) in series.iter().enumerate() {
+                let color = COLORS[i % COLORS.len()];
+                chart
+                    .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
+                    .map_err(|e| fail(&e))?
+                    .label(*planner)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                chart
+                    .draw_series(points.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                    .map_err(|e| fail(&e))?;
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperLeft)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|e| fail(&e))?;
+        }};
+    }
+    let mut builder = ChartBuilder::on(&root);
+    builder
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70);
+    match measure {
+        Measure::Time => draw!(builder
+            .build_cartesian_2d(x_range, ((y0 / 2.0)..(y1 * 2.0)).log_scale())
+            .map_err(|e| fail(&e))?),
+        Measure::Covered => {
+            let pad = 0.08 * (y1 - y0).max(1.0);
+            draw!(builder
+                .build_cartesian_2d(x_range, (y0 - pad).max(0.0)..(y1 + pad))
+                .map_err(|e| fail(&e))?)
+        }
+    }
+    root.present().map_err(|e| fail(&e))?;
+    Ok(())
+}
+
+fn bounds(values: &[f64]) -> (f64, f64) {
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) }
+}
+
+/// Draws the four panels of Fig. 4 into `dir` and returns their paths.
+pub fn draw_fig4(small: &Report, large: &Report, dir: &Path) -> Result<Vec<PathBuf>, FigureError> {
+    let panels = [
+        (small, Measure::Time, "(a) time, small teams", "fig4a-time-small.svg"),
+        (large, Measure::Time, "(b) time, large teams", "fig4b-time-large.svg"),
+        (small, Measure::Covered, "(c) targets covered, small teams", "fig4c-covered-small.svg"),
+        (large, Measure::Covered, "(d) targets covered, large teams", "fig4d-covered-large.svg"),
+    ];
+    panels
+        .into_iter()
+        .map(|(report, measure, title, file)| {
+            let path = dir.join(file);
+            draw_panel(report, measure, title, &path)?;
+            Ok(path)
+        })
+        .collect()
+}
+
+/// Table I as markdown: `cells[i][j]` is the GNN's coverage ratio to greedy when trained on
+/// `sizes[i]` robots and tested on `sizes[j]`.
+pub fn table_one(sizes: &[usize], cells: &[Vec<f64>]) -> String {
+    let mut out = String::from("| trained on \\ tested on |");
+    for n in sizes {
+        out.push_str(&format!(" N = {n} |"));
+    }
+    out.push_str("\n|---|");
+    out.push_str(&"---:|".repeat(sizes.len()));
+    out.push('\n');
+    for (n, row) in sizes.iter().zip(cells) {
+        out.push_str(&format!("| N = {n} |"));
+        for ratio in row {
+            out.push_str(&format!(" {:.1} % |", 100.0 * ratio));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_one_has_a_row_and_column_per_size() {
+        let t = table_one(&[20, 30], &[vec![0.95, 0.944], vec![0.9, 0.91]]);
+        let lines: Vec<&str> = t.lines().collect();
+        assert_eq!(lines.len(), 4);
+        assert!(lines[0].contains("N = 20") && lines[0].contains("N = 30"));
+        assert!(lines[2].contains("95.0 %") && lines[2].contains("94.4 %"));
+        assert!(lines[3].starts_with("| N = 30 |"));
+    }
+}

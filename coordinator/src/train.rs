@@ -1,0 +1,283 @@
+//! Imitation training: the GNN learns the greedy expert's choices with burn.
+//!
+//! Adam with cosine annealing of the learning rate over all steps, cross-entropy over every
+//! robot of every team in a batch. After each epoch the network is scored on validation
+//! instances by what matters, the targets its choices cover relative to the expert's, and
+//! the best epoch by that ratio is kept (accuracy alone rewards copying easy robots).
+
+use crate::dataset::{Dataset, Example};
+use crate::team::{TeamInputs, feature_config};
+use burn::nn::loss::CrossEntropyLossConfig;
+use burn::optim::lr_scheduler::LrScheduler;
+use burn::optim::lr_scheduler::cosine::CosineAnnealingLrSchedulerConfig;
+use burn::optim::{AdamConfig, GradientsParams, Optimizer};
+use burn::prelude::*;
+use indicatif::{ProgressBar, ProgressStyle};
+use models::{Bundle, FeatureSet, Gnn, GnnConfig, GsoRule, Manifest, Training, argmax};
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use std::time::Instant;
+use tracking::CoverageTable;
+
+/// How to train.
+#[derive(Clone, Debug, Serialize)]
+pub struct TrainOptions {
+    pub epochs: usize,
+    /// Teams per batch.
+    pub batch: usize,
+    pub learning_rate: f64,
+    pub min_learning_rate: f64,
+    pub seed: u64,
+    pub features: FeatureSet,
+    pub gso: GsoRule,
+    pub taps: usize,
+    /// Use at most this many training instances (all when `None`).
+    pub max_train: Option<usize>,
+    /// Score at most this many validation instances per epoch.
+    pub max_validation: usize,
+}
+
+/// One epoch's figures.
+#[derive(Clone, Debug, Serialize)]
+pub struct EpochReport {
+    pub epoch: usize,
+    pub loss: f64,
+    pub train_accuracy: f64,
+    pub validation_accuracy: f64,
+    pub validation_ratio: f64,
+    pub seconds: f64,
+}
+
+/// The teams of one split as network inputs, with the expert's labels.
+struct Split {
+    robots: usize,
+    width: usize,
+    features: Vec<f32>,
+    gso: Vec<f32>,
+    labels: Vec<i64>,
+    tables: Vec<CoverageTable>,
+    expert_covered: Vec<usize>,
+}
+
+impl Split {
+    fn new(examples: &[Example], set: &models::FeatureConfig, rule: GsoRule, tables: bool) -> Split {
+        let robots = examples.first().map_or(0, |e| e.labels.len());
+        let width = set.width();
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let chunk = examples.len().div_ceil(threads).max(1);
+        let parts: Vec<_> = std::thread::scope(|s| {
+            let handles: Vec<_> = examples
+                .chunks(chunk)
+                .map(|part| {
+                    s.spawn(move || {
+                        let mut features = Vec::with_capacity(part.len() * robots * width);
+                        let mut gso = Vec::with_capacity(part.len() * robots * robots);
+                        let mut table_list = Vec::new();
+                        let mut expert = Vec::new();
+                        for ex in part {
+                            let team = TeamInputs::of(&ex.world, set);
+                            features.extend_from_slice(&team.features);
+                            gso.extend_from_slice(&team.gso(rule));
+                            if tables {
+                                let table = ex.world.coverage_table();
+                                expert.push(table.objective(&ex.labels));
+                                table_list.push(table);
+                            }
+                        }
+                        (features, gso, table_list, expert)
+                    })
+                })
+                .collect();
+            handles.into_iter().map(|h| h.join().expect("feature thread")).collect()
+        });
+        let mut split = Split {
+            robots,
+            width,
+            features: Vec::new(),
+            gso: Vec::new(),
+            labels: examples
+                .iter()
+                .flat_map(|e| e.labels.iter().map(|&p| p as i64))
+                .collect(),
+            tables: Vec::new(),
+            expert_covered: Vec::new(),
+        };
+        for (f, g, t, e) in parts {
+            split.features.extend(f);
+            split.gso.extend(g);
+            split.tables.extend(t);
+            split.expert_covered.extend(e);
+        }
+        split
+    }
+
+    fn len(&self) -> usize {
+        self.labels.len() / self.robots.max(1)
+    }
+
+    /// Tensors of the teams `ids`: features `[B, N, F]`, operator `[B, N, N]`, labels `[B N]`.
+    fn batch(&self, ids: &[usize], device: &Device) -> (Tensor<3>, Tensor<3>, Tensor<1, Int>) {
+        let (n, f) = (self.robots, self.width);
+        let mut x = Vec::with_capacity(ids.len() * n * f);
+        let mut s = Vec::with_capacity(ids.len() * n * n);
+        let mut y = Vec::with_capacity(ids.len() * n);
+        for &i in ids {
+            x.extend_from_slice(&self.features[i * n * f..(i + 1) * n * f]);
+            s.extend_from_slice(&self.gso[i * n * n..(i + 1) * n * n]);
+            y.extend_from_slice(&self.labels[i * n..(i + 1) * n]);
+        }
+        let b = ids.len();
+        (
+            Tensor::from_data(TensorData::new(x, [b, n, f]), device),
+            Tensor::from_data(TensorData::new(s, [b, n, n]), device),
+            Tensor::from_data(TensorData::new(y, [b * n]), device),
+        )
+    }
+}
+
+/// Accuracy against the expert and coverage ratio to the expert of `gnn` on `split`.
+fn score(gnn: &Gnn, split: &Split, device: &Device) -> (f64, f64) {
+    let ids: Vec<usize> = (0..split.len()).collect();
+    let (mut correct, mut covered, mut expert) = (0usize, 0usize, 0usize);
+    for chunk in ids.chunks(256) {
+        let (x, s, _) = split.batch(chunk, device);
+        let logits: Vec<f32> = gnn
+            .forward_batch(x, s)
+            .into_data()
+            .convert::<f32>()
+            .into_vec()
+            .expect("f32 logits");
+        for (k, &i) in chunk.iter().enumerate() {
+            let n = split.robots;
+            let actions: Vec<_> = (0..n)
+                .map(|r| argmax(&logits[(k * n + r) * 5..(k * n + r + 1) * 5]))
+                .collect();
+            correct += actions
+                .iter()
+                .zip(&split.labels[i * n..(i + 1) * n])
+                .filter(|(a, l)| **a as i64 == **l)
+                .count();
+            covered += split.tables[i].objective(&actions);
+            expert += split.expert_covered[i];
+        }
+    }
+    let rows = (split.len() * split.robots).max(1);
+    (correct as f64 / rows as f64, covered as f64 / expert.max(1) as f64)
+}
+
+/// Trains a GNN on `data` and returns the best epoch's bundle and every epoch's report.
+pub fn train(data: &Dataset, options: &TrainOptions) -> anyhow::Result<(Bundle, Vec<EpochReport>)> {
+    let scenario = &data.manifest.scenario;
+    let features = feature_config(scenario, options.features);
+    let architecture = GnnConfig {
+        taps: options.taps,
+        gso: options.gso,
+        ..GnnConfig::for_features(options.features)
+    };
+    let (train_set, validation_set, _) = data.splits();
+    let train_set = &train_set[..options.max_train.unwrap_or(usize::MAX).min(train_set.len())];
+    let validation_set = &validation_set[..options.max_validation.min(validation_set.len())];
+    anyhow::ensure!(!train_set.is_empty(), "the data set has no training instances");
+    anyhow::ensure!(!validation_set.is_empty(), "the data set has no validation instances");
+    tracing::info!(
+        train = train_set.len(),
+        validation = validation_set.len(),
+        features = features.set.name(),
+        "computing features"
+    );
+    let train_split = Split::new(train_set, &features, options.gso, false);
+    let validation_split = Split::new(validation_set, &features, options.gso, true);
+
+    let device = Device::flex().autodiff();
+    device.seed(options.seed);
+    let eval_device = Device::flex();
+    let mut gnn = Gnn::new(&architecture, &device)?;
+    let mut optimizer = AdamConfig::new().init();
+    let steps_per_epoch = train_split.len().div_ceil(options.batch);
+    let mut scheduler = CosineAnnealingLrSchedulerConfig::new(
+        options.learning_rate,
+        (steps_per_epoch * options.epochs).max(1),
+    )
+    .with_min_lr(options.min_learning_rate)
+    .init()
+    .map_err(|e| anyhow::anyhow!("learning-rate schedule: {e}"))?;
+    let loss_fn = CrossEntropyLossConfig::new().init(&device);
+    let mut order: Vec<usize> = (0..train_split.len()).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
+    let mut reports = Vec::new();
+    let mut best: Option<(f64, models::Weights, usize)> = None;
+    for epoch in 1..=options.epochs {
+        let start = Instant::now();
+        order.shuffle(&mut rng);
+        let progress = ProgressBar::new(steps_per_epoch as u64).with_style(
+            ProgressStyle::with_template("epoch {msg} [{bar:30}] {pos}/{len} batches, eta {eta}")
+                .expect("a valid template")
+                .progress_chars("=> "),
+        );
+        progress.set_message(format!("{epoch}/{}", options.epochs));
+        let (mut loss_sum, mut correct, mut rows) = (0.0f64, 0usize, 0usize);
+        for ids in order.chunks(options.batch) {
+            let (x, s, y) = train_split.batch(ids, &device);
+            let logits = gnn.forward_batch(x, s).reshape([ids.len() * train_split.robots, 5]);
+            let predicted = logits.clone().argmax(1).reshape([ids.len() * train_split.robots]);
+            correct += predicted
+                .equal(y.clone())
+                .int()
+                .sum()
+                .into_scalar::<i64>() as usize;
+            rows += ids.len() * train_split.robots;
+            let loss = loss_fn.forward(logits, y);
+            loss_sum += f64::from(loss.clone().into_scalar::<f32>()) * ids.len() as f64;
+            let grads = GradientsParams::from_grads(loss.backward(), &gnn);
+            gnn = optimizer.step(scheduler.step(), gnn, grads);
+            progress.inc(1);
+        }
+        progress.finish_and_clear();
+        let weights = gnn.to_weights();
+        let (validation_accuracy, validation_ratio) =
+            score(&Gnn::from_weights(&weights, &eval_device), &validation_split, &eval_device);
+        let report = EpochReport {
+            epoch,
+            loss: loss_sum / train_split.len() as f64,
+            train_accuracy: correct as f64 / rows.max(1) as f64,
+            validation_accuracy,
+            validation_ratio,
+            seconds: start.elapsed().as_secs_f64(),
+        };
+        let improved = best.as_ref().is_none_or(|(r, _, _)| validation_ratio > *r);
+        eprintln!(
+            "epoch {epoch:>4}: loss {:.4}  train acc {:.3}  val acc {:.3}  val ratio {:.4}{}  ({:.1} s)",
+            report.loss,
+            report.train_accuracy,
+            report.validation_accuracy,
+            report.validation_ratio,
+            if improved { " *" } else { "" },
+            report.seconds
+        );
+        if improved {
+            best = Some((validation_ratio, weights, epoch));
+        }
+        reports.push(report);
+    }
+    let (ratio, weights, epoch) = best.expect("at least one epoch");
+    let mut training = Training {
+        scenario: scenario.name.clone(),
+        robots: Some(data.manifest.robots as u32),
+        data_seed: Some(data.manifest.seed),
+        train_seed: Some(options.seed),
+        notes: Default::default(),
+    };
+    training.notes.insert("options".into(), serde_json::to_value(options)?);
+    training.notes.insert("best_epoch".into(), epoch.into());
+    training.notes.insert("train_instances".into(), train_set.len().into());
+    let mut bundle = Bundle::new(Manifest::new(architecture, features, training), weights)?;
+    let last = &reports[epoch - 1];
+    bundle.metrics_mut().insert("validation_ratio".into(), ratio.into());
+    bundle
+        .metrics_mut()
+        .insert("validation_accuracy".into(), last.validation_accuracy.into());
+    bundle.metrics_mut().insert("train_loss".into(), last.loss.into());
+    Ok((bundle, reports))
+}
