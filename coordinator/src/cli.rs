@@ -27,17 +27,20 @@ pub fn default_planners(robots: &[usize]) -> Vec<Planner> {
     if robots.iter().all(|&n| n <= 10) {
         planners.push(Planner::Opt);
     }
-    planners.extend([Planner::Greedy, Planner::Decent, Planner::Myopic, Planner::Random]);
+    planners.extend([
+        Planner::Greedy,
+        Planner::Decent,
+        Planner::Myopic,
+        Planner::Random,
+    ]);
     planners
 }
 
-/// The bundle at `path`. No trained default ships yet, so a path is required.
+/// The bundle at `path`, or the shipped default.
 pub fn load_bundle(path: Option<&Path>) -> anyhow::Result<Bundle> {
     match path {
         Some(p) => Ok(Bundle::load(p)?),
-        None => anyhow::bail!(
-            "no weights given: pass --weights FILE (train one with `coordinator train`; no default bundle ships yet)"
-        ),
+        None => Ok(models::default_bundle()),
     }
 }
 
@@ -62,7 +65,10 @@ fn run_compare(
         seed,
     };
     let mut classical: Vec<Classical> = planners.iter().map(|&p| Classical(p)).collect();
-    let mut learned: Vec<GnnPolicy> = gnn.iter().map(|(name, b)| GnnPolicy::new(*name, b)).collect();
+    let mut learned: Vec<GnnPolicy> = gnn
+        .iter()
+        .map(|(name, b)| GnnPolicy::new(*name, b))
+        .collect();
     let mut policies: Vec<&mut dyn Policy> = Vec::new();
     // The GNN row right after greedy's, as in the paper's plots.
     let mut learned_iter = learned.iter_mut();
@@ -80,11 +86,15 @@ fn run_compare(
     }
     let total = robots.len() * trials;
     let progress = indicatif::ProgressBar::new(total as u64).with_style(
-        indicatif::ProgressStyle::with_template("comparing [{bar:40}] {pos}/{len} instances, eta {eta}")
-            .expect("a valid template")
-            .progress_chars("=> "),
+        indicatif::ProgressStyle::with_template(
+            "comparing [{bar:40}] {pos}/{len} instances, eta {eta}",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
     );
-    let report = compare(&spec, &mut policies, |done, _| progress.set_position(done as u64))?;
+    let report = compare(&spec, &mut policies, |done, _| {
+        progress.set_position(done as u64)
+    })?;
     progress.finish_and_clear();
     Ok(report)
 }
@@ -109,7 +119,13 @@ pub fn eval(spec: &EvalSpec) -> anyhow::Result<Report> {
 }
 
 /// `coordinator figures`: Fig. 4 from fresh comparisons, and Table I from per-size bundles.
-pub fn figures(out: &Path, weights: Option<&Path>, trials: usize, seed: u64, table: &[String]) -> anyhow::Result<()> {
+pub fn figures(
+    out: &Path,
+    weights: Option<&Path>,
+    trials: usize,
+    seed: u64,
+    table: &[String],
+) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let bundle = load_bundle(weights)?;
     let gnn = [("gnn", &bundle)];
@@ -118,7 +134,12 @@ pub fn figures(out: &Path, weights: Option<&Path>, trials: usize, seed: u64, tab
         &[4, 6, 8, 10],
         trials,
         seed,
-        &[Planner::Opt, Planner::Greedy, Planner::Decent, Planner::Random],
+        &[
+            Planner::Opt,
+            Planner::Greedy,
+            Planner::Decent,
+            Planner::Random,
+        ],
         &gnn,
     )?;
     let large = run_compare(
@@ -146,7 +167,9 @@ pub fn figures(out: &Path, weights: Option<&Path>, trials: usize, seed: u64, tab
             let (n, file) = entry
                 .split_once('=')
                 .with_context(|| format!("--table entry `{entry}` is not N=FILE"))?;
-            let n: usize = n.parse().with_context(|| format!("--table entry `{entry}`: `{n}` is not a team size"))?;
+            let n: usize = n
+                .parse()
+                .with_context(|| format!("--table entry `{entry}`: `{n}` is not a team size"))?;
             sizes.push(n);
             bundles.push(Bundle::load(file).with_context(|| format!("--table entry `{entry}`"))?);
         }

@@ -36,7 +36,12 @@ const COLORS: [RGBColor; 6] = [
 ];
 
 /// Draws one panel of Fig. 4 from `report` as an SVG file at `path`.
-pub fn draw_panel(report: &Report, measure: Measure, title: &str, path: &Path) -> Result<(), FigureError> {
+pub fn draw_panel(
+    report: &Report,
+    measure: Measure,
+    title: &str,
+    path: &Path,
+) -> Result<(), FigureError> {
     let fail = |e: &dyn std::fmt::Display| FigureError {
         path: path.display().to_string(),
         message: e.to_string(),
@@ -87,7 +92,9 @@ pub fn draw_panel(report: &Report, measure: Measure, title: &str, path: &Path) -
                     .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
                     .map_err(|e| fail(&e))?
                     .label(*planner)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                    });
                 chart
                     .draw_series(points.iter().map(|&p| Circle::new(p, 3, color.filled())))
                     .map_err(|e| fail(&e))?;
@@ -108,14 +115,18 @@ pub fn draw_panel(report: &Report, measure: Measure, title: &str, path: &Path) -
         .x_label_area_size(40)
         .y_label_area_size(70);
     match measure {
-        Measure::Time => draw!(builder
-            .build_cartesian_2d(x_range, ((y0 / 2.0)..(y1 * 2.0)).log_scale())
-            .map_err(|e| fail(&e))?),
+        Measure::Time => draw!(
+            builder
+                .build_cartesian_2d(x_range, ((y0 / 2.0)..(y1 * 2.0)).log_scale())
+                .map_err(|e| fail(&e))?
+        ),
         Measure::Covered => {
             let pad = 0.08 * (y1 - y0).max(1.0);
-            draw!(builder
-                .build_cartesian_2d(x_range, (y0 - pad).max(0.0)..(y1 + pad))
-                .map_err(|e| fail(&e))?)
+            draw!(
+                builder
+                    .build_cartesian_2d(x_range, (y0 - pad).max(0.0)..(y1 + pad))
+                    .map_err(|e| fail(&e))?
+            )
         }
     }
     root.present().map_err(|e| fail(&e))?;
@@ -131,10 +142,30 @@ fn bounds(values: &[f64]) -> (f64, f64) {
 /// Draws the four panels of Fig. 4 into `dir` and returns their paths.
 pub fn draw_fig4(small: &Report, large: &Report, dir: &Path) -> Result<Vec<PathBuf>, FigureError> {
     let panels = [
-        (small, Measure::Time, "(a) time, small teams", "fig4a-time-small.svg"),
-        (large, Measure::Time, "(b) time, large teams", "fig4b-time-large.svg"),
-        (small, Measure::Covered, "(c) targets covered, small teams", "fig4c-covered-small.svg"),
-        (large, Measure::Covered, "(d) targets covered, large teams", "fig4d-covered-large.svg"),
+        (
+            small,
+            Measure::Time,
+            "(a) time, small teams",
+            "fig4a-time-small.svg",
+        ),
+        (
+            large,
+            Measure::Time,
+            "(b) time, large teams",
+            "fig4b-time-large.svg",
+        ),
+        (
+            small,
+            Measure::Covered,
+            "(c) targets covered, small teams",
+            "fig4c-covered-small.svg",
+        ),
+        (
+            large,
+            Measure::Covered,
+            "(d) targets covered, large teams",
+            "fig4d-covered-large.svg",
+        ),
     ];
     panels
         .into_iter()

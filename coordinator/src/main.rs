@@ -76,6 +76,25 @@ enum Command {
     },
     /// Compare the GNN with the classical planners on random instances.
     Eval(EvalArgs),
+    /// Send a weights bundle to a running team; report whether it switched or rejected it.
+    Push {
+        /// The bundle to push.
+        #[arg(long)]
+        weights: PathBuf,
+        /// The running team's run name.
+        #[arg(long)]
+        run: tracking::wire::RunName,
+        /// The version to announce (default: one above the newest the team knows).
+        #[arg(long)]
+        version: Option<u32>,
+        /// Push the file even if it does not parse as a bundle (to exercise the robots'
+        /// own validation).
+        #[arg(long)]
+        unchecked: bool,
+        /// Give up waiting for the team's answer after this long.
+        #[arg(long, default_value_t = 10_000)]
+        timeout_ms: u64,
+    },
     /// Regenerate the paper's Fig. 4 (SVG) and, given bundles trained on N = 20..50, Table I.
     Figures {
         #[arg(long, default_value = "docs/figures")]
@@ -96,7 +115,7 @@ enum Command {
 
 #[derive(clap::Args)]
 struct EvalArgs {
-    /// A weights bundle written by `coordinator train`.
+    /// A weights bundle written by `coordinator train` (default: the shipped bundle).
     #[arg(long)]
     weights: Option<PathBuf>,
     /// A preset name (paper, paper-text) or a scenario TOML file.
@@ -140,7 +159,8 @@ impl EvalArgs {
 }
 
 fn parse_feature_set(s: &str) -> Result<models::FeatureSet, String> {
-    models::FeatureSet::from_name(s).ok_or_else(|| format!("unknown feature set `{s}` (expected paper or rich)"))
+    models::FeatureSet::from_name(s)
+        .ok_or_else(|| format!("unknown feature set `{s}` (expected paper or rich)"))
 }
 
 fn parse_gso(s: &str) -> Result<models::GsoRule, String> {
@@ -199,6 +219,35 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             );
             Ok(())
         }
+        Command::Push {
+            weights,
+            run,
+            version,
+            unchecked,
+            timeout_ms,
+        } => {
+            let bytes = std::fs::read(&weights)
+                .with_context(|| format!("reading {}", weights.display()))?;
+            if !unchecked {
+                models::Bundle::from_bytes(&bytes)
+                    .with_context(|| format!("{} is not a valid bundle", weights.display()))?;
+            }
+            let outcome = coordinator::push::push(
+                &run,
+                &bytes,
+                version,
+                std::time::Duration::from_millis(timeout_ms),
+            )?;
+            match outcome {
+                coordinator::push::PushOutcome::Switched { version, step } => {
+                    println!("run {run}: the team uses weights version {version} from step {step}");
+                    Ok(())
+                }
+                coordinator::push::PushOutcome::Rejected { version, robots } => anyhow::bail!(
+                    "run {run}: robots {robots:?} rejected weights version {version}; the team keeps its weights"
+                ),
+            }
+        }
         Command::Eval(args) => {
             let report = coordinator::cli::eval(&args.into_spec()?)?;
             print!("{}", report.table());
@@ -256,7 +305,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             println!(
                 "wrote {} (validation coverage ratio {:.4}, {:.0} s)",
                 out.display(),
-                bundle.manifest().metrics["validation_ratio"].as_f64().unwrap_or(f64::NAN),
+                bundle.manifest().metrics["validation_ratio"]
+                    .as_f64()
+                    .unwrap_or(f64::NAN),
                 start.elapsed().as_secs_f64()
             );
             Ok(())

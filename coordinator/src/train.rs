@@ -8,9 +8,8 @@
 use crate::dataset::{Dataset, Example};
 use crate::team::{TeamInputs, feature_config};
 use burn::nn::loss::CrossEntropyLossConfig;
-use burn::optim::lr_scheduler::LrScheduler;
 use burn::optim::lr_scheduler::cosine::CosineAnnealingLrSchedulerConfig;
-use burn::optim::{AdamConfig, GradientsParams, Optimizer};
+use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
 use indicatif::{ProgressBar, ProgressStyle};
 use models::{Bundle, FeatureSet, Gnn, GnnConfig, GsoRule, Manifest, Training, argmax};
@@ -62,7 +61,12 @@ struct Split {
 }
 
 impl Split {
-    fn new(examples: &[Example], set: &models::FeatureConfig, rule: GsoRule, tables: bool) -> Split {
+    fn new(
+        examples: &[Example],
+        set: &models::FeatureConfig,
+        rule: GsoRule,
+        tables: bool,
+    ) -> Split {
         let robots = examples.first().map_or(0, |e| e.labels.len());
         let width = set.width();
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -90,7 +94,10 @@ impl Split {
                     })
                 })
                 .collect();
-            handles.into_iter().map(|h| h.join().expect("feature thread")).collect()
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("feature thread"))
+                .collect()
         });
         let mut split = Split {
             robots,
@@ -146,8 +153,7 @@ fn score(gnn: &Gnn, split: &Split, device: &Device) -> (f64, f64) {
         let logits: Vec<f32> = gnn
             .forward_batch(x, s)
             .into_data()
-            .convert::<f32>()
-            .into_vec()
+            .try_into_vec_as::<f32>()
             .expect("f32 logits");
         for (k, &i) in chunk.iter().enumerate() {
             let n = split.robots;
@@ -164,7 +170,10 @@ fn score(gnn: &Gnn, split: &Split, device: &Device) -> (f64, f64) {
         }
     }
     let rows = (split.len() * split.robots).max(1);
-    (correct as f64 / rows as f64, covered as f64 / expert.max(1) as f64)
+    (
+        correct as f64 / rows as f64,
+        covered as f64 / expert.max(1) as f64,
+    )
 }
 
 /// Trains a GNN on `data` and returns the best epoch's bundle and every epoch's report.
@@ -179,8 +188,14 @@ pub fn train(data: &Dataset, options: &TrainOptions) -> anyhow::Result<(Bundle, 
     let (train_set, validation_set, _) = data.splits();
     let train_set = &train_set[..options.max_train.unwrap_or(usize::MAX).min(train_set.len())];
     let validation_set = &validation_set[..options.max_validation.min(validation_set.len())];
-    anyhow::ensure!(!train_set.is_empty(), "the data set has no training instances");
-    anyhow::ensure!(!validation_set.is_empty(), "the data set has no validation instances");
+    anyhow::ensure!(
+        !train_set.is_empty(),
+        "the data set has no training instances"
+    );
+    anyhow::ensure!(
+        !validation_set.is_empty(),
+        "the data set has no validation instances"
+    );
     tracing::info!(
         train = train_set.len(),
         validation = validation_set.len(),
@@ -220,13 +235,14 @@ pub fn train(data: &Dataset, options: &TrainOptions) -> anyhow::Result<(Bundle, 
         let (mut loss_sum, mut correct, mut rows) = (0.0f64, 0usize, 0usize);
         for ids in order.chunks(options.batch) {
             let (x, s, y) = train_split.batch(ids, &device);
-            let logits = gnn.forward_batch(x, s).reshape([ids.len() * train_split.robots, 5]);
-            let predicted = logits.clone().argmax(1).reshape([ids.len() * train_split.robots]);
-            correct += predicted
-                .equal(y.clone())
-                .int()
-                .sum()
-                .into_scalar::<i64>() as usize;
+            let logits = gnn
+                .forward_batch(x, s)
+                .reshape([ids.len() * train_split.robots, 5]);
+            let predicted = logits
+                .clone()
+                .argmax(1)
+                .reshape([ids.len() * train_split.robots]);
+            correct += predicted.equal(y.clone()).int().sum().into_scalar::<i64>() as usize;
             rows += ids.len() * train_split.robots;
             let loss = loss_fn.forward(logits, y);
             loss_sum += f64::from(loss.clone().into_scalar::<f32>()) * ids.len() as f64;
@@ -236,8 +252,11 @@ pub fn train(data: &Dataset, options: &TrainOptions) -> anyhow::Result<(Bundle, 
         }
         progress.finish_and_clear();
         let weights = gnn.to_weights();
-        let (validation_accuracy, validation_ratio) =
-            score(&Gnn::from_weights(&weights, &eval_device), &validation_split, &eval_device);
+        let (validation_accuracy, validation_ratio) = score(
+            &Gnn::from_weights(&weights, &eval_device),
+            &validation_split,
+            &eval_device,
+        );
         let report = EpochReport {
             epoch,
             loss: loss_sum / train_split.len() as f64,
@@ -269,15 +288,24 @@ pub fn train(data: &Dataset, options: &TrainOptions) -> anyhow::Result<(Bundle, 
         train_seed: Some(options.seed),
         notes: Default::default(),
     };
-    training.notes.insert("options".into(), serde_json::to_value(options)?);
+    training
+        .notes
+        .insert("options".into(), serde_json::to_value(options)?);
     training.notes.insert("best_epoch".into(), epoch.into());
-    training.notes.insert("train_instances".into(), train_set.len().into());
+    training
+        .notes
+        .insert("train_instances".into(), train_set.len().into());
     let mut bundle = Bundle::new(Manifest::new(architecture, features, training), weights)?;
     let last = &reports[epoch - 1];
-    bundle.metrics_mut().insert("validation_ratio".into(), ratio.into());
     bundle
         .metrics_mut()
-        .insert("validation_accuracy".into(), last.validation_accuracy.into());
-    bundle.metrics_mut().insert("train_loss".into(), last.loss.into());
+        .insert("validation_ratio".into(), ratio.into());
+    bundle.metrics_mut().insert(
+        "validation_accuracy".into(),
+        last.validation_accuracy.into(),
+    );
+    bundle
+        .metrics_mut()
+        .insert("train_loss".into(), last.loss.into());
     Ok((bundle, reports))
 }

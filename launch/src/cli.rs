@@ -48,6 +48,9 @@ pub struct LaunchArgs {
     /// Per-step deadline for the team's actions, in milliseconds.
     #[arg(long, value_name = "D")]
     pub deadline_ms: Option<u64>,
+    /// Control period: a step starts at most every P milliseconds (default: back to back).
+    #[arg(long, value_name = "P")]
+    pub period_ms: Option<u64>,
     /// Per-hop deadline of a robot waiting on its neighbours, in microseconds.
     #[arg(long, value_name = "D")]
     pub hop_deadline_us: Option<u64>,

@@ -22,6 +22,7 @@ pub struct LaunchFile {
     pub run: Option<Spanned<String>>,
     pub seed: Option<u64>,
     pub deadline_ms: Option<u64>,
+    pub period_ms: Option<u64>,
     pub hop_deadline_us: Option<u64>,
     pub report: Option<PathBuf>,
     pub record: Option<PathBuf>,

@@ -97,6 +97,9 @@ pub fn simulator_args(config: &TeamConfig, record: &Path) -> Vec<OsString> {
     if let Some(deadline) = config.deadline_ms {
         args.extend(["--deadline-ms".into(), deadline.to_string().into()]);
     }
+    if let Some(period) = config.period_ms {
+        args.extend(["--period-ms".into(), period.to_string().into()]);
+    }
     args.extend(["--record".into(), record.as_os_str().to_owned()]);
     args
 }

@@ -20,9 +20,12 @@
 //! feature set, and every tensor's name, shape and finiteness against the architecture.
 //! Serializing is deterministic, so `to_bytes(from_bytes(b)) == b`.
 
+use crate::architecture::GnnConfig;
 use crate::features::{FeatureConfig, FeatureConfigError};
-use crate::gnn::{Gnn, GnnConfig};
+#[cfg(feature = "burn")]
+use crate::gnn::Gnn;
 use crate::weights::{Weights, WeightsError};
+#[cfg(feature = "burn")]
 use burn::prelude::Device;
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 use serde::{Deserialize, Serialize};
@@ -168,6 +171,7 @@ impl Bundle {
     }
 
     /// A bundle of `gnn`'s current parameters.
+    #[cfg(feature = "burn")]
     pub fn from_gnn(manifest: Manifest, gnn: &Gnn) -> Result<Bundle, BundleError> {
         Bundle::new(manifest, gnn.to_weights())
     }
@@ -187,6 +191,7 @@ impl Bundle {
     }
 
     /// The network holding these weights, on `device`.
+    #[cfg(feature = "burn")]
     pub fn gnn(&self, device: &Device) -> Gnn {
         Gnn::from_weights(&self.weights, device)
     }

@@ -9,87 +9,14 @@
 //! (the same order of operations up to floating-point summation order), which the tests
 //! check to 1e-4.
 
+use crate::ACTIONS;
+use crate::architecture::GnnConfig;
 use crate::gso::GsoRule;
 use crate::weights::{Dense, GraphFilterWeights, Weights, WeightsError};
-use crate::{ACTIONS, FeatureSet};
 use burn::module::Param;
 use burn::nn::{Linear, LinearConfig};
 use burn::prelude::*;
 use burn::tensor::activation::relu;
-use serde::{Deserialize, Serialize};
-
-/// The architecture: every size, the number of taps and the shift operator.
-#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct GnnConfig {
-    /// Feature vector length.
-    pub input: usize,
-    /// Widths of the per-robot MLP's layers.
-    pub mlp: Vec<usize>,
-    /// Output widths of the graph filters.
-    pub filters: Vec<usize>,
-    /// `K`: taps per filter, `S^0 .. S^{K-1}`; `K - 1` exchanges with neighbours per filter.
-    pub taps: usize,
-    /// How neighbours' vectors are weighted.
-    pub gso: GsoRule,
-}
-
-impl GnnConfig {
-    /// The paper's sizes (MLP 32-16-8, filters 32 and 128, `K = 2`) for `input` features,
-    /// with the symmetric degree-normalized operator.
-    pub fn paper(input: usize) -> GnnConfig {
-        GnnConfig {
-            input,
-            mlp: vec![32, 16, 8],
-            filters: vec![32, 128],
-            taps: 2,
-            gso: GsoRule::Symmetric,
-        }
-    }
-
-    /// The paper's sizes for the feature set `set`.
-    pub fn for_features(set: FeatureSet) -> GnnConfig {
-        GnnConfig::paper(set.width())
-    }
-
-    /// Checks that every size and the tap count are at least 1.
-    pub fn validate(&self) -> Result<(), WeightsError> {
-        let zero = |what: String| Err(WeightsError::ZeroSize { what });
-        if self.input == 0 {
-            return zero("input".into());
-        }
-        if self.taps == 0 {
-            return zero("taps".into());
-        }
-        for (i, &w) in self.mlp.iter().enumerate() {
-            if w == 0 {
-                return zero(format!("mlp layer {i}"));
-            }
-        }
-        for (i, &w) in self.filters.iter().enumerate() {
-            if w == 0 {
-                return zero(format!("filter {i}"));
-            }
-        }
-        Ok(())
-    }
-
-    /// Number of scalar parameters.
-    pub fn parameter_count(&self) -> usize {
-        Weights::layout(self)
-            .iter()
-            .map(|(_, s)| s.iter().product::<usize>())
-            .sum()
-    }
-
-    /// Width of the vector entering filter `l`.
-    pub fn filter_input(&self, l: usize) -> usize {
-        match l {
-            0 => self.mlp.last().copied().unwrap_or(self.input),
-            _ => self.filters[l - 1],
-        }
-    }
-}
 
 /// One graph filter: tap `k` is a bias-free linear map `H_k`, except tap 0 which carries `b`.
 #[derive(Module, Debug)]

@@ -1,7 +1,7 @@
 //! One robot's share of a forward pass, driven exchange by exchange: the run-time path.
 //!
 //! A robot knows only its features and, per exchange, what its neighbours send. The forward
-//! pass of the [`Gnn`](crate::Gnn) splits along those exchanges:
+//! pass of the network splits along those exchanges:
 //!
 //! 1. [`RobotInference::start`]: the local MLP, then tap 0 of filter 0. Returns the first
 //!    [`Message`] to broadcast, tagged `(layer 0, hop 1)`.
@@ -15,9 +15,9 @@
 //! restricted to itself, which its neighbours combine into `S^k x`. Everything is plain `f32`
 //! arithmetic on preallocated buffers: a step of the paper's network is a few microseconds.
 
+use crate::architecture::GnnConfig;
 use crate::bundle::Bundle;
 use crate::features::FeatureConfig;
-use crate::gnn::GnnConfig;
 use crate::weights::{Weights, accumulate};
 use crate::{ACTIONS, argmax};
 use std::sync::Arc;

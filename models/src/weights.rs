@@ -1,7 +1,7 @@
 //! The network's parameters as plain `f32` arrays.
 //!
 //! This is the form weights are stored in, shipped over IPC, validated, and used by the
-//! per-robot [`staged`](crate::staged) inference; the burn [`Gnn`](crate::Gnn) converts to and
+//! per-robot [`staged`](crate::staged) inference; the burn `Gnn` converts to and
 //! from it. Keeping it free of burn lets a robot process validate and run a bundle with no
 //! tensor library, and gives every tensor one stable name.
 //!
@@ -12,7 +12,7 @@
 //! - `head.weight`, `head.bias`: the linear map to the five logits.
 
 use crate::ACTIONS;
-use crate::gnn::GnnConfig;
+use crate::architecture::GnnConfig;
 use thiserror::Error;
 
 /// Weights that do not fit an architecture, or that hold unusable numbers.
@@ -79,7 +79,7 @@ pub struct GraphFilterWeights {
     pub bias: Vec<f32>,
 }
 
-/// All parameters of a [`Gnn`](crate::Gnn).
+/// All parameters of a network (the burn `Gnn`, or the staged inference).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Weights {
     pub mlp: Vec<Dense>,

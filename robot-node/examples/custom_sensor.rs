@@ -63,6 +63,8 @@ impl Sensor for HardwareSensor {
         Ok(Some(Sensed {
             observation,
             received: Instant::now(),
+            // No team-wide weights switch outside a world-sim run.
+            weights_version: 0,
         }))
     }
 }
@@ -77,6 +79,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         hood: Neighbourhood::new(Box::new(net.radio(0)), Duration::from_millis(10)),
         communication_range: 10.0,
         slow: None,
+        weights: None,
+        decisions: None,
     };
     let summary = robot.run()?;
     eprintln!("{} steps", summary.steps);

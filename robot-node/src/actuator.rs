@@ -16,7 +16,11 @@ pub struct ActionReport {
     pub compute: Duration,
     /// Blocked waiting on neighbours.
     pub wait: Duration,
+    /// The weights version that made the decision (0 for a policy without weights).
     pub weights_version: u32,
+    /// A validated version held for the team's next switch, and the last one rejected.
+    pub staged_version: u32,
+    pub rejected_version: u32,
     /// Neighbours within communication range.
     pub neighbours: u32,
     /// Neighbour messages that missed their deadline.

@@ -3,7 +3,8 @@
 
 use crate::actuator::JsonLinesActuator;
 use crate::ipc::{self, IpcError, IpcRobot};
-use crate::policy::{Decent, Myopic, Random};
+use crate::policy::{Decent, Gnn, Myopic, Random};
+use crate::weights::WeightsInbox;
 use crate::{
     Actuator, Neighbourhood, Policy, PolicyKind, Radio, ReplaySensor, Robot, RobotError,
     RunSummary, Sensor,
@@ -25,7 +26,7 @@ pub struct RobotArgs {
     /// gnn, decent, myopic or random.
     #[arg(long)]
     pub policy: PolicyKind,
-    /// Weights bundle of the gnn policy.
+    /// Weights bundle of the gnn policy (default: the bundle shipped with this build).
     #[arg(long)]
     pub weights: Option<PathBuf>,
     /// Robots within this distance are neighbours (the paper's r_c).
@@ -44,6 +45,9 @@ pub struct RobotArgs {
     /// as JSON lines.
     #[arg(long)]
     pub replay: Option<PathBuf>,
+    /// Append a JSON line per decision (step, primitive, weights version, logits) here.
+    #[arg(long)]
+    pub decisions: Option<PathBuf>,
     /// How long to wait for world-sim to appear.
     #[arg(long, default_value_t = 30_000)]
     pub startup_grace_ms: u64,
@@ -61,14 +65,25 @@ pub enum NodeError {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("the gnn policy is not available in this build")]
-    GnnUnavailable,
+    #[error("creating the decision log {path}: {source}")]
+    DecisionLog {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("loading the weights {path}: {source}")]
+    Weights {
+        path: PathBuf,
+        source: models::BundleError,
+    },
 }
 
 impl NodeError {
     /// Whether the arguments, not the run, are at fault.
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, NodeError::Replay { .. } | NodeError::GnnUnavailable)
+        matches!(
+            self,
+            NodeError::Replay { .. } | NodeError::Weights { .. } | NodeError::DecisionLog { .. }
+        )
     }
 }
 
@@ -79,7 +94,16 @@ fn policy(args: &RobotArgs) -> Result<Box<dyn Policy>, NodeError> {
         }),
         PolicyKind::Myopic => Box::new(Myopic),
         PolicyKind::Random => Box::new(Random::new(args.seed, args.id)),
-        PolicyKind::Gnn => return Err(NodeError::GnnUnavailable),
+        PolicyKind::Gnn => {
+            let bundle = match &args.weights {
+                Some(path) => models::Bundle::load(path).map_err(|source| NodeError::Weights {
+                    path: path.clone(),
+                    source,
+                })?,
+                None => models::default_bundle(),
+            };
+            Box::new(Gnn::new(&bundle, args.communication_range))
+        }
     })
 }
 
@@ -99,6 +123,7 @@ pub fn run_robot(args: &RobotArgs) -> Result<RunSummary, NodeError> {
                 radio,
                 JsonLinesActuator(std::io::stdout().lock()),
                 policy,
+                None,
             )
         }
         None => {
@@ -106,12 +131,20 @@ pub fn run_robot(args: &RobotArgs) -> Result<RunSummary, NodeError> {
                 sensor,
                 radio,
                 actuator,
+                weights,
             } = ipc::connect(
                 &args.run,
                 args.id,
                 Duration::from_millis(args.startup_grace_ms),
             )?;
-            drive(args, sensor, radio, actuator, policy)
+            drive(
+                args,
+                sensor,
+                radio,
+                actuator,
+                policy,
+                Some(Box::new(weights)),
+            )
         }
     }
 }
@@ -122,7 +155,22 @@ fn drive(
     radio: impl Radio + 'static,
     actuator: impl Actuator,
     policy: Box<dyn Policy>,
+    weights: Option<Box<dyn WeightsInbox>>,
 ) -> Result<RunSummary, NodeError> {
+    let decisions = match &args.decisions {
+        Some(path) => {
+            let file = std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(path)
+                .map_err(|source| NodeError::DecisionLog {
+                    path: path.clone(),
+                    source,
+                })?;
+            Some(Box::new(std::io::BufWriter::new(file)) as Box<dyn std::io::Write>)
+        }
+        None => None,
+    };
     let mut robot = Robot {
         id: args.id,
         sensor,
@@ -131,6 +179,8 @@ fn drive(
         hood: Neighbourhood::new(Box::new(radio), Duration::from_micros(args.hop_deadline_us)),
         communication_range: args.communication_range,
         slow: args.slow_us.map(Duration::from_micros),
+        weights,
+        decisions,
     };
     let summary = robot.run()?;
     tracing::info!(

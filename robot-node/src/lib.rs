@@ -7,9 +7,10 @@
 //! - [`sensor`]: where observations come from (world-sim over iceoryx2, a file replay).
 //! - [`radio`]: neighbour messaging (iceoryx2, in-process).
 //! - [`neighbourhood`]: tagged exchanges with per-hop deadlines on top of a radio.
-//! - [`policy`]: `decent`, `myopic`, `random` (and `gnn`, staged inference hop by hop).
+//! - [`policy`]: `gnn` (staged inference hop by hop), `decent`, `myopic`, `random`.
 //! - [`actuator`]: where the chosen primitive goes, with its timings.
 //! - [`robot`]: the loop, and what each step cost.
+//! - [`weights`]: pushed weights bundles, held until the team switches.
 //! - [`ipc`]: the iceoryx2 sensor, radio and actuator.
 //! - [`cli`]: the process's arguments and entry point, hostable by another binary.
 
@@ -21,10 +22,12 @@ pub mod policy;
 pub mod radio;
 pub mod robot;
 pub mod sensor;
+pub mod weights;
 
 pub use actuator::{ActionReport, Actuator, ActuatorError};
 pub use neighbourhood::{Neighbourhood, StepTiming};
-pub use policy::{Decision, Policy, PolicyError, PolicyKind};
+pub use policy::{Decision, Policy, PolicyError, PolicyKind, WeightsState};
 pub use radio::{InProcessNet, InProcessRadio, Message, Radio, RadioError};
 pub use robot::{Robot, RobotError, RunSummary};
 pub use sensor::{ReplaySensor, ScriptedSensor, Sensed, Sensor, SensorError};
+pub use weights::{PushedWeights, WeightsInbox, WeightsInboxError};

@@ -4,6 +4,8 @@ use crate::actuator::{ActionReport, Actuator, ActuatorError};
 use crate::neighbourhood::Neighbourhood;
 use crate::policy::{Decision, Policy, neighbours};
 use crate::sensor::{Sensor, SensorError};
+use crate::weights::WeightsInbox;
+use std::io::Write;
 use std::time::Duration;
 use tracking::{Primitive, RobotId};
 
@@ -14,6 +16,8 @@ pub enum RobotError {
     Sensor(#[from] SensorError),
     #[error(transparent)]
     Actuator(#[from] ActuatorError),
+    #[error("writing the decision log: {0}")]
+    Decisions(std::io::Error),
 }
 
 /// How a robot's episode went.
@@ -35,6 +39,11 @@ pub struct Robot<S, A> {
     pub communication_range: f32,
     /// Fault injection: an extra delay at the start of every decision.
     pub slow: Option<Duration>,
+    /// Pushed weights, if this robot listens for them.
+    pub weights: Option<Box<dyn WeightsInbox>>,
+    /// A JSON line per decision (step, primitive, weights version, logits), for checking a
+    /// policy offline.
+    pub decisions: Option<Box<dyn Write>>,
 }
 
 impl<S: Sensor, A: Actuator> Robot<S, A> {
@@ -45,6 +54,9 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
         while let Some(sensed) = self.sensor.next()? {
             let obs = &sensed.observation;
             self.hood.begin_step(obs.step);
+            if let Err(e) = self.policy.use_weights(sensed.weights_version) {
+                tracing::warn!(robot = self.id, step = obs.step, "{e}");
+            }
             if let Some(delay) = self.slow {
                 std::thread::sleep(delay);
             }
@@ -57,6 +69,7 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
                 }
             };
             let timing = self.hood.timing();
+            let weights = self.policy.weights();
             let decision_time = sensed.received.elapsed();
             let report = ActionReport {
                 step: obs.step,
@@ -66,16 +79,50 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
                 compute: decision_time.saturating_sub(timing.wait + timing.send),
                 wait: timing.wait,
                 weights_version: decision.weights_version,
+                staged_version: weights.staged,
+                rejected_version: weights.rejected,
                 neighbours: neighbours(obs, self.communication_range).len() as u32,
                 missed: timing.missed,
             };
             self.actuator.act(&report)?;
+            if let Some(out) = self.decisions.as_mut() {
+                let line = serde_json::json!({
+                    "step": obs.step,
+                    "robot": self.id,
+                    "primitive": decision.primitive.index(),
+                    "weights_version": decision.weights_version,
+                    "logits": decision.logits,
+                });
+                writeln!(out, "{line}")
+                    .and_then(|()| out.flush())
+                    .map_err(RobotError::Decisions)?;
+            }
             summary.steps += 1;
             let peers: Vec<RobotId> = obs.robots.iter().map(|r| r.id).collect();
             if let Err(e) = self.hood.prepare(&peers) {
                 tracing::warn!(robot = self.id, "could not prepare links: {e}");
             }
+            self.take_pushed_weights();
         }
         Ok(summary)
+    }
+
+    /// Hands newly pushed weights to the policy, which validates and holds them.
+    fn take_pushed_weights(&mut self) {
+        let Some(inbox) = self.weights.as_mut() else {
+            return;
+        };
+        match inbox.poll() {
+            Ok(Some(pushed)) => match self.policy.offer_weights(pushed.version, &pushed.bytes) {
+                Ok(()) => tracing::info!(
+                    robot = self.id,
+                    version = pushed.version,
+                    "weights validated, waiting for the team's switch"
+                ),
+                Err(e) => tracing::warn!(robot = self.id, "{e}"),
+            },
+            Ok(None) => {}
+            Err(e) => tracing::warn!(robot = self.id, "{e}"),
+        }
     }
 }

@@ -15,6 +15,8 @@ use tracking::{Observation, RobotId};
 pub struct Sensed {
     pub observation: Observation,
     pub received: Instant,
+    /// The weights version the team decides with at this step; 0 for the initial weights.
+    pub weights_version: u32,
 }
 
 /// A sensor that can no longer deliver (not a bad reading, which is skipped).
@@ -92,6 +94,7 @@ impl<R: BufRead> Sensor for ReplaySensor<R> {
                 return Ok(Some(Sensed {
                     observation,
                     received: Instant::now(),
+                    weights_version: 0,
                 }));
             }
         }
@@ -121,6 +124,7 @@ impl<I: Iterator<Item = Observation>> Sensor for ScriptedSensor<I> {
                 return Ok(Some(Sensed {
                     observation,
                     received: Instant::now(),
+                    weights_version: 0,
                 }));
             }
         }

@@ -8,7 +8,7 @@ use tracking::planner::decent;
 use tracking::wire::WireAction;
 use tracking::{Observation, Primitive};
 use world_sim::Scenario;
-use world_sim::serve::{Episode, Received, ServeError, StepRecord, Team, run_episode};
+use world_sim::serve::{Episode, Pace, Received, ServeError, StepRecord, Team, run_episode};
 
 const RANGE: f32 = 10.0;
 
@@ -36,6 +36,8 @@ fn decide_in_threads(
                         hood: Neighbourhood::new(Box::new(radio), Duration::from_secs(10)),
                         communication_range: RANGE,
                         slow: None,
+                        weights: None,
+                        decisions: None,
                     };
                     robot.run().expect("an in-process robot never fails");
                     robot.actuator
@@ -86,7 +88,7 @@ struct ThreadTeam {
 }
 
 impl Team for ThreadTeam {
-    fn observe(&mut self, _: u64, observations: &[Observation]) -> Result<(), ServeError> {
+    fn observe(&mut self, _: u64, _: u32, observations: &[Observation]) -> Result<(), ServeError> {
         self.observations = observations.to_vec();
         Ok(())
     }
@@ -132,7 +134,10 @@ fn the_served_episode_records_what_the_team_did_and_replays() {
     let summary = run_episode(
         &mut episode,
         steps,
-        Duration::from_secs(1),
+        Pace {
+            deadline: Duration::from_secs(1),
+            period: Duration::ZERO,
+        },
         &mut team,
         Some(&mut record),
     )

@@ -49,6 +49,8 @@ impl Actuator for IpcActuator {
             compute_ns: nanos(r.compute),
             wait_ns: nanos(r.wait),
             weights_version: r.weights_version,
+            staged_version: r.staged_version,
+            rejected_version: r.rejected_version,
             neighbours: r.neighbours,
             missed: r.missed,
             ..WireAction::default()

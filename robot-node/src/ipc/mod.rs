@@ -8,10 +8,12 @@
 mod actuator;
 mod radio;
 mod sensor;
+mod weights;
 
 pub use actuator::IpcActuator;
 pub use radio::IpcRadio;
 pub use sensor::IpcSensor;
+pub use weights::IpcWeights;
 
 use std::fmt::Debug;
 use std::rc::Rc;
@@ -35,11 +37,12 @@ pub(crate) fn port_error(what: &str, e: impl Debug) -> IpcError {
     }
 }
 
-/// A robot's three iceoryx2 endpoints, sharing one node.
+/// A robot's iceoryx2 endpoints, sharing one node.
 pub struct IpcRobot {
     pub sensor: IpcSensor,
     pub radio: IpcRadio,
     pub actuator: IpcActuator,
+    pub weights: IpcWeights,
 }
 
 /// Creates robot `id`'s node and ports in run `run`. The sensor's wake listener is created
@@ -49,11 +52,13 @@ pub fn connect(run: &RunName, id: RobotId, startup_grace: Duration) -> Result<Ip
     let node: Rc<iceoryx2::node::Node<Ipc>> = Rc::new(run.node(&robot_node_name(id))?);
     let radio = IpcRadio::new(Rc::clone(&node), run, id)?;
     let actuator = IpcActuator::new(&node, run)?;
+    let weights = IpcWeights::new(&node, run)?;
     let sensor = IpcSensor::new(Rc::clone(&node), run, id, startup_grace)?;
     Ok(IpcRobot {
         sensor,
         radio,
         actuator,
+        weights,
     })
 }
 

@@ -94,6 +94,7 @@ impl IpcSensor {
                 );
             }
             let run = sample.run;
+            let weights_version = sample.weights_version;
             drop(sample);
             if let Some(observation) = admit(&mut self.guard, run, obs, "world-sim") {
                 if let Some(old) = &newest {
@@ -106,6 +107,7 @@ impl IpcSensor {
                 newest = Some(Sensed {
                     observation,
                     received,
+                    weights_version,
                 });
             }
         }

@@ -4,9 +4,11 @@
 //! see the world. `decent` and `gnn` communicate, `myopic` and `random` do not.
 
 mod decent;
+mod gnn;
 mod local;
 
 pub use decent::Decent;
+pub use gnn::{Gnn, INITIAL_VERSION};
 pub use local::{Myopic, Random};
 
 use crate::neighbourhood::Neighbourhood;
@@ -16,18 +18,22 @@ use std::str::FromStr;
 use tracking::{Observation, Primitive, RobotId};
 
 /// A policy's choice for one step.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Decision {
     pub primitive: Primitive,
     /// Version of the weights that made the choice; 0 for a policy without weights.
     pub weights_version: u32,
+    /// The network's scores of the primitives, for a learned policy.
+    pub logits: Option<[f32; Primitive::COUNT]>,
 }
 
 impl Decision {
+    /// A choice made without weights.
     pub fn of(primitive: Primitive) -> Decision {
         Decision {
             primitive,
             weights_version: 0,
+            logits: None,
         }
     }
 }
@@ -39,6 +45,20 @@ pub enum PolicyError {
     Radio(#[from] RadioError),
     #[error("inference: {0}")]
     Inference(String),
+    #[error("weights: {0}")]
+    Weights(String),
+}
+
+/// Which weights versions a policy holds: reported with every action so that world-sim can
+/// switch the whole team at one step boundary, once every robot holds the new version.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct WeightsState {
+    /// The version deciding now; 0 for a policy without weights.
+    pub active: u32,
+    /// A validated version waiting for the switch; 0 if none.
+    pub staged: u32,
+    /// The last version offered and rejected; 0 if none.
+    pub rejected: u32,
 }
 
 /// A robot's decision rule.
@@ -48,6 +68,25 @@ pub trait Policy {
         obs: &Observation,
         hood: &mut Neighbourhood,
     ) -> Result<Decision, PolicyError>;
+
+    /// New weights arrived as version `version`: validate them and hold them, without using
+    /// them, until the team switches ([`Policy::use_weights`]). A rejected bundle leaves the
+    /// active weights in use.
+    fn offer_weights(&mut self, version: u32, _bytes: &[u8]) -> Result<(), PolicyError> {
+        Err(PolicyError::Weights(format!(
+            "version {version} ignored: this policy has no weights"
+        )))
+    }
+
+    /// The team decides with weights `version` from this step on (0: the initial weights).
+    fn use_weights(&mut self, _version: u32) -> Result<(), PolicyError> {
+        Ok(())
+    }
+
+    /// The versions this policy holds.
+    fn weights(&self) -> WeightsState {
+        WeightsState::default()
+    }
 }
 
 /// The policies by their command-line names.

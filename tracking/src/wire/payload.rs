@@ -101,7 +101,7 @@ pub struct WireCoverage {
 /// A robot's decision at `step` and what it cost.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("tt::WireAction/1")]
+#[type_name("tt::WireAction/2")]
 pub struct WireAction {
     pub run: u64,
     pub step: u64,
@@ -120,6 +120,10 @@ pub struct WireAction {
     pub neighbours: u32,
     /// Neighbour messages that missed their deadline this step.
     pub missed: u32,
+    /// A validated weights version the robot holds for the next switch; 0 if none.
+    pub staged_version: u32,
+    /// The last weights version the robot rejected; 0 if none.
+    pub rejected_version: u32,
     pub _pad2: u32,
 }
 

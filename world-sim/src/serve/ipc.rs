@@ -116,9 +116,16 @@ impl IpcTeam {
 }
 
 impl Team for IpcTeam {
-    fn observe(&mut self, _step: u64, observations: &[Observation]) -> Result<(), ServeError> {
+    fn observe(
+        &mut self,
+        _step: u64,
+        weights_version: u32,
+        observations: &[Observation],
+    ) -> Result<(), ServeError> {
         for (ports, obs) in self.robots.iter().zip(observations) {
-            for repair in encode_observation(obs, self.run_id, monotonic_ns(), &mut self.scratch) {
+            let repairs = encode_observation(obs, self.run_id, monotonic_ns(), &mut self.scratch);
+            self.scratch.weights_version = weights_version;
+            for repair in repairs {
                 tracing::warn!(
                     robot = obs.robot,
                     step = obs.step,

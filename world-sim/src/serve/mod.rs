@@ -42,6 +42,11 @@ pub struct ServeArgs {
     /// How long a step waits for the robots' actions.
     #[arg(long, default_value_t = 1000)]
     pub deadline_ms: u64,
+    /// The team's control period: a step starts at most this often (0: as soon as the last
+    /// one is done). A real team runs at a fixed rate; pacing also leaves room to push
+    /// weights into a running episode.
+    #[arg(long, default_value_t = 0)]
+    pub period_ms: u64,
     /// Append one JSON line per step to this file.
     #[arg(long)]
     pub record: Option<PathBuf>,
@@ -84,8 +89,14 @@ pub struct Received {
 /// The robots, as world-sim sees them: something to hand observations to and collect
 /// actions from.
 pub trait Team {
-    /// Hands robot `i` its observation `observations[i]` of `step`.
-    fn observe(&mut self, step: u64, observations: &[Observation]) -> Result<(), ServeError>;
+    /// Hands robot `i` its observation `observations[i]` of `step`, at which the team decides
+    /// with weights `weights_version` (0: each robot's initial weights).
+    fn observe(
+        &mut self,
+        step: u64,
+        weights_version: u32,
+        observations: &[Observation],
+    ) -> Result<(), ServeError>;
 
     /// Fills `actions[i]` with robot `i`'s action of `step` until all are in or `deadline`;
     /// returns how many actions of earlier steps arrived meanwhile.
@@ -120,19 +131,41 @@ impl EpisodeSummary {
     }
 }
 
+/// When steps run: each waits at most `deadline` for the actions, and starts at most every
+/// `period` (zero: back to back).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Pace {
+    pub deadline: Duration,
+    pub period: Duration,
+}
+
 /// Plays `steps` steps of `episode` with `team`, writing a [`StepRecord`] line per step to
 /// `record`. The team is told to stop at the end, also when a step fails.
 pub fn run_episode(
     episode: &mut Episode,
     steps: u64,
-    deadline: Duration,
+    pace: Pace,
     team: &mut impl Team,
     mut record: Option<&mut dyn Write>,
 ) -> Result<EpisodeSummary, ServeError> {
     let mut summary = EpisodeSummary::default();
+    let mut weights = WeightsSwitch::default();
     let mut played = Ok(());
+    let mut next_start = Instant::now();
     for _ in 0..steps {
-        played = play_step(episode, deadline, team, &mut record, &mut summary);
+        if let Some(wait) = next_start.checked_duration_since(Instant::now()) {
+            std::thread::sleep(wait);
+        }
+        next_start = Instant::now() + pace.period;
+        let deadline = pace.deadline;
+        played = play_step(
+            episode,
+            deadline,
+            team,
+            &mut weights,
+            &mut record,
+            &mut summary,
+        );
         if played.is_err() {
             break;
         }
@@ -143,11 +176,47 @@ pub fn run_episode(
     Ok(summary)
 }
 
+/// When the team changes weights: at the step after every robot that answered holds the same
+/// newer pushed version, so that no step mixes two versions. A version some robot rejected
+/// never becomes complete, and the old weights stay in use.
+#[derive(Clone, Copy, Debug, Default)]
+struct WeightsSwitch {
+    version: u32,
+}
+
+impl WeightsSwitch {
+    /// Looks at a step's actions and schedules the switch for the next step if it is due.
+    fn update(&mut self, step: u64, actions: &[Option<Received>]) {
+        let mut answered = actions.iter().flatten().peekable();
+        let Some(first) = answered.peek().map(|r| r.action.staged_version) else {
+            return;
+        };
+        if first > self.version && answered.all(|r| r.action.staged_version == first) {
+            tracing::info!(
+                step = step + 1,
+                version = first,
+                "every robot holds the pushed weights: the team switches"
+            );
+            self.version = first;
+        }
+        for r in actions.iter().flatten() {
+            if r.action.rejected_version > self.version {
+                tracing::debug!(
+                    robot = r.action.robot,
+                    version = r.action.rejected_version,
+                    "pushed weights rejected"
+                );
+            }
+        }
+    }
+}
+
 /// One step: observe, collect, score, record, move.
 fn play_step(
     episode: &mut Episode,
     deadline: Duration,
     team: &mut impl Team,
+    weights: &mut WeightsSwitch,
     record: &mut Option<&mut dyn Write>,
     summary: &mut EpisodeSummary,
 ) -> Result<(), ServeError> {
@@ -158,7 +227,7 @@ fn play_step(
     let observations: Vec<Observation> = (0..n).map(|i| world.observe(&table, i, step)).collect();
     let mut slots: Vec<Option<Received>> = vec![None; n];
     let published = Instant::now();
-    team.observe(step, &observations)?;
+    team.observe(step, weights.version, &observations)?;
     let late = team.collect(step, published + deadline, &mut slots)?;
     let actions: Vec<Primitive> = slots
         .iter()
@@ -181,6 +250,7 @@ fn play_step(
             .map(|r| r.at.duration_since(published))
             .max()
             .map_or(0.0, micros),
+        weights_version: weights.version,
         robots: slots
             .iter()
             .flatten()
@@ -192,6 +262,8 @@ fn play_step(
                 weights_version: r.action.weights_version,
                 neighbours: r.action.neighbours,
                 missed: r.action.missed,
+                staged_version: r.action.staged_version,
+                rejected_version: r.action.rejected_version,
             })
             .collect(),
         actions: actions.iter().map(|&p| p as u8).collect(),
@@ -208,6 +280,7 @@ fn play_step(
         out.write_all(b"\n")?;
         out.flush()?;
     }
+    weights.update(step, &slots);
     episode.advance(&actions);
     Ok(())
 }
@@ -234,7 +307,10 @@ pub fn run_serve(args: &ServeArgs) -> Result<EpisodeSummary, ServeError> {
     run_episode(
         &mut episode,
         args.steps,
-        Duration::from_millis(args.deadline_ms),
+        Pace {
+            deadline: Duration::from_millis(args.deadline_ms),
+            period: Duration::from_millis(args.period_ms),
+        },
         &mut team,
         record.as_mut().map(|w| w as &mut dyn Write),
     )

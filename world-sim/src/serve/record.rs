@@ -2,8 +2,12 @@
 //! that a crash loses at most the step in progress.
 //!
 //! `{"step", "covered", "greedy_covered", "missing": [ids], "late", "team_latency_us",
-//!   "robots": [{"id", "decision_us", "compute_us", "wait_us", "weights_version",
-//!   "neighbours", "missed"}], "actions": [primitive index per robot, missing ones 0]}`
+//!   "weights_version", "robots": [{"id", "decision_us", "compute_us", "wait_us",
+//!   "weights_version", "neighbours", "missed", "staged_version"?, "rejected_version"?}],
+//!   "actions": [primitive index per robot, missing ones 0]}`
+//!
+//! The step's `weights_version` is the one world-sim told the team to use (0: each robot's
+//! initial weights); each robot's is the one it decided with.
 
 use serde::{Deserialize, Serialize};
 
@@ -19,6 +23,16 @@ pub struct RobotRecord {
     pub neighbours: u32,
     /// Neighbour messages that missed their hop deadline.
     pub missed: u32,
+    /// A pushed weights version the robot validated and holds for the switch.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub staged_version: u32,
+    /// The last pushed weights version the robot rejected.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub rejected_version: u32,
+}
+
+fn is_zero(v: &u32) -> bool {
+    *v == 0
 }
 
 /// One line of the record.
@@ -35,6 +49,9 @@ pub struct StepRecord {
     pub late: u32,
     /// Observations published -> last action received.
     pub team_latency_us: f64,
+    /// The weights version the team was told to decide with (0: initial weights).
+    #[serde(default)]
+    pub weights_version: u32,
     /// The robots that answered, ascending id.
     pub robots: Vec<RobotRecord>,
     /// The executed primitive of every robot (index, see `tracking::Primitive`).

@@ -1,0 +1,193 @@
+//! `coordinator push`: sends a weights bundle to a running team and reports what it did.
+//!
+//! The coordinator publishes the bundle on the run's weights service, then watches the run's
+//! actions (as a second subscriber beside world-sim) until the outcome is known: every robot
+//! decided with the new version (the switch), or some robot rejected it (the old weights stay
+//! in use). Robots validate the bytes themselves and world-sim switches the whole team at one
+//! step boundary; the coordinator only delivers and observes. The publisher lives until the
+//! outcome is known, so no robot misses the bundle.
+
+use iceoryx2::port::update_connections::UpdateConnections;
+use std::collections::BTreeMap;
+use std::time::{Duration, Instant};
+use tracking::wire::{
+    Ipc, RunName, Topic, WireAction, WireError, WireWeightsHeader, open_topic, open_weights,
+    run_is_active,
+};
+
+/// How often the coordinator looks at the team's actions while it waits.
+const POLL: Duration = Duration::from_millis(5);
+
+/// What became of a push.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum PushOutcome {
+    /// The team decides with `version` from step `step` on.
+    Switched { version: u32, step: u64 },
+    /// These robots rejected `version`; the team goes on with its old weights.
+    Rejected { version: u32, robots: Vec<u32> },
+}
+
+/// Why a push could not be delivered.
+#[derive(Debug, thiserror::Error)]
+pub enum PushError {
+    #[error(transparent)]
+    Wire(#[from] WireError),
+    #[error("no run named `{0}` is active (is the team running?)")]
+    NoRun(String),
+    #[error("iceoryx2 could not {what}: {detail}")]
+    Port { what: String, detail: String },
+    #[error("the team of run `{run}` acted no step within {waited:?}")]
+    NoActions { run: String, waited: Duration },
+    #[error(
+        "no outcome within {waited:?}: {holding} of {robots} robots hold version {version}, none rejected it"
+    )]
+    Timeout {
+        version: u32,
+        holding: usize,
+        robots: usize,
+        waited: Duration,
+    },
+    #[error("the bundle is {0} bytes, more than a version header can state")]
+    TooLarge(usize),
+}
+
+fn port(what: &str, e: impl std::fmt::Debug) -> PushError {
+    PushError::Port {
+        what: what.to_owned(),
+        detail: format!("{e:?}"),
+    }
+}
+
+/// The latest action of every robot seen so far.
+struct TeamView {
+    subscriber: iceoryx2::port::subscriber::Subscriber<Ipc, WireAction, ()>,
+    run_id: u64,
+    latest: BTreeMap<u32, WireAction>,
+}
+
+impl TeamView {
+    fn drain(&mut self) -> Result<(), PushError> {
+        while let Some(sample) = self
+            .subscriber
+            .receive()
+            .map_err(|e| port("receive actions", e))?
+        {
+            if sample.run == self.run_id {
+                let a = *sample;
+                let newer = self
+                    .latest
+                    .get(&a.robot)
+                    .is_none_or(|old| a.step >= old.step);
+                if newer {
+                    self.latest.insert(a.robot, a);
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Pushes `bytes` to run `run` as `version` (default: one above the newest version the team
+/// uses or holds) and waits at most `timeout` for the outcome.
+pub fn push(
+    run: &RunName,
+    bytes: &[u8],
+    version: Option<u32>,
+    timeout: Duration,
+) -> Result<PushOutcome, PushError> {
+    if !run_is_active(run)? {
+        return Err(PushError::NoRun(run.to_string()));
+    }
+    let len = u64::try_from(bytes.len()).map_err(|_| PushError::TooLarge(bytes.len()))?;
+    let node = run.node("coordinator")?;
+    let mut team = TeamView {
+        subscriber: open_topic::<WireAction>(&node, run, Topic::Action)?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port("subscribe to actions", e))?,
+        run_id: run.id(),
+        latest: BTreeMap::new(),
+    };
+    let start = Instant::now();
+    while team.latest.is_empty() {
+        if start.elapsed() >= timeout {
+            return Err(PushError::NoActions {
+                run: run.to_string(),
+                waited: timeout,
+            });
+        }
+        std::thread::sleep(POLL);
+        team.drain()?;
+    }
+    let version = version.unwrap_or_else(|| {
+        team.latest
+            .values()
+            .map(|a| {
+                a.weights_version
+                    .max(a.staged_version)
+                    .max(a.rejected_version)
+            })
+            .max()
+            .unwrap_or(0)
+            + 1
+    });
+    let publisher = open_weights(&node, run)?
+        .publisher_builder()
+        .initial_max_slice_len(bytes.len().max(1))
+        .create()
+        .map_err(|e| port("create the weights publisher", e))?;
+    let mut sample = publisher
+        .loan_slice_uninit(bytes.len())
+        .map_err(|e| port("loan a weights sample", e))?;
+    *sample.user_header_mut() = WireWeightsHeader {
+        run: run.id(),
+        version,
+        _pad: 0,
+        len,
+    };
+    let sample = sample.write_from_slice(bytes);
+    sample.send().map_err(|e| port("send the weights", e))?;
+    tracing::info!(%run, version, bytes = bytes.len(), "weights pushed");
+    loop {
+        std::thread::sleep(POLL);
+        team.drain()?;
+        let rejected: Vec<u32> = team
+            .latest
+            .values()
+            .filter(|a| a.rejected_version == version)
+            .map(|a| a.robot)
+            .collect();
+        if !rejected.is_empty() {
+            return Ok(PushOutcome::Rejected {
+                version,
+                robots: rejected,
+            });
+        }
+        let using: Vec<&WireAction> = team
+            .latest
+            .values()
+            .filter(|a| a.weights_version == version)
+            .collect();
+        if using.len() == team.latest.len() {
+            let step = using.iter().map(|a| a.step).min().unwrap_or(0);
+            return Ok(PushOutcome::Switched { version, step });
+        }
+        // Let subscribers that connected after the send (a respawned robot) have it too.
+        if let Err(e) = publisher.update_connections() {
+            tracing::debug!("weights publisher connections: {e:?}");
+        }
+        if start.elapsed() >= timeout {
+            let holding = team
+                .latest
+                .values()
+                .filter(|a| a.staged_version == version || a.weights_version == version)
+                .count();
+            return Err(PushError::Timeout {
+                version,
+                holding,
+                robots: team.latest.len(),
+                waited: timeout,
+            });
+        }
+    }
+}

@@ -1,0 +1,69 @@
+//! A tiny training run end to end: data set -> train -> the bundle beats random on held-out
+//! instances, evaluated through the same comparison as every planner. A few seconds; the
+//! full training is a documented command, never part of the tests.
+
+use coordinator::dataset::{Dataset, generate};
+use coordinator::eval::GnnPolicy;
+use coordinator::train::{TrainOptions, train};
+use models::{FeatureSet, GsoRule};
+use tracking::planner::Planner;
+use world_sim::Scenario;
+use world_sim::compare::{Classical, CompareSpec, Policy, compare};
+
+#[test]
+fn a_few_seconds_of_training_beat_random_on_held_out_instances() {
+    let dir = std::env::temp_dir().join(format!("coordinator-train-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let scenario = Scenario::resolve("paper").unwrap();
+    generate(&scenario, 10, 5000, 7, &dir, 2).unwrap();
+    let data = Dataset::load(&dir).unwrap();
+    let options = TrainOptions {
+        epochs: 4,
+        batch: 32,
+        learning_rate: 5e-3,
+        min_learning_rate: 1e-5,
+        seed: 1,
+        features: FeatureSet::Rich,
+        gso: GsoRule::Symmetric,
+        taps: 2,
+        max_train: None,
+        max_validation: 200,
+    };
+    let (bundle, reports) = train(&data, &options).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(reports.len(), 4);
+    assert!(reports.iter().all(|r| r.loss.is_finite()));
+    assert!(reports.last().unwrap().loss < reports[0].loss * 1.05);
+    let manifest = bundle.manifest();
+    assert_eq!(manifest.training.data_seed, Some(7));
+    assert_eq!(manifest.training.robots, Some(10));
+
+    // Held out: a comparison seed the data set never used.
+    let spec = CompareSpec {
+        scenario,
+        scenario_name: "paper".into(),
+        robots: vec![10],
+        trials: 150,
+        seed: 1_000_003,
+    };
+    let mut gnn = GnnPolicy::new("gnn", &bundle);
+    let mut random = Classical(Planner::Random);
+    let mut greedy = Classical(Planner::Greedy);
+    let mut policies: Vec<&mut dyn Policy> = vec![&mut greedy, &mut gnn, &mut random];
+    let report = compare(&spec, &mut policies, |_, _| {}).unwrap();
+    let mean = |name: &str| {
+        report
+            .rows
+            .iter()
+            .find(|r| r.planner == name)
+            .unwrap()
+            .mean_covered
+    };
+    assert!(
+        mean("gnn") > mean("random") * 1.1,
+        "gnn {} vs random {} (greedy {})",
+        mean("gnn"),
+        mean("random"),
+        mean("greedy")
+    );
+}
