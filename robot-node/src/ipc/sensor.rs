@@ -3,7 +3,9 @@
 //!
 //! The sensor ends its stream when world-sim says stop, when a termination signal arrives,
 //! or when world-sim's node is no longer alive: a robot never outlives its world by more than
-//! a liveness period.
+//! a couple of seconds. Liveness is checked only while no observation arrives: the
+//! check lists the run's nodes (a file read and parse per node), which a hundred robots doing
+//! it all the time would turn into the machine's main load.
 
 use super::{IpcError, port_error};
 use crate::sensor::{Sensed, Sensor, SensorError, admit};
@@ -18,8 +20,11 @@ use tracking::wire::{
     WireObservation, decode_observation, live_nodes, open_topic, open_wake,
 };
 
-/// How often an idle robot checks that world-sim is alive (and longest single wait).
+/// The longest single wait, between looks at the stop and termination signals.
 const LIVENESS_PERIOD: Duration = Duration::from_millis(200);
+/// How long a robot goes without an observation before it checks that world-sim is alive,
+/// and how often it checks again: well above a step of a large team on a busy machine.
+const SILENCE_BEFORE_CHECK: Duration = Duration::from_secs(1);
 
 pub struct IpcSensor {
     node: Rc<Node<Ipc>>,
@@ -32,7 +37,8 @@ pub struct IpcSensor {
     started: Instant,
     startup_grace: Duration,
     sim_seen: bool,
-    last_check: Instant,
+    /// The last observation, or the last liveness check, whichever is later.
+    last_sign_of_life: Instant,
 }
 
 impl IpcSensor {
@@ -66,7 +72,7 @@ impl IpcSensor {
             started: now,
             startup_grace,
             sim_seen: false,
-            last_check: now,
+            last_sign_of_life: now,
         })
     }
 
@@ -116,10 +122,10 @@ impl IpcSensor {
 
     /// Whether world-sim should be considered gone.
     fn sim_gone(&mut self) -> bool {
-        if self.last_check.elapsed() < LIVENESS_PERIOD {
+        if self.last_sign_of_life.elapsed() < SILENCE_BEFORE_CHECK {
             return false;
         }
-        self.last_check = Instant::now();
+        self.last_sign_of_life = Instant::now();
         let alive = live_nodes(&self.run)
             .map(|names| names.iter().any(|n| n == SIM_NODE))
             .unwrap_or(true);
@@ -140,6 +146,7 @@ impl Sensor for IpcSensor {
         loop {
             if let Some(sensed) = self.newest()? {
                 self.sim_seen = true;
+                self.last_sign_of_life = sensed.received;
                 return Ok(Some(sensed));
             }
             if self.stop_requested()? {

@@ -96,10 +96,17 @@ impl RunName {
 
     /// The iceoryx2 config of the run: iceoryx2's defaults with the run's prefix. Defined in
     /// code rather than read from an `iceoryx2.toml`, so every process of a run agrees.
+    ///
+    /// Dead nodes are not looked for when a service is opened: iceoryx2 would read and parse
+    /// the details file of every node attached to the service on every open, and robots open
+    /// a neighbour's inbox whenever a new robot comes into range. In a team of 100 that scan
+    /// was the machine's main load (see `docs/results.md`). Dead robots are cleaned when a
+    /// node is created (a respawn) and by the launcher ([`cleanup_run`](super::cleanup_run)).
     pub fn config(&self) -> Result<Config, WireError> {
         let mut config = Config::default();
         config.global.prefix = FileName::new(self.file_prefix().as_bytes())
             .map_err(|e| iceoryx("use the run's file prefix", e))?;
+        config.global.service.cleanup_dead_nodes_on_open = false;
         Ok(config)
     }
 
