@@ -39,7 +39,7 @@ pub fn default_planners(robots: &[usize]) -> Vec<Planner> {
 /// The bundle at `path`, or the shipped default.
 pub fn load_bundle(path: Option<&Path>) -> anyhow::Result<Bundle> {
     match path {
-        Some(p) => Ok(Bundle::load(p)?),
+        Some(p) => Bundle::load(p).with_context(|| format!("loading the weights {}", p.display())),
         None => Ok(models::default_bundle()),
     }
 }
