@@ -116,6 +116,8 @@ pub fn robot_args(config: &TeamConfig, id: u32) -> Vec<OsString> {
         config.policy_of(id).as_str().into(),
         "--communication-range".into(),
         config.communication_range.to_string().into(),
+        "--team".into(),
+        config.robots.to_string().into(),
     ];
     if let Some(weights) = own
         .and_then(|o| o.weights.as_ref())
@@ -189,7 +191,9 @@ mod tests {
                 "--policy",
                 "decent",
                 "--communication-range",
-                "10"
+                "10",
+                "--team",
+                "20"
             ]
         );
     }
@@ -216,7 +220,7 @@ mod tests {
         let own = strings(robot_args(&c, 1));
         assert_eq!(own[5], "random");
         assert_eq!(
-            own[8..],
+            own[10..],
             [
                 "--weights",
                 "own.bin",
@@ -229,7 +233,7 @@ mod tests {
         let other = strings(robot_args(&c, 0));
         assert_eq!(other[5], "gnn");
         assert_eq!(
-            other[8..],
+            other[10..],
             ["--weights", "team.bin", "--hop-deadline-us", "80"]
         );
     }

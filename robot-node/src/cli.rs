@@ -32,6 +32,10 @@ pub struct RobotArgs {
     /// Robots within this distance are neighbours (the paper's r_c).
     #[arg(long, default_value_t = 10.0)]
     pub communication_range: f32,
+    /// Team size: links to robots 0..N are opened before the first step, so that none is
+    /// opened during the episode (without it, links open as robots come into sensing range).
+    #[arg(long, value_name = "N")]
+    pub team: Option<u32>,
     /// How long to wait for the neighbours' messages of one exchange.
     #[arg(long, default_value_t = 50_000)]
     pub hop_deadline_us: u64,
@@ -107,6 +111,14 @@ fn policy(args: &RobotArgs) -> Result<Box<dyn Policy>, NodeError> {
     })
 }
 
+/// The links to open at start-up: to the whole team, if the robot knows it and talks.
+fn links(args: &RobotArgs, policy: &dyn Policy) -> Option<ipc::Links> {
+    Some(ipc::Links {
+        peers: (0..args.team?).collect(),
+        kind: policy.message_kind()?,
+    })
+}
+
 /// Runs robot `args.id` until its episode ends.
 pub fn run_robot(args: &RobotArgs) -> Result<RunSummary, NodeError> {
     let policy = policy(args)?;
@@ -135,6 +147,7 @@ pub fn run_robot(args: &RobotArgs) -> Result<RunSummary, NodeError> {
             } = ipc::connect(
                 &args.run,
                 args.id,
+                links(args, policy.as_ref()).as_ref(),
                 Duration::from_millis(args.startup_grace_ms),
             )?;
             drive(

@@ -27,7 +27,7 @@ pub mod weights;
 pub use actuator::{ActionReport, Actuator, ActuatorError};
 pub use neighbourhood::{Neighbourhood, StepTiming};
 pub use policy::{Decision, Policy, PolicyError, PolicyKind, WeightsState};
-pub use radio::{InProcessNet, InProcessRadio, Message, Radio, RadioError};
+pub use radio::{InProcessNet, InProcessRadio, Message, MessageKind, Radio, RadioError};
 pub use robot::{Robot, RobotError, RunSummary};
 pub use sensor::{ReplaySensor, ScriptedSensor, Sensed, Sensor, SensorError};
 pub use weights::{PushedWeights, WeightsInbox, WeightsInboxError};

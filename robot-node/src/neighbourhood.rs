@@ -6,7 +6,7 @@
 //! again in the same step: a dead or stalled robot costs one deadline per step, not one per
 //! hop.
 
-use crate::radio::{Message, Radio, RadioError, Tag};
+use crate::radio::{Message, MessageKind, Radio, RadioError, Tag};
 use std::time::{Duration, Instant};
 use tracking::RobotId;
 
@@ -115,8 +115,8 @@ impl Neighbourhood {
     }
 
     /// Tells the radio which robots may become neighbours soon.
-    pub fn prepare(&mut self, peers: &[RobotId]) -> Result<(), RadioError> {
-        self.radio.prepare(peers)
+    pub fn prepare(&mut self, peers: &[RobotId], kind: MessageKind) -> Result<(), RadioError> {
+        self.radio.prepare(peers, kind)
     }
 
     /// Files `m` as current (for `tag`), early, or late.

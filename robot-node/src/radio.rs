@@ -44,7 +44,21 @@ pub enum Message {
     Gnn(GnnMessage),
 }
 
+/// What a policy exchanges: a transport may keep one link per kind and neighbour.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MessageKind {
+    Coverage,
+    Gnn,
+}
+
 impl Message {
+    pub fn kind(&self) -> MessageKind {
+        match self {
+            Message::Coverage(_) => MessageKind::Coverage,
+            Message::Gnn(_) => MessageKind::Gnn,
+        }
+    }
+
     pub fn sender(&self) -> RobotId {
         match self {
             Message::Coverage(m) => m.sender,
@@ -83,9 +97,10 @@ pub trait Radio {
     /// arrived to `into` (nothing at the deadline).
     fn receive(&mut self, deadline: Instant, into: &mut Vec<Message>) -> Result<(), RadioError>;
 
-    /// A hint that the robots in `peers` may become neighbours soon: a transport can set up
-    /// its links now, off the step's critical path.
-    fn prepare(&mut self, _peers: &[RobotId]) -> Result<(), RadioError> {
+    /// A hint that the robots in `peers` may become neighbours soon and will be sent
+    /// messages of `kind`: a transport can set up its links now, off the step's critical
+    /// path.
+    fn prepare(&mut self, _peers: &[RobotId], _kind: MessageKind) -> Result<(), RadioError> {
         Ok(())
     }
 }

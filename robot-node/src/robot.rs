@@ -98,9 +98,11 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
                     .map_err(RobotError::Decisions)?;
             }
             summary.steps += 1;
-            let peers: Vec<RobotId> = obs.robots.iter().map(|r| r.id).collect();
-            if let Err(e) = self.hood.prepare(&peers) {
-                tracing::warn!(robot = self.id, "could not prepare links: {e}");
+            if let Some(kind) = self.policy.message_kind() {
+                let peers: Vec<RobotId> = obs.robots.iter().map(|r| r.id).collect();
+                if let Err(e) = self.hood.prepare(&peers, kind) {
+                    tracing::warn!(robot = self.id, "could not prepare links: {e}");
+                }
             }
             self.take_pushed_weights();
         }

@@ -137,6 +137,7 @@ fn the_served_episode_records_what_the_team_did_and_replays() {
         Pace {
             deadline: Duration::from_secs(1),
             period: Duration::ZERO,
+            first_deadline: Duration::from_secs(1),
         },
         &mut team,
         Some(&mut record),

@@ -15,9 +15,10 @@ pub use radio::IpcRadio;
 pub use sensor::IpcSensor;
 pub use weights::IpcWeights;
 
+use crate::radio::MessageKind;
 use std::fmt::Debug;
 use std::rc::Rc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 use tracking::RobotId;
 use tracking::wire::{Ipc, RunName, WireError, robot_node_name};
 
@@ -37,6 +38,9 @@ pub(crate) fn port_error(what: &str, e: impl Debug) -> IpcError {
     }
 }
 
+/// How long a starting robot waits for its teammates' inboxes to appear.
+const LINK_WAIT: Duration = Duration::from_secs(10);
+
 /// A robot's iceoryx2 endpoints, sharing one node.
 pub struct IpcRobot {
     pub sensor: IpcSensor,
@@ -45,12 +49,43 @@ pub struct IpcRobot {
     pub weights: IpcWeights,
 }
 
-/// Creates robot `id`'s node and ports in run `run`. The sensor's wake listener is created
-/// last: world-sim takes it as the sign that the robot is ready. `startup_grace` is how
-/// long the robot waits for world-sim to appear before giving up.
-pub fn connect(run: &RunName, id: RobotId, startup_grace: Duration) -> Result<IpcRobot, IpcError> {
+/// What a robot links to before its first step: its teammates and the messages it sends
+/// them.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Links {
+    pub peers: Vec<RobotId>,
+    pub kind: MessageKind,
+}
+
+/// Creates robot `id`'s node and ports in run `run`, and the radio links of `links`. The
+/// sensor's wake listener is created last: world-sim takes it as the sign that the robot is
+/// ready. `startup_grace` is how long the robot waits for world-sim to appear before giving
+/// up.
+pub fn connect(
+    run: &RunName,
+    id: RobotId,
+    links: Option<&Links>,
+    startup_grace: Duration,
+) -> Result<IpcRobot, IpcError> {
     let node: Rc<iceoryx2::node::Node<Ipc>> = Rc::new(run.node(&robot_node_name(id))?);
-    let radio = IpcRadio::new(Rc::clone(&node), run, id)?;
+    let mut radio = IpcRadio::new(Rc::clone(&node), run, id)?;
+    if let Some(links) = links {
+        let start = Instant::now();
+        let absent = radio.open_links(
+            &links.peers,
+            links.kind,
+            start + LINK_WAIT.min(startup_grace),
+        )?;
+        if absent.is_empty() {
+            tracing::debug!(robot = id, peers = links.peers.len(), elapsed = ?start.elapsed(), "links open");
+        } else {
+            tracing::warn!(
+                robot = id,
+                ?absent,
+                "robots absent at start-up: linking when in range"
+            );
+        }
+    }
     let actuator = IpcActuator::new(&node, run)?;
     let weights = IpcWeights::new(&node, run)?;
     let sensor = IpcSensor::new(Rc::clone(&node), run, id, startup_grace)?;

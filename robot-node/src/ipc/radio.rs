@@ -2,11 +2,14 @@
 //! event; a sender opens a publisher on each neighbour's inbox the first time it needs one
 //! (or when [`Radio::prepare`] names the robot) and keeps it for the episode.
 //!
-//! Links exist only between robots that were ever in sensing range of each other, not
-//! between all pairs of the team.
+//! Opening a link costs about a millisecond of CPU (iceoryx2 reads the service's static
+//! config, creates port files and a data segment), which is much more than a step's
+//! compute. A robot that knows its team opens every link before its first step
+//! ([`crate::ipc::connect`] with peers); otherwise links are opened to the robots in
+//! sensing range, one step ahead of need.
 
 use super::{IpcError, port_error};
-use crate::radio::{CoverageMessage, GnnMessage, Message, Radio, RadioError};
+use crate::radio::{CoverageMessage, GnnMessage, Message, MessageKind, Radio, RadioError};
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -14,20 +17,51 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use std::collections::HashMap;
 use std::rc::Rc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 use tracking::RobotId;
 use tracking::wire::{
     Ipc, MAX_SENSED_TARGETS, MAX_VECTOR, RunName, Topic, Wake, WireCoverage, WireCoverageEntry,
-    WireGnnMessage, open_topic, open_wake,
+    WireGnnMessage, open_existing_topic, open_existing_wake, open_topic, open_wake,
 };
+
+/// How often [`IpcRadio::open_links`] looks again for inboxes that do not exist yet.
+const LINK_RETRY: Duration = Duration::from_millis(100);
 
 /// The bits of a primitive mask that name a primitive.
 const PRIMITIVE_BITS: u8 = (1 << tracking::Primitive::COUNT) - 1;
 
+/// Whether opening a link may create the neighbour's inbox.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Kind {
-    Coverage,
-    Gnn,
+enum Opening {
+    OrCreate,
+    Existing,
+}
+
+/// Fills `slot` with a publisher on `topic` unless it has one; whether it has one now.
+fn open_publisher<T: std::fmt::Debug + iceoryx2::prelude::ZeroCopySend>(
+    slot: &mut Option<Publisher<Ipc, T, ()>>,
+    node: &Node<Ipc>,
+    run: &RunName,
+    topic: Topic,
+    opening: Opening,
+) -> Result<bool, IpcError> {
+    if slot.is_some() {
+        return Ok(true);
+    }
+    let service = match opening {
+        Opening::OrCreate => Some(open_topic::<T>(node, run, topic)?),
+        Opening::Existing => open_existing_topic::<T>(node, run, topic)?,
+    };
+    let Some(service) = service else {
+        return Ok(false);
+    };
+    *slot = Some(
+        service
+            .publisher_builder()
+            .create()
+            .map_err(|e| port_error(&format!("create a publisher on {topic:?}"), e))?,
+    );
+    Ok(true)
 }
 
 /// The ports to one neighbour.
@@ -46,7 +80,6 @@ pub struct IpcRadio {
     gnn_in: Subscriber<Ipc, WireGnnMessage, ()>,
     wake: Listener<Ipc>,
     links: HashMap<RobotId, Link>,
-    kind_in_use: Option<Kind>,
     coverage_out: Box<WireCoverage>,
     gnn_out: Box<WireGnnMessage>,
 }
@@ -77,46 +110,87 @@ impl IpcRadio {
             gnn_in,
             wake,
             links: HashMap::new(),
-            kind_in_use: None,
             coverage_out: Box::new(WireCoverage::empty()),
             gnn_out: Box::new(WireGnnMessage::empty()),
         })
     }
 
-    /// The link to `to`, with a publisher of `kind`, opened if needed.
-    fn link(&mut self, to: RobotId, kind: Kind) -> Result<&mut Link, IpcError> {
+    /// The link to `to`, with a publisher of `kind`, opened (and the inbox created) if
+    /// needed.
+    fn link(&mut self, to: RobotId, kind: MessageKind) -> Result<&mut Link, IpcError> {
+        self.open_link(to, kind, Opening::OrCreate)?;
+        Ok(self.links.entry(to).or_default())
+    }
+
+    /// Opens the link to `to` for `kind` unless it is open; whether it is open now (with
+    /// [`Opening::Existing`], not while `to` has not created its inbox).
+    fn open_link(
+        &mut self,
+        to: RobotId,
+        kind: MessageKind,
+        opening: Opening,
+    ) -> Result<bool, IpcError> {
         let link = self.links.entry(to).or_default();
         if link.wake.is_none() {
+            let service = match opening {
+                Opening::OrCreate => Some(open_wake(&self.node, &self.run, Wake::Radio(to))?),
+                Opening::Existing => open_existing_wake(&self.node, &self.run, Wake::Radio(to))?,
+            };
+            let Some(service) = service else {
+                return Ok(false);
+            };
             link.wake = Some(
-                open_wake(&self.node, &self.run, Wake::Radio(to))?
+                service
                     .notifier_builder()
                     .create()
                     .map_err(|e| port_error("create a neighbour notifier", e))?,
             );
         }
-        match kind {
-            Kind::Coverage if link.coverage.is_none() => {
-                link.coverage = Some(
-                    open_topic::<WireCoverage>(&self.node, &self.run, Topic::Coverage(to))?
-                        .publisher_builder()
-                        .create()
-                        .map_err(|e| port_error("create a coverage publisher", e))?,
-                );
-            }
-            Kind::Gnn if link.gnn.is_none() => {
-                link.gnn = Some(
-                    open_topic::<WireGnnMessage>(&self.node, &self.run, Topic::Gnn(to))?
-                        .publisher_builder()
-                        .create()
-                        .map_err(|e| port_error("create a gnn publisher", e))?,
-                );
-            }
-            _ => {}
-        }
-        Ok(link)
+        Ok(match kind {
+            MessageKind::Coverage => open_publisher(
+                &mut link.coverage,
+                &self.node,
+                &self.run,
+                Topic::Coverage(to),
+                opening,
+            )?,
+            MessageKind::Gnn => open_publisher(
+                &mut link.gnn,
+                &self.node,
+                &self.run,
+                Topic::Gnn(to),
+                opening,
+            )?,
+        })
     }
 
-    fn encode(&mut self, message: &Message) -> Kind {
+    /// Opens the links of `kind` to every robot of `peers` as their inboxes appear, until
+    /// `deadline`; returns the robots whose inbox did not appear (their links open lazily,
+    /// when they come into range). Only a robot creates its own inbox: a hundred processes
+    /// racing to create one service contend in iceoryx2.
+    pub fn open_links(
+        &mut self,
+        peers: &[RobotId],
+        kind: MessageKind,
+        deadline: Instant,
+    ) -> Result<Vec<RobotId>, IpcError> {
+        let mut pending: Vec<RobotId> = peers.iter().copied().filter(|&j| j != self.me).collect();
+        loop {
+            let mut still = Vec::new();
+            for &j in &pending {
+                if !self.open_link(j, kind, Opening::Existing)? {
+                    still.push(j);
+                }
+            }
+            pending = still;
+            if pending.is_empty() || Instant::now() >= deadline {
+                return Ok(pending);
+            }
+            std::thread::sleep(LINK_RETRY);
+        }
+    }
+
+    fn encode(&mut self, message: &Message) -> MessageKind {
         let run = self.run.id();
         match message {
             Message::Coverage(m) => {
@@ -138,7 +212,7 @@ impl IpcRadio {
                         _pad: [0; 3],
                     };
                 }
-                Kind::Coverage
+                MessageKind::Coverage
             }
             Message::Gnn(m) => {
                 let out = &mut *self.gnn_out;
@@ -154,7 +228,7 @@ impl IpcRadio {
                 out.degree = m.degree;
                 out.len = len as u32;
                 out.vector[..len].copy_from_slice(&m.vector[..len]);
-                Kind::Gnn
+                MessageKind::Gnn
             }
         }
     }
@@ -210,7 +284,6 @@ fn radio_error(e: impl std::fmt::Debug) -> RadioError {
 impl Radio for IpcRadio {
     fn send(&mut self, to: &[RobotId], message: &Message) -> Result<(), RadioError> {
         let kind = self.encode(message);
-        self.kind_in_use = Some(kind);
         let (coverage, gnn) = (*self.coverage_out, *self.gnn_out);
         for &j in to {
             if j == self.me {
@@ -224,11 +297,11 @@ impl Radio for IpcRadio {
                 }
             };
             let sent = match kind {
-                Kind::Coverage => link
+                MessageKind::Coverage => link
                     .coverage
                     .as_ref()
                     .map(|p| p.send_copy(coverage).map(drop)),
-                Kind::Gnn => link.gnn.as_ref().map(|p| p.send_copy(gnn).map(drop)),
+                MessageKind::Gnn => link.gnn.as_ref().map(|p| p.send_copy(gnn).map(drop)),
             };
             if let Some(Err(e)) = sent {
                 tracing::warn!(neighbour = j, "send failed: {e:?}");
@@ -258,10 +331,7 @@ impl Radio for IpcRadio {
         }
     }
 
-    fn prepare(&mut self, peers: &[RobotId]) -> Result<(), RadioError> {
-        let Some(kind) = self.kind_in_use else {
-            return Ok(());
-        };
+    fn prepare(&mut self, peers: &[RobotId], kind: MessageKind) -> Result<(), RadioError> {
         for &j in peers {
             if j != self.me
                 && let Err(e) = self.link(j, kind)

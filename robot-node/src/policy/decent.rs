@@ -7,7 +7,7 @@
 
 use super::{Decision, Policy, PolicyError, neighbours};
 use crate::neighbourhood::Neighbourhood;
-use crate::radio::{CoverageMessage, Message};
+use crate::radio::{CoverageMessage, Message, MessageKind};
 use tracking::planner::sequential_greedy;
 use tracking::{CoverageTable, Observation, Primitive, TargetId};
 
@@ -18,6 +18,10 @@ pub struct Decent {
 }
 
 impl Policy for Decent {
+    fn message_kind(&self) -> Option<MessageKind> {
+        Some(MessageKind::Coverage)
+    }
+
     fn decide(
         &mut self,
         obs: &Observation,

@@ -9,7 +9,7 @@
 
 use super::{Decision, Policy, PolicyError, WeightsState, neighbours};
 use crate::neighbourhood::Neighbourhood;
-use crate::radio::{GnnMessage, Message};
+use crate::radio::{GnnMessage, Message, MessageKind};
 use models::{Bundle, Neighbour, RobotInference, StagedModel, Step};
 use std::sync::Arc;
 use tracking::Observation;
@@ -57,6 +57,10 @@ impl Gnn {
 }
 
 impl Policy for Gnn {
+    fn message_kind(&self) -> Option<MessageKind> {
+        Some(MessageKind::Gnn)
+    }
+
     fn decide(
         &mut self,
         obs: &Observation,

@@ -12,7 +12,7 @@ pub use gnn::{Gnn, INITIAL_VERSION};
 pub use local::{Myopic, Random};
 
 use crate::neighbourhood::Neighbourhood;
-use crate::radio::RadioError;
+use crate::radio::{MessageKind, RadioError};
 use std::fmt;
 use std::str::FromStr;
 use tracking::{Observation, Primitive, RobotId};
@@ -68,6 +68,11 @@ pub trait Policy {
         obs: &Observation,
         hood: &mut Neighbourhood,
     ) -> Result<Decision, PolicyError>;
+
+    /// The messages this policy exchanges with its neighbours; `None` if it talks to nobody.
+    fn message_kind(&self) -> Option<MessageKind> {
+        None
+    }
 
     /// New weights arrived as version `version`: validate them and hold them, without using
     /// them, until the team switches ([`Policy::use_weights`]). A rejected bundle leaves the

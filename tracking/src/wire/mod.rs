@@ -31,5 +31,6 @@ pub use convert::{
 pub use payload::*;
 pub use service::{
     EventLimits, EventService, Ipc, PubSub, PubSubLimits, RunName, SIM_NODE, Topic, Wake,
-    WeightsService, WireError, monotonic_ns, open_topic, open_wake, open_weights, robot_node_name,
+    WeightsService, WireError, monotonic_ns, open_existing_topic, open_existing_wake, open_topic,
+    open_wake, open_weights, robot_node_name,
 };

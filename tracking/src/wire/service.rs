@@ -10,7 +10,7 @@ use super::payload::{MAX_ROBOTS, WireWeightsHeader};
 use crate::RobotId;
 use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeBuilder};
-use iceoryx2::prelude::{FileName, NodeName, SemanticString, ServiceName, ZeroCopySend};
+use iceoryx2::prelude::{FileName, NodeName, Path, SemanticString, ServiceName, ZeroCopySend};
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 use std::fmt::{self, Debug};
 
@@ -22,6 +22,9 @@ pub type PubSub<T> = publish_subscribe::PortFactory<Ipc, T, ()>;
 pub type WeightsService = publish_subscribe::PortFactory<Ipc, [u8], WireWeightsHeader>;
 /// An opened event service.
 pub type EventService = event::PortFactory<Ipc>;
+
+/// Where every run keeps its iceoryx2 node and service files: a memory file system.
+pub const ROOT_DIR: &str = "/dev/shm/iceoryx2/";
 
 /// The name of world-sim's node in every run: robots watch it to know the world is alive.
 pub const SIM_NODE: &str = "world-sim";
@@ -102,10 +105,17 @@ impl RunName {
     /// a neighbour's inbox whenever a new robot comes into range. In a team of 100 that scan
     /// was the machine's main load (see `docs/results.md`). Dead robots are cleaned when a
     /// node is created (a respawn) and by the launcher ([`cleanup_run`](super::cleanup_run)).
+    ///
+    /// The node and service files live under [`ROOT_DIR`], in memory: iceoryx2's default
+    /// (`/tmp/iceoryx2`) is on disk here, and every port a robot opens creates, writes and
+    /// syncs files there.
     pub fn config(&self) -> Result<Config, WireError> {
         let mut config = Config::default();
         config.global.prefix = FileName::new(self.file_prefix().as_bytes())
             .map_err(|e| iceoryx("use the run's file prefix", e))?;
+        config.global.set_root_path(
+            &Path::new(ROOT_DIR.as_bytes()).map_err(|e| iceoryx("use the root directory", e))?,
+        );
         config.global.service.cleanup_dead_nodes_on_open = false;
         Ok(config)
     }
@@ -266,6 +276,34 @@ impl Wake {
     }
 }
 
+/// A publish-subscribe service builder with `limits` applied: a macro, because iceoryx2's
+/// builder has `open` for both sized and slice payloads and a generic function cannot tell
+/// them apart.
+macro_rules! with_limits {
+    ($builder:expr, $limits:expr) => {{
+        let l: PubSubLimits = $limits;
+        $builder
+            .max_publishers(l.publishers)
+            .max_subscribers(l.subscribers)
+            .max_nodes(l.nodes)
+            .subscriber_max_buffer_size(l.buffer)
+            .history_size(l.history)
+            .enable_safe_overflow(true)
+    }};
+}
+
+/// The builder of `topic`, with the topic's limits.
+macro_rules! topic_builder {
+    ($node:expr, $run:expr, $topic:expr, $t:ty) => {
+        with_limits!(
+            $node
+                .service_builder(&$topic.path($run)?)
+                .publish_subscribe::<$t>(),
+            $topic.limits()
+        )
+    };
+}
+
 /// Opens (or creates) `topic` of `run` carrying `T`, with the topic's limits. The payload
 /// type must be the topic's; iceoryx2 refuses a mismatch by its `type_name`.
 pub fn open_topic<T: Debug + ZeroCopySend>(
@@ -273,45 +311,73 @@ pub fn open_topic<T: Debug + ZeroCopySend>(
     run: &RunName,
     topic: Topic,
 ) -> Result<PubSub<T>, WireError> {
-    let l = topic.limits();
-    node.service_builder(&topic.path(run)?)
-        .publish_subscribe::<T>()
-        .max_publishers(l.publishers)
-        .max_subscribers(l.subscribers)
-        .max_nodes(l.nodes)
-        .subscriber_max_buffer_size(l.buffer)
-        .history_size(l.history)
-        .enable_safe_overflow(true)
+    topic_builder!(node, run, topic, T)
         .open_or_create()
         .map_err(|e| iceoryx(format!("open {topic:?} of run `{run}`"), e))
 }
 
+/// Opens `topic` if its owner has created it; `None` while it does not exist yet. Many
+/// processes creating one service at once contend in iceoryx2; waiting for the owner
+/// avoids that.
+pub fn open_existing_topic<T: Debug + ZeroCopySend>(
+    node: &Node<Ipc>,
+    run: &RunName,
+    topic: Topic,
+) -> Result<Option<PubSub<T>>, WireError> {
+    use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError as E;
+    match topic_builder!(node, run, topic, T).open() {
+        Ok(service) => Ok(Some(service)),
+        Err(E::DoesNotExist | E::HangsInCreation | E::IsMarkedForDestruction) => Ok(None),
+        Err(e) => Err(iceoryx(format!("open {topic:?} of run `{run}`"), e)),
+    }
+}
+
 /// Opens (or creates) the run's weights service: a byte slice per bundle.
 pub fn open_weights(node: &Node<Ipc>, run: &RunName) -> Result<WeightsService, WireError> {
-    let l = Topic::Weights.limits();
-    node.service_builder(&Topic::Weights.path(run)?)
-        .publish_subscribe::<[u8]>()
-        .user_header::<WireWeightsHeader>()
-        .max_publishers(l.publishers)
-        .max_subscribers(l.subscribers)
-        .max_nodes(l.nodes)
-        .subscriber_max_buffer_size(l.buffer)
-        .history_size(l.history)
-        .enable_safe_overflow(true)
-        .open_or_create()
-        .map_err(|e| iceoryx(format!("open the weights of run `{run}`"), e))
+    with_limits!(
+        node.service_builder(&Topic::Weights.path(run)?)
+            .publish_subscribe::<[u8]>()
+            .user_header::<WireWeightsHeader>(),
+        Topic::Weights.limits()
+    )
+    .open_or_create()
+    .map_err(|e| iceoryx(format!("open the weights of run `{run}`"), e))
 }
 
 /// Opens (or creates) the event service `wake` of `run`, with its limits.
 pub fn open_wake(node: &Node<Ipc>, run: &RunName, wake: Wake) -> Result<EventService, WireError> {
+    wake_builder(node, run, wake)?
+        .open_or_create()
+        .map_err(|e| iceoryx(format!("open {wake:?} of run `{run}`"), e))
+}
+
+/// Opens `wake` if its owner has created it; `None` while it does not exist yet (see
+/// [`open_existing_topic`]).
+pub fn open_existing_wake(
+    node: &Node<Ipc>,
+    run: &RunName,
+    wake: Wake,
+) -> Result<Option<EventService>, WireError> {
+    use iceoryx2::service::builder::event::EventOpenError as E;
+    match wake_builder(node, run, wake)?.open() {
+        Ok(service) => Ok(Some(service)),
+        Err(E::DoesNotExist | E::HangsInCreation | E::IsMarkedForDestruction) => Ok(None),
+        Err(e) => Err(iceoryx(format!("open {wake:?} of run `{run}`"), e)),
+    }
+}
+
+fn wake_builder(
+    node: &Node<Ipc>,
+    run: &RunName,
+    wake: Wake,
+) -> Result<iceoryx2::service::builder::event::Builder<Ipc>, WireError> {
     let l = wake.limits();
-    node.service_builder(&wake.path(run)?)
+    Ok(node
+        .service_builder(&wake.path(run)?)
         .event()
         .max_notifiers(l.notifiers)
         .max_listeners(l.listeners)
-        .max_nodes(l.nodes)
-        .open_or_create()
-        .map_err(|e| iceoryx(format!("open {wake:?} of run `{run}`"), e))
+        .max_nodes(l.nodes))
 }
 
 /// `CLOCK_MONOTONIC` in nanoseconds: one clock for every process on the host, so a stamp

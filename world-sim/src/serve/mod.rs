@@ -131,12 +131,19 @@ impl EpisodeSummary {
     }
 }
 
+/// The least time the first step waits for the robots (see [`Pace::first_deadline`]).
+const FIRST_CONTACT: Duration = Duration::from_secs(5);
+
 /// When steps run: each waits at most `deadline` for the actions, and starts at most every
 /// `period` (zero: back to back).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Pace {
     pub deadline: Duration,
     pub period: Duration,
+    /// The first step's deadline. It also covers the team's first contact: every robot maps
+    /// the memory of the neighbours it first hears from, which in a team of 100 on two cores
+    /// takes most of a second. Its latency is recorded like any other step's.
+    pub first_deadline: Duration,
 }
 
 /// Plays `steps` steps of `episode` with `team`, writing a [`StepRecord`] line per step to
@@ -152,12 +159,16 @@ pub fn run_episode(
     let mut weights = WeightsSwitch::default();
     let mut played = Ok(());
     let mut next_start = Instant::now();
-    for _ in 0..steps {
+    for played_steps in 0..steps {
         if let Some(wait) = next_start.checked_duration_since(Instant::now()) {
             std::thread::sleep(wait);
         }
         next_start = Instant::now() + pace.period;
-        let deadline = pace.deadline;
+        let deadline = if played_steps == 0 {
+            pace.first_deadline
+        } else {
+            pace.deadline
+        };
         played = play_step(
             episode,
             deadline,
@@ -310,6 +321,7 @@ pub fn run_serve(args: &ServeArgs) -> Result<EpisodeSummary, ServeError> {
         Pace {
             deadline: Duration::from_millis(args.deadline_ms),
             period: Duration::from_millis(args.period_ms),
+            first_deadline: FIRST_CONTACT.max(Duration::from_millis(args.deadline_ms)),
         },
         &mut team,
         record.as_mut().map(|w| w as &mut dyn Write),
