@@ -1,5 +1,5 @@
-//! The command line: the launch flags, and the hidden subcommands the launcher re-executes
-//! itself with to become the simulator or one robot.
+//! The command line: the launch flags, `launch report` (figures of reports), and the hidden
+//! subcommands the launcher re-executes itself with to become the simulator or one robot.
 
 use crate::policy::Policy;
 use clap::{Args, Parser};
@@ -13,9 +13,31 @@ use std::path::PathBuf;
 #[command(name = "launch", version, args_conflicts_with_subcommands = true)]
 pub struct Cli {
     #[command(subcommand)]
-    pub hosted: Option<crate::hosted::Hosted>,
+    pub command: Option<Command>,
     #[command(flatten)]
     pub launch: LaunchArgs,
+}
+
+/// What the launcher does instead of launching.
+#[derive(Debug, clap::Subcommand)]
+pub enum Command {
+    /// Draw the latency and coverage figures of launch reports (`launch --report FILE`), as
+    /// SVG and PNG: give one report per team size for the latency distribution per N.
+    Report(ReportArgs),
+    #[command(flatten)]
+    Hosted(crate::hosted::Hosted),
+}
+
+/// Arguments of `launch report`.
+#[derive(Clone, Debug, Args)]
+pub struct ReportArgs {
+    /// Launch reports, e.g. one per team size.
+    #[arg(long = "in", value_name = "REPORT", required = true, num_args = 1..)]
+    pub inputs: Vec<PathBuf>,
+    /// Directory for latency.svg, latency.png, coverage.svg and coverage.png (created if
+    /// missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
 }
 
 /// What a launch can be told on the command line; every flag also exists in the file.
@@ -57,7 +79,8 @@ pub struct LaunchArgs {
     /// Write the run's report as JSON to FILE.
     #[arg(long, value_name = "FILE")]
     pub report: Option<PathBuf>,
-    /// Keep the per-step record (JSON lines) in FILE [default: a temporary file].
+    /// Keep the per-step record in FILE: JSON lines, or MCAP (one channel per message kind,
+    /// see docs/recording.md) if FILE ends in .mcap [default: a temporary file].
     #[arg(long, value_name = "FILE")]
     pub record: Option<PathBuf>,
     /// Restart a robot that dies while the simulator runs.

@@ -91,10 +91,13 @@ mod tests {
         let line = [OsString::from("launch"), OsString::from(sub)]
             .into_iter()
             .chain(args);
-        Cli::try_parse_from(line)
+        match Cli::try_parse_from(line)
             .unwrap_or_else(|e| panic!("{e}"))
-            .hosted
-            .expect("a hosted program")
+            .command
+        {
+            Some(crate::cli::Command::Hosted(hosted)) => hosted,
+            other => panic!("not a hosted program: {other:?}"),
+        }
     }
 
     #[test]

@@ -7,6 +7,8 @@
 pub mod cleanup;
 pub mod cli;
 pub mod config;
+pub mod figures;
+pub mod histogram;
 pub mod hosted;
 pub mod launch_file;
 pub mod lock;
@@ -30,9 +32,16 @@ use tracking::wire::{RunName, run_is_active};
 /// The `launch` command: parse, launch, report; errors end as one line on stderr.
 pub fn main() -> ExitCode {
     let cli = cli::Cli::parse();
-    if let Some(hosted) = cli.hosted {
-        init_tracing("warn");
-        return hosted.run();
+    match cli.command {
+        Some(cli::Command::Hosted(hosted)) => {
+            init_tracing("warn");
+            return hosted.run();
+        }
+        Some(cli::Command::Report(args)) => {
+            init_tracing("info");
+            return report_figures(&args);
+        }
+        None => {}
     }
     init_tracing("info");
     match launch(&cli.launch) {
@@ -40,6 +49,28 @@ pub fn main() -> ExitCode {
         Err(e) => {
             eprintln!("launch: {e:#}");
             ExitCode::FAILURE
+        }
+    }
+}
+
+/// `launch report`: the figures of the reports; exit code 2 for a report at fault.
+fn report_figures(args: &cli::ReportArgs) -> ExitCode {
+    let drawn = args
+        .inputs
+        .iter()
+        .map(|path| figures::ReportFigures::load(path))
+        .collect::<Result<Vec<_>, _>>()
+        .and_then(|reports| figures::draw_figures(&reports, &args.out));
+    match drawn {
+        Ok(paths) => {
+            for path in paths {
+                println!("{}", path.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("launch report: {e}");
+            ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
         }
     }
 }
@@ -90,6 +121,7 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<ExitCode> {
             .write_atomically(path)
             .with_context(|| format!("cannot write the report {}", path.display()))?;
     }
+    record.write_mcap()?;
     drop(cleanup);
     drop(lock);
     Ok(match outcome.end {
@@ -102,17 +134,26 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<ExitCode> {
     })
 }
 
-/// Where world-sim records the run: `--record`, or a temporary file removed afterwards.
+/// Where world-sim records the run (JSON lines): `--record`, or a temporary file removed
+/// afterwards, which is also where an MCAP `--record` is written from when the run ends.
 struct RecordFile {
     path: PathBuf,
     temporary: bool,
+    mcap: Option<PathBuf>,
+}
+
+/// Whether a record path asks for MCAP.
+pub fn is_mcap(path: &std::path::Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("mcap"))
 }
 
 impl RecordFile {
     fn new(config: &TeamConfig, lock: &lock::RunLock) -> anyhow::Result<RecordFile> {
-        let (path, temporary) = match &config.record {
-            Some(path) => (path.clone(), false),
-            None => (lock.path().with_extension("record.jsonl"), true),
+        let temporary_path = || lock.path().with_extension("record.jsonl");
+        let (path, temporary, mcap) = match &config.record {
+            Some(path) if is_mcap(path) => (temporary_path(), true, Some(path.clone())),
+            Some(path) => (path.clone(), false, None),
+            None => (temporary_path(), true, None),
         };
         // world-sim appends; a stale record would mix two runs into one summary.
         match std::fs::remove_file(&path) {
@@ -122,7 +163,26 @@ impl RecordFile {
                 return Err(e).with_context(|| format!("cannot replace {}", path.display()));
             }
         }
-        Ok(RecordFile { path, temporary })
+        Ok(RecordFile {
+            path,
+            temporary,
+            mcap,
+        })
+    }
+
+    /// Writes the MCAP record, if one was asked for, from the steps recorded (none if the
+    /// simulator never wrote one).
+    fn write_mcap(&self) -> anyhow::Result<()> {
+        let Some(mcap) = &self.mcap else {
+            return Ok(());
+        };
+        let steps = match self.path.exists() {
+            true => world_sim::recording::read(&self.path)?,
+            false => Vec::new(),
+        };
+        world_sim::recording::write_mcap(&steps, mcap)?;
+        tracing::info!(steps = steps.len(), "MCAP record written to {}", mcap.display());
+        Ok(())
     }
 }
 

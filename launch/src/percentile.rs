@@ -1,7 +1,7 @@
 //! Nearest-rank percentiles: every reported figure is a value that was actually measured,
 //! never an interpolation between two.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The `p`-th percentile (0..=100) of ascending `sorted` by nearest rank: the smallest
 /// value such that at least `p` % of the values are at most it. `None` when empty.
@@ -17,7 +17,7 @@ pub fn nearest_rank(sorted: &[f64], p: f64) -> Option<f64> {
 }
 
 /// The latency figures reported for one measure.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Quantiles {
     pub p50: f64,
     pub p90: f64,

@@ -3,16 +3,18 @@
 //! never destroys the previous one).
 
 use crate::config::TeamConfig;
+use crate::histogram::LogHistogram;
 use crate::percentile::Quantiles;
-use crate::summary::Summary;
+use crate::summary::{StepCoverage, Summary};
 use crate::supervise::{Death, End, Outcome};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
 
-/// The JSON report of a run.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+/// The JSON report of a run. It reads back (`launch report` draws figures from reports),
+/// also from an older launch, whose report lacks the fields marked `default`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Report {
     pub run: String,
     pub robots: u32,
@@ -24,7 +26,7 @@ pub struct Report {
     pub policies: Vec<String>,
     pub scenario: String,
     /// `completed`, `interrupted`, `simulator failed` or `start failed`.
-    pub end: &'static str,
+    pub end: String,
     /// Why it did not complete, when it did not.
     pub end_reason: Option<String>,
     pub coverage_ratio: Option<f64>,
@@ -35,6 +37,13 @@ pub struct Report {
     pub compute_us: Option<Quantiles>,
     pub wait_us: Option<Quantiles>,
     pub team_step_latency_us: Option<Quantiles>,
+    /// Every decision of every robot, log-binned: the distribution `decision_latency_us`
+    /// summarizes.
+    #[serde(default)]
+    pub decision_latency_histogram_us: Option<LogHistogram>,
+    /// What the team and the greedy covered at each step.
+    #[serde(default)]
+    pub per_step: Vec<StepCoverage>,
     pub weights_versions: Vec<serde_json::Value>,
     pub mixed_version_steps: u64,
     pub per_robot: Vec<RobotReport>,
@@ -45,13 +54,15 @@ pub struct Report {
     pub unreaped: Vec<String>,
 }
 
-/// One robot's medians.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+/// One robot's medians (and decision p99).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RobotReport {
     pub id: u32,
     pub policy: String,
     pub steps: usize,
     pub decision_p50_us: Option<f64>,
+    #[serde(default)]
+    pub decision_p99_us: Option<f64>,
     pub compute_p50_us: Option<f64>,
     pub wait_p50_us: Option<f64>,
 }
@@ -72,7 +83,7 @@ impl Report {
             policy: config.policy.to_string(),
             policies: config.policies().iter().map(|p| p.to_string()).collect(),
             scenario: config.scenario.clone(),
-            end,
+            end: end.to_owned(),
             end_reason,
             coverage_ratio: summary.coverage_ratio,
             covered: summary.covered,
@@ -82,6 +93,8 @@ impl Report {
             compute_us: summary.compute_us,
             wait_us: summary.wait_us,
             team_step_latency_us: summary.team_step_us,
+            decision_latency_histogram_us: summary.decision_histogram_us.clone(),
+            per_step: summary.per_step.clone(),
             weights_versions: summary.weights_versions.clone(),
             mixed_version_steps: summary.mixed_version_steps,
             per_robot: summary
@@ -92,6 +105,7 @@ impl Report {
                     policy: config.policy_of(id).to_string(),
                     steps: f.steps,
                     decision_p50_us: f.decision_p50_us,
+                    decision_p99_us: f.decision_p99_us,
                     compute_p50_us: f.compute_p50_us,
                     wait_p50_us: f.wait_p50_us,
                 })
@@ -263,6 +277,23 @@ mod tests {
         assert_eq!(json["weights_versions"], serde_json::json!([1]));
         assert_eq!(json["per_robot"][1]["decision_p50_us"], 7.0);
         assert_eq!(json["deaths"], serde_json::json!([]));
+    }
+
+    #[test]
+    fn a_report_reads_back_and_an_older_one_too() {
+        let r = report(End::Completed, vec![]);
+        let json = serde_json::to_value(&r).unwrap();
+        assert_eq!(json["per_step"][1]["covered"], 10);
+        assert!(json["decision_latency_histogram_us"]["counts"].is_array());
+        let back: Report = serde_json::from_value(json.clone()).unwrap();
+        assert_eq!(back, r);
+        let mut older = json;
+        for key in ["per_step", "decision_latency_histogram_us"] {
+            older.as_object_mut().unwrap().remove(key);
+        }
+        let back: Report = serde_json::from_value(older).unwrap();
+        assert!(back.per_step.is_empty());
+        assert_eq!(back.decision_latency_histogram_us, None);
     }
 
     #[test]

@@ -3,8 +3,9 @@
 //! The record is the single source of the figures: it is flushed per step, so the same code
 //! summarizes a finished run, an interrupted one and one whose simulator crashed.
 
+use crate::histogram::LogHistogram;
 use crate::percentile::Quantiles;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::BufRead;
 use std::path::Path;
@@ -57,6 +58,10 @@ pub struct Summary {
     pub compute_us: Option<Quantiles>,
     pub wait_us: Option<Quantiles>,
     pub team_step_us: Option<Quantiles>,
+    /// Every decision of every robot, binned: the distribution the quantiles summarize.
+    pub decision_histogram_us: Option<LogHistogram>,
+    /// What the team and the greedy covered, step by step.
+    pub per_step: Vec<StepCoverage>,
     pub per_robot: BTreeMap<u32, RobotFigures>,
     /// Distinct weights versions, in the order they first appear.
     pub weights_versions: Vec<serde_json::Value>,
@@ -66,11 +71,20 @@ pub struct Summary {
     pub unreadable_lines: u64,
 }
 
-/// One robot's medians.
+/// One step's coverage: the team's and the centralized greedy's on the same state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StepCoverage {
+    pub step: u64,
+    pub covered: u64,
+    pub greedy_covered: u64,
+}
+
+/// One robot's medians (and decision p99).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RobotFigures {
     pub steps: usize,
     pub decision_p50_us: Option<f64>,
+    pub decision_p99_us: Option<f64>,
     pub compute_p50_us: Option<f64>,
     pub wait_p50_us: Option<f64>,
 }
@@ -124,6 +138,11 @@ impl Summary {
         let (mut decision, mut compute, mut wait, mut team) = (vec![], vec![], vec![], vec![]);
         let mut by_robot: BTreeMap<u32, [Vec<f64>; 3]> = BTreeMap::new();
         for r in records {
+            s.per_step.push(StepCoverage {
+                step: r.step,
+                covered: r.covered,
+                greedy_covered: r.greedy_covered,
+            });
             s.covered += r.covered;
             s.greedy_covered += r.greedy_covered;
             s.missed_actions += r.missing.len() as u64;
@@ -156,6 +175,7 @@ impl Summary {
         }
         s.coverage_ratio =
             (s.greedy_covered > 0).then(|| s.covered as f64 / s.greedy_covered as f64);
+        s.decision_histogram_us = LogHistogram::of(&decision);
         s.decision_us = Quantiles::of(decision);
         s.compute_us = Quantiles::of(compute);
         s.wait_us = Quantiles::of(wait);
@@ -163,9 +183,11 @@ impl Summary {
         s.per_robot = by_robot
             .into_iter()
             .map(|(id, [d, c, w])| {
+                let decision = Quantiles::of(d.clone());
                 let figures = RobotFigures {
                     steps: d.len().max(c.len()).max(w.len()),
-                    decision_p50_us: Quantiles::of(d).map(|q| q.p50),
+                    decision_p50_us: decision.map(|q| q.p50),
+                    decision_p99_us: decision.map(|q| q.p99),
                     compute_p50_us: Quantiles::of(c).map(|q| q.p50),
                     wait_p50_us: Quantiles::of(w).map(|q| q.p50),
                 };
@@ -235,6 +257,14 @@ mod tests {
         assert_eq!(s.per_robot[&0].steps, 3);
         assert_eq!(s.per_robot[&1].decision_p50_us, Some(20.0));
         assert_eq!(s.per_robot[&1].steps, 2);
+        assert_eq!(s.per_robot[&0].decision_p99_us, Some(40.0));
+        let per_step: Vec<(u64, u64, u64)> = s
+            .per_step
+            .iter()
+            .map(|c| (c.step, c.covered, c.greedy_covered))
+            .collect();
+        assert_eq!(per_step, [(0, 40, 50), (1, 45, 50), (2, 50, 50)]);
+        assert_eq!(s.decision_histogram_us.unwrap().count(), 5);
     }
 
     #[test]

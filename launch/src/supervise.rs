@@ -12,7 +12,7 @@ use crate::program::Program;
 use crate::summary::last_recorded_step;
 use nix::sys::signal::Signal;
 use nix::unistd::Pid;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::{ExitStatus, Stdio};
@@ -44,7 +44,7 @@ pub enum End {
 }
 
 /// A robot process that failed (non-zero exit or a signal) while the simulator still ran.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Death {
     pub id: u32,
     /// Its exit status, e.g. `signal 9 (SIGKILL)` or `exit code 1`.

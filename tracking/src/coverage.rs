@@ -188,11 +188,17 @@ impl CoverageTable {
 
     /// The objective `f(U)`: distinct targets covered when robot `i` executes `actions[i]`.
     pub fn objective(&self, actions: &[Primitive]) -> usize {
+        self.covered(actions).count()
+    }
+
+    /// The targets covered when robot `i` executes `actions[i]`: which ones, not only how
+    /// many (what a picture of the step colours).
+    pub fn covered(&self, actions: &[Primitive]) -> CoveredTargets {
         let mut covered = CoveredTargets::new(self.target_bound);
         for (robot, &action) in actions.iter().enumerate() {
             covered.insert(self.set(robot, action));
         }
-        covered.count()
+        covered
     }
 }
 
@@ -214,6 +220,11 @@ impl CoveredTargets {
 
     fn has(&self, t: u32) -> bool {
         self.words[(t / 64) as usize] >> (t % 64) & 1 == 1
+    }
+
+    /// Whether target index `t` is covered (`false` beyond the bound).
+    pub fn contains(&self, t: u32) -> bool {
+        (t as usize) < self.words.len() * 64 && self.has(t)
     }
 
     /// How many members of `set` are not yet covered: the marginal gain of adding it.
@@ -308,6 +319,20 @@ mod tests {
         assert_eq!(table.objective(&[Primitive::Up, Primitive::Stay]), 3);
         assert_eq!(table.objective(&[Primitive::Up, Primitive::Right]), 3);
         assert_eq!(table.objective(&[Primitive::Stay, Primitive::Right]), 1);
+    }
+
+    #[test]
+    fn covered_names_the_targets_the_objective_counts() {
+        let table = CoverageTable::from_sets([
+            [vec![], vec![1, 2], vec![], vec![], vec![]],
+            [vec![2, 3], vec![], vec![], vec![], vec![9]],
+        ]);
+        // Dense ids in order of appearance: 1 -> 0, 2 -> 1, 3 -> 2, 9 -> 3.
+        let covered = table.covered(&[Primitive::Up, Primitive::Right]);
+        assert_eq!(covered.count(), 3);
+        let members: Vec<u32> = (0..6).filter(|&t| covered.contains(t)).collect();
+        assert_eq!(members, [0, 1, 3]);
+        assert!(!covered.contains(1000));
     }
 
     #[test]

@@ -1,11 +1,14 @@
 //! The world of multi-robot target tracking: scenarios, instances, how the world moves, and
-//! what robots' sensors report of it.
+//! what robots' sensors report of it; the episodes it serves, their records, and their
+//! pictures.
 //!
 //! This crate is the truth that robots cannot see. It knows nothing of learning: the
 //! policies that consume its observations live elsewhere.
 
 pub mod compare;
 pub mod instance;
+pub mod recording;
+pub mod render;
 pub mod scenario;
 mod sensing;
 pub mod serve;

@@ -1,4 +1,5 @@
-//! `world-sim`: draw instances, solve them, and compare the classical planners.
+//! `world-sim`: draw instances, solve them, compare the classical planners, serve and play
+//! episodes, and render their records.
 //!
 //! Bad input (unknown scenario or planner, an empty team, a malformed or inconsistent
 //! instance file) ends with one line on stderr and exit code 2; other failures (a file that
@@ -16,6 +17,8 @@ use world_sim::compare::{
     Case, Classical, CompareSpec, Policy, compare, draw_instance, policy_rng_key,
 };
 use world_sim::instance::write_atomically;
+use world_sim::recording;
+use world_sim::render::{Outputs, RenderOptions, StepRange};
 use world_sim::{Instance, Scenario};
 
 #[derive(Parser)]
@@ -99,6 +102,55 @@ enum Command {
     },
     /// Play an episode with robot-node processes over iceoryx2 and record every step.
     Serve(world_sim::serve::ServeArgs),
+    /// Draw a recorded episode as an animated GIF and/or one PNG per step.
+    ///
+    /// Each frame shows the map, the targets (covered this step or not), every robot with the
+    /// sweep of its executed primitive, the links within r_c, and the step's coverage against
+    /// greedy. The record is `world-sim serve`'s JSON lines or `launch --record FILE.mcap`.
+    Render {
+        /// The episode record: JSON lines or MCAP.
+        #[arg(long, value_name = "FILE")]
+        record: PathBuf,
+        /// Write the animated GIF here.
+        #[arg(long, value_name = "FILE.gif", required_unless_present = "png")]
+        out: Option<PathBuf>,
+        /// Write one PNG per step into this directory (step-00042.png).
+        #[arg(long, value_name = "DIR")]
+        png: Option<PathBuf>,
+        /// Steps to draw: a..b (b excluded), a..=b, a.., ..b, or one step a [default: all].
+        #[arg(long, value_name = "a..b")]
+        frames: Option<StepRange>,
+        /// About how many pixels the map's longer side takes.
+        #[arg(long, default_value_t = RenderOptions::default().map_px, value_parser = clap::value_parser!(u32).range(16..=8192))]
+        map_px: u32,
+        /// How long each GIF frame shows, in milliseconds.
+        #[arg(long, default_value_t = RenderOptions::default().frame_ms)]
+        frame_ms: u32,
+    },
+    /// Play an episode in this process with the centralized greedy as the team, and write its
+    /// record as `serve` does: an episode to render without starting robot processes.
+    Play {
+        /// A preset (paper, paper-text) or a scenario .toml file.
+        #[arg(long, default_value = "paper")]
+        scenario: String,
+        #[arg(long, value_parser = team_size)]
+        robots: usize,
+        #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..))]
+        steps: u64,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// The record: JSON lines, or MCAP if the name ends in .mcap.
+        #[arg(long, value_name = "FILE")]
+        record: PathBuf,
+    },
+    /// Write a record (JSON lines) as MCAP, one channel per message kind (see docs/recording.md).
+    Mcap {
+        /// The episode record: JSON lines (or MCAP).
+        #[arg(long, value_name = "FILE")]
+        record: PathBuf,
+        #[arg(long, value_name = "FILE.mcap")]
+        out: PathBuf,
+    },
 }
 
 /// Largest team `compare` runs opt on without `--force`: measured on `paper`, opt's median
@@ -239,7 +291,108 @@ fn run(command: Command) -> Result<()> {
             threads,
         } => throughput(&scenario, robots, instances, seed, threads),
         Command::Serve(args) => serve(&args),
+        Command::Render {
+            record,
+            out,
+            png,
+            frames,
+            map_px,
+            frame_ms,
+        } => render(
+            &record,
+            Outputs {
+                gif: out.as_deref(),
+                png_dir: png.as_deref(),
+            },
+            frames.unwrap_or(StepRange::ALL),
+            RenderOptions { map_px, frame_ms },
+        ),
+        Command::Play {
+            scenario,
+            robots,
+            steps,
+            seed,
+            record,
+        } => play(&scenario, robots, steps, seed, &record),
+        Command::Mcap { record, out } => {
+            let steps = recording::read(&record).map_err(bad_input)?;
+            recording::write_mcap(&steps, &out)?;
+            println!(
+                "{}",
+                serde_json::json!({"steps": steps.len(), "out": out.display().to_string()})
+            );
+            Ok(())
+        }
     }
+}
+
+fn play(scenario: &str, robots: usize, steps: u64, seed: u64, record: &Path) -> Result<()> {
+    let s = resolve(scenario)?;
+    let mut episode = world_sim::serve::Episode::new(&s, robots, seed).ok_or_else(|| {
+        bad_input(anyhow::anyhow!(
+            "scenario `{scenario}` gives no linked instance of {robots} robots"
+        ))
+    })?;
+    let lines = world_sim::serve::greedy_record(&mut episode, steps)?;
+    if record.extension().is_some_and(|e| e == "mcap") {
+        recording::write_mcap(&lines, record)?;
+    } else {
+        let mut text = String::new();
+        for line in &lines {
+            text.push_str(&serde_json::to_string(line)?);
+            text.push('\n');
+        }
+        write_atomically(record, text.as_bytes())
+            .with_context(|| format!("cannot write {}", record.display()))?;
+    }
+    let covered: usize = lines.iter().map(|l| l.covered).sum();
+    let greedy: usize = lines.iter().map(|l| l.greedy_covered).sum();
+    println!(
+        "{}",
+        serde_json::json!({"steps": lines.len(), "covered": covered, "greedy_covered": greedy, "record": record.display().to_string()})
+    );
+    Ok(())
+}
+
+fn render(
+    record: &Path,
+    outputs: Outputs<'_>,
+    frames: StepRange,
+    options: RenderOptions,
+) -> Result<()> {
+    use world_sim::render::RenderError;
+    let steps = recording::read(record).map_err(bad_input)?;
+    let bar = ProgressBar::new(0);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} frames, eta {eta}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    let rendered = world_sim::render::render(&steps, frames, outputs, options, |done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    });
+    bar.finish_and_clear();
+    let rendered = rendered.map_err(|e| {
+        let shown = format!("cannot render {}", record.display());
+        match e {
+            RenderError::Write { .. } | RenderError::Encode { .. } | RenderError::Draw { .. } => {
+                anyhow::Error::from(e).context(shown)
+            }
+            e => bad_input(anyhow::Error::from(e).context(shown)),
+        }
+    })?;
+    println!(
+        "{}",
+        serde_json::json!({
+            "frames": rendered.frames,
+            "width": rendered.size.0,
+            "height": rendered.size.1,
+            "gif": outputs.gif.map(|p| p.display().to_string()),
+            "png": rendered.pngs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        })
+    );
+    Ok(())
 }
 
 fn serve(args: &world_sim::serve::ServeArgs) -> Result<()> {

@@ -7,12 +7,14 @@
 //! without processes; [`IpcTeam`] is the team of robot processes over iceoryx2.
 
 mod episode;
+mod greedy_team;
 mod ipc;
 mod record;
 
 pub use episode::Episode;
+pub use greedy_team::{GreedyTeam, greedy_record};
 pub use ipc::IpcTeam;
-pub use record::{RobotRecord, StepRecord};
+pub use record::{RobotRecord, StepRecord, WorldSnapshot};
 
 use crate::{Scenario, ScenarioError};
 use std::io::Write;
@@ -226,6 +228,9 @@ fn play_step(
     let table = world.coverage_table();
     let observations: Vec<Observation> = (0..n).map(|i| world.observe(&table, i, step)).collect();
     let mut slots: Vec<Option<Received>> = vec![None; n];
+    let time_unix_ns = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64);
     let published = Instant::now();
     team.observe(step, weights.version, &observations)?;
     let late = team.collect(step, published + deadline, &mut slots)?;
@@ -267,6 +272,8 @@ fn play_step(
             })
             .collect(),
         actions: actions.iter().map(|&p| p as u8).collect(),
+        time_unix_ns,
+        world: Some(WorldSnapshot::of(world)),
     };
     if !line.missing.is_empty() {
         tracing::warn!(step, missing = ?line.missing, "actions missed the deadline");

@@ -8,8 +8,17 @@
 //!
 //! The step's `weights_version` is the one world-sim told the team to use (0: each robot's
 //! initial weights); each robot's is the one it decided with.
+//!
+//! A line also carries `"time_unix_ns"` (when the observations went out) and `"world"`, the
+//! world at the start of the step with its geometry (see [`WorldSnapshot`]), so that a record
+//! is drawn and re-scored on its own, without the scenario: a record a real team wrote
+//! renders the same way. Both are absent from records written before they existed.
 
+use crate::World;
 use serde::{Deserialize, Serialize};
+use tracking::coverage::TargetIndex;
+use tracking::graph::CommGraph;
+use tracking::{Cell, CoverageTable, Geometry, Grid, Primitive};
 
 /// What one robot reported at a step (times in microseconds).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -56,4 +65,136 @@ pub struct StepRecord {
     pub robots: Vec<RobotRecord>,
     /// The executed primitive of every robot (index, see `tracking::Primitive`).
     pub actions: Vec<u8>,
+    /// When the step's observations were published, in nanoseconds since the Unix epoch
+    /// (0: not recorded).
+    #[serde(default, skip_serializing_if = "is_zero_u64")]
+    pub time_unix_ns: u64,
+    /// The world at the start of the step (`None` in records from before it was recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub world: Option<WorldSnapshot>,
+}
+
+fn is_zero_u64(v: &u64) -> bool {
+    *v == 0
+}
+
+impl StepRecord {
+    /// The executed primitives, or why an index is not one.
+    pub fn primitives(&self) -> Result<Vec<Primitive>, String> {
+        self.actions
+            .iter()
+            .enumerate()
+            .map(|(i, &a)| {
+                Primitive::from_index(a.into())
+                    .ok_or_else(|| format!("actions[{i}] is {a}, not a primitive index (0..5)"))
+            })
+            .collect()
+    }
+
+    /// Checks what a reader relies on beyond the JSON's shape: primitive indices, and a world
+    /// whose robots are the actions' and whose cells lie on its map.
+    pub fn check(&self) -> Result<(), String> {
+        self.primitives()?;
+        if let Some(world) = &self.world {
+            world.check()?;
+            if world.robots.len() != self.actions.len() {
+                return Err(format!(
+                    "world has {} robots but actions has {} entries",
+                    world.robots.len(),
+                    self.actions.len()
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The world at the start of a step, with the geometry that turns it into coverage: the map,
+/// the sweep of a primitive, and the radio range.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorldSnapshot {
+    pub width: u32,
+    pub height: u32,
+    /// Cells flown by a moving primitive (`d_m`).
+    pub move_length: u32,
+    /// Cells the camera sees on each side of the flown segment.
+    pub half_width: u32,
+    /// Range of the radio (`r_c`).
+    pub communication_range: f32,
+    /// Robot `i`'s cell, `[x, y]`.
+    pub robots: Vec<[i32; 2]>,
+    /// Target `i`'s cell, `[x, y]`; a target's id is its index.
+    pub targets: Vec<[i32; 2]>,
+}
+
+impl WorldSnapshot {
+    /// The snapshot of `world`.
+    pub fn of(world: &World) -> WorldSnapshot {
+        let g = world.geometry;
+        WorldSnapshot {
+            width: g.grid.width,
+            height: g.grid.height,
+            move_length: g.move_length,
+            half_width: g.half_width,
+            communication_range: world.communication_range,
+            robots: world.robots.iter().map(|c| [c.x, c.y]).collect(),
+            targets: world.targets.iter().map(|c| [c.x, c.y]).collect(),
+        }
+    }
+
+    pub fn geometry(&self) -> Geometry {
+        Geometry {
+            grid: Grid::new(self.width, self.height),
+            move_length: self.move_length,
+            half_width: self.half_width,
+        }
+    }
+
+    pub fn robot_cells(&self) -> Vec<Cell> {
+        self.robots.iter().map(|&[x, y]| Cell::new(x, y)).collect()
+    }
+
+    pub fn target_cells(&self) -> Vec<Cell> {
+        self.targets.iter().map(|&[x, y]| Cell::new(x, y)).collect()
+    }
+
+    /// Every robot's five coverage sets; target ids are the snapshot's indices.
+    pub fn coverage_table(&self) -> CoverageTable {
+        CoverageTable::build(
+            &self.geometry(),
+            &self.robot_cells(),
+            &TargetIndex::new(&self.target_cells(), self.height),
+            self.targets.len(),
+        )
+    }
+
+    /// The communication graph.
+    pub fn graph(&self) -> CommGraph {
+        CommGraph::new(&self.robot_cells(), self.communication_range)
+    }
+
+    fn check(&self) -> Result<(), String> {
+        if self.width == 0 || self.height == 0 {
+            return Err(format!("world map is {} x {}", self.width, self.height));
+        }
+        if !(self.communication_range.is_finite() && self.communication_range >= 0.0) {
+            return Err(format!(
+                "world communication_range is {}",
+                self.communication_range
+            ));
+        }
+        let grid = Grid::new(self.width, self.height);
+        for (what, cells) in [("robots", &self.robots), ("targets", &self.targets)] {
+            if let Some(i) = cells
+                .iter()
+                .position(|&[x, y]| !grid.contains(Cell::new(x, y)))
+            {
+                return Err(format!(
+                    "world {what}[{i}] = {:?} is off the {} x {} map",
+                    cells[i], self.width, self.height
+                ));
+            }
+        }
+        Ok(())
+    }
 }

@@ -1,0 +1,55 @@
+//! Record files: reading a served episode back, as JSON lines or as MCAP, and writing MCAP.
+//!
+//! The JSON-lines record ([`crate::serve::StepRecord`], one object per line) is what
+//! `world-sim serve` writes; MCAP ([`mcap_file`]) is the same steps split into one channel per
+//! message kind, for robotics tools. [`read`] tells the two apart by the file's first bytes,
+//! so every reader of a record accepts both.
+
+mod json_lines;
+pub mod mcap_file;
+
+pub use json_lines::parse_json_lines;
+pub use mcap_file::{CHANNELS, write_mcap};
+
+use crate::serve::StepRecord;
+use std::path::Path;
+
+/// A record file that could not be read or trusted, naming the file (and the line or step).
+#[derive(Debug, thiserror::Error)]
+pub enum RecordingError {
+    #[error("cannot read record {path}: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("record {path} line {line}: {message}")]
+    Line {
+        path: String,
+        line: usize,
+        message: String,
+    },
+    #[error("record {path}: {message}")]
+    Mcap { path: String, message: String },
+    #[error("cannot write {path}: {message}")]
+    Write { path: String, message: String },
+}
+
+/// Reads the steps of the record at `path`, JSON lines or MCAP.
+pub fn read(path: &Path) -> Result<Vec<StepRecord>, RecordingError> {
+    let shown = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| RecordingError::Read {
+        path: shown.clone(),
+        source,
+    })?;
+    if bytes.starts_with(mcap::MAGIC) {
+        return mcap_file::read_mcap(&bytes, &shown);
+    }
+    let text = String::from_utf8(bytes).map_err(|e| RecordingError::Mcap {
+        path: shown.clone(),
+        message: format!(
+            "neither MCAP nor JSON lines (not UTF-8 at byte {})",
+            e.utf8_error().valid_up_to()
+        ),
+    })?;
+    parse_json_lines(&text, &shown)
+}

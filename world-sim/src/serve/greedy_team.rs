@@ -1,0 +1,80 @@
+//! A team inside world-sim's process that plays the centralized greedy on the robots'
+//! observations: an episode record without robot processes, to draw or to benchmark.
+
+use super::{Received, ServeError, Team};
+use std::time::{Duration, Instant};
+use tracking::planner::greedy;
+use tracking::wire::WireAction;
+use tracking::{CoverageTable, Observation, Primitive};
+
+/// Every robot takes the centralized greedy's choice over all observations. Its decision
+/// and compute times are the greedy's time; it has no neighbours to wait for.
+#[derive(Clone, Debug, Default)]
+pub struct GreedyTeam {
+    step: u64,
+    actions: Vec<Primitive>,
+    compute: Duration,
+}
+
+impl Team for GreedyTeam {
+    fn observe(
+        &mut self,
+        step: u64,
+        _weights_version: u32,
+        observations: &[Observation],
+    ) -> Result<(), ServeError> {
+        let start = Instant::now();
+        let table = CoverageTable::from_sets(observations.iter().map(Observation::coverage_sets));
+        self.actions = greedy(&table);
+        self.compute = start.elapsed();
+        self.step = step;
+        Ok(())
+    }
+
+    fn collect(
+        &mut self,
+        step: u64,
+        _deadline: Instant,
+        actions: &mut [Option<Received>],
+    ) -> Result<u32, ServeError> {
+        let ns = self.compute.as_nanos() as u64;
+        let at = Instant::now();
+        for (robot, (slot, &primitive)) in actions.iter_mut().zip(&self.actions).enumerate() {
+            *slot = Some(Received {
+                action: WireAction {
+                    step,
+                    robot: robot as u32,
+                    primitive: primitive as u8,
+                    decision_ns: ns,
+                    compute_ns: ns,
+                    ..WireAction::default()
+                },
+                at,
+            });
+        }
+        Ok(0)
+    }
+
+    fn stop(&mut self, _last_step: u64) -> Result<(), ServeError> {
+        Ok(())
+    }
+}
+
+/// The record of `steps` steps of `episode` played by a [`GreedyTeam`], as `world-sim
+/// serve` writes it.
+pub fn greedy_record(
+    episode: &mut super::Episode,
+    steps: u64,
+) -> Result<Vec<super::StepRecord>, ServeError> {
+    let mut lines = Vec::new();
+    let pace = super::Pace {
+        deadline: Duration::from_secs(1),
+        period: Duration::ZERO,
+    };
+    super::run_episode(episode, steps, pace, &mut GreedyTeam::default(), Some(&mut lines))?;
+    let text = String::from_utf8(lines).expect("the record is JSON");
+    Ok(text
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a record line reads back"))
+        .collect())
+}
