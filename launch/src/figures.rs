@@ -156,7 +156,10 @@ impl Figure {
         top.draw(&Text::new(
             title,
             (14, 8),
-            ("sans-serif", 19).into_font().style(FontStyle::Bold).color(&INK),
+            ("sans-serif", 19)
+                .into_font()
+                .style(FontStyle::Bold)
+                .color(&INK),
         ))?;
         top.draw(&Text::new(
             note,
@@ -213,7 +216,10 @@ fn draw_latency<DB: DrawingBackend>(
         .margin(14)
         .x_label_area_size(36)
         .y_label_area_size(80)
-        .build_cartesian_2d(-0.6..(k as f64 - 0.25), ((lo / 1.6)..(hi * 1.6)).log_scale())?;
+        .build_cartesian_2d(
+            -0.6..(k as f64 - 0.25),
+            ((lo / 1.6)..(hi * 1.6)).log_scale(),
+        )?;
     let category = |x: &f64| {
         let i = x.round();
         if (x - i).abs() < 1e-9 && i >= 0.0 && (i as usize) < k {
@@ -302,7 +308,11 @@ fn draw_coverage<DB: DrawingBackend>(
             .label_style(("sans-serif", 13))
             .draw()?;
         for (name, colour, value) in [
-            ("greedy", INK, (|s: &StepCoverage| s.greedy_covered) as fn(&StepCoverage) -> u64),
+            (
+                "greedy",
+                INK,
+                (|s: &StepCoverage| s.greedy_covered) as fn(&StepCoverage) -> u64,
+            ),
             (r.policy.as_str(), BLUE, |s: &StepCoverage| s.covered),
         ] {
             chart

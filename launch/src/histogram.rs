@@ -26,7 +26,11 @@ impl LogHistogram {
     pub fn of(values: &[f64]) -> Option<LogHistogram> {
         let bins_per_decade = BINS_PER_DECADE;
         let bin = |v: f64| (v.max(SMALLEST).log10() * f64::from(bins_per_decade)).floor() as i32;
-        let bins: Vec<i32> = values.iter().filter(|v| v.is_finite()).map(|&v| bin(v)).collect();
+        let bins: Vec<i32> = values
+            .iter()
+            .filter(|v| v.is_finite())
+            .map(|&v| bin(v))
+            .collect();
         let (&lo, &hi) = (bins.iter().min()?, bins.iter().max()?);
         let mut counts = vec![0u64; (hi - lo + 1) as usize];
         for b in bins {

@@ -144,7 +144,8 @@ struct RecordFile {
 
 /// Whether a record path asks for MCAP.
 pub fn is_mcap(path: &std::path::Path) -> bool {
-    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("mcap"))
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("mcap"))
 }
 
 impl RecordFile {
@@ -181,7 +182,11 @@ impl RecordFile {
             false => Vec::new(),
         };
         world_sim::recording::write_mcap(&steps, mcap)?;
-        tracing::info!(steps = steps.len(), "MCAP record written to {}", mcap.display());
+        tracing::info!(
+            steps = steps.len(),
+            "MCAP record written to {}",
+            mcap.display()
+        );
         Ok(())
     }
 }

@@ -331,7 +331,11 @@ fn play_then_render_an_mcap_record_to_a_gif_and_pngs() {
     let out = world_sim(&[
         "play", "--robots", "5", "--steps", "6", "--seed", "2", "--record", &record,
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let played: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(played["steps"], 6);
     let gif = dir.join("e.gif").display().to_string();
@@ -339,7 +343,11 @@ fn play_then_render_an_mcap_record_to_a_gif_and_pngs() {
     let out = world_sim(&[
         "render", "--record", &record, "--out", &gif, "--png", &pngs, "--frames", "1..=3",
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let rendered: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(rendered["frames"], 3);
     assert_eq!(rendered["png"].as_array().unwrap().len(), 3);
@@ -353,7 +361,11 @@ fn a_bad_record_line_is_bad_input_naming_file_and_line() {
     let dir = scratch("bad-record");
     let jsonl = dir.join("r.jsonl").display().to_string();
     let out = world_sim(&["play", "--robots", "3", "--steps", "3", "--record", &jsonl]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = std::fs::read_to_string(&jsonl).unwrap();
     let mut lines: Vec<&str> = text.lines().collect();
     lines[1] = r#"{"step": 1, "covered": "many"}"#;
@@ -363,7 +375,9 @@ fn a_bad_record_line_is_bad_input_naming_file_and_line() {
     assert_bad_input(&out, &["bad.jsonl", "line 2"]);
     assert!(!Path::new(&gif).exists());
 
-    let out = world_sim(&["render", "--record", &jsonl, "--out", &gif, "--frames", "50..60"]);
+    let out = world_sim(&[
+        "render", "--record", &jsonl, "--out", &gif, "--frames", "50..60",
+    ]);
     assert_bad_input(&out, &["r.jsonl", "--frames 50..=59", "steps 0 to 2"]);
     let out = world_sim(&["render", "--record", &jsonl]);
     assert_eq!(out.status.code(), Some(2), "no --out nor --png");

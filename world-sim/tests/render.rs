@@ -61,9 +61,8 @@ fn visible_targets(scene: &Scene) -> (Option<usize>, Option<usize>) {
             .iter()
             .all(|r| r.distance_squared(scene.targets[t]) > 9)
     };
-    let find = |covered: bool| {
-        (0..scene.targets.len()).find(|&t| scene.covered[t] == covered && clear(t))
-    };
+    let find =
+        |covered: bool| (0..scene.targets.len()).find(|&t| scene.covered[t] == covered && clear(t));
     (find(true), find(false))
 }
 
@@ -110,7 +109,10 @@ fn gif_and_pngs_have_a_frame_per_step_and_targets_in_their_colours() {
         }
         let scene = Scene::of(record, totals).unwrap();
         let covered = scene.covered.iter().filter(|&&c| c).count();
-        assert_eq!(covered, record.covered, "the picture colours what the record scored");
+        assert_eq!(
+            covered, record.covered,
+            "the picture colours what the record scored"
+        );
         let (width, height, rgb) = decode_png(&png_path(&png_dir, record.step));
         assert_eq!((width, height), layout.size);
         let gif_frame = &frames[(record.step - range.first) as usize];
@@ -120,7 +122,12 @@ fn gif_and_pngs_have_a_frame_per_step_and_targets_in_their_colours() {
             let at = layout.centre(scene.targets[t]);
             let want = [colour.0, colour.1, colour.2];
             assert_eq!(pixel(&rgb, width, at), want, "PNG, step {}", record.step);
-            assert_eq!(pixel(gif_frame, width, at), want, "GIF, step {}", record.step);
+            assert_eq!(
+                pixel(gif_frame, width, at),
+                want,
+                "GIF, step {}",
+                record.step
+            );
             if colour == COVERED {
                 checked.0 += 1;
             } else {
@@ -149,7 +156,10 @@ fn a_failed_render_leaves_an_earlier_gif_alone() {
         |_, _| {},
     )
     .unwrap_err();
-    assert!(err.to_string().contains("step 3 has no world state"), "{err}");
+    assert!(
+        err.to_string().contains("step 3 has no world state"),
+        "{err}"
+    );
     assert_eq!(std::fs::read_to_string(&gif_path).unwrap(), "earlier");
     let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
     assert_eq!(names.len(), 1, "no temporary file left");
@@ -169,7 +179,11 @@ fn mcap_has_one_channel_per_kind_with_the_record_counts_and_reads_back() {
         .channels
         .values()
         .map(|c| {
-            let count = stats.channel_message_counts.get(&c.id).copied().unwrap_or(0);
+            let count = stats
+                .channel_message_counts
+                .get(&c.id)
+                .copied()
+                .unwrap_or(0);
             (c.topic.clone(), count)
         })
         .collect();
@@ -203,10 +217,18 @@ fn mcap_has_one_channel_per_kind_with_the_record_counts_and_reads_back() {
         let value: serde_json::Value = serde_json::from_slice(&message.data).unwrap();
         let object = value.as_object().unwrap();
         for key in object.keys() {
-            assert!(properties.contains_key(key), "{} has `{key}` outside its schema", channel.topic);
+            assert!(
+                properties.contains_key(key),
+                "{} has `{key}` outside its schema",
+                channel.topic
+            );
         }
         for key in schema["required"].as_array().unwrap() {
-            assert!(object.contains_key(key.as_str().unwrap()), "{} lacks {key}", channel.topic);
+            assert!(
+                object.contains_key(key.as_str().unwrap()),
+                "{} lacks {key}",
+                channel.topic
+            );
         }
         *seen.entry(channel.topic.clone()).or_default() += 1;
     }

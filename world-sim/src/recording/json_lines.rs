@@ -24,7 +24,10 @@ pub fn parse_json_lines(text: &str, origin: &str) -> Result<Vec<StepRecord>, Rec
         let step: StepRecord = match serde_json::from_str(line) {
             Ok(step) => step,
             Err(e) if cut_tail && i + 1 == count => {
-                tracing::warn!("record {origin} line {}: a cut last line left out ({e})", i + 1);
+                tracing::warn!(
+                    "record {origin} line {}: a cut last line left out ({e})",
+                    i + 1
+                );
                 break;
             }
             Err(e) => return Err(error(format!("not a step record: {e}"))),

@@ -219,7 +219,13 @@ pub(super) fn read_mcap(bytes: &[u8], origin: &str) -> Result<Vec<StepRecord>, R
             _ => {
                 let m: WorldMessage = serde_json::from_slice(&message.data).map_err(bad)?;
                 let step = m.step;
-                if parts.entry(step).or_default().world.replace(m.world).is_some() {
+                if parts
+                    .entry(step)
+                    .or_default()
+                    .world
+                    .replace(m.world)
+                    .is_some()
+                {
                     return Err(fail(format!("step {step} has two {WORLD_TOPIC} messages")));
                 }
             }

@@ -104,8 +104,11 @@ pub fn draw(scene: &Scene, layout: &FrameLayout, rgb: &mut [u8]) -> Result<(), S
     let [a, b] = layout.corners(&whole);
     root.draw(&Rectangle::new([a, b], MAP.filled()))
         .map_err(|e| fail(&e))?;
-    root.draw(&Rectangle::new([(a.0 - 1, a.1 - 1), (b.0 + 1, b.1 + 1)], INK))
-        .map_err(|e| fail(&e))?;
+    root.draw(&Rectangle::new(
+        [(a.0 - 1, a.1 - 1), (b.0 + 1, b.1 + 1)],
+        INK,
+    ))
+    .map_err(|e| fail(&e))?;
     for sweep in &scene.sweeps {
         let [a, b] = layout.corners(sweep);
         root.draw(&Rectangle::new([a, b], ROBOT.mix(0.10).filled()))
@@ -145,7 +148,8 @@ pub fn draw(scene: &Scene, layout: &FrameLayout, rgb: &mut [u8]) -> Result<(), S
 }
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
-type DrawResult<'a> = Result<(), DrawingAreaErrorKind<<BitMapBackend<'a> as DrawingBackend>::ErrorType>>;
+type DrawResult<'a> =
+    Result<(), DrawingAreaErrorKind<<BitMapBackend<'a> as DrawingBackend>::ErrorType>>;
 
 /// Two lines: the step and its coverage against greedy; then the legend and the team.
 fn draw_caption<'a>(root: &Area<'a>, scene: &Scene, layout: &FrameLayout) -> DrawResult<'a> {
@@ -162,7 +166,10 @@ fn draw_caption<'a>(root: &Area<'a>, scene: &Scene, layout: &FrameLayout) -> Dra
     root.draw(&Text::new(
         title,
         (x0, 6),
-        ("sans-serif", 20).into_font().style(FontStyle::Bold).color(&INK),
+        ("sans-serif", 20)
+            .into_font()
+            .style(FontStyle::Bold)
+            .color(&INK),
     ))?;
     let small = ("sans-serif", 14).into_font().color(&INK);
     let y = 36;
@@ -176,15 +183,24 @@ fn draw_caption<'a>(root: &Area<'a>, scene: &Scene, layout: &FrameLayout) -> Dra
     };
     for (label, colour) in [("covered target", COVERED), ("not covered", UNCOVERED)] {
         key(label.to_owned(), &|r: &Area<'a>, x| {
-            r.draw(&Rectangle::new([(x, y + 3), (x + 9, y + 12)], colour.filled()))
+            r.draw(&Rectangle::new(
+                [(x, y + 3), (x + 9, y + 12)],
+                colour.filled(),
+            ))
         })?;
     }
     key("robot".to_owned(), &|r: &Area<'a>, x| {
         r.draw(&Circle::new((x + 5, y + 8), 5, ROBOT.filled()))
     })?;
     key("sweep of its primitive".to_owned(), &|r: &Area<'a>, x| {
-        r.draw(&Rectangle::new([(x, y + 2), (x + 11, y + 13)], ROBOT.mix(0.10).filled()))?;
-        r.draw(&Rectangle::new([(x, y + 2), (x + 11, y + 13)], ROBOT.mix(0.55)))
+        r.draw(&Rectangle::new(
+            [(x, y + 2), (x + 11, y + 13)],
+            ROBOT.mix(0.10).filled(),
+        ))?;
+        r.draw(&Rectangle::new(
+            [(x, y + 2), (x + 11, y + 13)],
+            ROBOT.mix(0.55),
+        ))
     })?;
     key(
         format!("link (r_c = {})", scene.communication_range),

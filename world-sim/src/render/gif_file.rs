@@ -127,8 +127,12 @@ impl GifEncoder {
 
     /// Appends one RGB frame of the animation's size.
     pub fn push(&mut self, rgb: &[u8]) -> Result<(), gif::EncodingError> {
-        let mut frame =
-            gif::Frame::from_indexed_pixels(self.size.0, self.size.1, self.palette.indices(rgb), None);
+        let mut frame = gif::Frame::from_indexed_pixels(
+            self.size.0,
+            self.size.1,
+            self.palette.indices(rgb),
+            None,
+        );
         frame.delay = self.delay;
         self.encoder.write_frame(&frame)
     }
@@ -148,7 +152,9 @@ mod tests {
         let solid = [RGBColor(0x1a, 0x9e, 0x3f), RGBColor(0xd6, 0x27, 0x28)];
         let p = Palette::new(&solid);
         assert_eq!(p.colours.len(), 256);
-        let pixels = [0x1a, 0x9e, 0x3f, 0xd6, 0x27, 0x28, 250, 250, 250, 0x1b, 0x9e, 0x3f];
+        let pixels = [
+            0x1a, 0x9e, 0x3f, 0xd6, 0x27, 0x28, 250, 250, 250, 0x1b, 0x9e, 0x3f,
+        ];
         let idx = p.indices(&pixels);
         assert_eq!(&idx[..2], &[0, 1]);
         for (i, &entry) in idx.iter().enumerate().skip(2) {

@@ -35,7 +35,11 @@ pub enum RenderError {
     #[error("step {step}: {message}")]
     Inconsistent { step: u64, message: String },
     #[error("no step of the record is in --frames {range} (it has steps {first} to {last})")]
-    NoFrames { range: StepRange, first: u64, last: u64 },
+    NoFrames {
+        range: StepRange,
+        first: u64,
+        last: u64,
+    },
     #[error("the record has no step")]
     Empty,
     #[error("cannot draw step {step}: {message}")]
@@ -254,11 +258,41 @@ mod tests {
     #[test]
     fn step_ranges_parse() {
         let r = |s: &str| s.parse::<StepRange>();
-        assert_eq!(r("3..7"), Ok(StepRange { first: 3, last: Some(6) }));
-        assert_eq!(r("3..=7"), Ok(StepRange { first: 3, last: Some(7) }));
-        assert_eq!(r("3.."), Ok(StepRange { first: 3, last: None }));
-        assert_eq!(r("..2"), Ok(StepRange { first: 0, last: Some(1) }));
-        assert_eq!(r("5"), Ok(StepRange { first: 5, last: Some(5) }));
+        assert_eq!(
+            r("3..7"),
+            Ok(StepRange {
+                first: 3,
+                last: Some(6)
+            })
+        );
+        assert_eq!(
+            r("3..=7"),
+            Ok(StepRange {
+                first: 3,
+                last: Some(7)
+            })
+        );
+        assert_eq!(
+            r("3.."),
+            Ok(StepRange {
+                first: 3,
+                last: None
+            })
+        );
+        assert_eq!(
+            r("..2"),
+            Ok(StepRange {
+                first: 0,
+                last: Some(1)
+            })
+        );
+        assert_eq!(
+            r("5"),
+            Ok(StepRange {
+                first: 5,
+                last: Some(5)
+            })
+        );
         assert!(r("7..3").is_err());
         assert!(r("3..3").is_err());
         assert!(r("..0").is_err());

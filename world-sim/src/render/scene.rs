@@ -31,10 +31,7 @@ impl Scene {
     /// steps up to and including this one.
     pub fn of(record: &StepRecord, episode: (u64, u64)) -> Result<Scene, RenderError> {
         let step = record.step;
-        let world = record
-            .world
-            .as_ref()
-            .ok_or(RenderError::NoWorld { step })?;
+        let world = record.world.as_ref().ok_or(RenderError::NoWorld { step })?;
         let actions = record
             .primitives()
             .map_err(|message| RenderError::Inconsistent { step, message })?;

@@ -71,7 +71,13 @@ pub fn greedy_record(
         deadline: Duration::from_secs(1),
         period: Duration::ZERO,
     };
-    super::run_episode(episode, steps, pace, &mut GreedyTeam::default(), Some(&mut lines))?;
+    super::run_episode(
+        episode,
+        steps,
+        pace,
+        &mut GreedyTeam::default(),
+        Some(&mut lines),
+    )?;
     let text = String::from_utf8(lines).expect("the record is JSON");
     Ok(text
         .lines()
