@@ -123,35 +123,24 @@ fn a_report_without_figures_data_is_bad_input_naming_the_file() {
     )
     .unwrap();
     let out_dir = dir.path().join("figures");
-    let out = launch(&[
-        "report",
-        "--in",
-        old.to_str().unwrap(),
-        "--out",
-        out_dir.to_str().unwrap(),
-    ]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(
-        stderr.contains("old.json") && stderr.contains("decision latency distribution"),
-        "{stderr}"
-    );
+    let bad_report = |path: &Path, words: [&str; 2]| {
+        let out = launch(&[
+            "report",
+            "--in",
+            path.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        for word in words {
+            assert!(stderr.contains(word), "`{word}` missing from {stderr}");
+        }
+    };
+    bad_report(&old, ["old.json", "decision latency distribution"]);
     assert!(!out_dir.exists());
-
     let broken = dir.path().join("broken.json");
     std::fs::write(&broken, "{\"run\": ").unwrap();
-    let out = launch(&[
-        "report",
-        "--in",
-        broken.to_str().unwrap(),
-        "--out",
-        out_dir.to_str().unwrap(),
-    ]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(
-        stderr.contains("broken.json") && stderr.contains("line 1"),
-        "{stderr}"
-    );
-    assert!(!stderr.contains("panicked"), "{stderr}");
+    bad_report(&broken, ["broken.json", "line 1"]);
 }

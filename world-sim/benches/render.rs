@@ -3,7 +3,7 @@
 //!
 //! The record is the centralized greedy's episode, played in-process (`world-sim play`).
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use std::time::Duration;
 use world_sim::Scenario;
 use world_sim::render::{Outputs, RenderOptions, StepRange, render};
@@ -16,8 +16,10 @@ fn rendering(c: &mut Criterion) {
     let dir = tempfile::tempdir().expect("a scratch directory");
     let gif = dir.path().join("episode.gif");
     let mut group = c.benchmark_group("render");
+    // One render is seconds long: ten samples of one render each.
     group.sample_size(10);
-    group.measurement_time(Duration::from_secs(120));
+    group.sampling_mode(SamplingMode::Flat);
+    group.measurement_time(Duration::from_secs(40));
     group.bench_function("gif/N=100/200 steps", |b| {
         b.iter(|| {
             render(

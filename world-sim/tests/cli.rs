@@ -324,31 +324,30 @@ fn opt_on_a_large_team_needs_force() {
     );
 }
 
+/// Runs `world-sim` expecting success and returns its JSON output.
+fn succeeds(args: &[&str]) -> Value {
+    let out = world_sim(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+}
+
 #[test]
 fn play_then_render_an_mcap_record_to_a_gif_and_pngs() {
     let dir = scratch("render");
     let record = dir.join("episode.mcap").display().to_string();
-    let out = world_sim(&[
+    let played = succeeds(&[
         "play", "--robots", "5", "--steps", "6", "--seed", "2", "--record", &record,
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let played: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(played["steps"], 6);
     let gif = dir.join("e.gif").display().to_string();
     let pngs = dir.join("frames").display().to_string();
-    let out = world_sim(&[
+    let rendered = succeeds(&[
         "render", "--record", &record, "--out", &gif, "--png", &pngs, "--frames", "1..=3",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let rendered: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(rendered["frames"], 3);
     assert_eq!(rendered["png"].as_array().unwrap().len(), 3);
     assert!(std::fs::read(&gif).unwrap().starts_with(b"GIF89a"));
@@ -360,12 +359,7 @@ fn play_then_render_an_mcap_record_to_a_gif_and_pngs() {
 fn a_bad_record_line_is_bad_input_naming_file_and_line() {
     let dir = scratch("bad-record");
     let jsonl = dir.join("r.jsonl").display().to_string();
-    let out = world_sim(&["play", "--robots", "3", "--steps", "3", "--record", &jsonl]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeds(&["play", "--robots", "3", "--steps", "3", "--record", &jsonl]);
     let text = std::fs::read_to_string(&jsonl).unwrap();
     let mut lines: Vec<&str> = text.lines().collect();
     lines[1] = r#"{"step": 1, "covered": "many"}"#;
