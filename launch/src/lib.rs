@@ -142,17 +142,13 @@ struct RecordFile {
     mcap: Option<PathBuf>,
 }
 
-/// Whether a record path asks for MCAP.
-pub fn is_mcap(path: &std::path::Path) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("mcap"))
-}
-
 impl RecordFile {
     fn new(config: &TeamConfig, lock: &lock::RunLock) -> anyhow::Result<RecordFile> {
         let temporary_path = || lock.path().with_extension("record.jsonl");
         let (path, temporary, mcap) = match &config.record {
-            Some(path) if is_mcap(path) => (temporary_path(), true, Some(path.clone())),
+            Some(path) if world_sim::recording::is_mcap_path(path) => {
+                (temporary_path(), true, Some(path.clone()))
+            }
             Some(path) => (path.clone(), false, None),
             None => (temporary_path(), true, None),
         };

@@ -334,7 +334,7 @@ fn play(scenario: &str, robots: usize, steps: u64, seed: u64, record: &Path) -> 
         ))
     })?;
     let lines = world_sim::serve::greedy_record(&mut episode, steps)?;
-    if record.extension().is_some_and(|e| e == "mcap") {
+    if recording::is_mcap_path(record) {
         recording::write_mcap(&lines, record)?;
     } else {
         let mut text = String::new();

@@ -34,6 +34,12 @@ pub enum RecordingError {
     Write { path: String, message: String },
 }
 
+/// Whether a record file name asks for MCAP (it ends in `.mcap`, any case).
+pub fn is_mcap_path(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("mcap"))
+}
+
 /// Reads the steps of the record at `path`, JSON lines or MCAP.
 pub fn read(path: &Path) -> Result<Vec<StepRecord>, RecordingError> {
     let shown = path.display().to_string();
