@@ -346,3 +346,67 @@ fn a_bad_launch_file_names_file_line_and_key() {
     );
     s.assert_nothing_left();
 }
+
+/// One line of world-sim's record, as the test needs it.
+fn record_lines(s: &Scratch) -> Vec<Value> {
+    std::fs::read_to_string(s.path("record.jsonl"))
+        .expect("a record")
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("every record line is JSON"))
+        .collect()
+}
+
+#[test]
+fn a_slow_robot_is_timed_out_per_hop_and_the_team_goes_on() {
+    const SLOW_US: u64 = 300_000;
+    const HOP_US: u64 = 20_000;
+    let s = Scratch::new("slow");
+    let file = s.path("team.toml");
+    std::fs::write(
+        &file,
+        format!("[[robot]]\nid = 2\nargs = [\"--slow-us\", \"{SLOW_US}\"]\n"),
+    )
+    .unwrap();
+    let mut command = s.launch();
+    command
+        .args(["--robots", "4", "--steps", "8", "--policy", "decent"])
+        .args(["--hop-deadline-us", &HOP_US.to_string()])
+        .args(["--deadline-ms", "5000"])
+        .arg("--file")
+        .arg(&file)
+        .arg("--report")
+        .arg(s.path("report.json"))
+        .arg("--record")
+        .arg(s.path("record.jsonl"));
+    let output = finish(spawn(command));
+    assert!(output.status.success(), "{}", show(&output));
+    let report = s.report();
+    assert_eq!(report["end"], "completed");
+    assert_eq!(report["steps"], 8);
+    assert_eq!(report["missed_actions"], 0, "the slow robot still acts in time");
+
+    let lines = record_lines(&s);
+    assert_eq!(lines.len(), 8);
+    let mut neighbours_timed_out = 0;
+    for line in &lines {
+        let robots = line["robots"].as_array().unwrap();
+        assert_eq!(robots.len(), 4, "every robot answered: {line}");
+        for r in robots {
+            let decision = r["decision_us"].as_f64().unwrap();
+            if r["id"] == 2 {
+                assert!(decision >= SLOW_US as f64, "robot 2 is slow: {r}");
+            } else {
+                // Others wait for robot 2 one hop deadline per step, not its whole delay.
+                assert!(decision < SLOW_US as f64, "robot {} waited out robot 2: {r}", r["id"]);
+                neighbours_timed_out += r["missed"].as_u64().unwrap();
+            }
+        }
+        let team = line["team_latency_us"].as_f64().unwrap();
+        assert!(team >= SLOW_US as f64, "the step waits for the slow robot's action");
+    }
+    assert!(
+        neighbours_timed_out > 0,
+        "robot 2's neighbours gave up on it at the hop deadline"
+    );
+    s.assert_nothing_left();
+}

@@ -1,0 +1,121 @@
+//! Bad sensor data at the `Sensor` boundary: every policy keeps deciding, no panic.
+//!
+//! The script feeds, between good observations: non-finite robot and target offsets, far
+//! more robots and targets than the wire holds, masks naming primitives that do not exist,
+//! the observer listed as its own neighbour, and steps that repeat or go backwards. What
+//! cannot be repaired is skipped; everything else reaches the policy repaired.
+
+use nalgebra::Vector2;
+use robot_node::policy::{Decent, Gnn, Myopic};
+use robot_node::{ActionReport, InProcessNet, Neighbourhood, Policy, Robot, ScriptedSensor};
+use std::time::Duration;
+use tracking::wire::{MAX_SENSED_ROBOTS, MAX_SENSED_TARGETS};
+use tracking::{Observation, SensedRobot, SensedTarget};
+
+const ME: u32 = 3;
+
+fn good(step: u64) -> Observation {
+    Observation {
+        step,
+        robot: ME,
+        robots: vec![SensedRobot {
+            id: 1,
+            offset: Vector2::new(4.0, -2.0),
+        }],
+        targets: (0..6)
+            .map(|i| SensedTarget {
+                id: i,
+                offset: Vector2::new(i as f32 - 3.0, 1.0),
+                primitives: 1 << (i % 5),
+            })
+            .collect(),
+    }
+}
+
+/// The script, and the steps a robot must decide on (the admissible ones).
+fn script() -> (Vec<Observation>, Vec<u64>) {
+    let mut non_finite = good(1);
+    non_finite.robots.push(SensedRobot {
+        id: 2,
+        offset: Vector2::new(f32::NAN, 0.0),
+    });
+    non_finite.targets.push(SensedTarget {
+        id: 50,
+        offset: Vector2::new(f32::INFINITY, f32::NEG_INFINITY),
+        primitives: 3,
+    });
+
+    let mut crowded = good(2);
+    crowded.robots = (0..MAX_SENSED_ROBOTS as u32 + 40)
+        .map(|id| SensedRobot {
+            id,
+            offset: Vector2::new((id % 17) as f32 - 8.0, (id % 13) as f32 - 6.0),
+        })
+        .collect();
+    crowded.targets = (0..MAX_SENSED_TARGETS as u32 * 2)
+        .map(|id| SensedTarget {
+            id,
+            offset: Vector2::new((id % 23) as f32 - 11.0, (id % 19) as f32 - 9.0),
+            primitives: 0xff,
+        })
+        .collect();
+
+    let mut empty_masks = good(3);
+    for t in &mut empty_masks.targets {
+        t.primitives = 0;
+    }
+
+    let backwards = good(1);
+    let repeated = good(3);
+    let observations = vec![
+        good(0),
+        non_finite,
+        crowded,
+        empty_masks,
+        backwards,
+        repeated,
+        good(7),
+    ];
+    (observations, vec![0, 1, 2, 3, 7])
+}
+
+fn run(policy: Box<dyn Policy>) -> Vec<ActionReport> {
+    let (observations, _) = script();
+    let net = InProcessNet::new();
+    let mut robot = Robot {
+        id: ME,
+        sensor: ScriptedSensor::new(ME, observations.into_iter()),
+        actuator: Vec::new(),
+        policy,
+        hood: Neighbourhood::new(Box::new(net.radio(ME)), Duration::from_millis(1)),
+        communication_range: 10.0,
+        slow: None,
+        weights: None,
+        decisions: None,
+    };
+    let summary = robot.run().expect("bad readings never stop a robot");
+    assert_eq!(summary.policy_errors, 0);
+    robot.actuator
+}
+
+fn assert_decides_on_every_admissible_step(policy: Box<dyn Policy>) {
+    let (_, expected) = script();
+    let steps: Vec<u64> = run(policy).iter().map(|r| r.step).collect();
+    assert_eq!(steps, expected);
+}
+
+#[test]
+fn myopic_keeps_deciding_through_bad_readings() {
+    assert_decides_on_every_admissible_step(Box::new(Myopic));
+}
+
+#[test]
+fn decent_keeps_deciding_through_bad_readings() {
+    assert_decides_on_every_admissible_step(Box::new(Decent { range: 10.0 }));
+}
+
+#[test]
+fn gnn_keeps_deciding_through_bad_readings() {
+    let gnn = Gnn::new(&models::default_bundle(), 10.0);
+    assert_decides_on_every_admissible_step(Box::new(gnn));
+}
