@@ -96,6 +96,10 @@ pub struct LaunchArgs {
     /// this binary.
     #[arg(long, value_name = "DIR")]
     pub bin_dir: Option<PathBuf>,
+    /// Sample every process's resident memory this often, in milliseconds, for the report's
+    /// `memory` (0: off) [default: 1000].
+    #[arg(long, value_name = "MS")]
+    pub memory_sample_ms: Option<u64>,
     /// How long children get to exit after SIGTERM before SIGKILL, in milliseconds.
     #[arg(long, value_name = "MS", default_value_t = 5000)]
     pub stop_timeout_ms: u64,

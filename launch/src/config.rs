@@ -14,6 +14,9 @@ pub const DEFAULT_STEPS: u64 = 200;
 pub const DEFAULT_POLICY: Policy = Policy::Gnn;
 pub const DEFAULT_SCENARIO: &str = "paper";
 pub const DEFAULT_MAX_RESPAWNS: u32 = 3;
+/// Memory is sampled once a second: often enough that a 20,000-step soak of a minute has
+/// dozens of samples per process, rarely enough to cost nothing measurable.
+pub const DEFAULT_MEMORY_SAMPLE_MS: u64 = 1000;
 
 /// Everything a launch needs, after merging.
 #[derive(Clone, Debug, PartialEq)]
@@ -35,6 +38,8 @@ pub struct TeamConfig {
     pub respawn: bool,
     pub max_respawns: u32,
     pub overrides: BTreeMap<u32, RobotSettings>,
+    /// How often every process's memory is sampled (`None`: not sampled).
+    pub memory_sample: Option<Duration>,
     pub stop_timeout: Duration,
     pub ready_timeout: Duration,
 }
@@ -141,6 +146,13 @@ impl TeamConfig {
                 .or(file.max_respawns)
                 .unwrap_or(DEFAULT_MAX_RESPAWNS),
             overrides,
+            memory_sample: Some(
+                args.memory_sample_ms
+                    .or(file.memory_sample_ms)
+                    .unwrap_or(DEFAULT_MEMORY_SAMPLE_MS),
+            )
+            .filter(|&ms| ms > 0)
+            .map(Duration::from_millis),
             stop_timeout: Duration::from_millis(args.stop_timeout_ms),
             ready_timeout: Duration::from_millis(args.ready_timeout_ms),
         })
@@ -183,6 +195,18 @@ mod tests {
         assert_eq!(c.communication_range, 10.0);
         assert!(!c.respawn);
         assert!(c.run.starts_with("run-"));
+        assert_eq!(c.memory_sample, Some(Duration::from_secs(1)));
+    }
+
+    #[test]
+    fn memory_sampling_is_set_by_file_or_flag_and_zero_turns_it_off() {
+        let file = || LaunchFile::parse("memory_sample_ms = 0\n", "t.toml").unwrap();
+        assert_eq!(
+            TeamConfig::merge(&args(&[]), file()).unwrap().memory_sample,
+            None
+        );
+        let c = TeamConfig::merge(&args(&["--memory-sample-ms", "200"]), file()).unwrap();
+        assert_eq!(c.memory_sample, Some(Duration::from_millis(200)));
     }
 
     #[test]

@@ -30,6 +30,8 @@ pub struct LaunchFile {
     pub respawn: Option<bool>,
     /// Bound on restarts per robot, so a robot that dies on start cannot loop forever.
     pub max_respawns: Option<u32>,
+    /// How often every process's memory is sampled, in milliseconds (0: off).
+    pub memory_sample_ms: Option<u64>,
     /// Per-robot overrides, `[[robot]]` tables.
     #[serde(default)]
     pub robot: Vec<RobotOverride>,
@@ -248,6 +250,7 @@ seed = 7
 deadline_ms = 20
 respawn = true
 max_respawns = 2
+memory_sample_ms = 250
 
 [[robot]]
 id = 3
@@ -258,6 +261,7 @@ args = ["--delay-us", "500"]
         assert_eq!(file.robots.unwrap().into_inner(), 8);
         assert_eq!(file.policy, Some(Policy::Decent));
         assert_eq!(file.respawn, Some(true));
+        assert_eq!(file.memory_sample_ms, Some(250));
         assert_eq!(file.robot.len(), 1);
         assert_eq!(*file.robot[0].id.get_ref(), 3);
         assert_eq!(file.robot[0].policy, Some(Policy::Random));

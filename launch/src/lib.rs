@@ -12,6 +12,7 @@ pub mod histogram;
 pub mod hosted;
 pub mod launch_file;
 pub mod lock;
+pub mod memory;
 pub mod percentile;
 pub mod policy;
 pub mod program;

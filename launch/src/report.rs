@@ -4,8 +4,9 @@
 
 use crate::config::TeamConfig;
 use crate::histogram::LogHistogram;
+use crate::memory::MemoryReport;
 use crate::percentile::Quantiles;
-use crate::summary::{StepCoverage, Summary};
+use crate::summary::{CleanPart, StepCoverage, Summary};
 use crate::supervise::{Death, End, Outcome};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -33,6 +34,12 @@ pub struct Report {
     pub covered: u64,
     pub greedy_covered: u64,
     pub missed_actions: u64,
+    /// Neighbour messages that missed their hop deadline, over every robot and step.
+    #[serde(default)]
+    pub missed_neighbour_messages: u64,
+    /// The deadlines missed from the step after first contact on.
+    #[serde(default)]
+    pub clean_part: CleanPart,
     pub decision_latency_us: Option<Quantiles>,
     pub compute_us: Option<Quantiles>,
     pub wait_us: Option<Quantiles>,
@@ -52,6 +59,9 @@ pub struct Report {
     pub unreadable_record_lines: u64,
     /// Processes that could not be reaped (always empty unless something is badly wrong).
     pub unreaped: Vec<String>,
+    /// Every process's memory while the team ran (see `launch::memory`).
+    #[serde(default)]
+    pub memory: MemoryReport,
 }
 
 /// One robot's medians (and decision p99).
@@ -89,6 +99,8 @@ impl Report {
             covered: summary.covered,
             greedy_covered: summary.greedy_covered,
             missed_actions: summary.missed_actions,
+            missed_neighbour_messages: summary.missed_neighbour_messages,
+            clean_part: summary.clean,
             decision_latency_us: summary.decision_us,
             compute_us: summary.compute_us,
             wait_us: summary.wait_us,
@@ -114,6 +126,7 @@ impl Report {
             respawns: outcome.deaths.iter().filter(|d| d.respawned).count(),
             unreadable_record_lines: summary.unreadable_lines,
             unreaped: outcome.unreaped.clone(),
+            memory: outcome.memory.clone(),
         }
     }
 
@@ -172,7 +185,14 @@ impl Report {
             None => "n/a".into(),
         };
         let _ = writeln!(out, "coverage        {coverage}");
-        let _ = writeln!(out, "missed actions  {}", self.missed_actions);
+        let _ = writeln!(
+            out,
+            "missed actions  {} ({} from step {} on; {} neighbour messages late)",
+            self.missed_actions,
+            self.clean_part.missed_actions,
+            self.clean_part.from_step,
+            self.missed_neighbour_messages
+        );
         let versions: Vec<String> = self
             .weights_versions
             .iter()
@@ -222,6 +242,7 @@ impl Report {
                 if d.respawned { ", respawned" } else { "" }
             );
         }
+        let _ = writeln!(out, "memory          {}", self.memory.line());
         if !self.unreaped.is_empty() {
             let _ = writeln!(out, "NOT REAPED: {}", self.unreaped.join(", "));
         }
@@ -239,6 +260,20 @@ mod tests {
     const RECORD: &str = r#"{"step": 0, "covered": 9, "greedy_covered": 10, "missing": [], "team_latency_us": 100, "robots": [{"id": 0, "decision_us": 5, "compute_us": 2, "wait_us": 3, "weights_version": 1}, {"id": 1, "decision_us": 7, "compute_us": 3, "wait_us": 4, "weights_version": 1}]}
 {"step": 1, "covered": 10, "greedy_covered": 10, "missing": [1], "team_latency_us": 200, "robots": [{"id": 0, "decision_us": 6, "compute_us": 2, "wait_us": 4, "weights_version": 1}]}"#;
 
+    fn memory() -> MemoryReport {
+        use crate::memory::{MemorySample, MemoryUsage, Sampled};
+        let mut memory = MemoryReport::new(1000);
+        for (step, rss_kb) in [(1, 8192), (2, 9216)] {
+            let usage = MemoryUsage {
+                rss_kb,
+                anon_kb: rss_kb / 2,
+                ..MemoryUsage::default()
+            };
+            memory.record(Sampled::Robot(0), 7, MemorySample { step, usage });
+        }
+        memory.finish()
+    }
+
     fn report(end: End, deaths: Vec<Death>) -> Report {
         let args = crate::cli::Cli::parse_from([
             "launch", "--robots", "2", "--steps", "5", "--run", "t", "--policy", "decent",
@@ -253,6 +288,7 @@ mod tests {
                 end,
                 deaths,
                 unreaped: vec![],
+                memory: memory(),
             },
         )
     }
@@ -277,6 +313,8 @@ mod tests {
         assert_eq!(json["weights_versions"], serde_json::json!([1]));
         assert_eq!(json["per_robot"][1]["decision_p50_us"], 7.0);
         assert_eq!(json["deaths"], serde_json::json!([]));
+        assert_eq!(json["clean_part"]["missed_actions"], 1);
+        assert_eq!(json["memory"]["robots"][0]["last"]["rss_kb"], 9216);
     }
 
     #[test]
@@ -288,12 +326,19 @@ mod tests {
         let back: Report = serde_json::from_value(json.clone()).unwrap();
         assert_eq!(back, r);
         let mut older = json;
-        for key in ["per_step", "decision_latency_histogram_us"] {
+        for key in [
+            "per_step",
+            "decision_latency_histogram_us",
+            "clean_part",
+            "missed_neighbour_messages",
+            "memory",
+        ] {
             older.as_object_mut().unwrap().remove(key);
         }
         let back: Report = serde_json::from_value(older).unwrap();
         assert!(back.per_step.is_empty());
         assert_eq!(back.decision_latency_histogram_us, None);
+        assert_eq!(back.memory, MemoryReport::default());
     }
 
     #[test]
@@ -327,7 +372,14 @@ mod tests {
             table.contains("0.950 of greedy (19 / 20 targets)"),
             "{table}"
         );
-        assert!(table.contains("missed actions  1"), "{table}");
+        assert!(
+            table.contains("missed actions  1 (1 from step 1 on; 0 neighbour messages late)"),
+            "{table}"
+        );
+        assert!(
+            table.contains("memory          robots (median) 8.0→9.0 MB RSS; largest private growth +512 kB (robot 0)"),
+            "{table}"
+        );
         assert!(table.contains("decision (per robot)"), "{table}");
     }
 

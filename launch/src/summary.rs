@@ -31,6 +31,25 @@ pub struct RobotStep {
     pub compute_us: Option<f64>,
     pub wait_us: Option<f64>,
     pub weights_version: Option<serde_json::Value>,
+    /// Neighbour messages that missed their hop deadline (absent in older records).
+    pub missed: Option<u64>,
+}
+
+/// The first step of a run's clean part. Step 0 is the team's first contact: every robot
+/// maps its neighbours' memory, and world-sim gives that step a longer deadline. The
+/// steady-state claims of a run (no missed deadline, no memory growth) are made from here.
+pub const CLEAN_FROM_STEP: u64 = 1;
+
+/// The deadlines missed in the clean part of a run (steps from [`CLEAN_FROM_STEP`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CleanPart {
+    pub from_step: u64,
+    /// Steps recorded from `from_step` on.
+    pub steps: u64,
+    /// Actions that missed the step deadline there.
+    pub missed_actions: u64,
+    /// Neighbour messages that missed their hop deadline there.
+    pub missed_neighbour_messages: u64,
 }
 
 /// A record that could not be read at all.
@@ -54,6 +73,10 @@ pub struct Summary {
     /// `covered / greedy_covered` summed over steps; `None` if greedy covered nothing.
     pub coverage_ratio: Option<f64>,
     pub missed_actions: u64,
+    /// Neighbour messages that missed their hop deadline, over every robot and step.
+    pub missed_neighbour_messages: u64,
+    /// What the clean part of the run missed.
+    pub clean: CleanPart,
     pub decision_us: Option<Quantiles>,
     pub compute_us: Option<Quantiles>,
     pub wait_us: Option<Quantiles>,
@@ -133,6 +156,10 @@ impl Summary {
         let mut s = Summary {
             steps: records.len() as u64,
             last_step: records.iter().map(|r| r.step).max(),
+            clean: CleanPart {
+                from_step: CLEAN_FROM_STEP,
+                ..CleanPart::default()
+            },
             ..Summary::default()
         };
         let (mut decision, mut compute, mut wait, mut team) = (vec![], vec![], vec![], vec![]);
@@ -146,6 +173,13 @@ impl Summary {
             s.covered += r.covered;
             s.greedy_covered += r.greedy_covered;
             s.missed_actions += r.missing.len() as u64;
+            let missed_messages: u64 = r.robots.iter().filter_map(|robot| robot.missed).sum();
+            s.missed_neighbour_messages += missed_messages;
+            if r.step >= CLEAN_FROM_STEP {
+                s.clean.steps += 1;
+                s.clean.missed_actions += r.missing.len() as u64;
+                s.clean.missed_neighbour_messages += missed_messages;
+            }
             team.extend(r.team_latency_us);
             let mut versions_this_step: Vec<&serde_json::Value> = vec![];
             for robot in &r.robots {
@@ -219,8 +253,8 @@ pub fn last_recorded_step(path: &Path) -> Option<u64> {
 mod tests {
     use super::*;
 
-    const RECORD: &str = r#"{"step": 0, "covered": 40, "greedy_covered": 50, "missing": [], "team_latency_us": 300, "actions": [1, 2], "robots": [{"id": 0, "decision_us": 10, "compute_us": 4, "wait_us": 6, "weights_version": 1}, {"id": 1, "decision_us": 20, "compute_us": 5, "wait_us": 15, "weights_version": 1}]}
-{"step": 1, "covered": 45, "greedy_covered": 50, "missing": [1], "team_latency_us": 900, "actions": [3, 0], "robots": [{"id": 0, "decision_us": 30, "compute_us": 6, "wait_us": 24, "weights_version": 1}, {"id": 1}]}
+    const RECORD: &str = r#"{"step": 0, "covered": 40, "greedy_covered": 50, "missing": [], "team_latency_us": 300, "actions": [1, 2], "robots": [{"id": 0, "decision_us": 10, "compute_us": 4, "wait_us": 6, "weights_version": 1, "missed": 2}, {"id": 1, "decision_us": 20, "compute_us": 5, "wait_us": 15, "weights_version": 1}]}
+{"step": 1, "covered": 45, "greedy_covered": 50, "missing": [1], "team_latency_us": 900, "actions": [3, 0], "robots": [{"id": 0, "decision_us": 30, "compute_us": 6, "wait_us": 24, "weights_version": 1, "missed": 3}, {"id": 1}]}
 
 {"step": 2, "covered": 50, "greedy_covered": 50, "missing": [], "team_latency_us": 600, "actions": [0, 0], "robots": [{"id": 0, "decision_us": 40, "compute_us": 7, "wait_us": 33, "weights_version": 2}, {"id": 1, "decision_us": 50, "compute_us": 8, "wait_us": 42, "weights_version": 2}]}
 {"step": 3, "covered": 4"#;
@@ -233,6 +267,16 @@ mod tests {
         assert_eq!((s.covered, s.greedy_covered), (135, 150));
         assert_eq!(s.coverage_ratio, Some(0.9));
         assert_eq!(s.missed_actions, 1);
+        assert_eq!(s.missed_neighbour_messages, 5);
+        assert_eq!(
+            s.clean,
+            CleanPart {
+                from_step: 1,
+                steps: 2,
+                missed_actions: 1,
+                missed_neighbour_messages: 3,
+            }
+        );
         assert_eq!(s.unreadable_lines, 1, "the cut last line");
         // decisions 10, 20, 30, 40, 50: p50 rank 3, p90 and p99 rank 5.
         let d = s.decision_us.unwrap();

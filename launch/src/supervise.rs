@@ -6,10 +6,14 @@
 //! signal can never reach a pid that was already reaped and reused. Children run in their
 //! own process groups, so a terminal's Ctrl-C reaches only the launcher, which then stops
 //! the team in order; and they get SIGTERM if the launcher itself dies.
+//!
+//! While the team runs, every child's memory is sampled by the same task (so that a sample,
+//! too, never reads a reaped pid) on the supervisor's tick, and the launcher's own with it.
 
 use crate::config::TeamConfig;
+use crate::memory::{MemoryReport, MemorySample, MemoryUsage, Sampled};
 use crate::program::Program;
-use crate::summary::last_recorded_step;
+use crate::summary::{CLEAN_FROM_STEP, last_recorded_step};
 use nix::sys::signal::Signal;
 use nix::unistd::Pid;
 use serde::{Deserialize, Serialize};
@@ -21,7 +25,7 @@ use tokio::io::{AsyncBufReadExt, BufReader};
 use tokio::process::{Child, ChildStdout, Command};
 use tokio::signal::unix::{SignalKind, signal};
 use tokio::sync::mpsc;
-use tokio::time::{Instant, sleep, sleep_until};
+use tokio::time::{Instant, Interval, MissedTickBehavior, interval_at, sleep, sleep_until};
 use tracking::wire::{RunName, SIM_NODE, live_nodes};
 
 /// The exit code of world-sim and robot-node for bad input.
@@ -61,12 +65,23 @@ pub struct Outcome {
     pub deaths: Vec<Death>,
     /// Children still alive after SIGKILL and the final wait (should always be empty).
     pub unreaped: Vec<String>,
+    /// The processes' memory while the team ran.
+    pub memory: MemoryReport,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 enum Who {
     Simulator,
     Robot(u32),
+}
+
+impl From<Who> for Sampled {
+    fn from(who: Who) -> Sampled {
+        match who {
+            Who::Simulator => Sampled::WorldSim,
+            Who::Robot(id) => Sampled::Robot(id),
+        }
+    }
 }
 
 impl std::fmt::Display for Who {
@@ -85,7 +100,23 @@ struct Exited {
 
 /// A running child, reached through the task that owns it.
 struct Running {
-    signals: mpsc::UnboundedSender<Signal>,
+    control: mpsc::UnboundedSender<Control>,
+}
+
+/// What the task owning a child is asked to do with it.
+enum Control {
+    Signal(Signal),
+    /// Read its memory, tied to the simulator's `step`.
+    SampleMemory {
+        step: u64,
+    },
+}
+
+/// One child's memory sample, sent back by the task that owns it.
+struct ChildSample {
+    who: Who,
+    pid: u32,
+    sample: MemorySample,
 }
 
 /// Supervises one run of `config`, the simulator writing its record to `record`.
@@ -99,6 +130,9 @@ pub struct Supervisor {
     exits: mpsc::UnboundedReceiver<Exited>,
     respawns: BTreeMap<u32, u32>,
     deaths: Vec<Death>,
+    samples_tx: mpsc::UnboundedSender<ChildSample>,
+    samples: mpsc::UnboundedReceiver<ChildSample>,
+    memory: MemoryReport,
 }
 
 /// Signals the launcher reacts to.
@@ -133,6 +167,11 @@ enum Ready {
 impl Supervisor {
     pub fn new(config: TeamConfig, run: RunName, program: Program, record: PathBuf) -> Supervisor {
         let (exits_tx, exits) = mpsc::unbounded_channel();
+        let (samples_tx, samples) = mpsc::unbounded_channel();
+        let interval_ms = match config.memory_sample {
+            Some(every) if crate::memory::SUPPORTED => every.as_millis() as u64,
+            _ => 0,
+        };
         Supervisor {
             config,
             run,
@@ -143,6 +182,9 @@ impl Supervisor {
             exits,
             respawns: BTreeMap::new(),
             deaths: Vec::new(),
+            samples_tx,
+            samples,
+            memory: MemoryReport::new(interval_ms),
         }
     }
 
@@ -158,6 +200,9 @@ impl Supervisor {
         };
         let end = self.start_and_watch(&mut signals).await;
         let unreaped = self.stop_all(&mut signals).await;
+        while let Ok(sample) = self.samples.try_recv() {
+            self.record_sample(sample);
+        }
         Outcome {
             unreaped,
             ..self.outcome(end)
@@ -169,6 +214,7 @@ impl Supervisor {
             end,
             deaths: std::mem::take(&mut self.deaths),
             unreaped: Vec::new(),
+            memory: std::mem::take(&mut self.memory).finish(),
         }
     }
 
@@ -244,25 +290,74 @@ impl Supervisor {
         Ok(child)
     }
 
-    /// Hands `child` to a task that reaps it and delivers the signals sent to it.
+    /// Hands `child` to a task that reaps it, delivers the signals sent to it and samples
+    /// its memory: `child.id()` is `None` once reaped, so neither can reach a reused pid.
     fn adopt(&mut self, who: Who, mut child: Child) {
-        let (signals, mut incoming) = mpsc::unbounded_channel::<Signal>();
+        let (control, mut incoming) = mpsc::unbounded_channel::<Control>();
         let exits = self.exits_tx.clone();
+        let samples = self.samples_tx.clone();
         tokio::spawn(async move {
             let status = loop {
                 tokio::select! {
                     status = child.wait() => break status,
-                    Some(signal) = incoming.recv() => {
-                        if let Some(pid) = child.id() {
-                            // A failure means it is already gone; its exit is on its way.
-                            let _ = nix::sys::signal::kill(Pid::from_raw(pid as i32), signal);
+                    Some(control) = incoming.recv() => {
+                        let Some(pid) = child.id() else { continue };
+                        match control {
+                            Control::Signal(signal) => {
+                                // A failure means it is already gone; its exit is on its way.
+                                let _ = nix::sys::signal::kill(Pid::from_raw(pid as i32), signal);
+                            }
+                            Control::SampleMemory { step } => match MemoryUsage::read(pid) {
+                                Ok(usage) => {
+                                    let sample = MemorySample { step, usage };
+                                    let _ = samples.send(ChildSample { who, pid, sample });
+                                }
+                                // Exiting (a zombie has no memory lines): nothing to sample.
+                                Err(e) => tracing::debug!(%who, "memory not sampled: {e}"),
+                            },
                         }
                     }
                 }
             };
             let _ = exits.send(Exited { who, status });
         });
-        self.running.insert(who, Running { signals });
+        self.running.insert(who, Running { control });
+    }
+
+    /// The memory tick: `None` when memory is not sampled. It first fires one period after
+    /// the robots start.
+    fn memory_ticker(&self) -> Option<Interval> {
+        let every = self
+            .config
+            .memory_sample
+            .filter(|_| self.memory.interval_ms > 0)?;
+        let mut ticker = interval_at(Instant::now() + every, every);
+        ticker.set_missed_tick_behavior(MissedTickBehavior::Delay);
+        Some(ticker)
+    }
+
+    /// Samples the launcher and asks every child's task for its sample, all tied to the
+    /// step in progress; nothing before the clean part, when processes are still starting.
+    fn sample_memory(&mut self) {
+        let step = self.current_step();
+        if step < CLEAN_FROM_STEP {
+            return;
+        }
+        let launcher = std::process::id();
+        match MemoryUsage::read(launcher) {
+            Ok(usage) => {
+                self.memory
+                    .record(Sampled::Launcher, launcher, MemorySample { step, usage })
+            }
+            Err(e) => tracing::debug!("the launcher's memory not sampled: {e}"),
+        }
+        for running in self.running.values() {
+            let _ = running.control.send(Control::SampleMemory { step });
+        }
+    }
+
+    fn record_sample(&mut self, s: ChildSample) {
+        self.memory.record(s.who.into(), s.pid, s.sample);
     }
 
     /// Waits until world-sim's iceoryx2 node is alive: robots started before it would only
@@ -290,8 +385,11 @@ impl Supervisor {
 
     /// Until the simulator ends or a signal arrives.
     async fn watch(&mut self, signals: &mut Signals) -> End {
+        let mut memory_ticker = self.memory_ticker();
         loop {
             tokio::select! {
+                Some(sample) = self.samples.recv() => self.record_sample(sample),
+                _ = tick(&mut memory_ticker) => self.sample_memory(),
                 Some(exit) = self.exits.recv() => {
                     self.running.remove(&exit.who);
                     match exit.who {
@@ -414,8 +512,18 @@ impl Supervisor {
 
     fn signal_all(&self, signal: Signal) {
         for running in self.running.values() {
-            let _ = running.signals.send(signal);
+            let _ = running.control.send(Control::Signal(signal));
         }
+    }
+}
+
+/// The next tick of `ticker`; never, without one.
+async fn tick(ticker: &mut Option<Interval>) {
+    match ticker {
+        Some(ticker) => {
+            ticker.tick().await;
+        }
+        None => std::future::pending().await,
     }
 }
 

@@ -70,6 +70,7 @@ pub fn greedy_record(
     let pace = super::Pace {
         deadline: Duration::from_secs(1),
         period: Duration::ZERO,
+        first_deadline: Duration::from_secs(1),
     };
     super::run_episode(
         episode,

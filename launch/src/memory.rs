@@ -1,0 +1,501 @@
+//! Resident memory of the run's processes, sampled while the team runs, so that a long run
+//! (the soak of docs/reliability.md) shows whether any process grows.
+//!
+//! Each sample reads two files of `/proc/<pid>`:
+//!
+//! - `status`: `VmRSS` (what `top` shows), split by the kernel into `RssAnon` (private heap
+//!   and stacks), `RssFile` (the binary and libraries) and `RssShmem` (shared memory: the
+//!   iceoryx2 segments in `/dev/shm` this process has touched).
+//! - `smaps_rollup`: `Pss`, the process's fair share of its pages, a shared page counting
+//!   `1/k` in each of its `k` mappers, so that summing it over the team counts every page
+//!   once.
+//!
+//! A leak is growth of `RssAnon`: RSS also grows when a process first touches a shared
+//! segment (a robot first hearing a neighbour) or a code page, and the same shared page shows
+//! in the RSS of every robot that maps it, so RSS growth alone does not mean a leak.
+//!
+//! Samples are recorded from the team's clean part on ([`crate::summary::CLEAN_FROM_STEP`]):
+//! before the first step is done the processes are still starting, which is not growth.
+//! Reading `/proc` is Linux-only; elsewhere the report says memory was not sampled.
+
+use crate::percentile::nearest_rank;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+
+/// Whether this build can sample memory (it reads `/proc`).
+pub const SUPPORTED: bool = cfg!(target_os = "linux");
+
+/// What one process holds in memory at one moment, in kB as the kernel reports it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MemoryUsage {
+    /// Resident set (`VmRSS`): private, file and shared pages alike.
+    pub rss_kb: u64,
+    /// Private anonymous pages (`RssAnon`): heap and stacks, where a leak shows.
+    pub anon_kb: u64,
+    /// Shared-memory pages (`RssShmem`), each counted in every process that maps it.
+    pub shmem_kb: u64,
+    /// Proportional share (`Pss`): sums over processes without counting shared pages twice.
+    pub pss_kb: u64,
+}
+
+impl MemoryUsage {
+    /// Reads the usage from the texts of `/proc/<pid>/status` and `/proc/<pid>/smaps_rollup`.
+    pub fn parse(status: &str, smaps_rollup: &str) -> Result<MemoryUsage, MemoryError> {
+        let field = |text: &str, file: &'static str, key: &'static str| {
+            kb_field(text, key).ok_or(MemoryError::MissingField { file, key })
+        };
+        Ok(MemoryUsage {
+            rss_kb: field(status, "status", "VmRSS")?,
+            anon_kb: field(status, "status", "RssAnon")?,
+            shmem_kb: field(status, "status", "RssShmem")?,
+            pss_kb: field(smaps_rollup, "smaps_rollup", "Pss")?,
+        })
+    }
+
+    /// The usage of process `pid` now.
+    #[cfg(target_os = "linux")]
+    pub fn read(pid: u32) -> Result<MemoryUsage, MemoryError> {
+        let read = |file: &'static str| {
+            std::fs::read_to_string(format!("/proc/{pid}/{file}"))
+                .map_err(|source| MemoryError::Read { pid, file, source })
+        };
+        MemoryUsage::parse(&read("status")?, &read("smaps_rollup")?)
+    }
+
+    /// Memory is read from `/proc`, which this system does not have.
+    #[cfg(not(target_os = "linux"))]
+    pub fn read(_pid: u32) -> Result<MemoryUsage, MemoryError> {
+        Err(MemoryError::Unsupported)
+    }
+
+    fn add(&mut self, other: &MemoryUsage) {
+        self.rss_kb += other.rss_kb;
+        self.anon_kb += other.anon_kb;
+        self.shmem_kb += other.shmem_kb;
+        self.pss_kb += other.pss_kb;
+    }
+}
+
+/// The value of a `Key:   1234 kB` line of a `/proc` file.
+fn kb_field(text: &str, key: &str) -> Option<u64> {
+    text.lines().find_map(|line| {
+        let value = line.strip_prefix(key)?.strip_prefix(':')?;
+        value.trim().strip_suffix("kB")?.trim().parse().ok()
+    })
+}
+
+/// A process whose memory could not be read (gone, or a zombie, whose memory is freed).
+#[derive(Debug, thiserror::Error)]
+pub enum MemoryError {
+    #[error("cannot read /proc/{pid}/{file}: {source}")]
+    Read {
+        pid: u32,
+        file: &'static str,
+        source: std::io::Error,
+    },
+    #[error("/proc/<pid>/{file} has no `{key}` line (an exited process, or an old kernel)")]
+    MissingField {
+        file: &'static str,
+        key: &'static str,
+    },
+    #[error("memory is read from /proc, which only Linux has")]
+    Unsupported,
+}
+
+/// A usage tied to the step the simulator was on when it was read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MemorySample {
+    /// The step in progress: the one after the last recorded step.
+    pub step: u64,
+    #[serde(flatten)]
+    pub usage: MemoryUsage,
+}
+
+/// The samples of one place in the team (world-sim, one robot, the launcher), kept as the
+/// few that say whether it grew, so that sampling a long run does not grow the launcher.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MemoryTrack {
+    pub samples: u64,
+    /// The processes sampled, in order: a respawned robot's new pid follows the old one.
+    pub pids: Vec<u32>,
+    pub first: MemorySample,
+    pub last: MemorySample,
+    /// The sample with the largest RSS.
+    pub max: MemorySample,
+}
+
+impl MemoryTrack {
+    fn new(pid: u32, sample: MemorySample) -> MemoryTrack {
+        MemoryTrack {
+            samples: 1,
+            pids: vec![pid],
+            first: sample,
+            last: sample,
+            max: sample,
+        }
+    }
+
+    fn record(&mut self, pid: u32, sample: MemorySample) {
+        self.samples += 1;
+        if self.pids.last() != Some(&pid) {
+            self.pids.push(pid);
+        }
+        self.last = sample;
+        if sample.usage.rss_kb > self.max.usage.rss_kb {
+            self.max = sample;
+        }
+    }
+
+    /// Private memory gained from the first sample to the last (negative: shrank); the
+    /// measure of a leak (see the module).
+    pub fn private_growth_kb(&self) -> i64 {
+        self.last.usage.anon_kb as i64 - self.first.usage.anon_kb as i64
+    }
+
+    /// RSS gained from the first sample to the last (negative: shrank).
+    pub fn rss_growth_kb(&self) -> i64 {
+        self.last.usage.rss_kb as i64 - self.first.usage.rss_kb as i64
+    }
+}
+
+/// One robot's samples.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RobotMemory {
+    pub id: u32,
+    #[serde(flatten)]
+    pub track: MemoryTrack,
+}
+
+/// Where a sample was taken.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sampled {
+    Launcher,
+    WorldSim,
+    Robot(u32),
+}
+
+impl std::fmt::Display for Sampled {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Sampled::Launcher => f.write_str("launcher"),
+            Sampled::WorldSim => f.write_str("world-sim"),
+            Sampled::Robot(id) => write!(f, "robot {id}"),
+        }
+    }
+}
+
+/// The memory part of the run's report: every process's samples and the team's totals.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MemoryReport {
+    /// How often every process was sampled, in milliseconds (0: not sampled).
+    pub interval_ms: u64,
+    /// Why there are no samples, when there are none.
+    pub not_sampled: Option<String>,
+    /// The launcher itself, which supervises and samples the team.
+    pub launcher: Option<MemoryTrack>,
+    pub world_sim: Option<MemoryTrack>,
+    /// Ascending id.
+    pub robots: Vec<RobotMemory>,
+    /// world-sim's and the robots' first samples added up (sum `pss_kb` for the team's real
+    /// footprint: summed RSS counts each shared page once per robot mapping it).
+    pub team_first: Option<MemoryUsage>,
+    /// Their last samples added up.
+    pub team_last: Option<MemoryUsage>,
+}
+
+impl MemoryReport {
+    /// An empty report of sampling every `interval_ms` (0: sampling off).
+    pub fn new(interval_ms: u64) -> MemoryReport {
+        MemoryReport {
+            interval_ms,
+            ..MemoryReport::default()
+        }
+    }
+
+    /// Adds process `pid`'s `sample`, taken at `at`.
+    pub fn record(&mut self, at: Sampled, pid: u32, sample: MemorySample) {
+        let track = match at {
+            Sampled::Launcher => &mut self.launcher,
+            Sampled::WorldSim => &mut self.world_sim,
+            Sampled::Robot(id) => {
+                match self.robots.binary_search_by_key(&id, |r| r.id) {
+                    Ok(i) => self.robots[i].track.record(pid, sample),
+                    Err(i) => {
+                        let track = MemoryTrack::new(pid, sample);
+                        self.robots.insert(i, RobotMemory { id, track });
+                    }
+                }
+                return;
+            }
+        };
+        match track {
+            Some(track) => track.record(pid, sample),
+            None => *track = Some(MemoryTrack::new(pid, sample)),
+        }
+    }
+
+    /// Adds the team's totals, and says why nothing was sampled if nothing was.
+    pub fn finish(mut self) -> MemoryReport {
+        let team: Vec<&MemoryTrack> = self.team().map(|(_, t)| t).collect();
+        if !team.is_empty() {
+            let mut first = MemoryUsage::default();
+            let mut last = MemoryUsage::default();
+            for track in team {
+                first.add(&track.first.usage);
+                last.add(&track.last.usage);
+            }
+            self.team_first = Some(first);
+            self.team_last = Some(last);
+        }
+        let sampled = self.launcher.is_some() || self.team().next().is_some();
+        if !sampled && self.not_sampled.is_none() {
+            self.not_sampled = Some(if !SUPPORTED {
+                MemoryError::Unsupported.to_string()
+            } else if self.interval_ms == 0 {
+                "sampling is off (memory_sample_ms = 0)".to_owned()
+            } else {
+                format!(
+                    "the run ended before a sample was taken after step {} was done",
+                    crate::summary::CLEAN_FROM_STEP - 1
+                )
+            });
+        }
+        self
+    }
+
+    /// world-sim and the robots, each with its track.
+    pub fn team(&self) -> impl Iterator<Item = (Sampled, &MemoryTrack)> {
+        let sim = self.world_sim.as_ref().map(|t| (Sampled::WorldSim, t));
+        let robots = self.robots.iter().map(|r| (Sampled::Robot(r.id), &r.track));
+        sim.into_iter().chain(robots)
+    }
+
+    /// The process of the team or the launcher that gained the most private memory.
+    pub fn largest_private_growth(&self) -> Option<(Sampled, i64)> {
+        let launcher = self.launcher.as_ref().map(|t| (Sampled::Launcher, t));
+        self.team()
+            .chain(launcher)
+            .map(|(at, t)| (at, t.private_growth_kb()))
+            .max_by_key(|&(_, growth)| growth)
+    }
+
+    /// The one summary line: RSS first→last of world-sim, of the median robot and of the
+    /// launcher, and the largest private growth.
+    pub fn line(&self) -> String {
+        if let Some(reason) = &self.not_sampled {
+            return format!("not sampled ({reason})");
+        }
+        let first_last =
+            |first: u64, last: u64| format!("{}→{}", megabytes(first), megabytes(last));
+        let mut parts = Vec::new();
+        if let Some(t) = &self.world_sim {
+            parts.push(format!(
+                "world-sim {}",
+                first_last(t.first.usage.rss_kb, t.last.usage.rss_kb)
+            ));
+        }
+        if !self.robots.is_empty() {
+            let median = |pick: fn(&MemoryTrack) -> u64| {
+                let mut values: Vec<f64> =
+                    self.robots.iter().map(|r| pick(&r.track) as f64).collect();
+                values.sort_by(f64::total_cmp);
+                nearest_rank(&values, 50.0).map_or(0, |v| v as u64)
+            };
+            let first = median(|t| t.first.usage.rss_kb);
+            let last = median(|t| t.last.usage.rss_kb);
+            parts.push(format!("robots (median) {}", first_last(first, last)));
+        }
+        if let Some(t) = &self.launcher {
+            parts.push(format!(
+                "launcher {}",
+                first_last(t.first.usage.rss_kb, t.last.usage.rss_kb)
+            ));
+        }
+        let mut out = format!("{} MB RSS", parts.join(", "));
+        if let Some((at, growth)) = self.largest_private_growth() {
+            let _ = write!(out, "; largest private growth {growth:+} kB ({at})");
+        }
+        out
+    }
+}
+
+/// kB as MB with one decimal.
+fn megabytes(kb: u64) -> String {
+    format!("{:.1}", kb as f64 / 1024.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const STATUS: &str = "Name:\tlaunch\nUmask:\t0022\nState:\tS (sleeping)\nVmPeak:\t  120000 kB\nVmRSS:\t    9216 kB\nRssAnon:\t    3072 kB\nRssFile:\t    4096 kB\nRssShmem:\t    2048 kB\nVmSwap:\t       0 kB\nThreads:\t2\n";
+    const SMAPS_ROLLUP: &str = "56207b905000-7ffebdbe4000 ---p 00000000 00:00 0                          [rollup]\nRss:                9216 kB\nPss:                5000 kB\nPss_Dirty:           112 kB\nPss_Anon:           3072 kB\n";
+    /// A zombie's status: its memory is gone, and so are the memory lines.
+    const ZOMBIE_STATUS: &str = "Name:\trobot\nState:\tZ (zombie)\nThreads:\t1\n";
+
+    fn usage(rss_kb: u64, anon_kb: u64) -> MemoryUsage {
+        MemoryUsage {
+            rss_kb,
+            anon_kb,
+            shmem_kb: 10,
+            pss_kb: rss_kb / 2,
+        }
+    }
+
+    fn sample(step: u64, rss_kb: u64, anon_kb: u64) -> MemorySample {
+        MemorySample {
+            step,
+            usage: usage(rss_kb, anon_kb),
+        }
+    }
+
+    #[test]
+    fn proc_files_parse() {
+        assert_eq!(
+            MemoryUsage::parse(STATUS, SMAPS_ROLLUP).unwrap(),
+            MemoryUsage {
+                rss_kb: 9216,
+                anon_kb: 3072,
+                shmem_kb: 2048,
+                pss_kb: 5000,
+            }
+        );
+    }
+
+    #[test]
+    fn a_key_is_matched_whole() {
+        // `Pss_Anon:` must not be read as `Pss:`, nor `VmRSS` found inside another key.
+        assert_eq!(kb_field("Pss_Anon:  7 kB\nPss:  9 kB\n", "Pss"), Some(9));
+        assert_eq!(kb_field("XVmRSS:  7 kB\n", "VmRSS"), None);
+        assert_eq!(kb_field("VmRSS:  many kB\n", "VmRSS"), None);
+        assert_eq!(kb_field("VmRSS:  7 pages\n", "VmRSS"), None);
+    }
+
+    #[test]
+    fn a_zombie_or_an_old_kernel_is_an_error_naming_the_line() {
+        let e = MemoryUsage::parse(ZOMBIE_STATUS, SMAPS_ROLLUP).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "/proc/<pid>/status has no `VmRSS` line (an exited process, or an old kernel)"
+        );
+        let e = MemoryUsage::parse(STATUS, "Rss: 1 kB\n").unwrap_err();
+        assert!(matches!(e, MemoryError::MissingField { key: "Pss", .. }));
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn this_process_reads() {
+        let own = MemoryUsage::read(std::process::id()).unwrap();
+        assert!(own.rss_kb > 0 && own.anon_kb > 0, "{own:?}");
+        assert!(own.anon_kb + own.shmem_kb <= own.rss_kb, "{own:?}");
+        assert!(own.pss_kb <= own.rss_kb, "{own:?}");
+        assert!(matches!(
+            MemoryUsage::read(u32::MAX),
+            Err(MemoryError::Read { .. })
+        ));
+    }
+
+    #[test]
+    fn a_track_keeps_first_last_max_and_the_growth() {
+        let mut report = MemoryReport::new(1000);
+        let at = Sampled::Robot(3);
+        report.record(at, 70, sample(1, 8000, 3000));
+        report.record(at, 70, sample(500, 9000, 3500));
+        report.record(at, 70, sample(900, 8500, 3400));
+        let t = &report.robots[0].track;
+        assert_eq!(t.samples, 3);
+        assert_eq!((t.first.step, t.last.step, t.max.step), (1, 900, 500));
+        assert_eq!(t.max.usage.rss_kb, 9000);
+        assert_eq!(t.private_growth_kb(), 400);
+        assert_eq!(t.rss_growth_kb(), 500);
+        assert_eq!(t.pids, [70]);
+    }
+
+    #[test]
+    fn a_shrinking_process_has_negative_growth() {
+        let mut report = MemoryReport::new(1000);
+        report.record(Sampled::WorldSim, 5, sample(1, 8000, 3000));
+        report.record(Sampled::WorldSim, 5, sample(2, 7000, 2000));
+        assert_eq!(report.world_sim.unwrap().private_growth_kb(), -1000);
+    }
+
+    #[test]
+    fn a_respawned_robot_is_followed_under_its_id() {
+        let mut report = MemoryReport::new(1000);
+        report.record(Sampled::Robot(2), 40, sample(1, 8000, 3000));
+        report.record(Sampled::Robot(0), 41, sample(1, 8000, 3000));
+        report.record(Sampled::Robot(2), 55, sample(9, 6000, 2000));
+        report.record(Sampled::Robot(2), 55, sample(12, 6100, 2100));
+        let ids: Vec<u32> = report.robots.iter().map(|r| r.id).collect();
+        assert_eq!(ids, [0, 2]);
+        let t = &report.robots[1].track;
+        assert_eq!(t.pids, [40, 55]);
+        assert_eq!(t.samples, 3);
+        assert_eq!(t.last.step, 12);
+    }
+
+    #[test]
+    fn team_totals_and_the_largest_growth() {
+        let mut report = MemoryReport::new(1000);
+        report.record(Sampled::WorldSim, 1, sample(1, 10_000, 4000));
+        report.record(Sampled::WorldSim, 1, sample(50, 10_000, 4100));
+        for id in 0..3 {
+            report.record(Sampled::Robot(id), 10 + id, sample(1, 8000, 3000));
+            report.record(
+                Sampled::Robot(id),
+                10 + id,
+                sample(50, 8000 + id as u64, 3000),
+            );
+        }
+        report.record(Sampled::Robot(1), 11, sample(60, 8200, 3300));
+        report.record(Sampled::Launcher, 99, sample(1, 6000, 2000));
+        report.record(Sampled::Launcher, 99, sample(60, 6000, 2050));
+        let report = report.finish();
+        assert_eq!(report.not_sampled, None);
+        let first = report.team_first.unwrap();
+        assert_eq!((first.rss_kb, first.anon_kb), (34_000, 13_000));
+        assert_eq!(first.pss_kb, 17_000);
+        let last = report.team_last.unwrap();
+        assert_eq!((last.rss_kb, last.anon_kb), (34_202, 13_400));
+        assert_eq!(
+            report.largest_private_growth(),
+            Some((Sampled::Robot(1), 300))
+        );
+        assert_eq!(
+            report.line(),
+            "world-sim 9.8→9.8, robots (median) 7.8→7.8, launcher 5.9→5.9 MB RSS; \
+             largest private growth +300 kB (robot 1)"
+        );
+    }
+
+    #[test]
+    fn no_sample_says_why() {
+        let off = MemoryReport::new(0).finish();
+        assert_eq!(off.team_first, None);
+        let reason = off.not_sampled.unwrap();
+        if SUPPORTED {
+            assert_eq!(reason, "sampling is off (memory_sample_ms = 0)");
+            let short = MemoryReport::new(1000).finish();
+            assert!(
+                short
+                    .line()
+                    .starts_with("not sampled (the run ended before")
+            );
+        } else {
+            assert_eq!(reason, "memory is read from /proc, which only Linux has");
+        }
+    }
+
+    #[test]
+    fn the_report_part_reads_back() {
+        let mut report = MemoryReport::new(250);
+        report.record(Sampled::Robot(1), 3, sample(4, 100, 50));
+        let report = report.finish();
+        let json = serde_json::to_value(&report).unwrap();
+        assert_eq!(json["robots"][0]["id"], 1);
+        assert_eq!(json["robots"][0]["first"]["step"], 4);
+        assert_eq!(json["robots"][0]["first"]["anon_kb"], 50);
+        let back: MemoryReport = serde_json::from_value(json).unwrap();
+        assert_eq!(back, report);
+    }
+}
