@@ -337,10 +337,12 @@ impl Supervisor {
     }
 
     /// Samples the launcher and asks every child's task for its sample, all tied to the
-    /// step in progress; nothing before the clean part, when processes are still starting.
+    /// step in progress. Only while the episode runs: before the clean part the processes
+    /// are still starting, and once the last step is recorded they are releasing their
+    /// memory on the way out, which is neither the running team's memory.
     fn sample_memory(&mut self) {
         let step = self.current_step();
-        if step < CLEAN_FROM_STEP {
+        if !(CLEAN_FROM_STEP..self.config.steps).contains(&step) {
             return;
         }
         let launcher = std::process::id();
