@@ -233,20 +233,28 @@ impl Summary {
 }
 
 /// The last step number in the record at `path`, read from its tail so that it stays cheap
-/// on a long run. Used to say at which step a robot died.
+/// on a long run. Used to say at which step a robot died, and to tie memory samples to steps.
+///
+/// It reads a small tail first (a team of 20 writes lines of about 4 kB, one of 100 about
+/// 20 kB) and a larger one only if that holds no whole line. The small read, once a second
+/// for the memory samples, stays below glibc's mmap threshold: a 256 kB read raises the
+/// threshold and stays in the launcher's heap, which a soak then reports as growth.
 pub fn last_recorded_step(path: &Path) -> Option<u64> {
     use std::io::{Read, Seek, SeekFrom};
-    const TAIL: u64 = 256 * 1024;
+    const TAILS: [u64; 2] = [64 * 1024, 1024 * 1024];
     let mut file = std::fs::File::open(path).ok()?;
     let len = file.metadata().ok()?.len();
-    file.seek(SeekFrom::Start(len.saturating_sub(TAIL))).ok()?;
     let mut tail = Vec::new();
-    file.read_to_end(&mut tail).ok()?;
-    String::from_utf8_lossy(&tail)
-        .lines()
-        .rev()
-        .find_map(|l| serde_json::from_str::<StepRecord>(l).ok())
-        .map(|r| r.step)
+    TAILS.iter().find_map(|&size| {
+        file.seek(SeekFrom::Start(len.saturating_sub(size))).ok()?;
+        tail.clear();
+        file.read_to_end(&mut tail).ok()?;
+        String::from_utf8_lossy(&tail)
+            .lines()
+            .rev()
+            .find_map(|l| serde_json::from_str::<StepRecord>(l).ok())
+            .map(|r| r.step)
+    })
 }
 
 #[cfg(test)]
@@ -339,5 +347,19 @@ mod tests {
         std::fs::write(&path, RECORD).unwrap();
         assert_eq!(last_recorded_step(&path), Some(2));
         assert_eq!(last_recorded_step(&dir.path().join("none")), None);
+    }
+
+    #[test]
+    fn last_step_of_lines_longer_than_the_small_tail() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("r.jsonl");
+        let padding = "x".repeat(100 * 1024);
+        let line = |step: u64| {
+            format!(
+                "{{\"step\": {step}, \"covered\": 1, \"greedy_covered\": 1, \"pad\": \"{padding}\"}}\n"
+            )
+        };
+        std::fs::write(&path, format!("{}{}", line(7), line(8))).unwrap();
+        assert_eq!(last_recorded_step(&path), Some(8));
     }
 }
