@@ -124,38 +124,41 @@ impl Summary {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Summary::default()),
             Err(e) => return Err(read_error(e)),
         };
-        let mut lines = Vec::new();
-        for line in std::io::BufReader::new(file).lines() {
-            lines.push(line.map_err(read_error)?);
+        // Line by line: a long run's record is far larger than what is kept of it.
+        let mut failed = None;
+        let lines = std::io::BufReader::new(file)
+            .lines()
+            .map_while(|line| line.map_err(|e| failed = Some(e)).ok());
+        let summary = Summary::from_lines(lines);
+        match failed {
+            Some(e) => Err(read_error(e)),
+            None => Ok(summary),
         }
-        Ok(Summary::from_lines(lines.iter().map(String::as_str)))
     }
 
     /// Summarizes record lines; blank lines are skipped, unparsable ones counted.
-    pub fn from_lines<'a>(lines: impl IntoIterator<Item = &'a str>) -> Summary {
+    pub fn from_lines(lines: impl IntoIterator<Item = impl AsRef<str>>) -> Summary {
         let mut unreadable = 0;
-        let records: Vec<StepRecord> = lines
-            .into_iter()
-            .filter(|l| !l.trim().is_empty())
-            .filter_map(|l| match serde_json::from_str(l) {
-                Ok(r) => Some(r),
-                Err(e) => {
+        let records = lines.into_iter().filter_map(|line| {
+            let line = line.as_ref();
+            if line.trim().is_empty() {
+                return None;
+            }
+            serde_json::from_str(line)
+                .inspect_err(|e| {
                     unreadable += 1;
                     tracing::warn!("skipping a record line that is not a step: {e}");
-                    None
-                }
-            })
-            .collect();
-        let mut summary = Summary::from_records(&records);
+                })
+                .ok()
+        });
+        let mut summary = Summary::from_records(records);
         summary.unreadable_lines = unreadable;
         summary
     }
 
-    /// Summarizes parsed steps.
-    pub fn from_records(records: &[StepRecord]) -> Summary {
+    /// Summarizes parsed steps, one at a time.
+    pub fn from_records(records: impl IntoIterator<Item = StepRecord>) -> Summary {
         let mut s = Summary {
-            steps: records.len() as u64,
-            last_step: records.iter().map(|r| r.step).max(),
             clean: CleanPart {
                 from_step: CLEAN_FROM_STEP,
                 ..CleanPart::default()
@@ -165,6 +168,8 @@ impl Summary {
         let (mut decision, mut compute, mut wait, mut team) = (vec![], vec![], vec![], vec![]);
         let mut by_robot: BTreeMap<u32, [Vec<f64>; 3]> = BTreeMap::new();
         for r in records {
+            s.steps += 1;
+            s.last_step = s.last_step.max(Some(r.step));
             s.per_step.push(StepCoverage {
                 step: r.step,
                 covered: r.covered,
@@ -327,7 +332,7 @@ mod tests {
 
     #[test]
     fn empty_record_has_no_figures() {
-        let s = Summary::from_lines([]);
+        let s = Summary::from_lines([""; 0]);
         assert_eq!(s.steps, 0);
         assert_eq!(s.coverage_ratio, None);
         assert_eq!(s.decision_us, None);
