@@ -111,10 +111,11 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<ExitCode> {
         .context("cannot start the async runtime")?;
     let supervisor =
         supervise::Supervisor::new(config.clone(), run.clone(), program, record.path.clone());
-    let outcome = runtime.block_on(supervisor.run());
+    let mut outcome = runtime.block_on(supervisor.run());
     drop(runtime);
 
     let summary = summary::Summary::from_file(&record.path)?;
+    outcome.memory.launcher_peak_kb = memory::own_peak_rss_kb();
     let report = report::Report::new(&config, &summary, &outcome);
     print!("{}", report.table());
     if let Some(path) = &config.report {

@@ -76,6 +76,19 @@ impl MemoryUsage {
     }
 }
 
+/// The launcher's own peak RSS so far (`VmHWM`). Read once the run is summarized: reading a
+/// long run's record is the launcher's largest moment, after the team has stopped.
+#[cfg(target_os = "linux")]
+pub fn own_peak_rss_kb() -> Option<u64> {
+    kb_field(&std::fs::read_to_string("/proc/self/status").ok()?, "VmHWM")
+}
+
+/// Memory is read from `/proc`, which this system does not have.
+#[cfg(not(target_os = "linux"))]
+pub fn own_peak_rss_kb() -> Option<u64> {
+    None
+}
+
 /// The value of a `Key:   1234 kB` line of a `/proc` file.
 fn kb_field(text: &str, key: &str) -> Option<u64> {
     text.lines().find_map(|line| {
@@ -193,6 +206,9 @@ pub struct MemoryReport {
     pub not_sampled: Option<String>,
     /// The launcher itself, which supervises and samples the team.
     pub launcher: Option<MemoryTrack>,
+    /// The launcher's peak RSS over the whole launch, the summary of the record included.
+    #[serde(default)]
+    pub launcher_peak_kb: Option<u64>,
     pub world_sim: Option<MemoryTrack>,
     /// Ascending id.
     pub robots: Vec<RobotMemory>,
@@ -306,10 +322,12 @@ impl MemoryReport {
             parts.push(format!("robots (median) {}", first_last(first, last)));
         }
         if let Some(t) = &self.launcher {
-            parts.push(format!(
-                "launcher {}",
-                first_last(t.first.usage.rss_kb, t.last.usage.rss_kb)
-            ));
+            let peak = self
+                .launcher_peak_kb
+                .map(|kb| format!(" (peak {})", megabytes(kb)))
+                .unwrap_or_default();
+            let first_last = first_last(t.first.usage.rss_kb, t.last.usage.rss_kb);
+            parts.push(format!("launcher {first_last}{peak}"));
         }
         let mut out = format!("{} MB RSS", parts.join(", "));
         if let Some((at, growth)) = self.largest_private_growth() {
@@ -389,6 +407,8 @@ mod tests {
         assert!(own.rss_kb > 0 && own.anon_kb > 0, "{own:?}");
         assert!(own.anon_kb + own.shmem_kb <= own.rss_kb, "{own:?}");
         assert!(own.pss_kb <= own.rss_kb, "{own:?}");
+        let peak = own_peak_rss_kb().unwrap();
+        assert!(peak >= own.rss_kb, "the peak {peak} kB is below {own:?}");
         assert!(matches!(
             MemoryUsage::read(u32::MAX),
             Err(MemoryError::Read { .. })
@@ -450,7 +470,8 @@ mod tests {
         report.record(Sampled::Robot(1), 11, sample(60, 8200, 3300));
         report.record(Sampled::Launcher, 99, sample(1, 6000, 2000));
         report.record(Sampled::Launcher, 99, sample(60, 6000, 2050));
-        let report = report.finish();
+        let mut report = report.finish();
+        report.launcher_peak_kb = Some(20_480);
         assert_eq!(report.not_sampled, None);
         let first = report.team_first.unwrap();
         assert_eq!((first.rss_kb, first.anon_kb), (34_000, 13_000));
@@ -463,7 +484,7 @@ mod tests {
         );
         assert_eq!(
             report.line(),
-            "world-sim 9.8→9.8, robots (median) 7.8→7.8, launcher 5.9→5.9 MB RSS; \
+            "world-sim 9.8→9.8, robots (median) 7.8→7.8, launcher 5.9→5.9 (peak 20.0) MB RSS; \
              largest private growth +300 kB (robot 1)"
         );
     }

@@ -8,8 +8,9 @@ use std::process::Command;
 /// Steps of the short soak: a few seconds of a team of four.
 const STEPS: u64 = 3000;
 
-/// Private memory a process may gain over the soak. Measured noise is far below it (see
-/// docs/reliability.md); a leak of 350 bytes a step (less than one record line) crosses it.
+/// Private memory a process may gain over the soak. What it measures is far below it (at
+/// most 48 kB for a robot, 256 kB for the launcher; docs/reliability.md); a leak of 400
+/// bytes a step, a third of a record line of this team, crosses it.
 const GROWTH_BOUND_KB: i64 = 1024;
 
 #[cfg(target_os = "linux")]
@@ -71,6 +72,9 @@ fn a_short_soak_samples_every_process_and_none_grows() {
             "{name} gained {growth} kB of private memory over {STEPS} steps: {track}"
         );
     }
+    let peak = memory["launcher_peak_kb"].as_i64().unwrap();
+    let launcher_last = memory["launcher"]["last"]["rss_kb"].as_i64().unwrap();
+    assert!(peak >= launcher_last, "{memory}");
     let team_first = memory["team_first"]["pss_kb"].as_u64().unwrap();
     assert!(team_first > 0, "{memory}");
     let printed = String::from_utf8_lossy(&out.stdout);
