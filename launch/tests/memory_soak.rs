@@ -9,8 +9,8 @@ use std::process::Command;
 const STEPS: u64 = 3000;
 
 /// Private memory a process may gain over the soak. What it measures is far below it (at
-/// most 48 kB for a robot, 256 kB for the launcher; docs/reliability.md); a leak of 400
-/// bytes a step, under half a record line of this team, crosses it.
+/// most 48 kB for a robot, 4 kB for the launcher; docs/reliability.md); a leak of 400 bytes
+/// a step, under half a record line of this team, crosses it.
 const GROWTH_BOUND_KB: i64 = 1024;
 
 #[cfg(target_os = "linux")]
