@@ -31,6 +31,25 @@ pub struct RobotStep {
     pub compute_us: Option<f64>,
     pub wait_us: Option<f64>,
     pub weights_version: Option<serde_json::Value>,
+    /// Neighbour messages that missed their hop deadline (absent in older records).
+    pub missed: Option<u64>,
+}
+
+/// The first step of a run's clean part. Step 0 is the team's first contact: every robot
+/// maps its neighbours' memory, and world-sim gives that step a longer deadline. The
+/// steady-state claims of a run (no missed deadline, no memory growth) are made from here.
+pub const CLEAN_FROM_STEP: u64 = 1;
+
+/// The deadlines missed in the clean part of a run (steps from [`CLEAN_FROM_STEP`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CleanPart {
+    pub from_step: u64,
+    /// Steps recorded from `from_step` on.
+    pub steps: u64,
+    /// Actions that missed the step deadline there.
+    pub missed_actions: u64,
+    /// Neighbour messages that missed their hop deadline there.
+    pub missed_neighbour_messages: u64,
 }
 
 /// A record that could not be read at all.
@@ -54,6 +73,10 @@ pub struct Summary {
     /// `covered / greedy_covered` summed over steps; `None` if greedy covered nothing.
     pub coverage_ratio: Option<f64>,
     pub missed_actions: u64,
+    /// Neighbour messages that missed their hop deadline, over every robot and step.
+    pub missed_neighbour_messages: u64,
+    /// What the clean part of the run missed.
+    pub clean: CleanPart,
     pub decision_us: Option<Quantiles>,
     pub compute_us: Option<Quantiles>,
     pub wait_us: Option<Quantiles>,
@@ -101,43 +124,52 @@ impl Summary {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Summary::default()),
             Err(e) => return Err(read_error(e)),
         };
-        let mut lines = Vec::new();
-        for line in std::io::BufReader::new(file).lines() {
-            lines.push(line.map_err(read_error)?);
+        // Line by line: a long run's record is far larger than what is kept of it.
+        let mut failed = None;
+        let lines = std::io::BufReader::new(file)
+            .lines()
+            .map_while(|line| line.map_err(|e| failed = Some(e)).ok());
+        let summary = Summary::from_lines(lines);
+        match failed {
+            Some(e) => Err(read_error(e)),
+            None => Ok(summary),
         }
-        Ok(Summary::from_lines(lines.iter().map(String::as_str)))
     }
 
     /// Summarizes record lines; blank lines are skipped, unparsable ones counted.
-    pub fn from_lines<'a>(lines: impl IntoIterator<Item = &'a str>) -> Summary {
+    pub fn from_lines(lines: impl IntoIterator<Item = impl AsRef<str>>) -> Summary {
         let mut unreadable = 0;
-        let records: Vec<StepRecord> = lines
-            .into_iter()
-            .filter(|l| !l.trim().is_empty())
-            .filter_map(|l| match serde_json::from_str(l) {
-                Ok(r) => Some(r),
-                Err(e) => {
+        let records = lines.into_iter().filter_map(|line| {
+            let line = line.as_ref();
+            if line.trim().is_empty() {
+                return None;
+            }
+            serde_json::from_str(line)
+                .inspect_err(|e| {
                     unreadable += 1;
                     tracing::warn!("skipping a record line that is not a step: {e}");
-                    None
-                }
-            })
-            .collect();
-        let mut summary = Summary::from_records(&records);
+                })
+                .ok()
+        });
+        let mut summary = Summary::from_records(records);
         summary.unreadable_lines = unreadable;
         summary
     }
 
-    /// Summarizes parsed steps.
-    pub fn from_records(records: &[StepRecord]) -> Summary {
+    /// Summarizes parsed steps, one at a time.
+    pub fn from_records(records: impl IntoIterator<Item = StepRecord>) -> Summary {
         let mut s = Summary {
-            steps: records.len() as u64,
-            last_step: records.iter().map(|r| r.step).max(),
+            clean: CleanPart {
+                from_step: CLEAN_FROM_STEP,
+                ..CleanPart::default()
+            },
             ..Summary::default()
         };
         let (mut decision, mut compute, mut wait, mut team) = (vec![], vec![], vec![], vec![]);
         let mut by_robot: BTreeMap<u32, [Vec<f64>; 3]> = BTreeMap::new();
         for r in records {
+            s.steps += 1;
+            s.last_step = s.last_step.max(Some(r.step));
             s.per_step.push(StepCoverage {
                 step: r.step,
                 covered: r.covered,
@@ -146,6 +178,13 @@ impl Summary {
             s.covered += r.covered;
             s.greedy_covered += r.greedy_covered;
             s.missed_actions += r.missing.len() as u64;
+            let missed_messages: u64 = r.robots.iter().filter_map(|robot| robot.missed).sum();
+            s.missed_neighbour_messages += missed_messages;
+            if r.step >= CLEAN_FROM_STEP {
+                s.clean.steps += 1;
+                s.clean.missed_actions += r.missing.len() as u64;
+                s.clean.missed_neighbour_messages += missed_messages;
+            }
             team.extend(r.team_latency_us);
             let mut versions_this_step: Vec<&serde_json::Value> = vec![];
             for robot in &r.robots {
@@ -199,28 +238,36 @@ impl Summary {
 }
 
 /// The last step number in the record at `path`, read from its tail so that it stays cheap
-/// on a long run. Used to say at which step a robot died.
+/// on a long run. Used to say at which step a robot died, and to tie memory samples to steps.
+///
+/// It reads a small tail first (a team of 20 writes lines of about 4 kB, one of 100 about
+/// 20 kB) and a larger one only if that holds no whole line. The small read, once a second
+/// for the memory samples, stays below glibc's mmap threshold: a 256 kB read raises the
+/// threshold and stays in the launcher's heap, which a soak then reports as growth.
 pub fn last_recorded_step(path: &Path) -> Option<u64> {
     use std::io::{Read, Seek, SeekFrom};
-    const TAIL: u64 = 256 * 1024;
+    const TAILS: [u64; 2] = [64 * 1024, 1024 * 1024];
     let mut file = std::fs::File::open(path).ok()?;
     let len = file.metadata().ok()?.len();
-    file.seek(SeekFrom::Start(len.saturating_sub(TAIL))).ok()?;
     let mut tail = Vec::new();
-    file.read_to_end(&mut tail).ok()?;
-    String::from_utf8_lossy(&tail)
-        .lines()
-        .rev()
-        .find_map(|l| serde_json::from_str::<StepRecord>(l).ok())
-        .map(|r| r.step)
+    TAILS.iter().find_map(|&size| {
+        file.seek(SeekFrom::Start(len.saturating_sub(size))).ok()?;
+        tail.clear();
+        file.read_to_end(&mut tail).ok()?;
+        String::from_utf8_lossy(&tail)
+            .lines()
+            .rev()
+            .find_map(|l| serde_json::from_str::<StepRecord>(l).ok())
+            .map(|r| r.step)
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    const RECORD: &str = r#"{"step": 0, "covered": 40, "greedy_covered": 50, "missing": [], "team_latency_us": 300, "actions": [1, 2], "robots": [{"id": 0, "decision_us": 10, "compute_us": 4, "wait_us": 6, "weights_version": 1}, {"id": 1, "decision_us": 20, "compute_us": 5, "wait_us": 15, "weights_version": 1}]}
-{"step": 1, "covered": 45, "greedy_covered": 50, "missing": [1], "team_latency_us": 900, "actions": [3, 0], "robots": [{"id": 0, "decision_us": 30, "compute_us": 6, "wait_us": 24, "weights_version": 1}, {"id": 1}]}
+    const RECORD: &str = r#"{"step": 0, "covered": 40, "greedy_covered": 50, "missing": [], "team_latency_us": 300, "actions": [1, 2], "robots": [{"id": 0, "decision_us": 10, "compute_us": 4, "wait_us": 6, "weights_version": 1, "missed": 2}, {"id": 1, "decision_us": 20, "compute_us": 5, "wait_us": 15, "weights_version": 1}]}
+{"step": 1, "covered": 45, "greedy_covered": 50, "missing": [1], "team_latency_us": 900, "actions": [3, 0], "robots": [{"id": 0, "decision_us": 30, "compute_us": 6, "wait_us": 24, "weights_version": 1, "missed": 3}, {"id": 1}]}
 
 {"step": 2, "covered": 50, "greedy_covered": 50, "missing": [], "team_latency_us": 600, "actions": [0, 0], "robots": [{"id": 0, "decision_us": 40, "compute_us": 7, "wait_us": 33, "weights_version": 2}, {"id": 1, "decision_us": 50, "compute_us": 8, "wait_us": 42, "weights_version": 2}]}
 {"step": 3, "covered": 4"#;
@@ -233,6 +280,16 @@ mod tests {
         assert_eq!((s.covered, s.greedy_covered), (135, 150));
         assert_eq!(s.coverage_ratio, Some(0.9));
         assert_eq!(s.missed_actions, 1);
+        assert_eq!(s.missed_neighbour_messages, 5);
+        assert_eq!(
+            s.clean,
+            CleanPart {
+                from_step: 1,
+                steps: 2,
+                missed_actions: 1,
+                missed_neighbour_messages: 3,
+            }
+        );
         assert_eq!(s.unreadable_lines, 1, "the cut last line");
         // decisions 10, 20, 30, 40, 50: p50 rank 3, p90 and p99 rank 5.
         let d = s.decision_us.unwrap();
@@ -275,7 +332,7 @@ mod tests {
 
     #[test]
     fn empty_record_has_no_figures() {
-        let s = Summary::from_lines([]);
+        let s = Summary::from_lines([""; 0]);
         assert_eq!(s.steps, 0);
         assert_eq!(s.coverage_ratio, None);
         assert_eq!(s.decision_us, None);
@@ -295,5 +352,19 @@ mod tests {
         std::fs::write(&path, RECORD).unwrap();
         assert_eq!(last_recorded_step(&path), Some(2));
         assert_eq!(last_recorded_step(&dir.path().join("none")), None);
+    }
+
+    #[test]
+    fn last_step_of_lines_longer_than_the_small_tail() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("r.jsonl");
+        let padding = "x".repeat(100 * 1024);
+        let line = |step: u64| {
+            format!(
+                "{{\"step\": {step}, \"covered\": 1, \"greedy_covered\": 1, \"pad\": \"{padding}\"}}\n"
+            )
+        };
+        std::fs::write(&path, format!("{}{}", line(7), line(8))).unwrap();
+        assert_eq!(last_recorded_step(&path), Some(8));
     }
 }
