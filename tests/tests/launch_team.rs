@@ -383,7 +383,10 @@ fn a_slow_robot_is_timed_out_per_hop_and_the_team_goes_on() {
     let report = s.report();
     assert_eq!(report["end"], "completed");
     assert_eq!(report["steps"], 8);
-    assert_eq!(report["missed_actions"], 0, "the slow robot still acts in time");
+    assert_eq!(
+        report["missed_actions"], 0,
+        "the slow robot still acts in time"
+    );
 
     let lines = record_lines(&s);
     assert_eq!(lines.len(), 8);
@@ -397,12 +400,19 @@ fn a_slow_robot_is_timed_out_per_hop_and_the_team_goes_on() {
                 assert!(decision >= SLOW_US as f64, "robot 2 is slow: {r}");
             } else {
                 // Others wait for robot 2 one hop deadline per step, not its whole delay.
-                assert!(decision < SLOW_US as f64, "robot {} waited out robot 2: {r}", r["id"]);
+                assert!(
+                    decision < SLOW_US as f64,
+                    "robot {} waited out robot 2: {r}",
+                    r["id"]
+                );
                 neighbours_timed_out += r["missed"].as_u64().unwrap();
             }
         }
         let team = line["team_latency_us"].as_f64().unwrap();
-        assert!(team >= SLOW_US as f64, "the step waits for the slow robot's action");
+        assert!(
+            team >= SLOW_US as f64,
+            "the step waits for the slow robot's action"
+        );
     }
     assert!(
         neighbours_timed_out > 0,
