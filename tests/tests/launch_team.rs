@@ -329,6 +329,12 @@ fn a_dead_simulator_stops_the_team_and_fails_the_launch() {
     let report = s.report();
     assert_eq!(report["end"], "simulator failed");
     assert!(report["steps"].as_u64().unwrap() >= 2);
+    // Flushed per step: every step played is a whole line.
+    let lines = record_lines(&s);
+    assert!(lines.len() >= 2, "{} lines", lines.len());
+    for (i, line) in lines.iter().enumerate() {
+        assert_eq!(line["step"], i as u64, "{line}");
+    }
     s.assert_nothing_left();
 }
 
