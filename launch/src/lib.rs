@@ -79,6 +79,7 @@ fn report_figures(args: &cli::ReportArgs) -> ExitCode {
 /// Logs to stderr, filtered by `RUST_LOG` (else `default`: a hosted robot of a team of 100
 /// should not chat at info).
 fn init_tracing(default: &str) {
+    tracking::wire::quiet_iceoryx_log();
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
     let _ = tracing_subscriber::fmt()

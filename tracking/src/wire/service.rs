@@ -26,6 +26,14 @@ pub type EventService = event::PortFactory<Ipc>;
 /// Where every run keeps its iceoryx2 node and service files: a memory file system.
 pub const ROOT_DIR: &str = "/dev/shm/iceoryx2/";
 
+/// Sets iceoryx2's own console log to errors only, unless `IOX2_LOG_LEVEL` (trace, debug,
+/// info, warn, error, fatal) says otherwise. Its warnings are noise here: the run's config is
+/// defined in code ([`RunName::config`]), yet iceoryx2 warns that no config file was found
+/// whenever it falls back to its global config. Every binary calls this at start.
+pub fn quiet_iceoryx_log() {
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
+}
+
 /// The name of world-sim's node in every run: robots watch it to know the world is alive.
 pub const SIM_NODE: &str = "world-sim";
 
