@@ -75,7 +75,7 @@ pub fn connect(
             &links.peers,
             links.kind,
             start + LINK_WAIT.min(startup_grace),
-        )?;
+        );
         if absent.is_empty() {
             tracing::debug!(robot = id, peers = links.peers.len(), elapsed = ?start.elapsed(), "links open");
         } else {

@@ -166,25 +166,27 @@ impl IpcRadio {
 
     /// Opens the links of `kind` to every robot of `peers` as their inboxes appear, until
     /// `deadline`; returns the robots whose inbox did not appear (their links open lazily,
-    /// when they come into range). Only a robot creates its own inbox: a hundred processes
+    /// when they come into range, as do those of a robot whose link failed to open). Only a robot creates its own inbox: a hundred processes
     /// racing to create one service contend in iceoryx2.
     pub fn open_links(
         &mut self,
         peers: &[RobotId],
         kind: MessageKind,
         deadline: Instant,
-    ) -> Result<Vec<RobotId>, IpcError> {
+    ) -> Vec<RobotId> {
         let mut pending: Vec<RobotId> = peers.iter().copied().filter(|&j| j != self.me).collect();
         loop {
             let mut still = Vec::new();
             for &j in &pending {
-                if !self.open_link(j, kind, Opening::Existing)? {
-                    still.push(j);
+                match self.open_link(j, kind, Opening::Existing) {
+                    Ok(true) => {}
+                    Ok(false) => still.push(j),
+                    Err(e) => tracing::warn!(peer = j, "no link yet, linking when in range: {e}"),
                 }
             }
             pending = still;
             if pending.is_empty() || Instant::now() >= deadline {
-                return Ok(pending);
+                return pending;
             }
             std::thread::sleep(LINK_RETRY);
         }
