@@ -83,7 +83,7 @@ enum Command {
         weights: PathBuf,
         /// The running team's run name.
         #[arg(long)]
-        run: tracking::wire::RunName,
+        run: wire::RunName,
         /// The version to announce (default: one above the newest the team knows).
         #[arg(long)]
         version: Option<u32>,
@@ -169,7 +169,7 @@ fn parse_gso(s: &str) -> Result<models::GsoRule, String> {
 }
 
 fn main() -> ExitCode {
-    tracking::wire::quiet_iceoryx_log();
+    wire::quiet_iceoryx_log();
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),

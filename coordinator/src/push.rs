@@ -10,22 +10,16 @@
 use iceoryx2::port::update_connections::UpdateConnections;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
-use tracking::wire::{
-    Ipc, RunName, Topic, WireAction, WireError, WireWeightsHeader, open_topic, open_weights,
-    run_is_active,
+use tracking::ActionReport;
+pub use tracking::rollout::PushOutcome;
+use tracking::rollout::{holding, next_version, push_outcome};
+use wire::{
+    Ipc, RunName, Topic, WireAction, WireError, WireWeightsHeader, decode_action, open_topic,
+    open_weights, run_is_active,
 };
 
 /// How often the coordinator looks at the team's actions while it waits.
 const POLL: Duration = Duration::from_millis(5);
-
-/// What became of a push.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum PushOutcome {
-    /// The team decides with `version` from step `step` on.
-    Switched { version: u32, step: u64 },
-    /// These robots rejected `version`; the team goes on with its old weights.
-    Rejected { version: u32, robots: Vec<u32> },
-}
 
 /// Why a push could not be delivered.
 #[derive(Debug, thiserror::Error)]
@@ -62,7 +56,7 @@ fn port(what: &str, e: impl std::fmt::Debug) -> PushError {
 struct TeamView {
     subscriber: iceoryx2::port::subscriber::Subscriber<Ipc, WireAction, ()>,
     run_id: u64,
-    latest: BTreeMap<u32, WireAction>,
+    latest: BTreeMap<u32, ActionReport>,
 }
 
 impl TeamView {
@@ -72,8 +66,7 @@ impl TeamView {
             .receive()
             .map_err(|e| port("receive actions", e))?
         {
-            if sample.run == self.run_id {
-                let a = *sample;
+            if let Ok(a) = decode_action(&sample, self.run_id) {
                 let newer = self
                     .latest
                     .get(&a.robot)
@@ -119,18 +112,7 @@ pub fn push(
         std::thread::sleep(POLL);
         team.drain()?;
     }
-    let version = version.unwrap_or_else(|| {
-        team.latest
-            .values()
-            .map(|a| {
-                a.weights_version
-                    .max(a.staged_version)
-                    .max(a.rejected_version)
-            })
-            .max()
-            .unwrap_or(0)
-            + 1
-    });
+    let version = version.unwrap_or_else(|| next_version(team.latest.values()));
     let publisher = open_weights(&node, run)?
         .publisher_builder()
         .initial_max_slice_len(bytes.len().max(1))
@@ -151,40 +133,17 @@ pub fn push(
     loop {
         std::thread::sleep(POLL);
         team.drain()?;
-        let rejected: Vec<u32> = team
-            .latest
-            .values()
-            .filter(|a| a.rejected_version == version)
-            .map(|a| a.robot)
-            .collect();
-        if !rejected.is_empty() {
-            return Ok(PushOutcome::Rejected {
-                version,
-                robots: rejected,
-            });
-        }
-        let using: Vec<&WireAction> = team
-            .latest
-            .values()
-            .filter(|a| a.weights_version == version)
-            .collect();
-        if using.len() == team.latest.len() {
-            let step = using.iter().map(|a| a.step).min().unwrap_or(0);
-            return Ok(PushOutcome::Switched { version, step });
+        if let Some(outcome) = push_outcome(version, team.latest.values()) {
+            return Ok(outcome);
         }
         // Let subscribers that connected after the send (a respawned robot) have it too.
         if let Err(e) = publisher.update_connections() {
             tracing::debug!("weights publisher connections: {e:?}");
         }
         if start.elapsed() >= timeout {
-            let holding = team
-                .latest
-                .values()
-                .filter(|a| a.staged_version == version || a.weights_version == version)
-                .count();
             return Err(PushError::Timeout {
                 version,
-                holding,
+                holding: holding(version, team.latest.values()),
                 robots: team.latest.len(),
                 waited: timeout,
             });

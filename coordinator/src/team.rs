@@ -45,13 +45,8 @@ impl TeamInputs {
     }
 }
 
-/// The feature geometry of a scenario: what a robot's features are normalized by.
+/// The feature geometry of a scenario: what a robot's features are normalized by (the map's
+/// size does not enter the features).
 pub fn feature_config(scenario: &world_sim::Scenario, set: models::FeatureSet) -> FeatureConfig {
-    FeatureConfig {
-        set,
-        communication_range: scenario.robots.communication_range,
-        sensing_range: scenario.robots.sensing_range,
-        move_length: scenario.robots.move_length as f32,
-        half_width: scenario.robots.half_width as f32,
-    }
+    FeatureConfig::for_robots(set, &scenario.robot_config(1))
 }

@@ -1,7 +1,7 @@
 //! Removing a run's iceoryx2 resources: once before the run (leftovers of a crashed run of
 //! the same name would confuse the new one) and always after it, whatever way it ended.
 
-use tracking::wire::{RunName, WireError, cleanup_run, leftover_files};
+use wire::{RunName, WireError, cleanup_run, leftover_files};
 
 /// Removes the run's iceoryx2 nodes and files; the one place the launcher does.
 pub fn remove_run_resources(run: &RunName) -> Result<(), WireError> {

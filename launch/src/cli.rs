@@ -1,9 +1,9 @@
 //! The command line: the launch flags, `launch report` (figures of reports), and the hidden
 //! subcommands the launcher re-executes itself with to become the simulator or one robot.
 
-use crate::policy::Policy;
 use clap::{Args, Parser};
 use std::path::PathBuf;
+use tracking::PolicyKind;
 
 /// Starts world-sim and N robot processes, supervises them, and reports the run.
 ///
@@ -52,9 +52,9 @@ pub struct LaunchArgs {
     /// Steps of the episode [default: 200].
     #[arg(long, value_name = "T", value_parser = clap::value_parser!(u64).range(1..))]
     pub steps: Option<u64>,
-    /// Policy of every robot [default: gnn].
-    #[arg(long, value_enum)]
-    pub policy: Option<Policy>,
+    /// Policy of every robot: gnn, decent, myopic or random [default: gnn].
+    #[arg(long, value_parser = robot_node::policy::robot_policy)]
+    pub policy: Option<PolicyKind>,
     /// GNN weights bundle [default: the shipped weights].
     #[arg(long, value_name = "FILE")]
     pub weights: Option<PathBuf>,

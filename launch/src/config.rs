@@ -3,15 +3,16 @@
 
 use crate::cli::LaunchArgs;
 use crate::launch_file::{LaunchFile, LaunchFileError};
-use crate::policy::Policy;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Duration;
+use tracking::PolicyKind;
+use tracking::RobotConfig;
 
 /// The shipped default run: the README's command.
 pub const DEFAULT_ROBOTS: u32 = 20;
 pub const DEFAULT_STEPS: u64 = 200;
-pub const DEFAULT_POLICY: Policy = Policy::Gnn;
+pub const DEFAULT_POLICY: PolicyKind = PolicyKind::Gnn;
 pub const DEFAULT_SCENARIO: &str = "paper";
 pub const DEFAULT_MAX_RESPAWNS: u32 = 3;
 /// Memory is sampled once a second: often enough that a 20,000-step soak of a minute has
@@ -23,11 +24,12 @@ pub const DEFAULT_MEMORY_SAMPLE_MS: u64 = 1000;
 pub struct TeamConfig {
     pub robots: u32,
     pub steps: u64,
-    pub policy: Policy,
+    pub policy: PolicyKind,
     pub weights: Option<PathBuf>,
     pub scenario: String,
-    /// The radio range robots are told, read from the scenario so both sides agree.
-    pub communication_range: f32,
+    /// What every robot is told of itself and the area, read from the scenario so that the
+    /// simulator, the robots and their bundles agree.
+    pub robot_config: RobotConfig,
     pub run: String,
     pub seed: Option<u64>,
     pub deadline_ms: Option<u64>,
@@ -47,7 +49,7 @@ pub struct TeamConfig {
 /// One robot's deviations from the team's settings.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RobotSettings {
-    pub policy: Option<Policy>,
+    pub policy: Option<PolicyKind>,
     pub weights: Option<PathBuf>,
     pub hop_deadline_us: Option<u64>,
     pub args: Vec<String>,
@@ -64,24 +66,42 @@ pub enum ConfigError {
     RunName { name: String, problem: String },
     #[error("robot {id} is overridden in the launch file but the team has {robots} robots")]
     OverrideOutOfTeam { id: u32, robots: u32 },
+    #[error(
+        "policy {policy} needs the whole team's coverage sets: robots run one of gnn, decent, myopic, random"
+    )]
+    Centralized { policy: PolicyKind },
+    #[error("--weights {path}: {source}")]
+    Bundle {
+        path: PathBuf,
+        source: models::BundleError,
+    },
+    #[error("weights {weights} do not fit scenario `{scenario}`: {source}")]
+    OtherRobots {
+        weights: String,
+        scenario: String,
+        source: models::features::FeatureConfigError,
+    },
 }
 
 /// `Err(problem)` unless `name` is a valid run name (it prefixes iceoryx2 files and names
 /// the lock file), by the wire protocol's one rule.
 pub fn check_run_name(name: &str) -> Result<(), String> {
-    tracking::wire::RunName::new(name)
+    wire::RunName::new(name)
         .map(drop)
         .map_err(|e| e.to_string())
 }
 
 impl TeamConfig {
-    /// Merges flags over the launch file (if `--file`) over the defaults.
+    /// Merges flags over the launch file (if `--file`) over the defaults, and checks the
+    /// bundles the robots would load.
     pub fn resolve(args: &LaunchArgs) -> Result<TeamConfig, ConfigError> {
         let file = match &args.file {
             Some(path) => LaunchFile::load(path)?,
             None => LaunchFile::default(),
         };
-        TeamConfig::merge(args, file)
+        let config = TeamConfig::merge(args, file)?;
+        config.check_bundles()?;
+        Ok(config)
     }
 
     /// Flags win over `file`; what neither sets takes the shipped default.
@@ -104,9 +124,7 @@ impl TeamConfig {
             .clone()
             .or(file.scenario)
             .unwrap_or_else(|| DEFAULT_SCENARIO.to_owned());
-        let communication_range = world_sim::Scenario::resolve(&scenario)?
-            .robots
-            .communication_range;
+        let robot_config = world_sim::Scenario::resolve(&scenario)?.robot_config(robots as usize);
         let mut overrides = BTreeMap::new();
         for over in file.robot {
             let id = over.id.into_inner();
@@ -123,7 +141,7 @@ impl TeamConfig {
                 },
             );
         }
-        Ok(TeamConfig {
+        let config = TeamConfig {
             robots,
             steps: args
                 .steps
@@ -132,7 +150,7 @@ impl TeamConfig {
             policy: args.policy.or(file.policy).unwrap_or(DEFAULT_POLICY),
             weights: args.weights.clone().or(file.weights),
             scenario,
-            communication_range,
+            robot_config,
             run,
             seed: args.seed.or(file.seed),
             deadline_ms: args.deadline_ms.or(file.deadline_ms),
@@ -155,11 +173,56 @@ impl TeamConfig {
             .map(Duration::from_millis),
             stop_timeout: Duration::from_millis(args.stop_timeout_ms),
             ready_timeout: Duration::from_millis(args.ready_timeout_ms),
-        })
+        };
+        if let Some(policy) = config.policies().into_iter().find(|p| !p.runs_on_a_robot()) {
+            return Err(ConfigError::Centralized { policy });
+        }
+        Ok(config)
+    }
+
+    /// Loads every bundle a gnn robot of the team would run and checks that its features were
+    /// built for the scenario's robots: before any process starts, so a bad bundle is one
+    /// error, not one per robot.
+    fn check_bundles(&self) -> Result<(), ConfigError> {
+        let mut checked: Vec<Option<&PathBuf>> = Vec::new();
+        for id in (0..self.robots).filter(|&id| self.policy_of(id) == PolicyKind::Gnn) {
+            let path = self.weights_of(id);
+            if checked.contains(&path) {
+                continue;
+            }
+            checked.push(path);
+            let bundle = match path {
+                Some(path) => models::Bundle::load(path).map_err(|source| ConfigError::Bundle {
+                    path: path.clone(),
+                    source,
+                })?,
+                None => models::default_bundle(),
+            };
+            let features = bundle.manifest().features;
+            features
+                .check_robots(&self.robot_config)
+                .map_err(|source| ConfigError::OtherRobots {
+                    weights: path.map_or_else(
+                        || "shipped with this build".to_owned(),
+                        |p| p.display().to_string(),
+                    ),
+                    scenario: self.scenario.clone(),
+                    source,
+                })?;
+        }
+        Ok(())
+    }
+
+    /// The weights bundle robot `id` runs (`None`: the shipped one).
+    pub fn weights_of(&self, id: u32) -> Option<&PathBuf> {
+        self.overrides
+            .get(&id)
+            .and_then(|o| o.weights.as_ref())
+            .or(self.weights.as_ref())
     }
 
     /// The policy robot `id` runs.
-    pub fn policy_of(&self, id: u32) -> Policy {
+    pub fn policy_of(&self, id: u32) -> PolicyKind {
         self.overrides
             .get(&id)
             .and_then(|o| o.policy)
@@ -167,9 +230,9 @@ impl TeamConfig {
     }
 
     /// Every policy the team runs, for the report.
-    pub fn policies(&self) -> Vec<Policy> {
-        let mut all: Vec<Policy> = (0..self.robots).map(|id| self.policy_of(id)).collect();
-        all.sort_by_key(|p| p.as_str());
+    pub fn policies(&self) -> Vec<PolicyKind> {
+        let mut all: Vec<PolicyKind> = (0..self.robots).map(|id| self.policy_of(id)).collect();
+        all.sort_by_key(|p| p.name());
         all.dedup();
         all
     }
@@ -189,10 +252,10 @@ mod tests {
         let c = TeamConfig::merge(&args(&[]), LaunchFile::default()).unwrap();
         assert_eq!(c.robots, 20);
         assert_eq!(c.steps, 200);
-        assert_eq!(c.policy, Policy::Gnn);
+        assert_eq!(c.policy, PolicyKind::Gnn);
         assert_eq!(c.scenario, "paper");
         assert_eq!(c.weights, None);
-        assert_eq!(c.communication_range, 10.0);
+        assert_eq!(c.robot_config.communication_range, 10.0);
         assert!(!c.respawn);
         assert!(c.run.starts_with("run-"));
         assert_eq!(c.memory_sample, Some(Duration::from_secs(1)));
@@ -223,7 +286,7 @@ mod tests {
         .unwrap();
         assert_eq!(c.robots, 4);
         assert_eq!(c.steps, 10);
-        assert_eq!(c.policy, Policy::Myopic);
+        assert_eq!(c.policy, PolicyKind::Myopic);
         assert!(!c.respawn);
         assert_eq!(c.run, "x");
     }
@@ -236,9 +299,9 @@ mod tests {
         )
         .unwrap();
         let c = TeamConfig::merge(&args(&[]), file).unwrap();
-        assert_eq!(c.policy_of(0), Policy::Decent);
-        assert_eq!(c.policy_of(2), Policy::Random);
-        assert_eq!(c.policies(), [Policy::Decent, Policy::Random]);
+        assert_eq!(c.policy_of(0), PolicyKind::Decent);
+        assert_eq!(c.policy_of(2), PolicyKind::Random);
+        assert_eq!(c.policies(), [PolicyKind::Decent, PolicyKind::Random]);
     }
 
     #[test]

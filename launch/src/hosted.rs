@@ -122,7 +122,7 @@ mod tests {
         };
         assert_eq!(args.run.as_str(), "r");
         assert_eq!(args.id, 1);
-        assert_eq!(args.communication_range, 10.0);
+        assert_eq!(args.robot.communication_range, 10.0);
         assert_eq!(args.hop_deadline_us, 900);
         assert_eq!(args.weights.as_deref(), Some(Path::new("w.bin")));
         assert_eq!(args.slow_us, Some(5));

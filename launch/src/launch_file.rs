@@ -5,10 +5,10 @@
 //! the key. Relative paths in the file are relative to the file, not to the caller's
 //! working directory, so a launch file can ship next to its weights.
 
-use crate::policy::Policy;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
+use tracking::PolicyKind;
 
 /// A launch file as written; [`crate::config::TeamConfig`] merges it with flags.
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
@@ -16,7 +16,7 @@ use toml::Spanned;
 pub struct LaunchFile {
     pub robots: Option<Spanned<usize>>,
     pub steps: Option<Spanned<u64>>,
-    pub policy: Option<Policy>,
+    pub policy: Option<PolicyKind>,
     pub weights: Option<PathBuf>,
     pub scenario: Option<String>,
     pub run: Option<Spanned<String>>,
@@ -42,7 +42,7 @@ pub struct LaunchFile {
 #[serde(deny_unknown_fields)]
 pub struct RobotOverride {
     pub id: Spanned<u32>,
-    pub policy: Option<Policy>,
+    pub policy: Option<PolicyKind>,
     pub weights: Option<PathBuf>,
     pub hop_deadline_us: Option<u64>,
     /// Extra arguments for this robot's process, e.g. a fault-injection flag.
@@ -259,12 +259,12 @@ args = ["--delay-us", "500"]
 "#;
         let file = LaunchFile::parse(text, "team.toml").unwrap();
         assert_eq!(file.robots.unwrap().into_inner(), 8);
-        assert_eq!(file.policy, Some(Policy::Decent));
+        assert_eq!(file.policy, Some(PolicyKind::Decent));
         assert_eq!(file.respawn, Some(true));
         assert_eq!(file.memory_sample_ms, Some(250));
         assert_eq!(file.robot.len(), 1);
         assert_eq!(*file.robot[0].id.get_ref(), 3);
-        assert_eq!(file.robot[0].policy, Some(Policy::Random));
+        assert_eq!(file.robot[0].policy, Some(PolicyKind::Random));
         assert_eq!(file.robot[0].args, ["--delay-us", "500"]);
     }
 

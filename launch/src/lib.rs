@@ -14,7 +14,6 @@ pub mod launch_file;
 pub mod lock;
 pub mod memory;
 pub mod percentile;
-pub mod policy;
 pub mod program;
 pub mod report;
 pub mod summary;
@@ -28,7 +27,7 @@ use nix::sys::signal::Signal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use supervise::End;
-use tracking::wire::{RunName, run_is_active};
+use wire::{RunName, run_is_active};
 
 /// The `launch` command: parse, launch, report; errors end as one line on stderr.
 pub fn main() -> ExitCode {
@@ -79,7 +78,7 @@ fn report_figures(args: &cli::ReportArgs) -> ExitCode {
 /// Logs to stderr, filtered by `RUST_LOG` (else `default`: a hosted robot of a team of 100
 /// should not chat at info).
 fn init_tracing(default: &str) {
-    tracking::wire::quiet_iceoryx_log();
+    wire::quiet_iceoryx_log();
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
     let _ = tracing_subscriber::fmt()

@@ -113,16 +113,16 @@ pub fn robot_args(config: &TeamConfig, id: u32) -> Vec<OsString> {
         "--id".into(),
         id.to_string().into(),
         "--policy".into(),
-        config.policy_of(id).as_str().into(),
-        "--communication-range".into(),
-        config.communication_range.to_string().into(),
+        config.policy_of(id).name().into(),
         "--team".into(),
         config.robots.to_string().into(),
     ];
-    if let Some(weights) = own
-        .and_then(|o| o.weights.as_ref())
-        .or(config.weights.as_ref())
-    {
+    args.extend(
+        robot_node::cli::RobotConfigArgs::args_of(&config.robot_config)
+            .into_iter()
+            .map(OsString::from),
+    );
+    if let Some(weights) = config.weights_of(id) {
         args.extend(["--weights".into(), weights.as_os_str().to_owned()]);
     }
     if let Some(hop) = own
@@ -142,8 +142,8 @@ mod tests {
     use super::*;
     use crate::config::RobotSettings;
     use crate::launch_file::LaunchFile;
-    use crate::policy::Policy;
     use clap::Parser;
+    use tracking::PolicyKind;
 
     fn config(line: &[&str]) -> TeamConfig {
         let args =
@@ -190,10 +190,20 @@ mod tests {
                 "2",
                 "--policy",
                 "decent",
+                "--team",
+                "20",
                 "--communication-range",
                 "10",
-                "--team",
-                "20"
+                "--sensing-range",
+                "20",
+                "--move-length",
+                "20",
+                "--half-width",
+                "6",
+                "--area-width",
+                "100",
+                "--area-height",
+                "100"
             ]
         );
     }
@@ -211,7 +221,7 @@ mod tests {
         c.overrides.insert(
             1,
             RobotSettings {
-                policy: Some(Policy::Random),
+                policy: Some(PolicyKind::Random),
                 weights: Some("own.bin".into()),
                 hop_deadline_us: None,
                 args: vec!["--delay-us".into(), "500".into()],
@@ -220,7 +230,7 @@ mod tests {
         let own = strings(robot_args(&c, 1));
         assert_eq!(own[5], "random");
         assert_eq!(
-            own[10..],
+            own[20..],
             [
                 "--weights",
                 "own.bin",
@@ -233,7 +243,7 @@ mod tests {
         let other = strings(robot_args(&c, 0));
         assert_eq!(other[5], "gnn");
         assert_eq!(
-            other[10..],
+            other[20..],
             ["--weights", "team.bin", "--hop-deadline-us", "80"]
         );
     }

@@ -26,7 +26,7 @@ use tokio::process::{Child, ChildStdout, Command};
 use tokio::signal::unix::{SignalKind, signal};
 use tokio::sync::mpsc;
 use tokio::time::{Instant, Interval, MissedTickBehavior, interval_at, sleep, sleep_until};
-use tracking::wire::{RunName, SIM_NODE, live_nodes};
+use wire::{RunName, SIM_NODE, live_nodes};
 
 /// The exit code of world-sim and robot-node for bad input.
 const BAD_INPUT: i32 = 2;

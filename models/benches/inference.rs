@@ -9,8 +9,8 @@ mod common;
 use burn::prelude::*;
 use criterion::{Criterion, criterion_group, criterion_main};
 use models::{
-    Bundle, FeatureConfig, FeatureSet, Gnn, GnnConfig, Manifest, Neighbour, RobotInference,
-    StagedModel, Step, Training, feature_tensor, gso_tensor,
+    Bundle, FeatureConfig, FeatureSet, Gnn, GnnConfig, Manifest, RobotInference, StagedModel, Step,
+    Training, feature_tensor, gso_tensor,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -46,14 +46,17 @@ fn features(c: &mut Criterion) {
     }
 }
 
-fn inbox(vectors: &[Vec<f32>]) -> Vec<Neighbour<'_>> {
+fn inbox(layer: u16, vectors: &[Vec<f32>]) -> Vec<tracking::GnnMessage> {
     vectors
         .iter()
         .enumerate()
-        .map(|(i, v)| Neighbour {
-            id: i as u32,
+        .map(|(i, v)| tracking::GnnMessage {
+            step: 0,
+            layer,
+            hop: 1,
+            sender: i as u32,
             degree: 2,
-            vector: v,
+            vector: v.clone(),
         })
         .collect()
 }
@@ -65,13 +68,13 @@ fn staged(c: &mut Criterion) {
         let x = vec![0.2; model.config().input];
         let v8 = [vec![0.1f32; 8], vec![0.3; 8], vec![0.5; 8]];
         let v32 = [vec![0.1f32; 32], vec![0.3; 32], vec![0.5; 32]];
-        let (in8, in32) = (inbox(&v8), inbox(&v32));
+        let (in8, in32) = (inbox(0, &v8), inbox(1, &v32));
         let mut robot = RobotInference::new(Arc::clone(&model));
         c.bench_function(&format!("staged/{set} one robot, 3 neighbours"), |b| {
             b.iter(|| {
-                robot.start(black_box(&x), 3).unwrap();
-                robot.absorb(0, 1, &in8).unwrap();
-                match robot.absorb(1, 1, &in32).unwrap() {
+                robot.start(0, 3, black_box(&x), 3).unwrap();
+                robot.absorb(&in8).unwrap();
+                match robot.absorb(&in32).unwrap() {
                     Step::Done { action, .. } => black_box(action),
                     Step::Send(_) => unreachable!(),
                 };

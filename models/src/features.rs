@@ -39,7 +39,7 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 use tracking::graph::in_range;
-use tracking::{Observation, Primitive};
+use tracking::{Observation, Primitive, RobotConfig};
 
 /// Which features a network reads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -118,11 +118,19 @@ pub struct FeatureConfig {
     pub half_width: f32,
 }
 
-/// A feature configuration that cannot describe a sensor.
+/// A feature configuration that cannot describe a sensor, or describes another robot.
 #[derive(Debug, Error, PartialEq)]
 pub enum FeatureConfigError {
     #[error("feature config: {name} must be finite and positive, got {value}")]
     NotPositive { name: &'static str, value: f32 },
+    #[error(
+        "the network's features were built for {name} = {built}, the robots have {name} = {robots}"
+    )]
+    OtherRobots {
+        name: &'static str,
+        built: f32,
+        robots: f32,
+    },
 }
 
 impl FeatureConfig {
@@ -135,6 +143,43 @@ impl FeatureConfig {
             move_length: 20.0,
             half_width: 6.0,
         }
+    }
+
+    /// Features `set` for robots configured as `robot`.
+    pub fn for_robots(set: FeatureSet, robot: &RobotConfig) -> FeatureConfig {
+        FeatureConfig {
+            set,
+            communication_range: robot.communication_range,
+            sensing_range: robot.sensing_range,
+            move_length: robot.geometry.move_length as f32,
+            half_width: robot.geometry.half_width as f32,
+        }
+    }
+
+    /// Checks that these features were built for robots configured as `robot`: a network
+    /// normalizes by these values and picks its neighbours by `r_c`, so a mismatch would be
+    /// silently wrong decisions.
+    pub fn check_robots(&self, robot: &RobotConfig) -> Result<(), FeatureConfigError> {
+        let same = FeatureConfig::for_robots(self.set, robot);
+        for (name, built, robots) in [
+            (
+                "communication_range",
+                self.communication_range,
+                same.communication_range,
+            ),
+            ("sensing_range", self.sensing_range, same.sensing_range),
+            ("move_length", self.move_length, same.move_length),
+            ("half_width", self.half_width, same.half_width),
+        ] {
+            if built != robots {
+                return Err(FeatureConfigError::OtherRobots {
+                    name,
+                    built,
+                    robots,
+                });
+            }
+        }
+        Ok(())
     }
 
     /// Length of the feature vector.
@@ -206,7 +251,7 @@ impl FeatureConfig {
 
         let range = self.communication_range;
         let neighbours = obs
-            .neighbors(range)
+            .neighbours(range)
             .map(|r| Entry::new(r.id, r.offset.x, r.offset.y, 0.0));
         let robots = Nearest::<PAPER_ROBOTS>::of(neighbours);
         for (slot, e) in out[2 * PAPER_TARGETS..]

@@ -31,9 +31,7 @@ pub use features::{FeatureConfig, FeatureSet};
 #[cfg(feature = "burn")]
 pub use gnn::{Gnn, feature_tensor, gso_tensor};
 pub use gso::GsoRule;
-pub use staged::{
-    Message, Neighbour, RobotInference, StagedError, StagedModel, Step, simulate_team,
-};
+pub use staged::{RobotInference, StagedError, StagedModel, Step, simulate_team};
 pub use weights::{Dense, GraphFilterWeights, Weights, WeightsError};
 
 /// Number of network outputs: one logit per motion primitive.

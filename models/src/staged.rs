@@ -4,7 +4,7 @@
 //! pass of the network splits along those exchanges:
 //!
 //! 1. [`RobotInference::start`]: the local MLP, then tap 0 of filter 0. Returns the first
-//!    [`Message`] to broadcast, tagged `(layer 0, hop 1)`.
+//!    [`GnnMessage`] to broadcast, tagged `(step, layer 0, hop 1)`.
 //! 2. [`RobotInference::absorb`] with the neighbours' messages of that tag: combines them with
 //!    the shift-operator weights (own degree, and the degree each neighbour sends), applies
 //!    that hop's tap, and returns the next message, until the last filter is done.
@@ -23,7 +23,7 @@ use crate::{ACTIONS, argmax};
 use std::sync::Arc;
 use thiserror::Error;
 use tracking::graph::CommGraph;
-use tracking::{Primitive, RobotId};
+use tracking::{GnnMessage, Primitive, RobotId};
 
 /// A call that does not fit the inference's current stage or shapes.
 #[derive(Debug, Error, PartialEq, Eq)]
@@ -43,6 +43,8 @@ pub enum StagedError {
         found_layer: usize,
         found_hop: usize,
     },
+    #[error("a message of step {found} while deciding step {step}")]
+    WrongStep { step: u64, found: u64 },
     #[error("neighbour {id} sent a vector of length {found}, expected {expected}")]
     VectorLength {
         id: RobotId,
@@ -95,31 +97,12 @@ impl StagedModel {
     }
 }
 
-/// What a robot broadcasts to its neighbours at one exchange.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Message<'a> {
-    pub layer: usize,
-    /// `1..K`.
-    pub hop: usize,
-    /// The sender's degree, for the receivers' shift-operator weights.
-    pub degree: u32,
-    pub vector: &'a [f32],
-}
-
-/// A message received from neighbour `id`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Neighbour<'a> {
-    pub id: RobotId,
-    pub degree: u32,
-    pub vector: &'a [f32],
-}
-
 /// What to do next.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Step<'a> {
+#[derive(Clone, Debug, PartialEq)]
+pub enum Step {
     /// Broadcast this message, collect the neighbours' messages of the same tag, and pass
     /// them to [`RobotInference::absorb`].
-    Send(Message<'a>),
+    Send(GnnMessage),
     /// The decision.
     Done {
         logits: [f32; ACTIONS],
@@ -139,6 +122,8 @@ enum Stage {
 #[derive(Clone, Debug)]
 pub struct RobotInference {
     model: Arc<StagedModel>,
+    step: u64,
+    robot: RobotId,
     degree: u32,
     stage: Stage,
     /// Input of the current filter.
@@ -158,6 +143,8 @@ impl RobotInference {
         let w = model.width;
         RobotInference {
             model,
+            step: 0,
+            robot: 0,
             degree: 0,
             stage: Stage::Idle,
             x: vec![0.0; w],
@@ -173,9 +160,15 @@ impl RobotInference {
         &self.model
     }
 
-    /// Begins a decision from this robot's `features` and its `degree` (the number of
-    /// neighbours within `r_c` it sees, which it also sends to them).
-    pub fn start(&mut self, features: &[f32], degree: u32) -> Result<Step<'_>, StagedError> {
+    /// Begins robot `robot`'s decision of `step` from its `features` and its `degree` (the
+    /// number of neighbours within `r_c` it sees, which it also sends to them).
+    pub fn start(
+        &mut self,
+        step: u64,
+        robot: RobotId,
+        features: &[f32],
+        degree: u32,
+    ) -> Result<Step, StagedError> {
         let model = Arc::clone(&self.model);
         let input = model.config.input;
         if features.len() != input {
@@ -184,6 +177,8 @@ impl RobotInference {
                 found: features.len(),
             });
         }
+        self.step = step;
+        self.robot = robot;
         self.degree = degree;
         let mut width = input;
         self.x[..width].copy_from_slice(features);
@@ -196,50 +191,32 @@ impl RobotInference {
         Ok(self.begin_layer(&model, 0))
     }
 
-    /// Absorbs the neighbours' messages tagged `(layer, hop)` (any order; a neighbour that
-    /// missed its deadline is simply absent) and moves to the next exchange or the decision.
-    pub fn absorb(
-        &mut self,
-        layer: usize,
-        hop: usize,
-        neighbours: &[Neighbour<'_>],
-    ) -> Result<Step<'_>, StagedError> {
-        let (want_layer, want_hop) = match self.stage {
+    /// Absorbs the neighbours' messages of the exchange in progress (any order; a neighbour
+    /// that missed its deadline is simply absent) and moves to the next exchange or the
+    /// decision.
+    pub fn absorb(&mut self, neighbours: &[GnnMessage]) -> Result<Step, StagedError> {
+        let (layer, hop) = match self.stage {
             Stage::Idle => return Err(StagedError::NotStarted),
             Stage::Done => return Err(StagedError::Finished),
             Stage::Waiting { layer, hop } => (layer, hop),
         };
-        if (layer, hop) != (want_layer, want_hop) {
-            return Err(StagedError::WrongStage {
-                layer: want_layer,
-                hop: want_hop,
-                found_layer: layer,
-                found_hop: hop,
-            });
-        }
         let model = Arc::clone(&self.model);
         let filter = &model.weights.filters[layer];
         let width = filter.input;
         for n in neighbours {
-            if n.vector.len() != width {
-                return Err(StagedError::VectorLength {
-                    id: n.id,
-                    expected: width,
-                    found: n.vector.len(),
-                });
-            }
+            self.check(n, layer, hop, width)?;
         }
         // Sum in ascending id order, as the batched product does, whatever the arrival order.
         self.order.clear();
         self.order.extend(0..neighbours.len());
-        self.order.sort_unstable_by_key(|&i| neighbours[i].id);
+        self.order.sort_unstable_by_key(|&i| neighbours[i].sender);
         if let Some(w) = self
             .order
             .windows(2)
-            .find(|w| neighbours[w[0]].id == neighbours[w[1]].id)
+            .find(|w| neighbours[w[0]].sender == neighbours[w[1]].sender)
         {
             return Err(StagedError::DuplicateNeighbour {
-                id: neighbours[w[0]].id,
+                id: neighbours[w[0]].sender,
             });
         }
         let mixed = &mut self.mixed[..width];
@@ -247,7 +224,7 @@ impl RobotInference {
         for &i in &self.order {
             let n = &neighbours[i];
             let s = model.config.gso.weight(self.degree, n.degree);
-            for (m, v) in mixed.iter_mut().zip(n.vector) {
+            for (m, v) in mixed.iter_mut().zip(&n.vector) {
                 *m += s * v;
             }
         }
@@ -269,6 +246,38 @@ impl RobotInference {
         Ok(self.begin_layer(&model, layer + 1))
     }
 
+    /// Whether `m` belongs to the exchange `(layer, hop)` in progress and has its width.
+    fn check(
+        &self,
+        m: &GnnMessage,
+        layer: usize,
+        hop: usize,
+        width: usize,
+    ) -> Result<(), StagedError> {
+        if m.step != self.step {
+            return Err(StagedError::WrongStep {
+                step: self.step,
+                found: m.step,
+            });
+        }
+        if (usize::from(m.layer), usize::from(m.hop)) != (layer, hop) {
+            return Err(StagedError::WrongStage {
+                layer,
+                hop,
+                found_layer: m.layer.into(),
+                found_hop: m.hop.into(),
+            });
+        }
+        if m.vector.len() != width {
+            return Err(StagedError::VectorLength {
+                id: m.sender,
+                expected: width,
+                found: m.vector.len(),
+            });
+        }
+        Ok(())
+    }
+
     /// The logits once [`Step::Done`] was returned.
     pub fn logits(&self) -> Option<[f32; ACTIONS]> {
         (self.stage == Stage::Done).then_some(self.logits)
@@ -276,7 +285,7 @@ impl RobotInference {
 
     /// Starts filter `layer` (its tap 0), skipping filters with no exchange, or applies the
     /// head after the last one. `self.x` holds the filter's input.
-    fn begin_layer(&mut self, model: &StagedModel, mut layer: usize) -> Step<'_> {
+    fn begin_layer(&mut self, model: &StagedModel, mut layer: usize) -> Step {
         while let Some(filter) = model.weights.filters.get(layer) {
             let acc = &mut self.acc[..filter.output];
             acc.copy_from_slice(&filter.bias);
@@ -298,12 +307,14 @@ impl RobotInference {
         }
     }
 
-    fn send(&self, layer: usize, hop: usize, width: usize) -> Step<'_> {
-        Step::Send(Message {
-            layer,
-            hop,
+    fn send(&self, layer: usize, hop: usize, width: usize) -> Step {
+        Step::Send(GnnMessage {
+            step: self.step,
+            layer: layer as u16,
+            hop: hop as u16,
+            sender: self.robot,
             degree: self.degree,
-            vector: &self.z[..width],
+            vector: self.z[..width].to_vec(),
         })
     }
 }
@@ -334,23 +345,11 @@ pub fn simulate_team(
     let mut robots: Vec<RobotInference> = (0..n)
         .map(|_| RobotInference::new(Arc::clone(model)))
         .collect();
-    /// A robot's message of the current exchange, owned so that all robots can read it.
-    struct Sent {
-        layer: usize,
-        hop: usize,
-        degree: u32,
-        vector: Vec<f32>,
-    }
     // One message per robot (None once a robot is done).
-    let mut outbox: Vec<Option<Sent>> = Vec::with_capacity(n);
+    let mut outbox: Vec<Option<GnnMessage>> = Vec::with_capacity(n);
     let mut logits = vec![[0.0; ACTIONS]; n];
-    let record = |step: Step<'_>, i: usize, logits: &mut Vec<[f32; ACTIONS]>| match step {
-        Step::Send(m) => Some(Sent {
-            layer: m.layer,
-            hop: m.hop,
-            degree: m.degree,
-            vector: m.vector.to_vec(),
-        }),
+    let record = |step: Step, i: usize, logits: &mut Vec<[f32; ACTIONS]>| match step {
+        Step::Send(m) => Some(m),
         Step::Done { logits: l, .. } => {
             logits[i] = l;
             None
@@ -358,28 +357,27 @@ pub fn simulate_team(
     };
     for (i, robot) in robots.iter_mut().enumerate() {
         let degree = graph.neighbors(i).len() as u32;
-        let step = robot.start(&features[i * input..(i + 1) * input], degree)?;
+        let step = robot.start(
+            0,
+            i as RobotId,
+            &features[i * input..(i + 1) * input],
+            degree,
+        )?;
         outbox.push(record(step, i, &mut logits));
     }
     while outbox.iter().any(Option::is_some) {
         let mut next = Vec::with_capacity(n);
         for (i, robot) in robots.iter_mut().enumerate() {
-            let Some(Sent { layer, hop, .. }) = &outbox[i] else {
+            if outbox[i].is_none() {
                 next.push(None);
                 continue;
-            };
-            let inbox: Vec<Neighbour<'_>> = graph
+            }
+            let inbox: Vec<GnnMessage> = graph
                 .neighbors(i)
                 .iter()
-                .filter_map(|&j| {
-                    outbox[j as usize].as_ref().map(|sent| Neighbour {
-                        id: j,
-                        degree: sent.degree,
-                        vector: &sent.vector,
-                    })
-                })
+                .filter_map(|&j| outbox[j as usize].clone())
                 .collect();
-            let step = robot.absorb(*layer, *hop, &inbox)?;
+            let step = robot.absorb(&inbox)?;
             next.push(record(step, i, &mut logits));
         }
         outbox = next;

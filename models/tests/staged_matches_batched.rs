@@ -86,38 +86,43 @@ fn staged_equals_batched_on_random_instances() {
     assert!(linked > 200, "the instances exercise the exchanges");
 }
 
+/// Robot `sender`'s message of step 0 at `(layer, hop)`.
+fn message(sender: u32, degree: u32, layer: u16, vector: &[f32]) -> tracking::GnnMessage {
+    tracking::GnnMessage {
+        step: 0,
+        layer,
+        hop: 1,
+        sender,
+        degree,
+        vector: vector.to_vec(),
+    }
+}
+
 #[test]
 fn messages_arrive_in_any_order() {
-    use models::{Neighbour, RobotInference, Step};
+    use models::{RobotInference, Step};
     let bundle = bundle(FeatureSet::Rich, GsoRule::Symmetric, 2, 3);
     let model = Arc::new(StagedModel::new(&bundle));
     let features = vec![0.3; model.config().input];
     let vectors: Vec<Vec<f32>> = (0..4).map(|i| vec![i as f32 * 0.25; 8]).collect();
     let run = |order: &[usize]| {
         let mut robot = RobotInference::new(Arc::clone(&model));
-        let Step::Send(m) = robot.start(&features, 4).unwrap() else {
+        let Step::Send(m) = robot.start(0, 7, &features, 4).unwrap() else {
             panic!("K = 2 exchanges")
         };
-        assert_eq!((m.layer, m.hop, m.degree, m.vector.len()), (0, 1, 4, 8));
+        assert_eq!(
+            (m.step, m.sender, m.layer, m.hop, m.degree, m.vector.len()),
+            (0, 7, 0, 1, 4, 8)
+        );
         let inbox: Vec<_> = order
             .iter()
-            .map(|&j| Neighbour {
-                id: j as u32 + 10,
-                degree: j as u32 + 1,
-                vector: &vectors[j],
-            })
+            .map(|&j| message(j as u32 + 10, j as u32 + 1, 0, &vectors[j]))
             .collect();
-        let Step::Send(m) = robot.absorb(0, 1, &inbox).unwrap() else {
+        let Step::Send(m) = robot.absorb(&inbox).unwrap() else {
             panic!("second filter")
         };
         assert_eq!((m.layer, m.hop, m.vector.len()), (1, 1, 32));
-        let second = vec![0.1; 32];
-        let inbox = [Neighbour {
-            id: 10,
-            degree: 1,
-            vector: &second,
-        }];
-        match robot.absorb(1, 1, &inbox).unwrap() {
+        match robot.absorb(&[message(10, 1, 1, &[0.1; 32])]).unwrap() {
             Step::Done { logits, action } => {
                 assert_eq!(action, argmax(&logits));
                 assert_eq!(robot.logits(), Some(logits));
@@ -132,37 +137,37 @@ fn messages_arrive_in_any_order() {
 
 #[test]
 fn out_of_turn_and_malformed_messages_are_rejected() {
-    use models::{Neighbour, RobotInference, StagedError};
+    use models::{RobotInference, StagedError};
     let bundle = bundle(FeatureSet::Paper, GsoRule::Mean, 2, 4);
     let model = Arc::new(StagedModel::new(&bundle));
     assert_eq!(model.exchanges(), 2);
     let mut robot = RobotInference::new(Arc::clone(&model));
-    assert_eq!(robot.absorb(0, 1, &[]), Err(StagedError::NotStarted));
+    assert_eq!(robot.absorb(&[]), Err(StagedError::NotStarted));
     assert_eq!(
-        robot.start(&[0.0; 59], 1).err(),
+        robot.start(0, 1, &[0.0; 59], 1).err(),
         Some(StagedError::FeatureLength {
             expected: 60,
             found: 59
         })
     );
-    robot.start(&[0.5; 60], 1).unwrap();
+    robot.start(0, 1, &[0.5; 60], 1).unwrap();
+    let ok = [0.0; 8];
     assert!(matches!(
-        robot.absorb(1, 1, &[]),
+        robot.absorb(&[message(2, 1, 1, &ok)]),
         Err(StagedError::WrongStage {
             layer: 0,
             hop: 1,
             ..
         })
     ));
-    let short = [0.0; 7];
-    let ok = [0.0; 8];
-    let n = |id, vector| Neighbour {
-        id,
-        degree: 1,
-        vector,
-    };
+    let mut later = message(2, 1, 0, &ok);
+    later.step = 1;
     assert_eq!(
-        robot.absorb(0, 1, &[n(2, &short)]),
+        robot.absorb(&[later]),
+        Err(StagedError::WrongStep { step: 0, found: 1 })
+    );
+    assert_eq!(
+        robot.absorb(&[message(2, 1, 0, &[0.0; 7])]),
         Err(StagedError::VectorLength {
             id: 2,
             expected: 8,
@@ -170,11 +175,11 @@ fn out_of_turn_and_malformed_messages_are_rejected() {
         })
     );
     assert_eq!(
-        robot.absorb(0, 1, &[n(2, &ok), n(2, &ok)]),
+        robot.absorb(&[message(2, 1, 0, &ok), message(2, 1, 0, &ok)]),
         Err(StagedError::DuplicateNeighbour { id: 2 })
     );
-    robot.absorb(0, 1, &[n(2, &ok)]).unwrap();
-    robot.absorb(1, 1, &[]).unwrap();
-    assert_eq!(robot.absorb(1, 1, &[]), Err(StagedError::Finished));
+    robot.absorb(&[message(2, 1, 0, &ok)]).unwrap();
+    robot.absorb(&[]).unwrap();
+    assert_eq!(robot.absorb(&[]), Err(StagedError::Finished));
     assert!(robot.logits().is_some());
 }

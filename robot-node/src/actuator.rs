@@ -2,30 +2,7 @@
 
 use std::io::Write;
 use std::time::Duration;
-use tracking::{Primitive, RobotId};
-
-/// A robot's action at one step and its timings.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ActionReport {
-    pub step: u64,
-    pub robot: RobotId,
-    pub primitive: Primitive,
-    /// Observation received -> action handed to the actuator.
-    pub decision: Duration,
-    /// The decision minus waiting on and sending to neighbours.
-    pub compute: Duration,
-    /// Blocked waiting on neighbours.
-    pub wait: Duration,
-    /// The weights version that made the decision (0 for a policy without weights).
-    pub weights_version: u32,
-    /// A validated version held for the team's next switch, and the last one rejected.
-    pub staged_version: u32,
-    pub rejected_version: u32,
-    /// Neighbours within communication range.
-    pub neighbours: u32,
-    /// Neighbour messages that missed their deadline.
-    pub missed: u32,
-}
+use tracking::ActionReport;
 
 /// An actuator that can no longer take actions.
 #[derive(Debug, thiserror::Error)]

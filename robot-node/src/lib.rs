@@ -24,10 +24,10 @@ pub mod robot;
 pub mod sensor;
 pub mod weights;
 
-pub use actuator::{ActionReport, Actuator, ActuatorError};
+pub use actuator::{Actuator, ActuatorError};
 pub use neighbourhood::{Neighbourhood, StepTiming};
-pub use policy::{Decision, Policy, PolicyError, PolicyKind, WeightsState};
-pub use radio::{InProcessNet, InProcessRadio, Message, MessageKind, Radio, RadioError};
+pub use policy::{Decision, Policy, PolicyError};
+pub use radio::{InProcessNet, InProcessRadio, Radio, RadioError};
 pub use robot::{Robot, RobotError, RunSummary};
 pub use sensor::{ReplaySensor, ScriptedSensor, Sensed, Sensor, SensorError};
 pub use weights::{PushedWeights, WeightsInbox, WeightsInboxError};

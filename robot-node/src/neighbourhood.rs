@@ -6,9 +6,10 @@
 //! again in the same step: a dead or stalled robot costs one deadline per step, not one per
 //! hop.
 
-use crate::radio::{Message, MessageKind, Radio, RadioError, Tag};
+use crate::radio::{Radio, RadioError};
 use std::time::{Duration, Instant};
 use tracking::RobotId;
+use tracking::{MessageKind, NeighbourMessage, Tag};
 
 /// Early messages kept at most; beyond it the oldest are dropped.
 const MAX_EARLY: usize = 4096;
@@ -31,8 +32,8 @@ pub struct Neighbourhood {
     radio: Box<dyn Radio>,
     hop_deadline: Duration,
     step: u64,
-    early: Vec<Message>,
-    inbox: Vec<Message>,
+    early: Vec<NeighbourMessage>,
+    inbox: Vec<NeighbourMessage>,
     timing: StepTiming,
     dropped: Vec<RobotId>,
 }
@@ -72,8 +73,8 @@ impl Neighbourhood {
     pub fn exchange(
         &mut self,
         neighbours: &[RobotId],
-        message: Message,
-    ) -> Result<Vec<Message>, RadioError> {
+        message: NeighbourMessage,
+    ) -> Result<Vec<NeighbourMessage>, RadioError> {
         let tag = message.tag();
         let sent = Instant::now();
         self.radio.send(neighbours, &message)?;
@@ -83,7 +84,7 @@ impl Neighbourhood {
             .copied()
             .filter(|id| !self.dropped.contains(id))
             .collect();
-        let mut got: Vec<Message> = Vec::with_capacity(expected.len());
+        let mut got: Vec<NeighbourMessage> = Vec::with_capacity(expected.len());
         let early = std::mem::take(&mut self.early);
         for m in early {
             self.sort(m, tag, &expected, &mut got);
@@ -110,7 +111,7 @@ impl Neighbourhood {
                 self.timing.missed += 1;
             }
         }
-        got.sort_by_key(Message::sender);
+        got.sort_by_key(NeighbourMessage::sender);
         Ok(got)
     }
 
@@ -120,7 +121,13 @@ impl Neighbourhood {
     }
 
     /// Files `m` as current (for `tag`), early, or late.
-    fn sort(&mut self, m: Message, tag: Tag, expected: &[RobotId], got: &mut Vec<Message>) {
+    fn sort(
+        &mut self,
+        m: NeighbourMessage,
+        tag: Tag,
+        expected: &[RobotId],
+        got: &mut Vec<NeighbourMessage>,
+    ) {
         let t = m.tag();
         if t == tag {
             let sender = m.sender();
@@ -141,10 +148,11 @@ impl Neighbourhood {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::radio::{GnnMessage, InProcessNet};
+    use crate::radio::InProcessNet;
+    use tracking::GnnMessage;
 
-    fn gnn(step: u64, hop: u16, sender: RobotId, value: f32) -> Message {
-        Message::Gnn(GnnMessage {
+    fn gnn(step: u64, hop: u16, sender: RobotId, value: f32) -> NeighbourMessage {
+        NeighbourMessage::Gnn(GnnMessage {
             step,
             layer: 0,
             hop,

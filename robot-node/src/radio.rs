@@ -1,87 +1,13 @@
 //! Neighbour messaging: what a robot sends to and hears from the robots within range.
 //!
 //! The interface is transport-neutral: iceoryx2 on one host ([`crate::ipc::IpcRadio`]), an
-//! in-process hub for tests ([`InProcessRadio`]), a networked middleware between hosts. A
-//! message carries its tag, so the receiver decides what is current, late or early.
+//! in-process hub for tests ([`InProcessRadio`]), a networked middleware between hosts. Every
+//! transport carries the domain's [`NeighbourMessage`] and converts it at its own boundary.
 
 use std::collections::{HashMap, VecDeque};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::Instant;
-use tracking::{RobotId, TargetId};
-
-/// When in a step a message belongs: its step, and for the GNN its layer and hop. Tags order
-/// the exchanges of an episode.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct Tag {
-    pub step: u64,
-    pub layer: u16,
-    pub hop: u16,
-}
-
-/// The sender's coverage sets at a step, as `(target, primitive mask)` pairs.
-#[derive(Clone, Debug, PartialEq)]
-pub struct CoverageMessage {
-    pub step: u64,
-    pub sender: RobotId,
-    pub targets: Vec<(TargetId, u8)>,
-}
-
-/// One GNN exchange: the sender's vector at `(step, layer, hop)`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct GnnMessage {
-    pub step: u64,
-    pub layer: u16,
-    pub hop: u16,
-    pub sender: RobotId,
-    pub degree: u32,
-    pub vector: Vec<f32>,
-}
-
-/// A message between neighbours.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Message {
-    Coverage(CoverageMessage),
-    Gnn(GnnMessage),
-}
-
-/// What a policy exchanges: a transport may keep one link per kind and neighbour.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum MessageKind {
-    Coverage,
-    Gnn,
-}
-
-impl Message {
-    pub fn kind(&self) -> MessageKind {
-        match self {
-            Message::Coverage(_) => MessageKind::Coverage,
-            Message::Gnn(_) => MessageKind::Gnn,
-        }
-    }
-
-    pub fn sender(&self) -> RobotId {
-        match self {
-            Message::Coverage(m) => m.sender,
-            Message::Gnn(m) => m.sender,
-        }
-    }
-
-    /// Coverage is exchanged once per step, at layer 0 hop 0; GNN hops start at 1.
-    pub fn tag(&self) -> Tag {
-        match self {
-            Message::Coverage(m) => Tag {
-                step: m.step,
-                layer: 0,
-                hop: 0,
-            },
-            Message::Gnn(m) => Tag {
-                step: m.step,
-                layer: m.layer,
-                hop: m.hop,
-            },
-        }
-    }
-}
+use tracking::{MessageKind, NeighbourMessage, RobotId};
 
 /// A radio failure that the robot cannot work around (a lost transport, not a lost message).
 #[derive(Debug, thiserror::Error)]
@@ -91,11 +17,15 @@ pub struct RadioError(pub String);
 /// A robot's link to its neighbours.
 pub trait Radio {
     /// Sends `message` to each robot in `to`. A neighbour that is gone is not an error.
-    fn send(&mut self, to: &[RobotId], message: &Message) -> Result<(), RadioError>;
+    fn send(&mut self, to: &[RobotId], message: &NeighbourMessage) -> Result<(), RadioError>;
 
     /// Blocks until at least one message arrived or `deadline` passed, and appends what
     /// arrived to `into` (nothing at the deadline).
-    fn receive(&mut self, deadline: Instant, into: &mut Vec<Message>) -> Result<(), RadioError>;
+    fn receive(
+        &mut self,
+        deadline: Instant,
+        into: &mut Vec<NeighbourMessage>,
+    ) -> Result<(), RadioError>;
 
     /// A hint that the robots in `peers` may become neighbours soon and will be sent
     /// messages of `kind`: a transport can set up its links now, off the step's critical
@@ -107,7 +37,7 @@ pub trait Radio {
 
 #[derive(Default)]
 struct Inboxes {
-    queues: HashMap<RobotId, VecDeque<Message>>,
+    queues: HashMap<RobotId, VecDeque<NeighbourMessage>>,
 }
 
 /// An in-process network: one [`InProcessRadio`] per robot, for tests and single-process
@@ -146,7 +76,7 @@ pub struct InProcessRadio {
 }
 
 impl Radio for InProcessRadio {
-    fn send(&mut self, to: &[RobotId], message: &Message) -> Result<(), RadioError> {
+    fn send(&mut self, to: &[RobotId], message: &NeighbourMessage) -> Result<(), RadioError> {
         let (lock, wake) = &*self.net.shared;
         let mut inboxes = lock.lock().map_err(|e| RadioError(e.to_string()))?;
         for id in to {
@@ -158,7 +88,11 @@ impl Radio for InProcessRadio {
         Ok(())
     }
 
-    fn receive(&mut self, deadline: Instant, into: &mut Vec<Message>) -> Result<(), RadioError> {
+    fn receive(
+        &mut self,
+        deadline: Instant,
+        into: &mut Vec<NeighbourMessage>,
+    ) -> Result<(), RadioError> {
         let (lock, wake) = &*self.net.shared;
         let mut inboxes = lock.lock().map_err(|e| RadioError(e.to_string()))?;
         loop {

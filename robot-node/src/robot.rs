@@ -1,13 +1,14 @@
 //! One robot's loop: sense, decide (talking to neighbours), act, and measure each step.
 
-use crate::actuator::{ActionReport, Actuator, ActuatorError};
+use crate::actuator::{Actuator, ActuatorError};
 use crate::neighbourhood::Neighbourhood;
 use crate::policy::{Decision, Policy, neighbours};
-use crate::sensor::{Sensor, SensorError};
+use crate::sensor::{Sensed, Sensor, SensorError};
 use crate::weights::WeightsInbox;
 use std::io::Write;
 use std::time::Duration;
-use tracking::{Primitive, RobotId};
+use tracking::observation::ObservationGuard;
+use tracking::{ActionReport, Primitive, RobotConfig, RobotId};
 
 /// What ends a robot's loop early.
 #[derive(Debug, thiserror::Error)]
@@ -35,8 +36,8 @@ pub struct Robot<S, A> {
     pub actuator: A,
     pub policy: Box<dyn Policy>,
     pub hood: Neighbourhood,
-    /// The range within which other robots are neighbours.
-    pub communication_range: f32,
+    /// Its ranges, motion, camera and area.
+    pub config: RobotConfig,
     /// Fault injection: an extra delay at the start of every decision.
     pub slow: Option<Duration>,
     /// Pushed weights, if this robot listens for them.
@@ -47,11 +48,17 @@ pub struct Robot<S, A> {
 }
 
 impl<S: Sensor, A: Actuator> Robot<S, A> {
-    /// Runs until the sensor's stream ends. A failed decision is reported and replaced by
-    /// staying in place, so one bad step never stops the robot.
+    /// Runs until the sensor's stream ends. Every observation, whatever the sensor, is
+    /// admitted first: another robot's or an old step's is skipped, defects are repaired
+    /// (both with a warning). A failed decision is reported and replaced by staying in place,
+    /// so one bad step never stops the robot.
     pub fn run(&mut self) -> Result<RunSummary, RobotError> {
         let mut summary = RunSummary::default();
-        while let Some(sensed) = self.sensor.next()? {
+        let mut guard = ObservationGuard::new(self.id);
+        while let Some(mut sensed) = self.sensor.next()? {
+            if !admit(&mut guard, &mut sensed) {
+                continue;
+            }
             let obs = &sensed.observation;
             self.hood.begin_step(obs.step);
             if let Err(e) = self.policy.use_weights(sensed.weights_version) {
@@ -81,7 +88,7 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
                 weights_version: decision.weights_version,
                 staged_version: weights.staged,
                 rejected_version: weights.rejected,
-                neighbours: neighbours(obs, self.communication_range).len() as u32,
+                neighbours: neighbours(obs, self.config.communication_range).len() as u32,
                 missed: timing.missed,
             };
             self.actuator.act(&report)?;
@@ -125,6 +132,31 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
             },
             Ok(None) => {}
             Err(e) => tracing::warn!(robot = self.id, "{e}"),
+        }
+    }
+}
+
+/// Whether `sensed` may be used; repairs it in place, with a warning per defect.
+fn admit(guard: &mut ObservationGuard, sensed: &mut Sensed) -> bool {
+    let obs = &mut sensed.observation;
+    match guard.admit(obs) {
+        Ok(repairs) => {
+            for repair in repairs {
+                tracing::warn!(
+                    robot = obs.robot,
+                    step = obs.step,
+                    "observation repaired: {repair}"
+                );
+            }
+            true
+        }
+        Err(why) => {
+            tracing::warn!(
+                robot = obs.robot,
+                step = obs.step,
+                "observation skipped: {why}"
+            );
+            false
         }
     }
 }

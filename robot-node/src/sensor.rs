@@ -2,12 +2,12 @@
 //!
 //! A [`Sensor`] is the robot's only view of the world. world-sim's observation service is one
 //! ([`crate::ipc::IpcSensor`]); a recorded file is another ([`ReplaySensor`]); a real range
-//! sensor and camera would be a third. Whatever the source, what reaches the policy has been
-//! checked: defects are repaired with a warning, unusable observations skipped.
+//! sensor and camera would be a third. A sensor only delivers: whatever the source, the robot
+//! checks what it delivers ([`crate::Robot::run`], with `tracking::observation::validate`),
+//! repairing defects with a warning and skipping unusable observations.
 
 use std::io::BufRead;
 use std::time::Instant;
-use tracking::wire::{ObservationGuard, sanitize_observation};
 use tracking::{Observation, RobotId};
 
 /// An observation and when this process received it (the start of its decision latency).
@@ -35,30 +35,12 @@ pub trait Sensor {
     fn next(&mut self) -> Result<Option<Sensed>, SensorError>;
 }
 
-/// Checks an observation from any source: repairs it, or says to skip it.
-pub(crate) fn admit(
-    guard: &mut ObservationGuard,
-    run: u64,
-    mut obs: Observation,
-    source: &str,
-) -> Option<Observation> {
-    if let Err(why) = guard.admit(run, obs.robot, obs.step) {
-        tracing::warn!(source, "observation skipped: {why}");
-        return None;
-    }
-    for repair in sanitize_observation(&mut obs) {
-        tracing::warn!(source, step = obs.step, "observation repaired: {repair}");
-    }
-    Some(obs)
-}
-
 /// Observations of one robot read from JSON lines of [`Observation`]s. Lines of other robots
 /// are passed over; malformed lines are skipped with a warning.
 pub struct ReplaySensor<R> {
     robot: RobotId,
     lines: std::io::Lines<R>,
     line: usize,
-    guard: ObservationGuard,
 }
 
 impl<R: BufRead> ReplaySensor<R> {
@@ -67,7 +49,6 @@ impl<R: BufRead> ReplaySensor<R> {
             robot,
             lines: reader.lines(),
             line: 0,
-            guard: ObservationGuard::new(0, robot),
         }
     }
 }
@@ -87,12 +68,9 @@ impl<R: BufRead> Sensor for ReplaySensor<R> {
                     continue;
                 }
             };
-            if obs.robot != self.robot {
-                continue;
-            }
-            if let Some(observation) = admit(&mut self.guard, 0, obs, "replay") {
+            if obs.robot == self.robot {
                 return Ok(Some(Sensed {
-                    observation,
+                    observation: obs,
                     received: Instant::now(),
                     weights_version: 0,
                 }));
@@ -105,30 +83,21 @@ impl<R: BufRead> Sensor for ReplaySensor<R> {
 /// Observations from an iterator, for tests and in-process evaluation.
 pub struct ScriptedSensor<I> {
     observations: I,
-    guard: ObservationGuard,
 }
 
 impl<I: Iterator<Item = Observation>> ScriptedSensor<I> {
-    pub fn new(robot: RobotId, observations: I) -> ScriptedSensor<I> {
-        ScriptedSensor {
-            observations,
-            guard: ObservationGuard::new(0, robot),
-        }
+    pub fn new(observations: I) -> ScriptedSensor<I> {
+        ScriptedSensor { observations }
     }
 }
 
 impl<I: Iterator<Item = Observation>> Sensor for ScriptedSensor<I> {
     fn next(&mut self) -> Result<Option<Sensed>, SensorError> {
-        for obs in self.observations.by_ref() {
-            if let Some(observation) = admit(&mut self.guard, 0, obs, "script") {
-                return Ok(Some(Sensed {
-                    observation,
-                    received: Instant::now(),
-                    weights_version: 0,
-                }));
-            }
-        }
-        Ok(None)
+        Ok(self.observations.next().map(|observation| Sensed {
+            observation,
+            received: Instant::now(),
+            weights_version: 0,
+        }))
     }
 }
 
@@ -155,7 +124,7 @@ mod tests {
     }
 
     #[test]
-    fn replay_skips_bad_lines_other_robots_and_old_steps() {
+    fn replay_skips_bad_lines_and_other_robots() {
         let mut text = String::new();
         for o in [obs(2, 0), obs(3, 1), obs(2, 2), obs(2, 1), obs(2, 5)] {
             text.push_str(&serde_json::to_string(&o).unwrap());
@@ -170,6 +139,7 @@ mod tests {
         while let Some(s) = sensor.next().unwrap() {
             steps.push((s.observation.step, s.observation.targets.len()));
         }
-        assert_eq!(steps, vec![(0, 1), (2, 1), (5, 1), (6, 0)]);
+        // Old steps and bad masks are the robot's to reject and repair (see robot.rs).
+        assert_eq!(steps, vec![(0, 1), (2, 1), (1, 1), (5, 1), (6, 1)]);
     }
 }

@@ -7,10 +7,11 @@
 
 use nalgebra::Vector2;
 use robot_node::policy::{Decent, Gnn, Myopic};
-use robot_node::{ActionReport, InProcessNet, Neighbourhood, Policy, Robot, ScriptedSensor};
+use robot_node::{InProcessNet, Neighbourhood, Policy, Robot, ScriptedSensor};
 use std::time::Duration;
-use tracking::wire::{MAX_SENSED_ROBOTS, MAX_SENSED_TARGETS};
+use tracking::ActionReport;
 use tracking::{Observation, SensedRobot, SensedTarget};
+use wire::{MAX_SENSED_ROBOTS, MAX_SENSED_TARGETS};
 
 const ME: u32 = 3;
 
@@ -84,11 +85,11 @@ fn run(policy: Box<dyn Policy>) -> Vec<ActionReport> {
     let net = InProcessNet::new();
     let mut robot = Robot {
         id: ME,
-        sensor: ScriptedSensor::new(ME, observations.into_iter()),
+        sensor: ScriptedSensor::new(observations.into_iter()),
         actuator: Vec::new(),
         policy,
         hood: Neighbourhood::new(Box::new(net.radio(ME)), Duration::from_millis(1)),
-        communication_range: 10.0,
+        config: tracking::RobotConfig::paper(tracking::Grid::new(100, 100)),
         slow: None,
         weights: None,
         decisions: None,
@@ -116,6 +117,95 @@ fn decent_keeps_deciding_through_bad_readings() {
 
 #[test]
 fn gnn_keeps_deciding_through_bad_readings() {
-    let gnn = Gnn::new(&models::default_bundle(), 10.0);
+    let gnn = Gnn::new(
+        &models::default_bundle(),
+        &tracking::RobotConfig::paper(tracking::Grid::new(100, 100)),
+    )
+    .unwrap();
     assert_decides_on_every_admissible_step(Box::new(gnn));
+}
+
+/// A user's own sensor, written against the `Sensor` trait alone: it validates nothing.
+struct RawSensor(std::vec::IntoIter<Observation>);
+
+impl robot_node::Sensor for RawSensor {
+    fn next(&mut self) -> Result<Option<robot_node::Sensed>, robot_node::SensorError> {
+        Ok(self.0.next().map(|observation| robot_node::Sensed {
+            observation,
+            received: std::time::Instant::now(),
+            weights_version: 0,
+        }))
+    }
+}
+
+/// A policy that keeps what it was shown.
+struct Witness(std::rc::Rc<std::cell::RefCell<Vec<Observation>>>);
+
+impl Policy for Witness {
+    fn decide(
+        &mut self,
+        obs: &Observation,
+        _: &mut Neighbourhood,
+    ) -> Result<robot_node::Decision, robot_node::PolicyError> {
+        self.0.borrow_mut().push(obs.clone());
+        Ok(robot_node::Decision::of(tracking::Primitive::Stay))
+    }
+}
+
+#[test]
+fn a_custom_sensor_gets_the_same_repairs_and_step_rules() {
+    let (mut observations, expected) = script();
+    let mut foreign = good(5);
+    foreign.robot = ME + 1;
+    observations.insert(4, foreign);
+    let mut self_listed = good(8);
+    self_listed.robots.push(SensedRobot {
+        id: ME,
+        offset: Vector2::new(1.0, 1.0),
+    });
+    self_listed.targets[0].primitives = 0xe1;
+    observations.push(self_listed);
+    let seen = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
+    let net = InProcessNet::new();
+    let mut robot = Robot {
+        id: ME,
+        sensor: RawSensor(observations.into_iter()),
+        actuator: Vec::new(),
+        policy: Box::new(Witness(std::rc::Rc::clone(&seen))),
+        hood: Neighbourhood::new(Box::new(net.radio(ME)), Duration::from_millis(1)),
+        config: tracking::RobotConfig::paper(tracking::Grid::new(100, 100)),
+        slow: None,
+        weights: None,
+        decisions: None,
+    };
+    robot.run().expect("bad readings never stop a robot");
+    let seen = seen.borrow();
+    let steps: Vec<u64> = seen.iter().map(|o| o.step).collect();
+    let mut want = expected;
+    want.push(8);
+    assert_eq!(steps, want, "another robot's and old steps are skipped");
+    for obs in seen.iter() {
+        assert_eq!(obs.robot, ME);
+        assert!(
+            obs.robots
+                .iter()
+                .all(|r| r.id != ME && r.offset.x.is_finite())
+        );
+        assert!(obs.robots.iter().all(|r| r.offset.y.is_finite()));
+        assert!(
+            obs.targets
+                .iter()
+                .all(|t| t.offset.x.is_finite() && t.offset.y.is_finite())
+        );
+        assert!(
+            obs.targets
+                .iter()
+                .all(|t| t.primitives != 0 && t.primitives < 1 << 5)
+        );
+    }
+    assert_eq!(seen.last().unwrap().targets[0].primitives, 0x01);
+    assert!(
+        seen[3].targets.is_empty(),
+        "targets with empty masks are dropped"
+    );
 }

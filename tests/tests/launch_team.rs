@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Output, Stdio};
 use std::sync::Once;
 use std::time::{Duration, Instant};
-use tracking::wire::{RunName, leftover_files};
+use wire::{RunName, leftover_files};
 
 /// Generous bound against a hung test; never an assertion on speed.
 const HANG: Duration = Duration::from_secs(180);

@@ -12,7 +12,7 @@ use std::sync::Once;
 use std::time::{Duration, Instant};
 use tracking::Primitive;
 use tracking::planner::decent;
-use tracking::wire::{RunName, cleanup_run, leftover_files};
+use wire::{RunName, cleanup_run, leftover_files};
 use world_sim::Scenario;
 use world_sim::serve::{Episode, StepRecord};
 

@@ -2,10 +2,10 @@
 //! radio, and world-sim's episode loop driven by such a team, against the planners.
 
 use robot_node::policy::Decent;
-use robot_node::{ActionReport, InProcessNet, Neighbourhood, Policy, Robot, ScriptedSensor};
+use robot_node::{InProcessNet, Neighbourhood, Policy, Robot, ScriptedSensor};
 use std::time::{Duration, Instant};
+use tracking::ActionReport;
 use tracking::planner::decent;
-use tracking::wire::WireAction;
 use tracking::{Observation, Primitive};
 use world_sim::Scenario;
 use world_sim::serve::{Episode, Pace, Received, ServeError, StepRecord, Team, run_episode};
@@ -30,11 +30,14 @@ fn decide_in_threads(
                 scope.spawn(move || {
                     let mut robot = Robot {
                         id: obs.robot,
-                        sensor: ScriptedSensor::new(obs.robot, std::iter::once(obs.clone())),
+                        sensor: ScriptedSensor::new(std::iter::once(obs.clone())),
                         actuator: Vec::new(),
                         policy: policy(),
                         hood: Neighbourhood::new(Box::new(radio), Duration::from_secs(10)),
-                        communication_range: RANGE,
+                        config: tracking::RobotConfig {
+                            communication_range: RANGE,
+                            ..tracking::RobotConfig::paper(tracking::Grid::new(100, 100))
+                        },
                         slow: None,
                         weights: None,
                         decisions: None,
@@ -103,12 +106,9 @@ impl Team for ThreadTeam {
         for r in decide_in_threads(&self.observations, decent_policy) {
             if r.robot != 0 {
                 actions[r.robot as usize] = Some(Received {
-                    action: WireAction {
-                        step: r.step,
-                        robot: r.robot,
-                        primitive: r.primitive as u8,
-                        decision_ns: r.decision.as_nanos() as u64,
-                        ..WireAction::default()
+                    action: tracking::ActionReport {
+                        decision: r.decision,
+                        ..tracking::ActionReport::of(r.step, r.robot, r.primitive)
                     },
                     at: Instant::now(),
                 });

@@ -2,26 +2,34 @@
 //!
 //! Everything that both the simulated world and a real robot need lives here: the motion
 //! [`Primitive`]s, the grid [`geometry`], the [`CoverageSet`]s a primitive sweeps, the
-//! [`Observation`] a robot's sensors report, the communication [`graph`], and the
+//! [`Observation`] a robot's sensors report and its validation, the [`ActionReport`] a robot
+//! sends, the [`NeighbourMessage`]s neighbours exchange, the communication [`graph`], and the
 //! submodular [`planner`]s that choose one primitive per robot.
 //!
-//! The crate knows nothing about learning: it is plain data and algorithms, so that the
-//! simulator, the data set, the evaluation and the robot runtime all call the same code. The
-//! one piece of transport, [`wire`], is here for the same reason: every process of a run
-//! speaks the same payloads and service names.
+//! The crate knows nothing about learning and nothing about transport: it is plain data and
+//! algorithms with no I/O, so that the simulator, the data set, the evaluation and the robot
+//! runtime all call the same code, and every transport converts to and from the same types.
 
+pub mod action;
 pub mod coverage;
 pub mod geometry;
 pub mod graph;
+pub mod message;
 pub mod observation;
 pub mod planner;
+pub mod policy;
 pub mod primitive;
-pub mod wire;
+pub mod robot_config;
+pub mod rollout;
 
+pub use action::ActionReport;
 pub use coverage::{CoverageSet, CoverageTable, CoveredTargets};
 pub use geometry::{Cell, Geometry, Grid, Rect};
+pub use message::{CoverageMessage, GnnMessage, MessageKind, NeighbourMessage, Tag};
 pub use observation::{Observation, SensedRobot, SensedTarget};
+pub use policy::PolicyKind;
 pub use primitive::{Action, Primitive};
+pub use robot_config::RobotConfig;
 
 /// Index of a robot in its team, `0..N`.
 pub type RobotId = u32;

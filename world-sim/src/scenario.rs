@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-use tracking::{Geometry, Grid};
+use tracking::{Geometry, Grid, RobotConfig};
 
 /// The shipped presets: `(name, TOML text)`.
 pub const PRESETS: [(&str, &str); 2] = [
@@ -24,7 +24,6 @@ pub struct Scenario {
     pub map: MapRule,
     pub targets: TargetSpec,
     pub robots: RobotSpec,
-    pub features: FeatureSpec,
 }
 
 /// How the map's size follows from the number of robots.
@@ -76,14 +75,6 @@ pub struct RobotSpec {
     pub require_link: bool,
 }
 
-/// How much of an observation the learned policies' features keep.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FeatureSpec {
-    pub nearest_robots: usize,
-    pub nearest_targets: usize,
-}
-
 /// A scenario that could not be read or is not valid.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
@@ -133,6 +124,15 @@ impl Scenario {
 
     /// Parses and validates scenario TOML; `origin` names it in errors.
     pub fn parse(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+        if text.lines().any(|l| l.trim() == "[features]") {
+            return Err(ScenarioError::Invalid {
+                path: origin.to_owned(),
+                key: "features",
+                problem: "is no longer read: how many robots and targets the features keep is \
+                          defined by the bundle's feature set"
+                    .to_owned(),
+            });
+        }
         let scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
             path: origin.to_owned(),
             message: e.to_string().trim_end().replace('\n', " "),
@@ -220,18 +220,6 @@ impl Scenario {
                 ),
             ));
         }
-        if !(1..=64).contains(&self.features.nearest_robots) {
-            return Err(invalid(
-                "features.nearest_robots",
-                format!("must be in 1..=64, got {}", self.features.nearest_robots),
-            ));
-        }
-        if !(1..=256).contains(&self.features.nearest_targets) {
-            return Err(invalid(
-                "features.nearest_targets",
-                format!("must be in 1..=256, got {}", self.features.nearest_targets),
-            ));
-        }
         Ok(())
     }
 
@@ -249,6 +237,15 @@ impl Scenario {
     /// Motion and camera geometry on the map for a team of `robots`.
     pub fn geometry(&self, robots: usize) -> Geometry {
         self.geometry_on(self.grid(robots))
+    }
+
+    /// What each robot of a team of `robots` is configured with.
+    pub fn robot_config(&self, robots: usize) -> RobotConfig {
+        RobotConfig {
+            geometry: self.geometry(robots),
+            sensing_range: self.robots.sensing_range,
+            communication_range: self.robots.communication_range,
+        }
     }
 
     /// Motion and camera geometry on a given map.
@@ -306,6 +303,16 @@ mod tests {
         let err = Scenario::parse(&text, "my.toml").unwrap_err().to_string();
         assert!(
             err.contains("my.toml") && err.contains("targets.density"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_features_table_is_refused_with_the_reason() {
+        let text = format!("{}\n[features]\nnearest_robots = 10\n", PRESETS[0].1);
+        let err = Scenario::parse(&text, "old.toml").unwrap_err().to_string();
+        assert!(
+            err.contains("old.toml") && err.contains("feature set"),
             "{err}"
         );
     }

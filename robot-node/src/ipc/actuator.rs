@@ -1,10 +1,11 @@
 //! Actions to world-sim: one sample on the run's action service, then a wake-up.
 
 use super::{IpcError, port_error};
-use crate::actuator::{ActionReport, Actuator, ActuatorError};
+use crate::actuator::{Actuator, ActuatorError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
-use tracking::wire::{Ipc, RunName, Topic, Wake, WireAction, open_topic, open_wake};
+use tracking::ActionReport;
+use wire::{Ipc, RunName, Topic, Wake, WireAction, encode_action, open_topic, open_wake};
 
 pub struct IpcActuator {
     run_id: u64,
@@ -34,27 +35,9 @@ impl IpcActuator {
     }
 }
 
-fn nanos(d: std::time::Duration) -> u64 {
-    u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
-}
-
 impl Actuator for IpcActuator {
     fn act(&mut self, r: &ActionReport) -> Result<(), ActuatorError> {
-        let action = WireAction {
-            run: self.run_id,
-            step: r.step,
-            robot: r.robot,
-            primitive: r.primitive as u8,
-            decision_ns: nanos(r.decision),
-            compute_ns: nanos(r.compute),
-            wait_ns: nanos(r.wait),
-            weights_version: r.weights_version,
-            staged_version: r.staged_version,
-            rejected_version: r.rejected_version,
-            neighbours: r.neighbours,
-            missed: r.missed,
-            ..WireAction::default()
-        };
+        let action = encode_action(r, self.run_id);
         self.publisher
             .send_copy(action)
             .map_err(|e| ActuatorError::Transport(format!("send action: {e:?}")))?;

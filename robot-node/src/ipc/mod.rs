@@ -1,6 +1,6 @@
 //! The iceoryx2 implementations of [`Sensor`](crate::Sensor), [`Radio`](crate::Radio) and
 //! [`Actuator`](crate::Actuator): one robot process on a host shared with world-sim and
-//! its team. Services, payloads and limits come from [`tracking::wire`].
+//! its team. Services, payloads and limits come from the `wire` crate.
 //!
 //! Every wait blocks on an iceoryx2 event listener (no spinning): world-sim wakes a robot's
 //! sensor after publishing its observation, a neighbour wakes its radio after sending.
@@ -15,12 +15,12 @@ pub use radio::IpcRadio;
 pub use sensor::IpcSensor;
 pub use weights::IpcWeights;
 
-use crate::radio::MessageKind;
 use std::fmt::Debug;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
+use tracking::MessageKind;
 use tracking::RobotId;
-use tracking::wire::{Ipc, RunName, WireError, robot_node_name};
+use wire::{Ipc, RunName, WireError, robot_node_name};
 
 /// Failure to set up or use the robot's iceoryx2 ports.
 #[derive(Debug, thiserror::Error)]

@@ -9,7 +9,7 @@
 //! sensing range, one step ahead of need.
 
 use super::{IpcError, port_error};
-use crate::radio::{CoverageMessage, GnnMessage, Message, MessageKind, Radio, RadioError};
+use crate::radio::{Radio, RadioError};
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -18,17 +18,14 @@ use iceoryx2::port::subscriber::Subscriber;
 use std::collections::HashMap;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
-use tracking::RobotId;
-use tracking::wire::{
-    Ipc, MAX_SENSED_TARGETS, MAX_VECTOR, RunName, Topic, Wake, WireCoverage, WireCoverageEntry,
-    WireGnnMessage, open_existing_topic, open_existing_wake, open_topic, open_wake,
+use tracking::{MessageKind, NeighbourMessage, RobotId};
+use wire::{
+    Ipc, RunName, Topic, Wake, WireCoverage, WireGnnMessage, decode_coverage, decode_gnn,
+    encode_coverage, encode_gnn, open_existing_topic, open_existing_wake, open_topic, open_wake,
 };
 
 /// How often [`IpcRadio::open_links`] looks again for inboxes that do not exist yet.
 const LINK_RETRY: Duration = Duration::from_millis(100);
-
-/// The bits of a primitive mask that name a primitive.
-const PRIMITIVE_BITS: u8 = (1 << tracking::Primitive::COUNT) - 1;
 
 /// Whether opening a link may create the neighbour's inbox.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -192,88 +189,31 @@ impl IpcRadio {
         }
     }
 
-    fn encode(&mut self, message: &Message) -> MessageKind {
+    fn encode(&mut self, message: &NeighbourMessage) -> MessageKind {
         let run = self.run.id();
-        match message {
-            Message::Coverage(m) => {
-                let out = &mut *self.coverage_out;
-                if m.targets.len() > MAX_SENSED_TARGETS {
-                    tracing::warn!(
-                        targets = m.targets.len(),
-                        "coverage message clipped to {MAX_SENSED_TARGETS} targets"
-                    );
-                }
-                out.run = run;
-                out.step = m.step;
-                out.sender = m.sender;
-                out.count = m.targets.len().min(MAX_SENSED_TARGETS) as u32;
-                for (slot, &(id, primitives)) in out.targets.iter_mut().zip(&m.targets) {
-                    *slot = WireCoverageEntry {
-                        id,
-                        primitives,
-                        _pad: [0; 3],
-                    };
-                }
-                MessageKind::Coverage
-            }
-            Message::Gnn(m) => {
-                let out = &mut *self.gnn_out;
-                if m.vector.len() > MAX_VECTOR {
-                    tracing::warn!(len = m.vector.len(), "gnn vector clipped to {MAX_VECTOR}");
-                }
-                let len = m.vector.len().min(MAX_VECTOR);
-                out.run = run;
-                out.step = m.step;
-                out.layer = m.layer;
-                out.hop = m.hop;
-                out.sender = m.sender;
-                out.degree = m.degree;
-                out.len = len as u32;
-                out.vector[..len].copy_from_slice(&m.vector[..len]);
-                MessageKind::Gnn
-            }
+        let clipped = match message {
+            NeighbourMessage::Coverage(m) => encode_coverage(m, run, &mut self.coverage_out),
+            NeighbourMessage::Gnn(m) => encode_gnn(m, run, &mut self.gnn_out),
+        };
+        if clipped {
+            tracing::warn!(kind = ?message.kind(), "message clipped to the payload's capacity");
         }
+        message.kind()
     }
 
-    fn drain(&self, into: &mut Vec<Message>) -> Result<(), RadioError> {
+    fn drain(&self, into: &mut Vec<NeighbourMessage>) -> Result<(), RadioError> {
         let run = self.run.id();
         while let Some(s) = self.coverage_in.receive().map_err(radio_error)? {
-            if s.run != run {
-                continue;
+            match decode_coverage(&s, run) {
+                Ok(m) => into.push(NeighbourMessage::Coverage(m)),
+                Err(why) => tracing::warn!("coverage message dropped: {why}"),
             }
-            let count = (s.count as usize).min(MAX_SENSED_TARGETS);
-            into.push(Message::Coverage(CoverageMessage {
-                step: s.step,
-                sender: s.sender,
-                targets: s.targets[..count]
-                    .iter()
-                    .map(|e| (e.id, e.primitives & PRIMITIVE_BITS))
-                    .filter(|&(_, mask)| mask != 0)
-                    .collect(),
-            }));
         }
         while let Some(s) = self.gnn_in.receive().map_err(radio_error)? {
-            if s.run != run {
-                continue;
+            match decode_gnn(&s, run) {
+                Ok(m) => into.push(NeighbourMessage::Gnn(m)),
+                Err(why) => tracing::warn!("gnn message dropped: {why}"),
             }
-            let len = (s.len as usize).min(MAX_VECTOR);
-            let vector = &s.vector[..len];
-            if vector.iter().any(|v| !v.is_finite()) {
-                tracing::warn!(
-                    sender = s.sender,
-                    step = s.step,
-                    "non-finite gnn message dropped"
-                );
-                continue;
-            }
-            into.push(Message::Gnn(GnnMessage {
-                step: s.step,
-                layer: s.layer,
-                hop: s.hop,
-                sender: s.sender,
-                degree: s.degree,
-                vector: vector.to_vec(),
-            }));
         }
         Ok(())
     }
@@ -284,7 +224,7 @@ fn radio_error(e: impl std::fmt::Debug) -> RadioError {
 }
 
 impl Radio for IpcRadio {
-    fn send(&mut self, to: &[RobotId], message: &Message) -> Result<(), RadioError> {
+    fn send(&mut self, to: &[RobotId], message: &NeighbourMessage) -> Result<(), RadioError> {
         let kind = self.encode(message);
         let (coverage, gnn) = (*self.coverage_out, *self.gnn_out);
         for &j in to {
@@ -316,7 +256,11 @@ impl Radio for IpcRadio {
         Ok(())
     }
 
-    fn receive(&mut self, deadline: Instant, into: &mut Vec<Message>) -> Result<(), RadioError> {
+    fn receive(
+        &mut self,
+        deadline: Instant,
+        into: &mut Vec<NeighbourMessage>,
+    ) -> Result<(), RadioError> {
         loop {
             let before = into.len();
             self.drain(into)?;

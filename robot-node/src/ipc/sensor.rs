@@ -8,16 +8,16 @@
 //! it all the time would turn into the machine's main load.
 
 use super::{IpcError, port_error};
-use crate::sensor::{Sensed, Sensor, SensorError, admit};
+use crate::sensor::{Sensed, Sensor, SensorError};
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::subscriber::Subscriber;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 use tracking::RobotId;
-use tracking::wire::{
-    CONTROL_STOP, Ipc, ObservationGuard, RunName, SIM_NODE, Topic, Wake, WireControl,
-    WireObservation, decode_observation, live_nodes, open_topic, open_wake,
+use wire::{
+    CONTROL_STOP, Ipc, RunName, SIM_NODE, Topic, Wake, WireControl, WireObservation,
+    decode_observation, live_nodes, open_topic, open_wake,
 };
 
 /// The longest single wait, between looks at the stop and termination signals.
@@ -33,7 +33,6 @@ pub struct IpcSensor {
     observations: Subscriber<Ipc, WireObservation, ()>,
     control: Subscriber<Ipc, WireControl, ()>,
     wake: Listener<Ipc>,
-    guard: ObservationGuard,
     started: Instant,
     startup_grace: Duration,
     sim_seen: bool,
@@ -68,7 +67,6 @@ impl IpcSensor {
             observations,
             control,
             wake,
-            guard: ObservationGuard::new(run.id(), robot),
             started: now,
             startup_grace,
             sim_seen: false,
@@ -86,36 +84,37 @@ impl IpcSensor {
         Ok(stop)
     }
 
-    /// The newest admissible observation waiting, if any; older ones are skipped.
+    /// The newest observation of this run waiting, if any; older ones are skipped.
     fn newest(&mut self) -> Result<Option<Sensed>, SensorError> {
         let mut newest: Option<Sensed> = None;
         while let Some(sample) = self.observations.receive().map_err(transport)? {
             let received = Instant::now();
-            let (obs, repairs) = decode_observation(&sample);
+            let (observation, repairs) = match decode_observation(&sample, self.run.id()) {
+                Ok(decoded) => decoded,
+                Err(why) => {
+                    tracing::warn!(robot = self.robot, "observation dropped: {why}");
+                    continue;
+                }
+            };
             for repair in repairs {
                 tracing::warn!(
                     robot = self.robot,
-                    step = obs.step,
+                    step = observation.step,
                     "observation repaired: {repair}"
                 );
             }
-            let run = sample.run;
-            let weights_version = sample.weights_version;
-            drop(sample);
-            if let Some(observation) = admit(&mut self.guard, run, obs, "world-sim") {
-                if let Some(old) = &newest {
-                    tracing::warn!(
-                        robot = self.robot,
-                        step = old.observation.step,
-                        "fell behind: step skipped"
-                    );
-                }
-                newest = Some(Sensed {
-                    observation,
-                    received,
-                    weights_version,
-                });
+            if let Some(old) = &newest {
+                tracing::warn!(
+                    robot = self.robot,
+                    step = old.observation.step,
+                    "fell behind: step skipped"
+                );
             }
+            newest = Some(Sensed {
+                observation,
+                received,
+                weights_version: sample.weights_version,
+            });
         }
         Ok(newest)
     }

@@ -3,7 +3,7 @@
 use super::{IpcError, port_error};
 use crate::weights::{PushedWeights, WeightsInbox, WeightsInboxError};
 use iceoryx2::port::subscriber::Subscriber;
-use tracking::wire::{Ipc, RunName, WireWeightsHeader, open_weights};
+use wire::{Ipc, RunName, WireWeightsHeader, open_weights};
 
 /// Robot's subscription to the run's weights bundles.
 pub struct IpcWeights {

@@ -7,9 +7,9 @@
 
 use super::{Decision, Policy, PolicyError, neighbours};
 use crate::neighbourhood::Neighbourhood;
-use crate::radio::{CoverageMessage, Message, MessageKind};
-use tracking::planner::sequential_greedy;
-use tracking::{CoverageTable, Observation, Primitive, TargetId};
+use tracking::observation::sets_of_masks;
+use tracking::planner::neighbourhood_choice;
+use tracking::{CoverageMessage, CoverageTable, MessageKind, NeighbourMessage, Observation};
 
 /// Decent-gre with communication range `range`.
 #[derive(Clone, Copy, Debug)]
@@ -33,31 +33,19 @@ impl Policy for Decent {
             sender: obs.robot,
             targets: obs.targets.iter().map(|t| (t.id, t.primitives)).collect(),
         };
-        let heard = hood.exchange(&near, Message::Coverage(own))?;
-        let mut sets: Vec<[Vec<TargetId>; Primitive::COUNT]> = heard
+        // Heard in ascending sender order; the robot itself comes last.
+        let heard = hood.exchange(&near, NeighbourMessage::Coverage(own))?;
+        let mut sets: Vec<_> = heard
             .iter()
             .filter_map(|m| match m {
-                Message::Coverage(c) => Some(sets_of(&c.targets)),
-                Message::Gnn(_) => None,
+                NeighbourMessage::Coverage(c) => Some(sets_of_masks(c.targets.iter().copied())),
+                NeighbourMessage::Gnn(_) => None,
             })
             .collect();
         sets.push(obs.coverage_sets());
-        let order: Vec<usize> = (0..sets.len()).collect();
+        let me = sets.len() - 1;
         let table = CoverageTable::from_sets(sets);
-        let choice = *sequential_greedy(&table, &order)
-            .last()
-            .expect("the order holds the robot itself");
-        Ok(Decision::of(choice))
+        let order: Vec<usize> = (0..me).collect();
+        Ok(Decision::of(neighbourhood_choice(&table, &order, me)))
     }
-}
-
-/// The five coverage sets of `(target, mask)` pairs.
-fn sets_of(targets: &[(TargetId, u8)]) -> [Vec<TargetId>; Primitive::COUNT] {
-    Primitive::ALL.map(|p| {
-        targets
-            .iter()
-            .filter(|(_, mask)| mask >> p.index() & 1 == 1)
-            .map(|&(id, _)| id)
-            .collect()
-    })
 }

@@ -7,52 +7,35 @@
 //! hop deadline is left out of that hop and of the rest of the step, as if out of range.
 //! With every neighbour heard, the choice equals the batched forward's on the same snapshot.
 
-use super::{Decision, Policy, PolicyError, WeightsState, neighbours};
+use super::{Decision, Policy, PolicyError, neighbours};
 use crate::neighbourhood::Neighbourhood;
-use crate::radio::{GnnMessage, Message, MessageKind};
-use models::{Bundle, Neighbour, RobotInference, StagedModel, Step};
+use models::features::FeatureConfigError;
+use models::{Bundle, RobotInference, StagedModel, Step};
 use std::sync::Arc;
-use tracking::Observation;
+use tracking::rollout::{Staging, WeightsState};
+use tracking::{GnnMessage, MessageKind, NeighbourMessage, Observation, RobotConfig};
 
-/// The weights a robot holds, under the version the team knows them by.
-struct Loaded {
-    version: u32,
-    inference: RobotInference,
-}
-
-impl Loaded {
-    fn new(version: u32, bundle: &Bundle) -> Loaded {
-        Loaded {
-            version,
-            inference: RobotInference::new(Arc::new(StagedModel::new(bundle))),
-        }
-    }
-}
-
-/// The GNN policy with communication range `range`.
+/// The GNN policy: neighbours within the robot's `r_c`, which its features were built for.
 pub struct Gnn {
-    range: f32,
-    active: Loaded,
-    /// A validated bundle waiting for the team's switch.
-    staged: Option<Loaded>,
-    /// The last version offered and rejected.
-    rejected: u32,
+    robot: RobotConfig,
+    weights: Staging<RobotInference>,
     features: Vec<f32>,
 }
 
-/// The version of the weights a robot starts with.
-pub const INITIAL_VERSION: u32 = 1;
+fn inference(bundle: &Bundle) -> RobotInference {
+    RobotInference::new(Arc::new(StagedModel::new(bundle)))
+}
 
 impl Gnn {
-    /// The policy running `bundle` as version [`INITIAL_VERSION`].
-    pub fn new(bundle: &Bundle, range: f32) -> Gnn {
-        Gnn {
-            range,
-            active: Loaded::new(INITIAL_VERSION, bundle),
-            staged: None,
-            rejected: 0,
+    /// The policy running `bundle` as the initial version on a robot configured as `robot`;
+    /// refused if the bundle's features were built for other robots.
+    pub fn new(bundle: &Bundle, robot: &RobotConfig) -> Result<Gnn, FeatureConfigError> {
+        bundle.manifest().features.check_robots(robot)?;
+        Ok(Gnn {
+            robot: *robot,
+            weights: Staging::new(inference(bundle)),
             features: Vec::new(),
-        }
+        })
     }
 }
 
@@ -66,96 +49,61 @@ impl Policy for Gnn {
         obs: &Observation,
         hood: &mut Neighbourhood,
     ) -> Result<Decision, PolicyError> {
-        let near = neighbours(obs, self.range);
-        let inference = &mut self.active.inference;
+        let near = neighbours(obs, self.robot.communication_range);
+        let version = self.weights.active_version();
+        let inference = self.weights.active_mut();
         let model = Arc::clone(inference.model());
         self.features.resize(model.features().width(), 0.0);
         model.features().extract_into(obs, &mut self.features);
         let mut step = inference
-            .start(&self.features, near.len() as u32)
+            .start(obs.step, obs.robot, &self.features, near.len() as u32)
             .map_err(|e| PolicyError::Inference(e.to_string()))?;
         loop {
             let sent = match step {
                 Step::Done { action, logits } => {
                     return Ok(Decision {
                         primitive: action,
-                        weights_version: self.active.version,
+                        weights_version: version,
                         logits: Some(logits),
                     });
                 }
-                Step::Send(m) => GnnMessage {
-                    step: obs.step,
-                    layer: m.layer as u16,
-                    hop: m.hop as u16,
-                    sender: obs.robot,
-                    degree: m.degree,
-                    vector: m.vector.to_vec(),
-                },
+                Step::Send(m) => m,
             };
-            let (layer, hop) = (usize::from(sent.layer), usize::from(sent.hop));
-            let heard = hood.exchange(&near, Message::Gnn(sent))?;
-            let inbox: Vec<Neighbour<'_>> = heard
-                .iter()
+            let heard: Vec<GnnMessage> = hood
+                .exchange(&near, NeighbourMessage::Gnn(sent))?
+                .into_iter()
                 .filter_map(|m| match m {
-                    Message::Gnn(g) => Some(Neighbour {
-                        id: g.sender,
-                        degree: g.degree,
-                        vector: &g.vector,
-                    }),
-                    Message::Coverage(_) => None,
+                    NeighbourMessage::Gnn(g) => Some(g),
+                    NeighbourMessage::Coverage(_) => None,
                 })
                 .collect();
             step = inference
-                .absorb(layer, hop, &inbox)
+                .absorb(&heard)
                 .map_err(|e| PolicyError::Inference(e.to_string()))?;
         }
     }
 
     fn offer_weights(&mut self, version: u32, bytes: &[u8]) -> Result<(), PolicyError> {
-        if version <= self.active.version {
-            return Err(PolicyError::Weights(format!(
-                "version {version} is not newer than the active version {}",
-                self.active.version
-            )));
-        }
-        match Bundle::from_bytes(bytes) {
-            Ok(bundle) => {
-                self.staged = Some(Loaded::new(version, &bundle));
-                Ok(())
-            }
-            Err(e) => {
-                self.rejected = version;
-                Err(PolicyError::Weights(format!(
-                    "version {version} rejected: {e}"
-                )))
-            }
-        }
+        self.weights
+            .offer(version, || {
+                let bundle = Bundle::from_bytes(bytes).map_err(|e| e.to_string())?;
+                bundle
+                    .manifest()
+                    .features
+                    .check_robots(&self.robot)
+                    .map_err(|e| e.to_string())?;
+                Ok::<_, String>(inference(&bundle))
+            })
+            .map_err(PolicyError::Weights)
     }
 
     fn use_weights(&mut self, version: u32) -> Result<(), PolicyError> {
-        if version == 0 || version == self.active.version {
-            return Ok(());
-        }
-        match self.staged.take() {
-            Some(staged) if staged.version == version => {
-                self.active = staged;
-                Ok(())
-            }
-            other => {
-                self.staged = other;
-                Err(PolicyError::Weights(format!(
-                    "the team switched to weights version {version}, which this robot does not hold (active {})",
-                    self.active.version
-                )))
-            }
-        }
+        self.weights
+            .switch_to(version)
+            .map_err(PolicyError::Weights)
     }
 
     fn weights(&self) -> WeightsState {
-        WeightsState {
-            active: self.active.version,
-            staged: self.staged.as_ref().map_or(0, |s| s.version),
-            rejected: self.rejected,
-        }
+        self.weights.state()
     }
 }

@@ -1,20 +1,22 @@
 //! How a robot chooses its primitive from its observation and its neighbours' messages.
 //!
 //! A policy sees one [`Observation`] and talks only through its [`Neighbourhood`]: it cannot
-//! see the world. `decent` and `gnn` communicate, `myopic` and `random` do not.
+//! see the world. `decent` and `gnn` communicate, `myopic` and `random` do not
+//! (`tracking::PolicyKind` is the registry of names and properties).
 
 mod decent;
 mod gnn;
 mod local;
 
 pub use decent::Decent;
-pub use gnn::{Gnn, INITIAL_VERSION};
+pub use gnn::Gnn;
 pub use local::{Myopic, Random};
 
 use crate::neighbourhood::Neighbourhood;
-use crate::radio::{MessageKind, RadioError};
-use std::fmt;
-use std::str::FromStr;
+use crate::radio::RadioError;
+use tracking::MessageKind;
+use tracking::policy::{PolicyKind, UnknownPolicy};
+use tracking::rollout::{RolloutError, WeightsState};
 use tracking::{Observation, Primitive, RobotId};
 
 /// A policy's choice for one step.
@@ -45,20 +47,10 @@ pub enum PolicyError {
     Radio(#[from] RadioError),
     #[error("inference: {0}")]
     Inference(String),
+    #[error("weights version {0} ignored: this policy has no weights")]
+    NoWeights(u32),
     #[error("weights: {0}")]
-    Weights(String),
-}
-
-/// Which weights versions a policy holds: reported with every action so that world-sim can
-/// switch the whole team at one step boundary, once every robot holds the new version.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct WeightsState {
-    /// The version deciding now; 0 for a policy without weights.
-    pub active: u32,
-    /// A validated version waiting for the switch; 0 if none.
-    pub staged: u32,
-    /// The last version offered and rejected; 0 if none.
-    pub rejected: u32,
+    Weights(#[from] RolloutError),
 }
 
 /// A robot's decision rule.
@@ -78,9 +70,7 @@ pub trait Policy {
     /// them, until the team switches ([`Policy::use_weights`]). A rejected bundle leaves the
     /// active weights in use.
     fn offer_weights(&mut self, version: u32, _bytes: &[u8]) -> Result<(), PolicyError> {
-        Err(PolicyError::Weights(format!(
-            "version {version} ignored: this policy has no weights"
-        )))
+        Err(PolicyError::NoWeights(version))
     }
 
     /// The team decides with weights `version` from this step on (0: the initial weights).
@@ -88,64 +78,29 @@ pub trait Policy {
         Ok(())
     }
 
-    /// The versions this policy holds.
+    /// The versions this policy holds, reported with every action so that the team can
+    /// switch at one step boundary once every robot holds the new version.
     fn weights(&self) -> WeightsState {
         WeightsState::default()
     }
 }
 
-/// The policies by their command-line names.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PolicyKind {
-    Gnn,
-    Decent,
-    Myopic,
-    Random,
-}
-
-impl PolicyKind {
-    pub const ALL: [PolicyKind; 4] = [
-        PolicyKind::Gnn,
-        PolicyKind::Decent,
-        PolicyKind::Myopic,
-        PolicyKind::Random,
-    ];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            PolicyKind::Gnn => "gnn",
-            PolicyKind::Decent => "decent",
-            PolicyKind::Myopic => "myopic",
-            PolicyKind::Random => "random",
-        }
-    }
-}
-
-impl fmt::Display for PolicyKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// A policy name that is not one of [`PolicyKind::ALL`].
-#[derive(Debug, thiserror::Error)]
-#[error("unknown policy `{0}` (expected one of gnn, decent, myopic, random)")]
-pub struct UnknownPolicy(pub String);
-
-impl FromStr for PolicyKind {
-    type Err = UnknownPolicy;
-
-    fn from_str(s: &str) -> Result<PolicyKind, UnknownPolicy> {
-        PolicyKind::ALL
-            .into_iter()
-            .find(|p| p.name() == s)
-            .ok_or_else(|| UnknownPolicy(s.to_owned()))
+/// `kind`, if a robot can run it alone: the `--policy` parser of a robot process.
+pub fn robot_policy(name: &str) -> Result<PolicyKind, String> {
+    let kind: PolicyKind = name.parse().map_err(|e: UnknownPolicy| e.to_string())?;
+    if kind.runs_on_a_robot() {
+        Ok(kind)
+    } else {
+        Err(format!(
+            "{kind} needs the whole team's coverage sets; a robot runs one of {}",
+            PolicyKind::names(PolicyKind::ALL.into_iter().filter(|k| k.runs_on_a_robot()))
+        ))
     }
 }
 
 /// The ids of the robots within communication range `range` of the observer, ascending.
 pub fn neighbours(obs: &Observation, range: f32) -> Vec<RobotId> {
-    let mut ids: Vec<RobotId> = obs.neighbors(range).map(|r| r.id).collect();
+    let mut ids: Vec<RobotId> = obs.neighbours(range).map(|r| r.id).collect();
     ids.sort_unstable();
     ids.dedup();
     ids

@@ -6,13 +6,13 @@
 //! decides from its neighbourhood, [`myopic_choice`] what a robot decides alone, and
 //! [`random_moves`] the random baseline (Rand).
 
+mod decent;
 mod exhaustive;
 mod greedy;
-mod sequential;
 
+pub use decent::{decent, decent_choice, neighbourhood_choice, sequential_greedy};
 pub use exhaustive::optimum;
 pub use greedy::greedy;
-pub use sequential::{decent, decent_choice, sequential_greedy};
 
 use crate::Primitive;
 use crate::coverage::{CoverageTable, CoveredTargets};

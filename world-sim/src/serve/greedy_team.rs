@@ -4,8 +4,7 @@
 use super::{Received, ServeError, Team};
 use std::time::{Duration, Instant};
 use tracking::planner::greedy;
-use tracking::wire::WireAction;
-use tracking::{CoverageTable, Observation, Primitive};
+use tracking::{ActionReport, CoverageTable, Observation, Primitive};
 
 /// Every robot takes the centralized greedy's choice over all observations. Its decision
 /// and compute times are the greedy's time; it has no neighbours to wait for.
@@ -37,17 +36,13 @@ impl Team for GreedyTeam {
         _deadline: Instant,
         actions: &mut [Option<Received>],
     ) -> Result<u32, ServeError> {
-        let ns = self.compute.as_nanos() as u64;
         let at = Instant::now();
         for (robot, (slot, &primitive)) in actions.iter_mut().zip(&self.actions).enumerate() {
             *slot = Some(Received {
-                action: WireAction {
-                    step,
-                    robot: robot as u32,
-                    primitive: primitive as u8,
-                    decision_ns: ns,
-                    compute_ns: ns,
-                    ..WireAction::default()
+                action: ActionReport {
+                    decision: self.compute,
+                    compute: self.compute,
+                    ..ActionReport::of(step, robot as u32, primitive)
                 },
                 at,
             });

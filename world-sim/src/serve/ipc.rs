@@ -11,10 +11,10 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::PortFactory;
 use std::time::{Duration, Instant};
 use tracking::Observation;
-use tracking::wire::{
+use wire::{
     CONTROL_STOP, EventService, Ipc, PubSub, RunName, SIM_NODE, Topic, Wake, WireAction,
-    WireControl, WireObservation, encode_observation, live_nodes, monotonic_ns, open_topic,
-    open_wake,
+    WireControl, WireObservation, decode_action, encode_observation, live_nodes, monotonic_ns,
+    open_topic, open_wake,
 };
 
 /// Poll period while waiting for robots to connect (start-up only).
@@ -123,8 +123,13 @@ impl Team for IpcTeam {
         observations: &[Observation],
     ) -> Result<(), ServeError> {
         for (ports, obs) in self.robots.iter().zip(observations) {
-            let repairs = encode_observation(obs, self.run_id, monotonic_ns(), &mut self.scratch);
-            self.scratch.weights_version = weights_version;
+            let repairs = encode_observation(
+                obs,
+                self.run_id,
+                monotonic_ns(),
+                weights_version,
+                &mut self.scratch,
+            );
             for repair in repairs {
                 tracing::warn!(
                     robot = obs.robot,
@@ -158,10 +163,13 @@ impl Team for IpcTeam {
                 .map_err(|e| port_error("receive actions", e))?
             {
                 let at = Instant::now();
-                let action = *sample;
-                if action.run != self.run_id {
-                    continue;
-                }
+                let action = match decode_action(&sample, self.run_id) {
+                    Ok(action) => action,
+                    Err(why) => {
+                        tracing::warn!("action dropped: {why}");
+                        continue;
+                    }
+                };
                 if action.step != step {
                     late += 1;
                     continue;

@@ -21,8 +21,9 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use tracking::planner::greedy;
-use tracking::wire::{MAX_ROBOTS, RunName, WireAction, WireError};
-use tracking::{Observation, Primitive};
+use tracking::rollout::TeamSwitch;
+use tracking::{ActionReport, Observation, Primitive};
+use wire::{MAX_ROBOTS, RunName, WireError};
 
 /// Arguments of `world-sim serve`.
 #[derive(clap::Args, Clone, Debug)]
@@ -84,7 +85,7 @@ pub(crate) fn port_error(what: &str, e: impl std::fmt::Debug) -> ServeError {
 /// An action as world-sim received it.
 #[derive(Clone, Copy, Debug)]
 pub struct Received {
-    pub action: WireAction,
+    pub action: ActionReport,
     pub at: Instant,
 }
 
@@ -92,7 +93,7 @@ pub struct Received {
 /// actions from.
 pub trait Team {
     /// Hands robot `i` its observation `observations[i]` of `step`, at which the team decides
-    /// with weights `weights_version` (0: each robot's initial weights).
+    /// with weights `weights_version`.
     fn observe(
         &mut self,
         step: u64,
@@ -158,7 +159,7 @@ pub fn run_episode(
     mut record: Option<&mut dyn Write>,
 ) -> Result<EpisodeSummary, ServeError> {
     let mut summary = EpisodeSummary::default();
-    let mut weights = WeightsSwitch::default();
+    let mut weights = TeamSwitch::default();
     let mut played = Ok(());
     let mut next_start = Instant::now();
     for played_steps in 0..steps {
@@ -189,38 +190,23 @@ pub fn run_episode(
     Ok(summary)
 }
 
-/// When the team changes weights: at the step after every robot that answered holds the same
-/// newer pushed version, so that no step mixes two versions. A version some robot rejected
-/// never becomes complete, and the old weights stay in use.
-#[derive(Clone, Copy, Debug, Default)]
-struct WeightsSwitch {
-    version: u32,
-}
-
-impl WeightsSwitch {
-    /// Looks at a step's actions and schedules the switch for the next step if it is due.
-    fn update(&mut self, step: u64, actions: &[Option<Received>]) {
-        let mut answered = actions.iter().flatten().peekable();
-        let Some(first) = answered.peek().map(|r| r.action.staged_version) else {
-            return;
-        };
-        if first > self.version && answered.all(|r| r.action.staged_version == first) {
-            tracing::info!(
-                step = step + 1,
-                version = first,
-                "every robot holds the pushed weights: the team switches"
-            );
-            self.version = first;
-        }
-        for r in actions.iter().flatten() {
-            if r.action.rejected_version > self.version {
-                tracing::debug!(
-                    robot = r.action.robot,
-                    version = r.action.rejected_version,
-                    "pushed weights rejected"
-                );
-            }
-        }
+/// Switches the team's weights when every robot that answered `step` holds the same newer
+/// pushed version (see `tracking::rollout`), and says when a robot rejected one.
+fn switch_weights(weights: &mut TeamSwitch, step: u64, actions: &[Option<Received>]) {
+    let reports = || actions.iter().flatten().map(|r| &r.action);
+    if let Some(version) = weights.update(reports()) {
+        tracing::info!(
+            step = step + 1,
+            version,
+            "every robot holds the pushed weights: the team switches"
+        );
+    }
+    for r in reports().filter(|r| r.rejected_version > weights.version()) {
+        tracing::debug!(
+            robot = r.robot,
+            version = r.rejected_version,
+            "pushed weights rejected"
+        );
     }
 }
 
@@ -229,7 +215,7 @@ fn play_step(
     episode: &mut Episode,
     deadline: Duration,
     team: &mut impl Team,
-    weights: &mut WeightsSwitch,
+    weights: &mut TeamSwitch,
     record: &mut Option<&mut dyn Write>,
     summary: &mut EpisodeSummary,
 ) -> Result<(), ServeError> {
@@ -243,14 +229,11 @@ fn play_step(
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64);
     let published = Instant::now();
-    team.observe(step, weights.version, &observations)?;
+    team.observe(step, weights.version(), &observations)?;
     let late = team.collect(step, published + deadline, &mut slots)?;
     let actions: Vec<Primitive> = slots
         .iter()
-        .map(|s| {
-            s.and_then(|r| Primitive::from_index(r.action.primitive as usize))
-                .unwrap_or(Primitive::Stay)
-        })
+        .map(|s| s.map_or(Primitive::Stay, |r| r.action.primitive))
         .collect();
     let line = StepRecord {
         step,
@@ -266,15 +249,15 @@ fn play_step(
             .map(|r| r.at.duration_since(published))
             .max()
             .map_or(0.0, micros),
-        weights_version: weights.version,
+        weights_version: weights.version(),
         robots: slots
             .iter()
             .flatten()
             .map(|r| RobotRecord {
                 id: r.action.robot,
-                decision_us: r.action.decision_ns as f64 / 1000.0,
-                compute_us: r.action.compute_ns as f64 / 1000.0,
-                wait_us: r.action.wait_ns as f64 / 1000.0,
+                decision_us: micros(r.action.decision),
+                compute_us: micros(r.action.compute),
+                wait_us: micros(r.action.wait),
                 weights_version: r.action.weights_version,
                 neighbours: r.action.neighbours,
                 missed: r.action.missed,
@@ -298,7 +281,7 @@ fn play_step(
         out.write_all(b"\n")?;
         out.flush()?;
     }
-    weights.update(step, &slots);
+    switch_weights(weights, step, &slots);
     episode.advance(&actions);
     Ok(())
 }

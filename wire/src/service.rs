@@ -7,12 +7,12 @@
 //! a function of the topic alone, decided once in [`Topic::limits`] and [`Wake::limits`].
 
 use super::payload::{MAX_ROBOTS, WireWeightsHeader};
-use crate::RobotId;
 use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeBuilder};
 use iceoryx2::prelude::{FileName, NodeName, Path, SemanticString, ServiceName, ZeroCopySend};
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 use std::fmt::{self, Debug};
+use tracking::RobotId;
 
 /// The iceoryx2 service flavour of every run: inter-process, one thread per port.
 pub type Ipc = iceoryx2::service::ipc::Service;

@@ -1,8 +1,11 @@
-//! The runtime's protocol: payloads, service naming and limits, conversions, and cleanup.
+//! Everything that crosses a process boundary: payloads, service naming and limits, the
+//! conversions between domain types and payloads, and cleanup of a dead run.
 //!
 //! Every process of a run (world-sim, the robots, the launcher, a coordinator pushing
-//! weights) speaks through this module, so the payload layouts, the service names and the
-//! port limits exist once.
+//! weights) speaks through this crate, so the payload layouts, the service names, the port
+//! limits and every encode/decode exist once. The domain types (`tracking`'s observation,
+//! action report and neighbour messages) know nothing of it: they are converted here, at the
+//! boundary, and nowhere else.
 //!
 //! The services of run `R` (`i` a robot id):
 //!
@@ -25,8 +28,8 @@ mod service;
 
 pub use cleanup::{CleanupReport, cleanup_run, leftover_files, live_nodes, run_is_active};
 pub use convert::{
-    ObservationGuard, Rejected, Repair, decode_observation, encode_observation,
-    sanitize_observation,
+    Discarded, decode_action, decode_coverage, decode_gnn, decode_observation, encode_action,
+    encode_coverage, encode_gnn, encode_observation,
 };
 pub use payload::*;
 pub use service::{

@@ -25,7 +25,19 @@ pub fn sequential_greedy(table: &CoverageTable, order: &[usize]) -> Vec<Primitiv
 
 /// What robot `robot` executes under Decent-gre on `graph`.
 pub fn decent_choice(table: &CoverageTable, graph: &CommGraph, robot: usize) -> Primitive {
-    let mut order: Vec<usize> = graph.neighbors(robot).iter().map(|&j| j as usize).collect();
+    let neighbours: Vec<usize> = graph.neighbors(robot).iter().map(|&j| j as usize).collect();
+    neighbourhood_choice(table, &neighbours, robot)
+}
+
+/// What robot `robot` executes under Decent-gre when `neighbours` (indices into `table`, in
+/// ascending robot id order) are the neighbours it heard: a sequential greedy over them,
+/// itself last. A robot of the runtime calls this with the sets its neighbours sent.
+pub fn neighbourhood_choice(
+    table: &CoverageTable,
+    neighbours: &[usize],
+    robot: usize,
+) -> Primitive {
+    let mut order = neighbours.to_vec();
     order.push(robot);
     *sequential_greedy(table, &order)
         .last()

@@ -45,14 +45,14 @@ pub struct WireSensedTarget {
 #[repr(C)]
 #[type_name("tt::WireObservation/1")]
 pub struct WireObservation {
-    /// Hash of the run name ([`crate::wire::RunName::id`]).
+    /// Hash of the run name ([`crate::RunName::id`]).
     pub run: u64,
     pub step: u64,
-    /// `CLOCK_MONOTONIC` when published ([`crate::wire::monotonic_ns`]): comparable across
+    /// `CLOCK_MONOTONIC` when published ([`crate::monotonic_ns`]): comparable across
     /// processes on one host.
     pub stamp_ns: u64,
     pub robot: u32,
-    /// The weights version the team uses at this step; 0 while none is scheduled.
+    /// The weights version the team uses at this step (`tracking::rollout`).
     pub weights_version: u32,
     pub robot_count: u32,
     pub target_count: u32,
@@ -106,7 +106,7 @@ pub struct WireAction {
     pub run: u64,
     pub step: u64,
     pub robot: u32,
-    /// [`crate::Primitive::index`].
+    /// [`tracking::Primitive::index`].
     pub primitive: u8,
     pub _pad: [u8; 3],
     /// Observation received -> action sent.

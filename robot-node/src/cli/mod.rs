@@ -1,18 +1,21 @@
 //! The robot process's command line and entry point, in the library so that another binary
 //! (the launcher) can host a robot process without a separate executable.
 
+mod robot_config;
+
+pub use robot_config::RobotConfigArgs;
+
 use crate::actuator::JsonLinesActuator;
 use crate::ipc::{self, IpcError, IpcRobot};
 use crate::policy::{Decent, Gnn, Myopic, Random};
 use crate::weights::WeightsInbox;
 use crate::{
-    Actuator, Neighbourhood, Policy, PolicyKind, Radio, ReplaySensor, Robot, RobotError,
-    RunSummary, Sensor,
+    Actuator, Neighbourhood, Policy, Radio, ReplaySensor, Robot, RobotError, RunSummary, Sensor,
 };
 use std::path::PathBuf;
 use std::time::Duration;
-use tracking::RobotId;
-use tracking::wire::RunName;
+use tracking::{PolicyKind, RobotId};
+use wire::RunName;
 
 /// Arguments of `robot-node`.
 #[derive(clap::Args, Clone, Debug)]
@@ -24,14 +27,13 @@ pub struct RobotArgs {
     #[arg(long)]
     pub id: RobotId,
     /// gnn, decent, myopic or random.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::policy::robot_policy)]
     pub policy: PolicyKind,
     /// Weights bundle of the gnn policy (default: the bundle shipped with this build).
     #[arg(long)]
     pub weights: Option<PathBuf>,
-    /// Robots within this distance are neighbours (the paper's r_c).
-    #[arg(long, default_value_t = 10.0)]
-    pub communication_range: f32,
+    #[command(flatten)]
+    pub robot: RobotConfigArgs,
     /// Team size: links to robots 0..N are opened before the first step, so that none is
     /// opened during the episode (without it, links open as robots come into sensing range).
     #[arg(long, value_name = "N")]
@@ -79,6 +81,13 @@ pub enum NodeError {
         path: PathBuf,
         source: models::BundleError,
     },
+    #[error("policy {0} needs the whole team's coverage sets: a robot cannot run it")]
+    Centralized(PolicyKind),
+    #[error("the weights {path}: {source}")]
+    OtherRobots {
+        path: String,
+        source: models::features::FeatureConfigError,
+    },
 }
 
 impl NodeError {
@@ -86,17 +95,25 @@ impl NodeError {
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
-            NodeError::Replay { .. } | NodeError::Weights { .. } | NodeError::DecisionLog { .. }
+            NodeError::Replay { .. }
+                | NodeError::Weights { .. }
+                | NodeError::DecisionLog { .. }
+                | NodeError::OtherRobots { .. }
+                | NodeError::Centralized(_)
         )
     }
 }
 
 fn policy(args: &RobotArgs) -> Result<Box<dyn Policy>, NodeError> {
+    let config = args.robot.config();
     Ok(match args.policy {
         PolicyKind::Decent => Box::new(Decent {
-            range: args.communication_range,
+            range: config.communication_range,
         }),
         PolicyKind::Myopic => Box::new(Myopic),
+        PolicyKind::Optimum | PolicyKind::Greedy => {
+            return Err(NodeError::Centralized(args.policy));
+        }
         PolicyKind::Random => Box::new(Random::new(args.seed, args.id)),
         PolicyKind::Gnn => {
             let bundle = match &args.weights {
@@ -106,7 +123,14 @@ fn policy(args: &RobotArgs) -> Result<Box<dyn Policy>, NodeError> {
                 })?,
                 None => models::default_bundle(),
             };
-            Box::new(Gnn::new(&bundle, args.communication_range))
+            let gnn = Gnn::new(&bundle, &config).map_err(|source| NodeError::OtherRobots {
+                path: args.weights.as_ref().map_or_else(
+                    || "shipped with this build".to_owned(),
+                    |p| p.display().to_string(),
+                ),
+                source,
+            })?;
+            Box::new(gnn)
         }
     })
 }
@@ -190,7 +214,7 @@ fn drive(
         actuator,
         policy,
         hood: Neighbourhood::new(Box::new(radio), Duration::from_micros(args.hop_deadline_us)),
-        communication_range: args.communication_range,
+        config: args.robot.config(),
         slow: args.slow_us.map(Duration::from_micros),
         weights,
         decisions,

@@ -4,6 +4,13 @@
 //! `r_s`; the down-facing camera, for each primitive, the targets it would cover. A target
 //! is reported once, with the set of primitives that cover it as a bit mask, so a report
 //! stays small and per-primitive sets are recovered exactly.
+//!
+//! Whatever the source, a robot admits an observation through [`validate`] before its policy
+//! sees it.
+
+pub mod validate;
+
+pub use validate::{ObservationGuard, Rejected, Repair};
 
 use crate::graph::in_range;
 use crate::{Primitive, RobotId, TargetId};
@@ -49,19 +56,27 @@ pub struct Observation {
 impl Observation {
     /// The ids of the targets each primitive would cover, in primitive order.
     pub fn coverage_sets(&self) -> [Vec<TargetId>; Primitive::COUNT] {
-        Primitive::ALL.map(|p| {
-            self.targets
-                .iter()
-                .filter(|t| t.covered_by(p))
-                .map(|t| t.id)
-                .collect()
-        })
+        sets_of_masks(self.targets.iter().map(|t| (t.id, t.primitives)))
     }
 
     /// The sensed robots within communication range `range`: this robot's neighbours.
-    pub fn neighbors(&self, range: f32) -> impl Iterator<Item = &SensedRobot> {
+    pub fn neighbours(&self, range: f32) -> impl Iterator<Item = &SensedRobot> {
         self.robots
             .iter()
             .filter(move |r| in_range(r.offset.x, r.offset.y, range))
     }
+}
+
+/// The ids of the targets each primitive covers, in primitive order, from `(target, mask)`
+/// pairs (bit `p` of a mask set when primitive `p` covers the target).
+pub fn sets_of_masks(
+    targets: impl Iterator<Item = (TargetId, u8)> + Clone,
+) -> [Vec<TargetId>; Primitive::COUNT] {
+    Primitive::ALL.map(|p| {
+        targets
+            .clone()
+            .filter(|&(_, mask)| mask >> p.index() & 1 == 1)
+            .map(|(id, _)| id)
+            .collect()
+    })
 }

@@ -1,0 +1,101 @@
+//! A robot's [`RobotConfig`] on its command line: parsed here, and formatted here for the
+//! launcher that starts robots, so both directions are one code.
+
+use tracking::{Geometry, Grid, RobotConfig};
+
+/// The flags of a [`RobotConfig`]; the defaults are the paper's robots on the map of a team
+/// of 20. The launcher always passes the scenario's values.
+#[derive(clap::Args, Clone, Debug, PartialEq)]
+pub struct RobotConfigArgs {
+    /// Robots within this distance are neighbours (the paper's r_c).
+    #[arg(long, default_value_t = 10.0, value_parser = positive)]
+    pub communication_range: f32,
+    /// How far the robot-detecting sensor reaches (r_s).
+    #[arg(long, default_value_t = 20.0, value_parser = positive)]
+    pub sensing_range: f32,
+    /// Cells a moving primitive flies (d_m).
+    #[arg(long, default_value_t = 20)]
+    pub move_length: u32,
+    /// Cells the camera sees on each side of the flown segment.
+    #[arg(long, default_value_t = 6)]
+    pub half_width: u32,
+    /// The area's width in cells.
+    #[arg(long, default_value_t = 100)]
+    pub area_width: u32,
+    /// The area's height in cells.
+    #[arg(long, default_value_t = 100)]
+    pub area_height: u32,
+}
+
+fn positive(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(v) => Err(format!("must be a positive number, got {v}")),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+impl RobotConfigArgs {
+    pub fn config(&self) -> RobotConfig {
+        RobotConfig {
+            geometry: Geometry {
+                grid: Grid::new(self.area_width, self.area_height),
+                move_length: self.move_length,
+                half_width: self.half_width,
+            },
+            sensing_range: self.sensing_range,
+            communication_range: self.communication_range,
+        }
+    }
+
+    /// The command-line arguments that give a robot `config`.
+    pub fn args_of(config: &RobotConfig) -> Vec<String> {
+        let g = &config.geometry;
+        [
+            (
+                "--communication-range",
+                config.communication_range.to_string(),
+            ),
+            ("--sensing-range", config.sensing_range.to_string()),
+            ("--move-length", g.move_length.to_string()),
+            ("--half-width", g.half_width.to_string()),
+            ("--area-width", g.grid.width.to_string()),
+            ("--area-height", g.grid.height.to_string()),
+        ]
+        .into_iter()
+        .flat_map(|(flag, value)| [flag.to_owned(), value])
+        .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        robot: RobotConfigArgs,
+    }
+
+    #[test]
+    fn a_config_survives_its_own_arguments() {
+        let config = RobotConfig {
+            sensing_range: 25.5,
+            communication_range: 7.25,
+            ..RobotConfig::paper(Grid::new(223, 150))
+        };
+        let args = RobotConfigArgs::args_of(&config);
+        let parsed = Cli::parse_from(std::iter::once("robot".to_owned()).chain(args));
+        assert_eq!(parsed.robot.config(), config);
+    }
+
+    #[test]
+    fn ranges_must_be_positive() {
+        assert!(Cli::try_parse_from(["robot", "--communication-range", "0"]).is_err());
+        assert!(Cli::try_parse_from(["robot", "--sensing-range", "NaN"]).is_err());
+        let defaults = Cli::parse_from(["robot"]).robot.config();
+        assert_eq!(defaults, RobotConfig::paper(Grid::new(100, 100)));
+    }
+}

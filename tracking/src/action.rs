@@ -1,0 +1,48 @@
+//! What a robot reports with each action: its choice and what the decision cost.
+
+use crate::{Primitive, RobotId};
+use std::time::Duration;
+
+/// A robot's action at one step and its timings, as its actuator receives it and world-sim
+/// records it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ActionReport {
+    pub step: u64,
+    pub robot: RobotId,
+    pub primitive: Primitive,
+    /// Observation received -> action handed to the actuator.
+    pub decision: Duration,
+    /// The decision minus waiting on and sending to neighbours.
+    pub compute: Duration,
+    /// Blocked waiting on neighbours.
+    pub wait: Duration,
+    /// The weights version that made the decision (0 for a policy without weights).
+    pub weights_version: u32,
+    /// A validated version held for the team's next switch (0 if none).
+    pub staged_version: u32,
+    /// The last version rejected (0 if none).
+    pub rejected_version: u32,
+    /// Neighbours within communication range.
+    pub neighbours: u32,
+    /// Neighbour messages that missed their deadline.
+    pub missed: u32,
+}
+
+impl ActionReport {
+    /// A report of `primitive` with every timing and count zero.
+    pub fn of(step: u64, robot: RobotId, primitive: Primitive) -> ActionReport {
+        ActionReport {
+            step,
+            robot,
+            primitive,
+            decision: Duration::ZERO,
+            compute: Duration::ZERO,
+            wait: Duration::ZERO,
+            weights_version: 0,
+            staged_version: 0,
+            rejected_version: 0,
+            neighbours: 0,
+            missed: 0,
+        }
+    }
+}

@@ -1,0 +1,90 @@
+//! What neighbours say to each other, in one form whatever carries it.
+//!
+//! A message carries its [`Tag`], so the receiver decides what is current, late or early.
+//! Transports (iceoryx2, zenoh, an in-process hub) convert these types to their own at the
+//! boundary and nowhere else.
+
+use crate::{RobotId, TargetId};
+
+/// When in a step a message belongs: its step, and for the GNN its layer and hop. Tags order
+/// the exchanges of an episode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Tag {
+    pub step: u64,
+    pub layer: u16,
+    pub hop: u16,
+}
+
+/// The sender's coverage sets at a step, as `(target, primitive mask)` pairs: what the
+/// decentralized greedy exchanges.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CoverageMessage {
+    pub step: u64,
+    pub sender: RobotId,
+    pub targets: Vec<(TargetId, u8)>,
+}
+
+/// One GNN exchange: the sender's vector at `(step, layer, hop)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GnnMessage {
+    pub step: u64,
+    pub layer: u16,
+    /// `1..K`.
+    pub hop: u16,
+    pub sender: RobotId,
+    /// The sender's degree, for the receivers' shift-operator weights.
+    pub degree: u32,
+    pub vector: Vec<f32>,
+}
+
+/// A message between neighbours.
+#[derive(Clone, Debug, PartialEq)]
+pub enum NeighbourMessage {
+    Coverage(CoverageMessage),
+    Gnn(GnnMessage),
+}
+
+/// What a policy exchanges: a transport may keep one link per kind and neighbour.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MessageKind {
+    Coverage,
+    Gnn,
+}
+
+impl NeighbourMessage {
+    pub fn kind(&self) -> MessageKind {
+        match self {
+            NeighbourMessage::Coverage(_) => MessageKind::Coverage,
+            NeighbourMessage::Gnn(_) => MessageKind::Gnn,
+        }
+    }
+
+    pub fn sender(&self) -> RobotId {
+        match self {
+            NeighbourMessage::Coverage(m) => m.sender,
+            NeighbourMessage::Gnn(m) => m.sender,
+        }
+    }
+
+    /// Coverage is exchanged once per step, at layer 0 hop 0; GNN hops start at 1.
+    pub fn tag(&self) -> Tag {
+        match self {
+            NeighbourMessage::Coverage(m) => Tag {
+                step: m.step,
+                layer: 0,
+                hop: 0,
+            },
+            NeighbourMessage::Gnn(m) => m.tag(),
+        }
+    }
+}
+
+impl GnnMessage {
+    pub fn tag(&self) -> Tag {
+        Tag {
+            step: self.step,
+            layer: self.layer,
+            hop: self.hop,
+        }
+    }
+}

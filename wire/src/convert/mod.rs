@@ -1,0 +1,36 @@
+//! Between the domain types of `tracking` and their payloads: the one place where each kind
+//! of message is encoded and decoded.
+//!
+//! A payload is fixed-size, so encoding may clip (the nearest entries are kept, and the
+//! clipping is reported). Decoding trusts nothing: counts are clipped to the capacity, a
+//! payload of another run is [`Discarded`], and so is a neighbour vector that is not finite.
+//! What is about the observation itself (non-finite offsets, bad masks, step order) is
+//! checked by the robot for every sensor alike (`tracking::observation::validate`).
+
+mod action;
+mod message;
+mod observation;
+
+pub use action::{decode_action, encode_action};
+pub use message::{decode_coverage, decode_gnn, encode_coverage, encode_gnn};
+pub use observation::{decode_observation, encode_observation};
+
+use tracking::RobotId;
+
+/// A payload that must not be used.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum Discarded {
+    #[error("payload of run {found:#x}, this process belongs to run {expected:#x}")]
+    ForeignRun { expected: u64, found: u64 },
+    #[error("gnn message of robot {sender} at step {step} has a non-finite vector")]
+    NonFiniteVector { sender: RobotId, step: u64 },
+}
+
+/// Checks that a payload stamped `found` belongs to run `expected`.
+fn same_run(expected: u64, found: u64) -> Result<(), Discarded> {
+    if expected == found {
+        Ok(())
+    } else {
+        Err(Discarded::ForeignRun { expected, found })
+    }
+}
