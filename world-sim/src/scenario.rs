@@ -147,10 +147,17 @@ impl Scenario {
             key,
             problem,
         };
+        self.validate_map().map_err(|(k, p)| invalid(k, p))?;
+        self.validate_targets().map_err(|(k, p)| invalid(k, p))?;
+        self.validate_robots().map_err(|(k, p)| invalid(k, p))
+    }
+
+    /// The key and the problem of an invalid `[map]`.
+    fn validate_map(&self) -> Result<(), (&'static str, String)> {
         match self.map {
             MapRule::AreaPerRobot { area_per_robot } => {
                 if !(area_per_robot.is_finite() && area_per_robot >= 1.0) {
-                    return Err(invalid(
+                    return Err((
                         "map.area_per_robot",
                         format!("must be a number >= 1, got {area_per_robot}"),
                     ));
@@ -158,28 +165,33 @@ impl Scenario {
             }
             MapRule::Fixed { width, height } => {
                 if !(1..=65_536).contains(&width) {
-                    return Err(invalid(
+                    return Err((
                         "map.width",
                         format!("must be in 1..=65536, got {width}"),
                     ));
                 }
                 if !(1..=65_536).contains(&height) {
-                    return Err(invalid(
+                    return Err((
                         "map.height",
                         format!("must be in 1..=65536, got {height}"),
                     ));
                 }
             }
         }
+        Ok(())
+    }
+
+    /// The key and the problem of an invalid `[targets]`.
+    fn validate_targets(&self) -> Result<(), (&'static str, String)> {
         let density = self.targets.density;
         if !(density.is_finite() && (0.0..=1.0).contains(&density)) {
-            return Err(invalid(
+            return Err((
                 "targets.density",
                 format!("must be in [0, 1], got {density}"),
             ));
         }
         if self.targets.speed > 1000 {
-            return Err(invalid(
+            return Err((
                 "targets.speed",
                 format!(
                     "must be at most 1000 cells per step, got {}",
@@ -187,15 +199,20 @@ impl Scenario {
                 ),
             ));
         }
+        Ok(())
+    }
+
+    /// The key and the problem of an invalid `[robots]`.
+    fn validate_robots(&self) -> Result<(), (&'static str, String)> {
         let r = &self.robots;
         if !(1..=10_000).contains(&r.move_length) {
-            return Err(invalid(
+            return Err((
                 "robots.move_length",
                 format!("must be in 1..=10000, got {}", r.move_length),
             ));
         }
         if r.half_width > 10_000 {
-            return Err(invalid(
+            return Err((
                 "robots.half_width",
                 format!("must be at most 10000, got {}", r.half_width),
             ));
@@ -205,14 +222,14 @@ impl Scenario {
             ("robots.communication_range", r.communication_range),
         ] {
             if !(value.is_finite() && value > 0.0) {
-                return Err(invalid(
+                return Err((
                     key,
                     format!("must be a positive number, got {value}"),
                 ));
             }
         }
         if r.communication_range > r.sensing_range {
-            return Err(invalid(
+            return Err((
                 "robots.communication_range",
                 format!(
                     "must not exceed robots.sensing_range ({}): a robot must sense every robot it talks to, got {}",
