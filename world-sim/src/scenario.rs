@@ -165,16 +165,10 @@ impl Scenario {
             }
             MapRule::Fixed { width, height } => {
                 if !(1..=65_536).contains(&width) {
-                    return Err((
-                        "map.width",
-                        format!("must be in 1..=65536, got {width}"),
-                    ));
+                    return Err(("map.width", format!("must be in 1..=65536, got {width}")));
                 }
                 if !(1..=65_536).contains(&height) {
-                    return Err((
-                        "map.height",
-                        format!("must be in 1..=65536, got {height}"),
-                    ));
+                    return Err(("map.height", format!("must be in 1..=65536, got {height}")));
                 }
             }
         }
@@ -222,10 +216,7 @@ impl Scenario {
             ("robots.communication_range", r.communication_range),
         ] {
             if !(value.is_finite() && value > 0.0) {
-                return Err((
-                    key,
-                    format!("must be a positive number, got {value}"),
-                ));
+                return Err((key, format!("must be a positive number, got {value}")));
             }
         }
         if r.communication_range > r.sensing_range {

@@ -7,45 +7,11 @@
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Output, Stdio};
-use std::sync::Once;
 use std::time::{Duration, Instant};
 use wire::{RunName, leftover_files};
 
 /// Generous bound against a hung test; never an assertion on speed.
 const HANG: Duration = Duration::from_secs(180);
-
-/// The folder of the launch binary (which hosts world-sim and the robots), built once per
-/// test process.
-fn bin_dir() -> PathBuf {
-    static BUILD: Once = Once::new();
-    BUILD.call_once(|| {
-        let status = Command::new(env!("CARGO"))
-            .args([
-                "build",
-                "-p",
-                "launch",
-                "-p",
-                "robot-node",
-                "-p",
-                "world-sim",
-                "--bins",
-            ])
-            .args(if cfg!(debug_assertions) {
-                &[][..]
-            } else {
-                &["--release"][..]
-            })
-            .status()
-            .expect("cargo runs");
-        assert!(status.success(), "building the binaries failed");
-    });
-    let mut dir = std::env::current_exe().expect("test executable path");
-    dir.pop();
-    if dir.ends_with("deps") {
-        dir.pop();
-    }
-    dir
-}
 
 /// A run name, and a scratch folder, that no other test uses.
 struct Scratch {
@@ -67,7 +33,7 @@ impl Scratch {
     }
 
     fn launch(&self) -> Command {
-        let mut command = Command::new(bin_dir().join("launch"));
+        let mut command = Command::new(env!("CARGO_BIN_EXE_launch"));
         command.args(["--run", &self.run]).env("RUST_LOG", "info");
         command
     }

@@ -1,4 +1,6 @@
-//! The runtime as real processes: `world-sim serve` and N `robot-node`s over iceoryx2.
+//! The runtime as real processes: `world-sim serve` and N `robot-node`s over iceoryx2, each
+//! its own process (hosted by the launcher's binary, which runs the same library entry points
+//! as the `world-sim` and `robot-node` binaries).
 //!
 //! Checks the design's invariant (the gnn processes choose exactly what one batched forward
 //! of the same bundle chooses on every recorded state, logits within 1e-4), that decent in
@@ -8,7 +10,6 @@
 
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
-use std::sync::Once;
 use std::time::{Duration, Instant};
 use tracking::Primitive;
 use tracking::planner::decent;
@@ -16,28 +17,9 @@ use wire::{RunName, cleanup_run, leftover_files};
 use world_sim::Scenario;
 use world_sim::serve::{Episode, StepRecord};
 
-/// The directory of the workspace's binaries, built once per test process.
-fn bin_dir() -> PathBuf {
-    static BUILD: Once = Once::new();
-    BUILD.call_once(|| {
-        let status = Command::new(env!("CARGO"))
-            .args(["build", "-p", "robot-node", "-p", "world-sim", "--bins"])
-            .args(if cfg!(debug_assertions) {
-                &[][..]
-            } else {
-                &["--release"][..]
-            })
-            .status()
-            .expect("cargo runs");
-        assert!(status.success(), "building the binaries failed");
-    });
-    let mut dir = std::env::current_exe().expect("test executable path");
-    dir.pop();
-    if dir.ends_with("deps") {
-        dir.pop();
-    }
-    dir
-}
+/// The launcher's binary, which hosts `world-sim serve` (`launch __world-sim`) and
+/// `robot-node` (`launch __robot`) with exactly their arguments and exit codes.
+const HOST: &str = env!("CARGO_BIN_EXE_launch");
 
 /// A run name no other test (or test process) uses.
 fn run_name(test: &str) -> RunName {
@@ -88,7 +70,6 @@ impl Team {
             period_ms,
             ..
         } = *setup;
-        let bin = bin_dir();
         let record = std::env::temp_dir().join(format!("{run}.jsonl"));
         let _ = std::fs::remove_file(&record);
         let decisions: Vec<PathBuf> = (0..robots)
@@ -98,8 +79,8 @@ impl Team {
         for d in &decisions {
             let _ = std::fs::remove_file(d);
         }
-        let sim = Command::new(bin.join("world-sim"))
-            .args(["serve", "--run", run.as_str()])
+        let sim = Command::new(HOST)
+            .args(["__world-sim", "--run", run.as_str()])
             .args([
                 "--robots",
                 &robots.to_string(),
@@ -114,13 +95,18 @@ impl Team {
             .stdout(Stdio::null())
             .spawn()
             .expect("world-sim starts");
+        let robot_config = robot_node::cli::RobotConfigArgs::args_of(
+            &Scenario::resolve("paper")
+                .unwrap()
+                .robot_config(robots as usize),
+        );
         let robots = (0..robots)
             .map(|i| {
-                let mut robot = Command::new(bin.join("robot-node"));
+                let mut robot = Command::new(HOST);
                 robot
-                    .args(["--run", run.as_str(), "--id", &i.to_string()])
+                    .args(["__robot", "--run", run.as_str(), "--id", &i.to_string()])
                     .args(setup.policy)
-                    .args(["--communication-range", "10"])
+                    .args(&robot_config)
                     .args(["--hop-deadline-us", "200000"]);
                 if let Some(log) = decisions.get(i as usize) {
                     robot.arg("--decisions").arg(log);
