@@ -80,6 +80,11 @@ fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> DatasetError + '_ {
     }
 }
 
+/// Writes a data set's file atomically.
+fn write(path: &Path, bytes: &[u8]) -> Result<(), DatasetError> {
+    support::write_atomically(path, bytes).map_err(|e| io_error(path)(e.into()))
+}
+
 /// The generator of instance `index` of the data set with seed `seed`.
 pub fn instance_rng(seed: u64, index: u64) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -169,16 +174,15 @@ pub fn generate(
         height: grid.height,
         train_fraction: 0.6,
         validation_fraction: 0.2,
-        checksum: format!("{:016x}", fnv1a(&bytes)),
+        checksum: format!("{:016x}", support::content_hash(&bytes)),
         bytes: bytes.len() as u64,
     };
     // Instances first, manifest last: a directory with a manifest is always complete.
     let data_path = dir.join(INSTANCES);
-    world_sim::instance::write_atomically(&data_path, &bytes).map_err(io_error(&data_path))?;
+    write(&data_path, &bytes)?;
     let manifest_path = dir.join(MANIFEST);
     let text = serde_json::to_string_pretty(&manifest).expect("a manifest serializes");
-    world_sim::instance::write_atomically(&manifest_path, text.as_bytes())
-        .map_err(io_error(&manifest_path))?;
+    write(&manifest_path, text.as_bytes())?;
     Ok(manifest)
 }
 
@@ -222,13 +226,11 @@ impl Dataset {
             path: data_path.display().to_string(),
             problem,
         };
-        if bytes.len() as u64 != manifest.bytes
-            || format!("{:016x}", fnv1a(&bytes)) != manifest.checksum
-        {
+        let checksum = support::content_hash(&bytes);
+        if bytes.len() as u64 != manifest.bytes || format!("{checksum:016x}") != manifest.checksum {
             return Err(corrupt(format!(
-                "{} bytes with checksum {:016x}, the manifest says {} bytes with checksum {}: truncated or modified",
+                "{} bytes with checksum {checksum:016x}, the manifest says {} bytes with checksum {}: truncated or modified",
                 bytes.len(),
-                fnv1a(&bytes),
                 manifest.bytes,
                 manifest.checksum
             )));
@@ -343,13 +345,6 @@ impl Reader<'_> {
         }
         None
     }
-}
-
-/// FNV-1a, 64 bits: a checksum against truncation and accidental edits.
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
 }
 
 #[cfg(test)]

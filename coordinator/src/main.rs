@@ -170,12 +170,7 @@ fn parse_gso(s: &str) -> Result<models::GsoRule, String> {
 
 fn main() -> ExitCode {
     wire::quiet_iceoryx_log();
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    support::logging::init("info");
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,

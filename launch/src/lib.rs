@@ -79,12 +79,7 @@ fn report_figures(args: &cli::ReportArgs) -> ExitCode {
 /// should not chat at info).
 fn init_tracing(default: &str) {
     wire::quiet_iceoryx_log();
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .try_init();
+    support::logging::init(default);
 }
 
 /// One launch, from flags to the printed summary; the exit code says how the run ended.

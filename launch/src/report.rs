@@ -10,7 +10,6 @@ use crate::summary::{CleanPart, StepCoverage, Summary};
 use crate::supervise::{Death, End, Outcome};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::Path;
 
 /// The JSON report of a run. It reads back (`launch report` draws figures from reports),
@@ -132,31 +131,9 @@ impl Report {
 
     /// Writes the report as pretty JSON to `path` through a temporary file and a rename.
     pub fn write_atomically(&self, path: &Path) -> std::io::Result<()> {
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d,
-            _ => Path::new("."),
-        };
-        let name = path.file_name().ok_or_else(|| {
-            std::io::Error::new(
-                std::io::ErrorKind::InvalidInput,
-                "report path has no file name",
-            )
-        })?;
-        let mut temp_name = std::ffi::OsString::from(".");
-        temp_name.push(name);
-        temp_name.push(format!(".{}.tmp", std::process::id()));
-        let temp = dir.join(temp_name);
-        let result = (|| {
-            let mut file = std::fs::File::create(&temp)?;
-            serde_json::to_writer_pretty(&mut file, self)?;
-            file.write_all(b"\n")?;
-            file.sync_all()?;
-            std::fs::rename(&temp, path)
-        })();
-        if result.is_err() {
-            let _ = std::fs::remove_file(&temp);
-        }
-        result
+        let mut text = serde_json::to_vec_pretty(self)?;
+        text.push(b'\n');
+        Ok(support::write_atomically(path, &text)?)
     }
 
     /// The human summary printed at the end of a run.

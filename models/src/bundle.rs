@@ -30,7 +30,6 @@ use burn::prelude::Device;
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -208,7 +207,7 @@ impl Bundle {
         out.extend_from_slice(&manifest);
         out.extend_from_slice(&(tensors.len() as u64).to_le_bytes());
         out.extend_from_slice(&tensors);
-        let hash = fnv1a64(&out);
+        let hash = support::content_hash(&out);
         out.extend_from_slice(&hash.to_le_bytes());
         out
     }
@@ -249,7 +248,7 @@ impl Bundle {
         if r.at != bytes.len() {
             return Err(BundleError::TrailingBytes(bytes.len() - r.at));
         }
-        let computed = fnv1a64(&bytes[..hashed]);
+        let computed = support::content_hash(&bytes[..hashed]);
         if stored != computed {
             return Err(BundleError::Checksum { stored, computed });
         }
@@ -286,31 +285,14 @@ impl Bundle {
         Ok(Bundle { manifest, weights })
     }
 
-    /// Writes the bundle to `path` atomically: a temporary file in the same directory, synced,
-    /// then renamed over `path`, so a reader never sees half a bundle and a failed write leaves
-    /// the old file in place.
+    /// Writes the bundle to `path` atomically ([`support::write_atomically`]), so a reader
+    /// never sees half a bundle and a failed write leaves the old file in place.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<(), BundleError> {
         let path = path.as_ref();
-        let io = |action, source| BundleError::Io {
-            action,
+        support::write_atomically(path, &self.to_bytes()).map_err(|e| BundleError::Io {
+            action: "writing",
             path: path.to_path_buf(),
-            source,
-        };
-        let mut tmp_name = path.file_name().unwrap_or_default().to_os_string();
-        tmp_name.push(format!(".tmp-{}", std::process::id()));
-        let tmp = path.with_file_name(tmp_name);
-        let write = || -> std::io::Result<()> {
-            let mut file = std::fs::File::create(&tmp)?;
-            file.write_all(&self.to_bytes())?;
-            file.sync_all()
-        };
-        if let Err(e) = write() {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(io("writing", e));
-        }
-        std::fs::rename(&tmp, path).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            io("renaming into", e)
+            source: e.into(),
         })
     }
 
@@ -328,7 +310,7 @@ impl Bundle {
     /// A short identifier of the exact weights (the bytes' checksum), for logs and for telling
     /// robots which weights they run.
     pub fn fingerprint(&self) -> u64 {
-        fnv1a64(&self.to_bytes())
+        support::content_hash(&self.to_bytes())
     }
 }
 
@@ -357,14 +339,4 @@ impl<'a> Reader<'a> {
         let slice = self.take(section, N as u64)?;
         Ok(slice.try_into().expect("took N bytes"))
     }
-}
-
-/// FNV-1a, 64 bits: tiny, dependency-free, and enough to catch damaged bytes.
-pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        hash ^= u64::from(b);
-        hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    hash
 }

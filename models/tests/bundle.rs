@@ -2,7 +2,7 @@
 //! foreign or non-finite bundles.
 
 use burn::prelude::*;
-use models::bundle::{Training, fnv1a64};
+use models::bundle::Training;
 use models::{
     Bundle, BundleError, FeatureConfig, FeatureSet, Gnn, GnnConfig, GsoRule, Manifest, Weights,
     WeightsError,
@@ -39,7 +39,7 @@ fn assemble(manifest: &[u8], tensors: &[u8]) -> Vec<u8> {
     out.extend_from_slice(manifest);
     out.extend_from_slice(&(tensors.len() as u64).to_le_bytes());
     out.extend_from_slice(tensors);
-    let hash = fnv1a64(&out);
+    let hash = support::content_hash(&out);
     out.extend_from_slice(&hash.to_le_bytes());
     out
 }

@@ -16,13 +16,7 @@ struct Cli {
 
 fn main() -> ExitCode {
     wire::quiet_iceoryx_log();
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    support::logging::init("warn");
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {

@@ -130,22 +130,17 @@ impl Instance {
     pub fn save(&self, path: &Path) -> Result<(), InstanceError> {
         let shown = path.display().to_string();
         let text = serde_json::to_string(self).expect("an instance serializes");
-        write_atomically(path, text.as_bytes()).map_err(|source| InstanceError::Write {
+        support::write_atomically(path, text.as_bytes()).map_err(|e| InstanceError::Write {
             path: shown,
-            source,
+            source: e.into(),
         })
     }
 }
 
-/// Writes `bytes` to `path` by way of a sibling temporary file and a rename.
+/// [`support::write_atomically`] with the bare I/O error, for callers whose own error names
+/// the file.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(format!(".{}.tmp", std::process::id()));
-    let tmp = std::path::PathBuf::from(tmp);
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path).inspect_err(|_| {
-        let _ = std::fs::remove_file(&tmp);
-    })
+    Ok(support::write_atomically(path, bytes)?)
 }
 
 #[cfg(test)]

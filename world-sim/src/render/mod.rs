@@ -239,9 +239,9 @@ pub fn render(
     }
     if let (Some(gif), Some(path)) = (gif, outputs.gif) {
         let bytes = gif.finish().map_err(|e| encode_error(path, &e))?;
-        crate::instance::write_atomically(path, &bytes).map_err(|source| RenderError::Write {
+        support::write_atomically(path, &bytes).map_err(|e| RenderError::Write {
             path: path.display().to_string(),
-            source,
+            source: e.into(),
         })?;
     }
     Ok(Rendered {

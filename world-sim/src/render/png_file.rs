@@ -18,5 +18,5 @@ pub fn encode_png(rgb: &[u8], size: (u32, u32)) -> Result<Vec<u8>, png::Encoding
 /// Writes `rgb` as a PNG file at `path`, through a temporary file and a rename.
 pub fn write_png(path: &Path, rgb: &[u8], size: (u32, u32)) -> std::io::Result<()> {
     let bytes = encode_png(rgb, size).map_err(std::io::Error::other)?;
-    crate::instance::write_atomically(path, &bytes)
+    Ok(support::write_atomically(path, &bytes)?)
 }

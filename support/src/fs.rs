@@ -1,0 +1,137 @@
+//! Writing a file so that a reader sees the old content or the new, never a part.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// A file that could not be written; the file it was meant for is left as it was.
+///
+/// It shows the file; the I/O error is its [`source`](std::error::Error::source).
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write {}", path.display())]
+pub struct WriteError {
+    path: PathBuf,
+    #[source]
+    source: std::io::Error,
+}
+
+impl WriteError {
+    /// The file that was to be written.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+/// The bare I/O error, for a caller whose own error already names the file.
+impl From<WriteError> for std::io::Error {
+    fn from(e: WriteError) -> std::io::Error {
+        e.source
+    }
+}
+
+/// Writes `bytes` to `path` atomically and durably: into a new temporary file in the same
+/// directory, synced, renamed over `path`, and the directory synced so that the rename
+/// survives a crash.
+///
+/// On any failure the temporary file is removed and an existing `path` keeps its old
+/// content. The new file gets the permissions [`std::fs::write`] would give it (`0o666`
+/// less the umask), not the temporary file's owner-only ones.
+pub fn write_atomically(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), WriteError> {
+    let path = path.as_ref();
+    replace(path, bytes).map_err(|source| WriteError {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+fn replace(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => dir,
+        _ => Path::new("."),
+    };
+    let mut prefix = std::ffi::OsString::from(".");
+    prefix.push(path.file_name().unwrap_or_default());
+    prefix.push(".");
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(".tmp");
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    // Dropping the temporary file, on any early return, removes it.
+    let mut file = builder.tempfile_in(dir)?;
+    file.write_all(bytes)?;
+    file.as_file().sync_all()?;
+    file.persist(path).map_err(|e| e.error)?;
+    sync_dir(dir)
+}
+
+/// Makes a rename in `dir` durable.
+#[cfg(unix)]
+fn sync_dir(dir: &Path) -> std::io::Result<()> {
+    std::fs::File::open(dir)?.sync_all()
+}
+
+#[cfg(not(unix))]
+fn sync_dir(_dir: &Path) -> std::io::Result<()> {
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    }
+
+    #[test]
+    fn writes_and_replaces_leaving_no_temporary_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.json");
+        write_atomically(&path, b"first").unwrap();
+        write_atomically(&path, b"second").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"second");
+        assert_eq!(names(dir.path()), ["out.json"]);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn the_file_gets_the_permissions_of_a_plain_write() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let plain = dir.path().join("plain");
+        std::fs::write(&plain, b"x").unwrap();
+        let atomic = dir.path().join("atomic");
+        write_atomically(&atomic, b"x").unwrap();
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode();
+        assert_eq!(mode(&atomic), mode(&plain));
+    }
+
+    #[test]
+    fn a_failed_rename_removes_the_temporary_file_and_names_the_target() {
+        let dir = tempfile::tempdir().unwrap();
+        // A file cannot be renamed over a directory that holds something.
+        let target = dir.path().join("taken");
+        std::fs::create_dir(&target).unwrap();
+        std::fs::write(target.join("inside"), b"old").unwrap();
+        let err = write_atomically(&target, b"new").unwrap_err();
+        assert_eq!(err.path(), target);
+        assert!(err.to_string().contains("taken"), "{err}");
+        assert!(std::error::Error::source(&err).is_some());
+        assert_eq!(names(dir.path()), ["taken"], "the temporary file is gone");
+        assert_eq!(std::fs::read(target.join("inside")).unwrap(), b"old");
+    }
+
+    #[test]
+    fn a_missing_directory_is_an_error_naming_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("absent").join("out.json");
+        let err = write_atomically(&path, b"x").unwrap_err();
+        assert_eq!(err.to_string(), format!("cannot write {}", path.display()));
+        let io: std::io::Error = err.into();
+        assert_eq!(io.kind(), std::io::ErrorKind::NotFound);
+    }
+}
