@@ -7,7 +7,7 @@
 
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
-use world_sim::compare::Report;
+use world_sim::compare::{Report, Row};
 
 /// A figure that could not be drawn or written.
 #[derive(Debug, thiserror::Error)]
@@ -35,6 +35,40 @@ const COLORS: [RGBColor; 6] = [
     RGBColor(0x8c, 0x56, 0x4b),
 ];
 
+/// Draws the mesh, each series as a line with its points, and the legend on `$chart`; a macro
+/// because the time panel's chart (log scale) and the coverage panel's have different types.
+macro_rules! draw_chart {
+    ($chart:expr, $y_label:expr, $series:expr, $fail:expr) => {{
+        let mut chart = $chart;
+        chart
+            .configure_mesh()
+            .x_desc("robots")
+            .y_desc($y_label)
+            .draw()
+            .map_err(|e| $fail(&e))?;
+        for (i, (planner, points)) in $series.iter().enumerate() {
+            let color = COLORS[i % COLORS.len()];
+            chart
+                .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
+                .map_err(|e| $fail(&e))?
+                .label(*planner)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+            chart
+                .draw_series(points.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                .map_err(|e| $fail(&e))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| $fail(&e))?;
+    }};
+}
+
 /// Draws one panel of Fig. 4 from `report` as an SVG file at `path`.
 pub fn draw_panel(
     report: &Report,
@@ -48,13 +82,7 @@ pub fn draw_panel(
         path: path.display().to_string(),
         message: e.to_string(),
     };
-    let mut planners: Vec<&str> = Vec::new();
-    for row in &report.rows {
-        if !planners.contains(&row.planner.as_str()) {
-            planners.push(&row.planner);
-        }
-    }
-    let value = |r: &world_sim::compare::Row| match measure {
+    let value = |r: &Row| match measure {
         Measure::Time => r.mean_seconds.max(1e-9),
         Measure::Covered => r.mean_covered,
     };
@@ -65,51 +93,11 @@ pub fn draw_panel(
     let root = SVGBackend::new(path, (720, 480)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(&e))?;
     let x_range = (x0 - 0.05 * (x1 - x0).max(1.0))..(x1 + 0.05 * (x1 - x0).max(1.0));
-    let mut series: Vec<(&str, Vec<(f64, f64)>)> = Vec::new();
-    for &planner in &planners {
-        let points = report
-            .rows
-            .iter()
-            .filter(|r| r.planner == planner)
-            .map(|r| (r.robots as f64, value(r)))
-            .collect();
-        series.push((planner, points));
-    }
+    let series = series(report, value);
     let y_label = match measure {
         Measure::Time => "time per decision (s)",
         Measure::Covered => "targets covered",
     };
-    macro_rules! draw {
-        ($chart:expr) => {{
-            let mut chart = $chart;
-            chart
-                .configure_mesh()
-                .x_desc("robots")
-                .y_desc(y_label)
-                .draw()
-                .map_err(|e| fail(&e))?;
-            for (i, (planner, points)) in series.iter().enumerate() {
-                let color = COLORS[i % COLORS.len()];
-                chart
-                    .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
-                    .map_err(|e| fail(&e))?
-                    .label(*planner)
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                    });
-                chart
-                    .draw_series(points.iter().map(|&p| Circle::new(p, 3, color.filled())))
-                    .map_err(|e| fail(&e))?;
-            }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|e| fail(&e))?;
-        }};
-    }
     let mut builder = ChartBuilder::on(&root);
     builder
         .caption(title, ("sans-serif", 20))
@@ -117,22 +105,50 @@ pub fn draw_panel(
         .x_label_area_size(40)
         .y_label_area_size(70);
     match measure {
-        Measure::Time => draw!(
+        Measure::Time => draw_chart!(
             builder
                 .build_cartesian_2d(x_range, ((y0 / 2.0)..(y1 * 2.0)).log_scale())
-                .map_err(|e| fail(&e))?
+                .map_err(|e| fail(&e))?,
+            y_label,
+            series,
+            fail
         ),
         Measure::Covered => {
             let pad = 0.08 * (y1 - y0).max(1.0);
-            draw!(
+            draw_chart!(
                 builder
                     .build_cartesian_2d(x_range, (y0 - pad).max(0.0)..(y1 + pad))
-                    .map_err(|e| fail(&e))?
+                    .map_err(|e| fail(&e))?,
+                y_label,
+                series,
+                fail
             )
         }
     }
     root.present().map_err(|e| fail(&e))?;
     Ok(())
+}
+
+/// One series per planner, in the order of the rows: its (team size, value) points.
+fn series(report: &Report, value: impl Fn(&Row) -> f64) -> Vec<(&str, Vec<(f64, f64)>)> {
+    let mut planners: Vec<&str> = Vec::new();
+    for row in &report.rows {
+        if !planners.contains(&row.planner.as_str()) {
+            planners.push(&row.planner);
+        }
+    }
+    planners
+        .into_iter()
+        .map(|planner| {
+            let points = report
+                .rows
+                .iter()
+                .filter(|r| r.planner == planner)
+                .map(|r| (r.robots as f64, value(r)))
+                .collect();
+            (planner, points)
+        })
+        .collect()
 }
 
 fn bounds(values: &[f64]) -> (f64, f64) {

@@ -24,6 +24,7 @@ use crate::serve::StepRecord;
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
+use tracking::Grid;
 
 /// Why an episode could not be rendered.
 #[derive(Debug, thiserror::Error)]
@@ -167,22 +168,8 @@ pub fn render(
     mut progress: impl FnMut(usize, usize),
 ) -> Result<Rendered, RenderError> {
     register_fonts();
-    let (first, last) = match (records.first(), records.last()) {
-        (Some(f), Some(l)) => (f.step, l.step),
-        _ => return Err(RenderError::Empty),
-    };
-    let mut totals = (0u64, 0u64);
-    let mut chosen = Vec::new();
-    for record in records {
-        totals.0 += record.covered as u64;
-        totals.1 += record.greedy_covered as u64;
-        if range.contains(record.step) {
-            chosen.push((record, totals));
-        }
-    }
-    let Some(&(head, _)) = chosen.first() else {
-        return Err(RenderError::NoFrames { range, first, last });
-    };
+    let chosen = choose(records, range)?;
+    let head = chosen[0].0;
     let grid = head
         .world
         .as_ref()
@@ -202,53 +189,89 @@ pub fn render(
         None => None,
     };
     if let Some(dir) = outputs.png_dir {
-        std::fs::create_dir_all(dir).map_err(|source| RenderError::Write {
-            path: dir.display().to_string(),
-            source,
-        })?;
+        std::fs::create_dir_all(dir).map_err(write_error(dir))?;
     }
     let mut rgb = vec![0u8; layout.buffer_len()];
     let mut pngs = Vec::new();
     for (done, &(record, episode)) in chosen.iter().enumerate() {
-        let scene = Scene::of(record, episode)?;
-        if scene.grid != grid {
-            return Err(RenderError::Inconsistent {
-                step: scene.step,
-                message: format!(
-                    "the map is {} x {} but step {}'s is {} x {}: one animation needs one map",
-                    scene.grid.width, scene.grid.height, head.step, grid.width, grid.height
-                ),
-            });
-        }
-        draw(&scene, &layout, &mut rgb).map_err(|message| RenderError::Draw {
-            step: scene.step,
-            message,
-        })?;
+        let step = draw_step(record, episode, (head.step, grid), &layout, &mut rgb)?;
         if let (Some(gif), Some(path)) = (gif.as_mut(), outputs.gif) {
             gif.push(&rgb).map_err(|e| encode_error(path, &e))?;
         }
         if let Some(dir) = outputs.png_dir {
-            let path = png_path(dir, scene.step);
-            write_png(&path, &rgb, layout.size).map_err(|source| RenderError::Write {
-                path: path.display().to_string(),
-                source,
-            })?;
+            let path = png_path(dir, step);
+            write_png(&path, &rgb, layout.size).map_err(write_error(&path))?;
             pngs.push(path);
         }
         progress(done + 1, chosen.len());
     }
     if let (Some(gif), Some(path)) = (gif, outputs.gif) {
         let bytes = gif.finish().map_err(|e| encode_error(path, &e))?;
-        support::write_atomically(path, &bytes).map_err(|e| RenderError::Write {
-            path: path.display().to_string(),
-            source: e.into(),
-        })?;
+        support::write_atomically(path, &bytes).map_err(|e| write_error(path)(e.into()))?;
     }
     Ok(Rendered {
         frames: chosen.len(),
         size: layout.size,
         pngs,
     })
+}
+
+/// A record to draw and the episode's running totals (covered, greedy's covered) up to and
+/// including it.
+type Chosen<'a> = (&'a StepRecord, (u64, u64));
+
+/// The records in `range`, with their running totals.
+fn choose(records: &[StepRecord], range: StepRange) -> Result<Vec<Chosen<'_>>, RenderError> {
+    let (first, last) = match (records.first(), records.last()) {
+        (Some(f), Some(l)) => (f.step, l.step),
+        _ => return Err(RenderError::Empty),
+    };
+    let mut totals = (0u64, 0u64);
+    let mut chosen = Vec::new();
+    for record in records {
+        totals.0 += record.covered as u64;
+        totals.1 += record.greedy_covered as u64;
+        if range.contains(record.step) {
+            chosen.push((record, totals));
+        }
+    }
+    if chosen.is_empty() {
+        return Err(RenderError::NoFrames { range, first, last });
+    }
+    Ok(chosen)
+}
+
+/// Draws `record`'s frame into `rgb` and returns its step; `(head, grid)`: the first frame's
+/// step and map, which every frame of one animation shares.
+fn draw_step(
+    record: &StepRecord,
+    episode: (u64, u64),
+    (head, grid): (u64, Grid),
+    layout: &FrameLayout,
+    rgb: &mut [u8],
+) -> Result<u64, RenderError> {
+    let scene = Scene::of(record, episode)?;
+    if scene.grid != grid {
+        return Err(RenderError::Inconsistent {
+            step: scene.step,
+            message: format!(
+                "the map is {} x {} but step {}'s is {} x {}: one animation needs one map",
+                scene.grid.width, scene.grid.height, head, grid.width, grid.height
+            ),
+        });
+    }
+    draw(&scene, layout, rgb).map_err(|message| RenderError::Draw {
+        step: scene.step,
+        message,
+    })?;
+    Ok(scene.step)
+}
+
+fn write_error(path: &Path) -> impl FnOnce(std::io::Error) -> RenderError + '_ {
+    move |source| RenderError::Write {
+        path: path.display().to_string(),
+        source,
+    }
 }
 
 #[cfg(test)]
