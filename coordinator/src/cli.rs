@@ -1,200 +1,402 @@
-//! The coordinator's evaluation and figure commands, as library functions.
+//! The `coordinator` commands: their arguments and what each does, for the binary to parse
+//! and call.
 
-use crate::eval::GnnPolicy;
-use crate::figures;
-use anyhow::Context;
-use models::Bundle;
+use crate::dataset::DatasetError;
+use crate::eval::{EvalError, EvalSpec, default_planners};
+use crate::paper::PaperError;
+use crate::push::{PushError, PushOutcome};
+use crate::train::{TrainError, TrainOptions};
+use crate::{WriteFileError, write_file};
+use clap::Subcommand;
+use models::BundleError;
 use std::path::{Path, PathBuf};
-use tracking::planner::Planner;
-use world_sim::Scenario;
-use world_sim::compare::{Classical, CompareSpec, Policy, Report, compare};
+use std::time::{Duration, Instant};
+use tracking::planner::UnknownPlanner;
+use wire::RunName;
+use world_sim::{Scenario, ScenarioError};
 
-/// What `coordinator eval` compares.
-#[derive(Clone, Debug)]
-pub struct EvalSpec {
-    pub weights: Option<PathBuf>,
-    pub scenario: String,
-    pub robots: Vec<usize>,
-    pub trials: usize,
-    pub seed: u64,
-    pub planners: Vec<Planner>,
-    pub json: Option<PathBuf>,
+#[derive(Subcommand)]
+pub enum Command {
+    /// Generate a data set of random instances labelled by the greedy expert.
+    Dataset {
+        /// A preset name (paper, paper-text) or a scenario TOML file.
+        #[arg(long, default_value = "paper")]
+        scenario: String,
+        #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=1000))]
+        robots: u32,
+        #[arg(long, default_value_t = 120_000, value_parser = clap::value_parser!(u64).range(1..=100_000_000))]
+        instances: u64,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// A new directory for the data set.
+        #[arg(long)]
+        out: PathBuf,
+        /// Generator threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Train a GNN to imitate the expert on a data set and write its weights bundle.
+    Train {
+        /// A data set directory written by `coordinator dataset`.
+        #[arg(long)]
+        data: PathBuf,
+        /// The weights bundle to write (an existing file is replaced only on success).
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value_t = 30)]
+        epochs: usize,
+        /// Teams per batch.
+        #[arg(long, default_value_t = 64)]
+        batch: usize,
+        #[arg(long, default_value_t = 5e-3)]
+        lr: f64,
+        #[arg(long, default_value_t = 1e-6)]
+        min_lr: f64,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Feature set: paper (the paper's 60 values) or rich.
+        #[arg(long, default_value = "rich", value_parser = parse_feature_set)]
+        features: models::FeatureSet,
+        /// Graph shift operator: binary, mean or symmetric.
+        #[arg(long, default_value = "symmetric", value_parser = parse_gso)]
+        gso: models::GsoRule,
+        /// Filter taps K (K - 1 exchanges with neighbours per layer).
+        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=8))]
+        taps: u32,
+        /// Train on at most this many instances of the training split.
+        #[arg(long)]
+        max_train: Option<usize>,
+        /// Score at most this many validation instances per epoch.
+        #[arg(long, default_value_t = 4000)]
+        max_validation: usize,
+        /// Also write the per-epoch reports as JSON.
+        #[arg(long)]
+        history: Option<PathBuf>,
+    },
+    /// Compare the GNN with the classical planners on random instances.
+    Eval(EvalArgs),
+    /// Send a weights bundle to a running team; report whether it switched or rejected it.
+    Push {
+        /// The bundle to push.
+        #[arg(long)]
+        weights: PathBuf,
+        /// The running team's run name.
+        #[arg(long)]
+        run: wire::RunName,
+        /// The version to announce (default: one above the newest the team knows).
+        #[arg(long)]
+        version: Option<u32>,
+        /// Push the file even if it does not parse as a bundle (to exercise the robots'
+        /// own validation).
+        #[arg(long)]
+        unchecked: bool,
+        /// Give up waiting for the team's answer after this long.
+        #[arg(long, default_value_t = 10_000)]
+        timeout_ms: u64,
+    },
+    /// Regenerate the paper's Fig. 4 (SVG) and, given bundles trained on N = 20..50, Table I.
+    Figures {
+        #[arg(long, default_value = "docs/figures")]
+        out: PathBuf,
+        /// The GNN bundle of Fig. 4.
+        #[arg(long)]
+        weights: Option<PathBuf>,
+        #[arg(long, default_value_t = 1000)]
+        trials: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Table I: bundles trained on each team size, as `N=FILE`, comma separated
+        /// (e.g. `20=n20.bundle,30=n30.bundle`).
+        #[arg(long, value_delimiter = ',')]
+        table: Vec<String>,
+    },
 }
 
-/// The planners compared by default: opt joins when every team is small enough for it.
-pub fn default_planners(robots: &[usize]) -> Vec<Planner> {
-    let mut planners = Vec::new();
-    if robots.iter().all(|&n| n <= 10) {
-        planners.push(Planner::Opt);
+#[derive(clap::Args)]
+pub struct EvalArgs {
+    /// A weights bundle written by `coordinator train` (default: the shipped bundle).
+    #[arg(long)]
+    weights: Option<PathBuf>,
+    /// A preset name (paper, paper-text) or a scenario TOML file.
+    #[arg(long, default_value = "paper")]
+    scenario: String,
+    /// Team sizes, comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "20,30,40,50,100")]
+    robots: Vec<usize>,
+    #[arg(long, default_value_t = 1000)]
+    trials: usize,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Classical planners to compare with (default: greedy, decent, myopic, random, and opt
+    /// when every team has at most 10 robots).
+    #[arg(long, value_delimiter = ',')]
+    planners: Option<Vec<String>>,
+    /// Also write the report as JSON (the schema of `world-sim compare --json`).
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+/// A command that failed; it shows as its context, then each cause.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    #[error("generating the data set in {}", path.display())]
+    Generate {
+        path: PathBuf,
+        #[source]
+        source: DatasetError,
+    },
+    #[error("reading the data set in {}", path.display())]
+    ReadDataset {
+        path: PathBuf,
+        #[source]
+        source: DatasetError,
+    },
+    #[error("reading {}", path.display())]
+    ReadWeights {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{} is not a valid bundle", path.display())]
+    NotABundle {
+        path: PathBuf,
+        #[source]
+        source: BundleError,
+    },
+    #[error(transparent)]
+    Push(#[from] PushError),
+    #[error(
+        "run {run}: robots {robots:?} rejected weights version {version}; the team keeps its weights"
+    )]
+    Rejected {
+        run: String,
+        robots: Vec<u32>,
+        version: u32,
+    },
+    #[error(transparent)]
+    Planner(#[from] UnknownPlanner),
+    #[error(transparent)]
+    Eval(#[from] EvalError),
+    #[error(transparent)]
+    Paper(#[from] PaperError),
+    #[error("--epochs must be at least 1")]
+    NoEpochs,
+    #[error("--batch must be at least 1")]
+    NoBatch,
+    #[error(transparent)]
+    Train(#[from] TrainError),
+    #[error(transparent)]
+    Bundle(#[from] BundleError),
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    #[error(transparent)]
+    Write(#[from] WriteFileError),
+}
+
+fn parse_feature_set(s: &str) -> Result<models::FeatureSet, String> {
+    models::FeatureSet::from_name(s)
+        .ok_or_else(|| format!("unknown feature set `{s}` (expected paper or rich)"))
+}
+
+fn parse_gso(s: &str) -> Result<models::GsoRule, String> {
+    models::GsoRule::from_name(s)
+        .ok_or_else(|| format!("unknown shift operator `{s}` (expected binary, mean or symmetric)"))
+}
+
+impl EvalArgs {
+    fn into_spec(self) -> Result<EvalSpec, CliError> {
+        let planners = match self.planners {
+            Some(names) => names
+                .iter()
+                .map(|n| n.parse::<tracking::planner::Planner>())
+                .collect::<Result<Vec<_>, _>>()?,
+            None => default_planners(&self.robots),
+        };
+        Ok(EvalSpec {
+            weights: self.weights,
+            scenario: self.scenario,
+            robots: self.robots,
+            trials: self.trials,
+            seed: self.seed,
+            planners,
+            json: self.json,
+        })
     }
-    planners.extend([
-        Planner::Greedy,
-        Planner::Decent,
-        Planner::Myopic,
-        Planner::Random,
-    ]);
-    planners
 }
 
-/// The bundle at `path`, or the shipped default.
-pub fn load_bundle(path: Option<&Path>) -> anyhow::Result<Bundle> {
-    match path {
-        Some(p) => Bundle::load(p).with_context(|| format!("loading the weights {}", p.display())),
-        None => Ok(models::default_bundle()),
+/// Runs one command; what it prints goes to stdout, progress to stderr.
+pub fn run(command: Command) -> Result<(), CliError> {
+    match command {
+        Command::Dataset {
+            scenario,
+            robots,
+            instances,
+            seed,
+            out,
+            threads,
+        } => dataset(&scenario, robots, instances, seed, &out, threads),
+        Command::Push {
+            weights,
+            run,
+            version,
+            unchecked,
+            timeout_ms,
+        } => push(&weights, &run, version, unchecked, timeout_ms),
+        Command::Eval(args) => {
+            let report = crate::eval::eval(&args.into_spec()?)?;
+            print!("{}", report.table());
+            Ok(())
+        }
+        Command::Figures {
+            out,
+            weights,
+            trials,
+            seed,
+            table,
+        } => Ok(crate::paper::figures(
+            &out,
+            weights.as_deref(),
+            trials,
+            seed,
+            &table,
+        )?),
+        Command::Train {
+            data,
+            out,
+            epochs,
+            batch,
+            lr,
+            min_lr,
+            seed,
+            features,
+            gso,
+            taps,
+            max_train,
+            max_validation,
+            history,
+        } => {
+            let options = TrainOptions {
+                epochs,
+                batch,
+                learning_rate: lr,
+                min_learning_rate: min_lr,
+                seed,
+                features,
+                gso,
+                taps: taps as usize,
+                max_train,
+                max_validation,
+            };
+            train(&data, &out, &options, history.as_deref())
+        }
     }
 }
 
-fn run_compare(
+/// `coordinator dataset`: generates the data set and prints what it wrote.
+fn dataset(
     scenario: &str,
-    robots: &[usize],
-    trials: usize,
+    robots: u32,
+    instances: u64,
     seed: u64,
-    planners: &[Planner],
-    gnn: &[(&str, &Bundle)],
-) -> anyhow::Result<Report> {
-    anyhow::ensure!(trials >= 1, "--trials must be at least 1");
-    anyhow::ensure!(
-        !robots.is_empty() && robots.iter().all(|&n| n >= 1),
-        "--robots needs team sizes of at least 1"
-    );
-    let spec = CompareSpec {
-        scenario: Scenario::resolve(scenario)?,
-        scenario_name: scenario.to_owned(),
-        robots: robots.to_vec(),
-        trials,
-        seed,
-    };
-    let mut classical: Vec<Classical> = planners.iter().map(|&p| Classical(p)).collect();
-    let mut learned: Vec<GnnPolicy> = gnn
-        .iter()
-        .map(|(name, b)| GnnPolicy::new(*name, b))
-        .collect();
-    let mut policies: Vec<&mut dyn Policy> = Vec::new();
-    // The GNN row right after greedy's, as in the paper's plots.
-    let mut learned_iter = learned.iter_mut();
-    for c in classical.iter_mut() {
-        let is_greedy = c.0 == Planner::Greedy;
-        policies.push(c);
-        if is_greedy {
-            for l in learned_iter.by_ref() {
-                policies.push(l);
-            }
-        }
-    }
-    for l in learned_iter {
-        policies.push(l);
-    }
-    let total = robots.len() * trials;
-    let progress = indicatif::ProgressBar::new(total as u64).with_style(
-        indicatif::ProgressStyle::with_template(
-            "comparing [{bar:40}] {pos}/{len} instances, eta {eta}",
-        )
-        .expect("a valid template")
-        .progress_chars("=> "),
-    );
-    let report = compare(&spec, &mut policies, |done, _| {
-        progress.set_position(done as u64)
-    })?;
-    progress.finish_and_clear();
-    Ok(report)
-}
-
-/// `coordinator eval`: the GNN against the classical planners.
-pub fn eval(spec: &EvalSpec) -> anyhow::Result<Report> {
-    let bundle = load_bundle(spec.weights.as_deref())?;
-    let report = run_compare(
-        &spec.scenario,
-        &spec.robots,
-        spec.trials,
-        spec.seed,
-        &spec.planners,
-        &[("gnn", &bundle)],
-    )?;
-    if let Some(path) = &spec.json {
-        let text = serde_json::to_string_pretty(&report)?;
-        world_sim::instance::write_atomically(path, text.as_bytes())
-            .with_context(|| format!("writing {}", path.display()))?;
-    }
-    Ok(report)
-}
-
-/// `coordinator figures`: Fig. 4 from fresh comparisons, and Table I from per-size bundles.
-pub fn figures(
     out: &Path,
-    weights: Option<&Path>,
-    trials: usize,
-    seed: u64,
-    table: &[String],
-) -> anyhow::Result<()> {
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let bundle = load_bundle(weights)?;
-    let gnn = [("gnn", &bundle)];
-    let small = run_compare(
-        "paper",
-        &[4, 6, 8, 10],
-        trials,
+    threads: Option<usize>,
+) -> Result<(), CliError> {
+    let scenario = Scenario::resolve(scenario)?;
+    let threads =
+        threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let start = Instant::now();
+    let manifest = crate::dataset::generate(
+        &scenario,
+        robots as usize,
+        instances as usize,
         seed,
-        &[
-            Planner::Opt,
-            Planner::Greedy,
-            Planner::Decent,
-            Planner::Random,
-        ],
-        &gnn,
-    )?;
-    let large = run_compare(
-        "paper",
-        &[20, 30, 40, 50, 100],
-        trials,
-        seed,
-        &[Planner::Greedy, Planner::Decent, Planner::Random],
-        &gnn,
-    )?;
-    for (name, report) in [("fig4-small.json", &small), ("fig4-large.json", &large)] {
-        let path = out.join(name);
-        let text = serde_json::to_string_pretty(report)?;
-        world_sim::instance::write_atomically(&path, text.as_bytes())
-            .with_context(|| format!("writing {}", path.display()))?;
+        out,
+        threads,
+    )
+    .map_err(|source| CliError::Generate {
+        path: out.to_path_buf(),
+        source,
+    })?;
+    println!(
+        "{} instances of {} at N = {} in {:.1} s: {} ({:.1} MB)",
+        manifest.instances,
+        manifest.scenario.name,
+        manifest.robots,
+        start.elapsed().as_secs_f64(),
+        out.display(),
+        manifest.bytes as f64 / 1e6
+    );
+    Ok(())
+}
+
+/// `coordinator push`: sends the bundle to the team and prints whether it switched.
+fn push(
+    weights: &Path,
+    run: &RunName,
+    version: Option<u32>,
+    unchecked: bool,
+    timeout_ms: u64,
+) -> Result<(), CliError> {
+    let bytes = std::fs::read(weights).map_err(|source| CliError::ReadWeights {
+        path: weights.to_path_buf(),
+        source,
+    })?;
+    if !unchecked {
+        models::Bundle::from_bytes(&bytes).map_err(|source| CliError::NotABundle {
+            path: weights.to_path_buf(),
+            source,
+        })?;
     }
-    for path in figures::draw_fig4(&small, &large, out)? {
-        println!("wrote {}", path.display());
-    }
-    print!("{}{}", small.table(), large.table());
-    if !table.is_empty() {
-        let mut sizes = Vec::new();
-        let mut bundles = Vec::new();
-        for entry in table {
-            let (n, file) = entry
-                .split_once('=')
-                .with_context(|| format!("--table entry `{entry}` is not N=FILE"))?;
-            let n: usize = n
-                .parse()
-                .with_context(|| format!("--table entry `{entry}`: `{n}` is not a team size"))?;
-            sizes.push(n);
-            bundles.push(Bundle::load(file).with_context(|| format!("--table entry `{entry}`"))?);
+    let outcome = crate::push::push(run, &bytes, version, Duration::from_millis(timeout_ms))?;
+    match outcome {
+        PushOutcome::Switched { version, step } => {
+            println!("run {run}: the team uses weights version {version} from step {step}");
+            Ok(())
         }
-        let mut cells = Vec::new();
-        for bundle in &bundles {
-            let report = run_compare("paper", &sizes, trials, seed, &[], &[("gnn", bundle)])?;
-            cells.push(
-                sizes
-                    .iter()
-                    .map(|&n| {
-                        report
-                            .rows
-                            .iter()
-                            .find(|r| r.robots == n && r.planner == "gnn")
-                            .map_or(f64::NAN, |r| r.ratio_to_greedy)
-                    })
-                    .collect::<Vec<f64>>(),
-            );
-        }
-        let markdown = figures::table_one(&sizes, &cells);
-        let path = out.join("table1.md");
-        world_sim::instance::write_atomically(&path, markdown.as_bytes())
-            .with_context(|| format!("writing {}", path.display()))?;
-        print!("{markdown}");
-        println!("wrote {}", path.display());
+        PushOutcome::Rejected { version, robots } => Err(CliError::Rejected {
+            run: run.to_string(),
+            robots,
+            version,
+        }),
     }
+}
+
+/// `coordinator train`: trains on the data set in `data`, writes the bundle to `out` and the
+/// epochs' reports to `history`.
+fn train(
+    data: &Path,
+    out: &Path,
+    options: &TrainOptions,
+    history: Option<&Path>,
+) -> Result<(), CliError> {
+    if options.epochs < 1 {
+        return Err(CliError::NoEpochs);
+    }
+    if options.batch < 1 {
+        return Err(CliError::NoBatch);
+    }
+    let dataset = crate::dataset::Dataset::load(data).map_err(|source| CliError::ReadDataset {
+        path: data.to_path_buf(),
+        source,
+    })?;
+    let start = Instant::now();
+    let (mut bundle, reports) = crate::train::train(&dataset, options)?;
+    bundle
+        .metrics_mut()
+        .insert("train_seconds".into(), start.elapsed().as_secs_f64().into());
+    bundle.save(out)?;
+    if let Some(path) = history {
+        write_file(path, serde_json::to_string_pretty(&reports)?.as_bytes())?;
+    }
+    println!(
+        "wrote {} (validation coverage ratio {:.4}, {:.0} s)",
+        out.display(),
+        bundle.manifest().metrics["validation_ratio"]
+            .as_f64()
+            .unwrap_or(f64::NAN),
+        start.elapsed().as_secs_f64()
+    );
     Ok(())
 }

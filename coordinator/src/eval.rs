@@ -1,14 +1,20 @@
-//! The GNN as a contestant in the classical comparison.
+//! The evaluation: the GNN against the classical planners on shared random instances.
 //!
 //! Evaluation runs the per-robot staged inference, the code each robot process runs, over
 //! every robot's own features; `world_sim::compare` supplies the instances, the planners and
 //! the tables, so the GNN's rows are computed exactly as every other row.
 
 use crate::team::TeamInputs;
-use models::{Bundle, FeatureConfig, StagedModel, argmax, simulate_team};
+use crate::{WriteFileError, write_file};
+use models::{Bundle, BundleError, FeatureConfig, StagedModel, argmax, simulate_team};
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
-use world_sim::compare::{Case, Decision, Policy};
+use tracking::planner::Planner;
+use world_sim::compare::{
+    Case, Classical, CompareError, CompareSpec, Decision, Policy, Report, compare,
+};
+use world_sim::{Scenario, ScenarioError};
 
 /// The staged GNN as a [`Policy`].
 ///
@@ -49,4 +55,140 @@ impl Policy for GnnPolicy {
             time: elapsed / robots,
         }
     }
+}
+
+/// An evaluation that could not run or be written.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    #[error("loading the weights {}", path.display())]
+    Weights {
+        path: PathBuf,
+        #[source]
+        source: BundleError,
+    },
+    #[error("--trials must be at least 1")]
+    NoTrials,
+    #[error("--robots needs team sizes of at least 1")]
+    NoTeamSizes,
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    #[error(transparent)]
+    Compare(#[from] CompareError),
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    #[error(transparent)]
+    Write(#[from] WriteFileError),
+}
+
+/// What `coordinator eval` compares.
+#[derive(Clone, Debug)]
+pub struct EvalSpec {
+    pub weights: Option<PathBuf>,
+    pub scenario: String,
+    pub robots: Vec<usize>,
+    pub trials: usize,
+    pub seed: u64,
+    pub planners: Vec<Planner>,
+    pub json: Option<PathBuf>,
+}
+
+/// The planners compared by default: opt joins when every team is small enough for it.
+pub fn default_planners(robots: &[usize]) -> Vec<Planner> {
+    let mut planners = Vec::new();
+    if robots.iter().all(|&n| n <= 10) {
+        planners.push(Planner::Opt);
+    }
+    planners.extend([
+        Planner::Greedy,
+        Planner::Decent,
+        Planner::Myopic,
+        Planner::Random,
+    ]);
+    planners
+}
+
+/// The bundle at `path`, or the shipped default.
+pub fn load_bundle(path: Option<&Path>) -> Result<Bundle, EvalError> {
+    match path {
+        Some(p) => Bundle::load(p).map_err(|source| EvalError::Weights {
+            path: p.to_path_buf(),
+            source,
+        }),
+        None => Ok(models::default_bundle()),
+    }
+}
+
+/// `planners` and the GNN bundles `gnn` (named) on `trials` instances of each team size of
+/// `scenario`; the GNN rows come right after greedy's, as in the paper's plots.
+pub fn compare_with_gnn(
+    scenario: &str,
+    robots: &[usize],
+    trials: usize,
+    seed: u64,
+    planners: &[Planner],
+    gnn: &[(&str, &Bundle)],
+) -> Result<Report, EvalError> {
+    if trials == 0 {
+        return Err(EvalError::NoTrials);
+    }
+    if robots.is_empty() || robots.contains(&0) {
+        return Err(EvalError::NoTeamSizes);
+    }
+    let spec = CompareSpec {
+        scenario: Scenario::resolve(scenario)?,
+        scenario_name: scenario.to_owned(),
+        robots: robots.to_vec(),
+        trials,
+        seed,
+    };
+    let mut classical: Vec<Classical> = planners.iter().map(|&p| Classical(p)).collect();
+    let mut learned: Vec<GnnPolicy> = gnn
+        .iter()
+        .map(|(name, b)| GnnPolicy::new(*name, b))
+        .collect();
+    let mut policies: Vec<&mut dyn Policy> = Vec::new();
+    let mut learned_iter = learned.iter_mut();
+    for c in classical.iter_mut() {
+        let is_greedy = c.0 == Planner::Greedy;
+        policies.push(c);
+        if is_greedy {
+            for l in learned_iter.by_ref() {
+                policies.push(l);
+            }
+        }
+    }
+    for l in learned_iter {
+        policies.push(l);
+    }
+    let total = robots.len() * trials;
+    let progress = indicatif::ProgressBar::new(total as u64).with_style(
+        indicatif::ProgressStyle::with_template(
+            "comparing [{bar:40}] {pos}/{len} instances, eta {eta}",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    let report = compare(&spec, &mut policies, |done, _| {
+        progress.set_position(done as u64)
+    })?;
+    progress.finish_and_clear();
+    Ok(report)
+}
+
+/// `coordinator eval`: the GNN against the classical planners, its JSON written to
+/// `spec.json`.
+pub fn eval(spec: &EvalSpec) -> Result<Report, EvalError> {
+    let bundle = load_bundle(spec.weights.as_deref())?;
+    let report = compare_with_gnn(
+        &spec.scenario,
+        &spec.robots,
+        spec.trials,
+        spec.seed,
+        &spec.planners,
+        &[("gnn", &bundle)],
+    )?;
+    if let Some(path) = &spec.json {
+        write_file(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
+    }
+    Ok(report)
 }

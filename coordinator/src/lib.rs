@@ -5,6 +5,26 @@ pub mod cli;
 pub mod dataset;
 pub mod eval;
 pub mod figures;
+pub mod paper;
 pub mod push;
 pub mod team;
 pub mod train;
+
+use std::path::{Path, PathBuf};
+
+/// A report or table the coordinator could not write.
+#[derive(Debug, thiserror::Error)]
+#[error("writing {}", path.display())]
+pub struct WriteFileError {
+    pub path: PathBuf,
+    #[source]
+    pub source: std::io::Error,
+}
+
+/// Writes `bytes` to `path` atomically ([`support::write_atomically`]).
+pub(crate) fn write_file(path: &Path, bytes: &[u8]) -> Result<(), WriteFileError> {
+    support::write_atomically(path, bytes).map_err(|e| WriteFileError {
+        path: path.to_path_buf(),
+        source: e.into(),
+    })
+}

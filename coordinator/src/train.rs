@@ -7,9 +7,11 @@
 
 use crate::dataset::{Dataset, Example};
 use crate::team::{TeamInputs, feature_config};
+use burn::nn::loss::CrossEntropyLoss;
 use burn::nn::loss::CrossEntropyLossConfig;
 use burn::optim::lr_scheduler::cosine::CosineAnnealingLrSchedulerConfig;
-use burn::optim::{AdamConfig, GradientsParams};
+use burn::optim::lr_scheduler::module_lr_scheduler::ModuleLrScheduler;
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
 use indicatif::{ProgressBar, ProgressStyle};
 use models::{Bundle, FeatureSet, Gnn, GnnConfig, GsoRule, Manifest, Training, argmax};
@@ -176,49 +178,52 @@ fn score(gnn: &Gnn, split: &Split, device: &Device) -> (f64, f64) {
     )
 }
 
+/// Training that could not start or finish.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    #[error("the data set has no training instances")]
+    NoTrainingInstances,
+    #[error("the data set has no validation instances")]
+    NoValidationInstances,
+    #[error("learning-rate schedule: {0}")]
+    Schedule(String),
+    #[error(transparent)]
+    Weights(#[from] models::WeightsError),
+    #[error(transparent)]
+    Bundle(#[from] models::BundleError),
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+}
+
 /// Trains a GNN on `data` and returns the best epoch's bundle and every epoch's report.
-pub fn train(data: &Dataset, options: &TrainOptions) -> anyhow::Result<(Bundle, Vec<EpochReport>)> {
-    let scenario = &data.manifest.scenario;
-    let features = feature_config(scenario, options.features);
+pub fn train(
+    data: &Dataset,
+    options: &TrainOptions,
+) -> Result<(Bundle, Vec<EpochReport>), TrainError> {
+    let features = feature_config(&data.manifest.scenario, options.features);
     let architecture = GnnConfig {
         taps: options.taps,
         gso: options.gso,
         ..GnnConfig::for_features(options.features)
     };
-    let (train_set, validation_set, _) = data.splits();
-    let train_set = &train_set[..options.max_train.unwrap_or(usize::MAX).min(train_set.len())];
-    let validation_set = &validation_set[..options.max_validation.min(validation_set.len())];
-    anyhow::ensure!(
-        !train_set.is_empty(),
-        "the data set has no training instances"
-    );
-    anyhow::ensure!(
-        !validation_set.is_empty(),
-        "the data set has no validation instances"
-    );
-    tracing::info!(
-        train = train_set.len(),
-        validation = validation_set.len(),
-        features = features.set.name(),
-        "computing features"
-    );
-    let train_split = Split::new(train_set, &features, options.gso, false);
-    let validation_split = Split::new(validation_set, &features, options.gso, true);
+    let (train_split, validation_split, train_instances) = splits(data, options, &features)?;
 
     let device = Device::flex().autodiff();
     device.seed(options.seed);
     let eval_device = Device::flex();
     let mut gnn = Gnn::new(&architecture, &device)?;
-    let mut optimizer = AdamConfig::new().init();
     let steps_per_epoch = train_split.len().div_ceil(options.batch);
-    let mut scheduler = CosineAnnealingLrSchedulerConfig::new(
-        options.learning_rate,
-        (steps_per_epoch * options.epochs).max(1),
-    )
-    .with_min_lr(options.min_learning_rate)
-    .init()
-    .map_err(|e| anyhow::anyhow!("learning-rate schedule: {e}"))?;
-    let loss_fn = CrossEntropyLossConfig::new().init(&device);
+    let mut optimization = Optimization {
+        optimizer: AdamConfig::new().init(),
+        scheduler: CosineAnnealingLrSchedulerConfig::new(
+            options.learning_rate,
+            (steps_per_epoch * options.epochs).max(1),
+        )
+        .with_min_lr(options.min_learning_rate)
+        .init()
+        .map_err(TrainError::Schedule)?,
+        loss: CrossEntropyLossConfig::new().init(&device),
+    };
     let mut order: Vec<usize> = (0..train_split.len()).collect();
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
     let mut reports = Vec::new();
@@ -232,24 +237,16 @@ pub fn train(data: &Dataset, options: &TrainOptions) -> anyhow::Result<(Bundle, 
                 .progress_chars("=> "),
         );
         progress.set_message(format!("{epoch}/{}", options.epochs));
-        let (mut loss_sum, mut correct, mut rows) = (0.0f64, 0usize, 0usize);
-        for ids in order.chunks(options.batch) {
-            let (x, s, y) = train_split.batch(ids, &device);
-            let logits = gnn
-                .forward_batch(x, s)
-                .reshape([ids.len() * train_split.robots, 5]);
-            let predicted = logits
-                .clone()
-                .argmax(1)
-                .reshape([ids.len() * train_split.robots]);
-            correct += predicted.equal(y.clone()).int().sum().into_scalar::<i64>() as usize;
-            rows += ids.len() * train_split.robots;
-            let loss = loss_fn.forward(logits, y);
-            loss_sum += f64::from(loss.clone().into_scalar::<f32>()) * ids.len() as f64;
-            let grads = GradientsParams::from_grads(loss.backward(), &gnn);
-            gnn = optimizer.step(scheduler.step(), gnn, grads);
-            progress.inc(1);
-        }
+        let (next, loss_sum, correct, rows) = train_epoch(
+            gnn,
+            &mut optimization,
+            &train_split,
+            &order,
+            options.batch,
+            &device,
+            &progress,
+        );
+        gnn = next;
         progress.finish_and_clear();
         let weights = gnn.to_weights();
         let (validation_accuracy, validation_ratio) = score(
@@ -266,23 +263,127 @@ pub fn train(data: &Dataset, options: &TrainOptions) -> anyhow::Result<(Bundle, 
             seconds: start.elapsed().as_secs_f64(),
         };
         let improved = best.as_ref().is_none_or(|(r, _, _)| validation_ratio > *r);
-        eprintln!(
-            "epoch {epoch:>4}: loss {:.4}  train acc {:.3}  val acc {:.3}  val ratio {:.4}{}  ({:.1} s)",
-            report.loss,
-            report.train_accuracy,
-            report.validation_accuracy,
-            report.validation_ratio,
-            if improved { " *" } else { "" },
-            report.seconds
-        );
+        log_epoch(&report, improved);
         if improved {
             best = Some((validation_ratio, weights, epoch));
         }
         reports.push(report);
     }
     let (ratio, weights, epoch) = best.expect("at least one epoch");
+    let best = Best {
+        ratio,
+        epoch,
+        report: &reports[epoch - 1],
+        train_instances,
+    };
+    let bundle = best_bundle(data, options, architecture, features, weights, &best)?;
+    Ok((bundle, reports))
+}
+
+/// What updates the network batch by batch: the optimizer, its learning-rate schedule and the
+/// loss.
+struct Optimization {
+    optimizer: ModuleOptimizer,
+    scheduler: ModuleLrScheduler,
+    loss: CrossEntropyLoss,
+}
+
+/// One pass over the training teams in `order`, `batch` teams at a time: the updated network,
+/// the loss summed over teams, and the correct predictions out of all robots' rows.
+fn train_epoch(
+    mut gnn: Gnn,
+    optimization: &mut Optimization,
+    train_split: &Split,
+    order: &[usize],
+    batch: usize,
+    device: &Device,
+    progress: &ProgressBar,
+) -> (Gnn, f64, usize, usize) {
+    let (mut loss_sum, mut correct, mut rows) = (0.0f64, 0usize, 0usize);
+    for ids in order.chunks(batch) {
+        let (x, s, y) = train_split.batch(ids, device);
+        let logits = gnn
+            .forward_batch(x, s)
+            .reshape([ids.len() * train_split.robots, 5]);
+        let predicted = logits
+            .clone()
+            .argmax(1)
+            .reshape([ids.len() * train_split.robots]);
+        correct += predicted.equal(y.clone()).int().sum().into_scalar::<i64>() as usize;
+        rows += ids.len() * train_split.robots;
+        let loss = optimization.loss.forward(logits, y);
+        loss_sum += f64::from(loss.clone().into_scalar::<f32>()) * ids.len() as f64;
+        let grads = GradientsParams::from_grads(loss.backward(), &gnn);
+        gnn = optimization
+            .optimizer
+            .step(optimization.scheduler.step(), gnn, grads);
+        progress.inc(1);
+    }
+    (gnn, loss_sum, correct, rows)
+}
+
+/// The training and validation splits that `options` asks for, as network inputs, and how
+/// many training instances there are.
+fn splits(
+    data: &Dataset,
+    options: &TrainOptions,
+    features: &models::FeatureConfig,
+) -> Result<(Split, Split, usize), TrainError> {
+    let (train_set, validation_set, _) = data.splits();
+    let train_set = &train_set[..options.max_train.unwrap_or(usize::MAX).min(train_set.len())];
+    let validation_set = &validation_set[..options.max_validation.min(validation_set.len())];
+    if train_set.is_empty() {
+        return Err(TrainError::NoTrainingInstances);
+    }
+    if validation_set.is_empty() {
+        return Err(TrainError::NoValidationInstances);
+    }
+    tracing::info!(
+        train = train_set.len(),
+        validation = validation_set.len(),
+        features = features.set.name(),
+        "computing features"
+    );
+    Ok((
+        Split::new(train_set, features, options.gso, false),
+        Split::new(validation_set, features, options.gso, true),
+        train_set.len(),
+    ))
+}
+
+/// One line per epoch on stderr; `*` marks a new best.
+fn log_epoch(report: &EpochReport, improved: bool) {
+    eprintln!(
+        "epoch {:>4}: loss {:.4}  train acc {:.3}  val acc {:.3}  val ratio {:.4}{}  ({:.1} s)",
+        report.epoch,
+        report.loss,
+        report.train_accuracy,
+        report.validation_accuracy,
+        report.validation_ratio,
+        if improved { " *" } else { "" },
+        report.seconds
+    );
+}
+
+/// The kept epoch: the best validation ratio.
+struct Best<'a> {
+    ratio: f64,
+    epoch: usize,
+    report: &'a EpochReport,
+    train_instances: usize,
+}
+
+/// The bundle of the best epoch's weights, with how it was trained and its metrics.
+fn best_bundle(
+    data: &Dataset,
+    options: &TrainOptions,
+    architecture: GnnConfig,
+    features: models::FeatureConfig,
+    weights: models::Weights,
+    best: &Best<'_>,
+) -> Result<Bundle, TrainError> {
     let mut training = Training {
-        scenario: scenario.name.clone(),
+        scenario: data.manifest.scenario.name.clone(),
         robots: Some(data.manifest.robots as u32),
         data_seed: Some(data.manifest.seed),
         train_seed: Some(options.seed),
@@ -291,21 +392,22 @@ pub fn train(data: &Dataset, options: &TrainOptions) -> anyhow::Result<(Bundle, 
     training
         .notes
         .insert("options".into(), serde_json::to_value(options)?);
-    training.notes.insert("best_epoch".into(), epoch.into());
     training
         .notes
-        .insert("train_instances".into(), train_set.len().into());
+        .insert("best_epoch".into(), best.epoch.into());
+    training
+        .notes
+        .insert("train_instances".into(), best.train_instances.into());
     let mut bundle = Bundle::new(Manifest::new(architecture, features, training), weights)?;
-    let last = &reports[epoch - 1];
     bundle
         .metrics_mut()
-        .insert("validation_ratio".into(), ratio.into());
+        .insert("validation_ratio".into(), best.ratio.into());
     bundle.metrics_mut().insert(
         "validation_accuracy".into(),
-        last.validation_accuracy.into(),
+        best.report.validation_accuracy.into(),
     );
     bundle
         .metrics_mut()
-        .insert("train_loss".into(), last.loss.into());
-    Ok((bundle, reports))
+        .insert("train_loss".into(), best.report.loss.into());
+    Ok(bundle)
 }

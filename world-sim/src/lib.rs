@@ -5,6 +5,7 @@
 //! This crate is the truth that robots cannot see. It knows nothing of learning: the
 //! policies that consume its observations live elsewhere.
 
+pub mod cli;
 pub mod compare;
 pub mod instance;
 pub mod recording;
