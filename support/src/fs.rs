@@ -34,7 +34,7 @@ impl From<WriteError> for std::io::Error {
 ///
 /// On any failure the temporary file is removed and an existing `path` keeps its old
 /// content. The new file gets the permissions [`std::fs::write`] would give it (`0o666`
-/// less the umask), not the temporary file's owner-only ones.
+/// less the umask), and a failure reads as the system's error, as with `std::fs::write`.
 pub fn write_atomically(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), WriteError> {
     let path = path.as_ref();
     replace(path, bytes).map_err(|source| WriteError {
@@ -51,13 +51,19 @@ fn replace(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let mut prefix = std::ffi::OsString::from(".");
     prefix.push(path.file_name().unwrap_or_default());
     prefix.push(".");
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(&prefix).suffix(".tmp");
-    #[cfg(unix)]
-    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
-    // Dropping the temporary file, on any early return, removes it.
-    let mut file = builder.tempfile_in(dir)?;
-    file.write_all(bytes)?;
+    // Opened as `std::fs::write` opens a file (mode 0o666 less the umask, not tempfile's
+    // owner-only 0o600), and through the plain `File` so that errors are the system's own,
+    // without the random temporary name. Dropping the temporary file removes it.
+    let mut file = tempfile::Builder::new()
+        .prefix(&prefix)
+        .suffix(".tmp")
+        .make_in(dir, |temp| {
+            std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(temp)
+        })?;
+    file.as_file_mut().write_all(bytes)?;
     file.as_file().sync_all()?;
     file.persist(path).map_err(|e| e.error)?;
     sync_dir(dir)
@@ -133,5 +139,8 @@ mod tests {
         assert_eq!(err.to_string(), format!("cannot write {}", path.display()));
         let io: std::io::Error = err.into();
         assert_eq!(io.kind(), std::io::ErrorKind::NotFound);
+        // The system's message, not one naming the random temporary file.
+        let plain = std::fs::write(&path, b"x").unwrap_err();
+        assert_eq!(io.to_string(), plain.to_string());
     }
 }
