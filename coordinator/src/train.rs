@@ -231,12 +231,7 @@ pub fn train(
     for epoch in 1..=options.epochs {
         let start = Instant::now();
         order.shuffle(&mut rng);
-        let progress = ProgressBar::new(steps_per_epoch as u64).with_style(
-            ProgressStyle::with_template("epoch {msg} [{bar:30}] {pos}/{len} batches, eta {eta}")
-                .expect("a valid template")
-                .progress_chars("=> "),
-        );
-        progress.set_message(format!("{epoch}/{}", options.epochs));
+        let progress = epoch_progress(steps_per_epoch, epoch, options.epochs);
         let (next, loss_sum, correct, rows) = train_epoch(
             gnn,
             &mut optimization,
@@ -349,6 +344,17 @@ fn splits(
         Split::new(validation_set, features, options.gso, true),
         train_set.len(),
     ))
+}
+
+/// The progress bar of epoch `epoch` of `epochs`, counting its `steps` batches.
+fn epoch_progress(steps: usize, epoch: usize, epochs: usize) -> ProgressBar {
+    let progress = ProgressBar::new(steps as u64).with_style(
+        ProgressStyle::with_template("epoch {msg} [{bar:30}] {pos}/{len} batches, eta {eta}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    progress.set_message(format!("{epoch}/{epochs}"));
+    progress
 }
 
 /// One line per epoch on stderr; `*` marks a new best.
