@@ -11,7 +11,7 @@ use clap::Subcommand;
 use models::BundleError;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-use tracking::planner::UnknownPlanner;
+use tracking::planner::NotAPlanner;
 use wire::RunName;
 use world_sim::{Scenario, ScenarioError};
 
@@ -127,7 +127,7 @@ pub struct EvalArgs {
     trials: usize,
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Classical planners to compare with (default: greedy, decent, myopic, random, and opt
+    /// Classical planners to compare with (default: greedy, decent, myopic, random, and optimum
     /// when every team has at most 10 robots).
     #[arg(long, value_delimiter = ',')]
     planners: Option<Vec<String>>,
@@ -176,7 +176,7 @@ pub enum CliError {
         version: u32,
     },
     #[error(transparent)]
-    Planner(#[from] UnknownPlanner),
+    Planner(#[from] NotAPlanner),
     #[error(transparent)]
     Eval(#[from] EvalError),
     #[error(transparent)]
@@ -210,7 +210,7 @@ impl EvalArgs {
         let planners = match self.planners {
             Some(names) => names
                 .iter()
-                .map(|n| n.parse::<tracking::planner::Planner>())
+                .map(|n| tracking::planner::parse_planner(n))
                 .collect::<Result<Vec<_>, _>>()?,
             None => default_planners(&self.robots),
         };

@@ -10,7 +10,8 @@ use models::{Bundle, BundleError, FeatureConfig, StagedModel, argmax, simulate_t
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
-use tracking::planner::Planner;
+use tracking::PolicyKind;
+use tracking::planner::PLANNERS;
 use world_sim::compare::{
     Case, Classical, CompareError, CompareSpec, Decision, Policy, Report, compare,
 };
@@ -75,6 +76,8 @@ pub enum EvalError {
     #[error(transparent)]
     Compare(#[from] CompareError),
     #[error(transparent)]
+    Planner(#[from] tracking::planner::NotAPlanner),
+    #[error(transparent)]
     Json(#[from] serde_json::Error),
     #[error(transparent)]
     Write(#[from] WriteFileError),
@@ -88,23 +91,18 @@ pub struct EvalSpec {
     pub robots: Vec<usize>,
     pub trials: usize,
     pub seed: u64,
-    pub planners: Vec<Planner>,
+    pub planners: Vec<PolicyKind>,
     pub json: Option<PathBuf>,
 }
 
-/// The planners compared by default: opt joins when every team is small enough for it.
-pub fn default_planners(robots: &[usize]) -> Vec<Planner> {
-    let mut planners = Vec::new();
-    if robots.iter().all(|&n| n <= 10) {
-        planners.push(Planner::Opt);
-    }
-    planners.extend([
-        Planner::Greedy,
-        Planner::Decent,
-        Planner::Myopic,
-        Planner::Random,
-    ]);
-    planners
+/// The planners compared by default: the optimum joins when every team is small enough for
+/// it.
+pub fn default_planners(robots: &[usize]) -> Vec<PolicyKind> {
+    let small = robots.iter().all(|&n| n <= 10);
+    PLANNERS
+        .into_iter()
+        .filter(|&p| small || p != PolicyKind::Optimum)
+        .collect()
 }
 
 /// The bundle at `path`, or the shipped default.
@@ -125,7 +123,7 @@ pub fn compare_with_gnn(
     robots: &[usize],
     trials: usize,
     seed: u64,
-    planners: &[Planner],
+    planners: &[PolicyKind],
     gnn: &[(&str, &Bundle)],
 ) -> Result<Report, EvalError> {
     if trials == 0 {
@@ -141,7 +139,10 @@ pub fn compare_with_gnn(
         trials,
         seed,
     };
-    let mut classical: Vec<Classical> = planners.iter().map(|&p| Classical(p)).collect();
+    let mut classical = planners
+        .iter()
+        .map(|&p| Classical::new(p))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut learned: Vec<GnnPolicy> = gnn
         .iter()
         .map(|(name, b)| GnnPolicy::new(*name, b))
@@ -149,7 +150,7 @@ pub fn compare_with_gnn(
     let mut policies: Vec<&mut dyn Policy> = Vec::new();
     let mut learned_iter = learned.iter_mut();
     for c in classical.iter_mut() {
-        let is_greedy = c.0 == Planner::Greedy;
+        let is_greedy = c.kind() == PolicyKind::Greedy;
         policies.push(c);
         if is_greedy {
             for l in learned_iter.by_ref() {

@@ -6,7 +6,7 @@ use crate::figures::{self, FigureError};
 use crate::{WriteFileError, write_file};
 use models::{Bundle, BundleError};
 use std::path::{Path, PathBuf};
-use tracking::planner::Planner;
+use tracking::PolicyKind;
 use world_sim::compare::Report;
 
 /// The paper's figures could not be made.
@@ -63,7 +63,7 @@ pub fn figures(
     Ok(())
 }
 
-/// Fig. 4: small teams (with opt) and large teams, the GNN against the classical planners.
+/// Fig. 4: small teams (with the optimum) and large teams, the GNN against the classical planners.
 fn fig4(out: &Path, bundle: &Bundle, trials: usize, seed: u64) -> Result<(), PaperError> {
     let gnn = [("gnn", bundle)];
     let small = compare_with_gnn(
@@ -72,10 +72,10 @@ fn fig4(out: &Path, bundle: &Bundle, trials: usize, seed: u64) -> Result<(), Pap
         trials,
         seed,
         &[
-            Planner::Opt,
-            Planner::Greedy,
-            Planner::Decent,
-            Planner::Random,
+            PolicyKind::Optimum,
+            PolicyKind::Greedy,
+            PolicyKind::Decent,
+            PolicyKind::Random,
         ],
         &gnn,
     )?;
@@ -84,7 +84,7 @@ fn fig4(out: &Path, bundle: &Bundle, trials: usize, seed: u64) -> Result<(), Pap
         &[20, 30, 40, 50, 100],
         trials,
         seed,
-        &[Planner::Greedy, Planner::Decent, Planner::Random],
+        &[PolicyKind::Greedy, PolicyKind::Decent, PolicyKind::Random],
         &gnn,
     )?;
     for (name, report) in [("fig4-small.json", &small), ("fig4-large.json", &large)] {

@@ -6,7 +6,7 @@ use coordinator::dataset::{Dataset, generate};
 use coordinator::eval::GnnPolicy;
 use coordinator::train::{TrainOptions, train};
 use models::{FeatureSet, GsoRule};
-use tracking::planner::Planner;
+use tracking::PolicyKind;
 use world_sim::Scenario;
 use world_sim::compare::{Classical, CompareSpec, Policy, compare};
 
@@ -47,8 +47,8 @@ fn a_few_seconds_of_training_beat_random_on_held_out_instances() {
         seed: 1_000_003,
     };
     let mut gnn = GnnPolicy::new("gnn", &bundle);
-    let mut random = Classical(Planner::Random);
-    let mut greedy = Classical(Planner::Greedy);
+    let mut random = Classical::new(PolicyKind::Random).unwrap();
+    let mut greedy = Classical::new(PolicyKind::Greedy).unwrap();
     let mut policies: Vec<&mut dyn Policy> = vec![&mut greedy, &mut gnn, &mut random];
     let report = compare(&spec, &mut policies, |_, _| {}).unwrap();
     let mean = |name: &str| {

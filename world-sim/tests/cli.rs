@@ -112,7 +112,7 @@ fn solve_prints_planner_actions_covered_and_seconds() {
     let dir = scratch("solve");
     let file = write(&dir, "good.json", GOOD);
     let mut covered = std::collections::HashMap::new();
-    for planner in ["opt", "greedy", "decent", "myopic", "random"] {
+    for planner in ["optimum", "greedy", "decent", "myopic", "random"] {
         let out = world_sim(&[
             "solve",
             "--instance",
@@ -141,7 +141,7 @@ fn solve_prints_planner_actions_covered_and_seconds() {
             );
         }
     }
-    assert!(covered["opt"] >= covered["greedy"]);
+    assert!(covered["optimum"] >= covered["greedy"]);
     assert!(covered["greedy"] >= covered["random"]);
 }
 
@@ -158,7 +158,7 @@ fn compare_writes_the_json_schema() {
         "--trials",
         "5",
         "--planners",
-        "opt,greedy,decent,myopic,random",
+        "optimum,greedy,decent,myopic,random",
         "--seed",
         "1",
         "--json",
@@ -179,7 +179,7 @@ fn compare_writes_the_json_schema() {
     for (row, (n, planner)) in rows.iter().zip(
         [4, 6]
             .into_iter()
-            .flat_map(|n| ["opt", "greedy", "decent", "myopic", "random"].map(move |p| (n, p))),
+            .flat_map(|n| ["optimum", "greedy", "decent", "myopic", "random"].map(move |p| (n, p))),
     ) {
         assert_eq!(row["robots"], n);
         assert_eq!(row["planner"], planner);
@@ -189,7 +189,7 @@ fn compare_writes_the_json_schema() {
         if planner == "greedy" {
             assert_eq!(row["ratio_to_greedy"], 1.0);
         }
-        if planner == "opt" {
+        if planner == "optimum" {
             assert!(row["ratio_to_greedy"].as_f64().unwrap() >= 1.0);
         }
     }
@@ -302,7 +302,7 @@ fn missing_instance_file_is_bad_input() {
             "--instance",
             "/nonexistent/i.json",
             "--planner",
-            "opt",
+            "optimum",
         ]),
         &["/nonexistent/i.json"],
     );
@@ -318,7 +318,7 @@ fn opt_on_a_large_team_needs_force() {
             "--trials",
             "1",
             "--planners",
-            "opt",
+            "optimum",
         ]),
         &["--force"],
     );

@@ -6,9 +6,10 @@ use crate::compare::{Classical, CompareError, CompareSpec, Policy, draw_instance
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
-use tracking::planner::{Planner, greedy};
+use tracking::PolicyKind;
+use tracking::planner::greedy;
 
-/// Largest team `compare` runs opt on without `--force`: measured on `paper`, opt's median
+/// Largest team `compare` runs the optimum on without `--force`: measured on `paper`, its median
 /// per instance is about 6 ms at N = 14 and 25 ms at N = 16, and it grows by about 4x per
 /// two robots, so 1000 trials at N = 20 already take hours.
 const OPT_LIMIT: usize = 16;
@@ -18,14 +19,14 @@ pub(super) fn compare(
     scenario: &str,
     robots: Vec<usize>,
     trials: usize,
-    planners: &[Planner],
+    planners: &[Classical],
     seed: u64,
     json: Option<&Path>,
     force: bool,
 ) -> Result<(), CliError> {
     let s = Scenario::resolve(scenario)?;
     if let Some(&n) = robots.iter().find(|&&n| n > OPT_LIMIT)
-        && planners.contains(&Planner::Opt)
+        && planners.iter().any(|p| p.kind() == PolicyKind::Optimum)
         && !force
     {
         return Err(CliError::OptTooLarge {
@@ -40,7 +41,7 @@ pub(super) fn compare(
         trials,
         seed,
     };
-    let mut classical: Vec<Classical> = planners.iter().map(|&p| Classical(p)).collect();
+    let mut classical: Vec<Classical> = planners.to_vec();
     let mut policies: Vec<&mut dyn Policy> =
         classical.iter_mut().map(|p| p as &mut dyn Policy).collect();
     let bar = progress_bar((spec.robots.len() * trials) as u64, "instances");

@@ -5,7 +5,6 @@ use crate::compare::{Classical, Policy, draw_instance, policy_rng_key, with_case
 use crate::{Instance, Scenario};
 use serde::Serialize;
 use std::path::Path;
-use tracking::planner::Planner;
 
 /// Prints trial `trial` of `compare` as an instance file, or writes it to `out`.
 pub(super) fn instance(
@@ -34,13 +33,13 @@ struct Solution<'a> {
 }
 
 /// Prints `planner`'s choice on the instance file at `path`.
-pub(super) fn solve(path: &Path, planner: Planner, seed: u64) -> Result<(), CliError> {
+pub(super) fn solve(path: &Path, mut planner: Classical, seed: u64) -> Result<(), CliError> {
     let (file, scenario) = Instance::load(path)?;
     let world = file.world(&scenario);
     // The random planner draws as on trial 0 of `compare --seed S` at this team size.
     let rng_key = policy_rng_key(seed, world.robots.len(), 0);
     let solution = with_case(&world, rng_key, |case| {
-        let decision = Classical(planner).decide(case);
+        let decision = planner.decide(case);
         Solution {
             planner: planner.name(),
             actions: decision.actions.iter().map(|p| p.index()).collect(),

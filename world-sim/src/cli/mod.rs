@@ -9,6 +9,7 @@ mod compare;
 mod episode;
 mod instance;
 
+use crate::compare::Classical;
 use crate::compare::CompareError;
 use crate::recording::RecordingError;
 use crate::render::{RenderError, RenderOptions, StepRange};
@@ -17,7 +18,6 @@ use crate::{InstanceError, ScenarioError};
 use clap::Subcommand;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
-use tracking::planner::Planner;
 
 #[derive(Subcommand)]
 pub enum Command {
@@ -41,9 +41,9 @@ pub enum Command {
     Solve {
         #[arg(long)]
         instance: PathBuf,
-        /// opt, greedy, decent, myopic or random.
+        /// optimum, greedy, decent, myopic or random.
         #[arg(long)]
-        planner: Planner,
+        planner: Classical,
         /// Seed of the random planner's draws.
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -62,15 +62,15 @@ pub enum Command {
         #[arg(
             long,
             value_delimiter = ',',
-            default_value = "opt,greedy,decent,myopic,random"
+            default_value = "optimum,greedy,decent,myopic,random"
         )]
-        planners: Vec<Planner>,
+        planners: Vec<Classical>,
         #[arg(long, default_value_t = 0)]
         seed: u64,
         /// Also write the report as JSON to this file.
         #[arg(long)]
         json: Option<PathBuf>,
-        /// Run opt on teams larger than 16 (exact, but its time grows exponentially).
+        /// Run the optimum on teams larger than 16 (exact, but its time grows exponentially).
         #[arg(long)]
         force: bool,
     },
@@ -162,7 +162,7 @@ pub enum CliError {
     },
     #[error(transparent)]
     Write(#[from] support::WriteError),
-    #[error("opt on {robots} robots may take very long (limit {limit} without --force)")]
+    #[error("optimum on {robots} robots may take very long (limit {limit} without --force)")]
     OptTooLarge { robots: usize, limit: usize },
     #[error("scenario `{scenario}` gives no linked instance of {robots} robots")]
     NoInstance { scenario: String, robots: usize },

@@ -159,8 +159,8 @@ mod tests {
     use super::*;
     use crate::world::World;
     use std::time::Duration;
+    use tracking::PolicyKind;
     use tracking::graph::CommGraph;
-    use tracking::planner::Planner;
     use tracking::{CoverageTable, Primitive};
 
     fn spec(robots: Vec<usize>, trials: usize) -> CompareSpec {
@@ -185,7 +185,7 @@ mod tests {
 
     #[test]
     fn greedy_row_has_ratio_one_and_all_policies_see_the_same_instances() {
-        let mut g = Classical(Planner::Greedy);
+        let mut g = Classical::new(PolicyKind::Greedy).unwrap();
         let mut seen = Vec::new();
         let mut copy = FnPolicy::new(
             "copy-of-greedy",
@@ -210,7 +210,7 @@ mod tests {
 
     #[test]
     fn ratio_is_against_greedy_even_when_greedy_is_not_a_row() {
-        let mut r = Classical(Planner::Random);
+        let mut r = Classical::new(PolicyKind::Random).unwrap();
         let report = compare(&spec(vec![8], 20), &mut [&mut r], |_, _| {}).unwrap();
         let row = &report.rows[0];
         assert!(
@@ -230,7 +230,7 @@ mod tests {
 
     #[test]
     fn bad_specs_are_rejected() {
-        let mut g = Classical(Planner::Greedy);
+        let mut g = Classical::new(PolicyKind::Greedy).unwrap();
         assert!(matches!(
             compare(&spec(vec![0], 1), &mut [&mut g], |_, _| {}),
             Err(CompareError::EmptyTeam)
@@ -239,7 +239,7 @@ mod tests {
             compare(&spec(vec![], 1), &mut [&mut g], |_, _| {}),
             Err(CompareError::NoTeamSizes)
         ));
-        let mut h = Classical(Planner::Greedy);
+        let mut h = Classical::new(PolicyKind::Greedy).unwrap();
         assert!(matches!(
             compare(&spec(vec![4], 1), &mut [&mut g, &mut h], |_, _| {}),
             Err(CompareError::DuplicatePolicy(_))

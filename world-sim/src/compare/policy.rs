@@ -5,8 +5,11 @@ use crate::world::World;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
+use tracking::PolicyKind;
 use tracking::graph::CommGraph;
-use tracking::planner::{Planner, decent_choice, greedy, myopic_choice, optimum, random_moves};
+use tracking::planner::{
+    NotAPlanner, decent_choice, greedy, myopic_choice, optimum, parse_planner, random_moves,
+};
 use tracking::{CoverageTable, Primitive};
 
 /// One instance, as a policy sees it.
@@ -60,7 +63,30 @@ pub trait Policy {
 /// Centralized planners are timed as one call; `decent` and `myopic` as the slowest robot's
 /// own decision, each robot timed alone, since on a team they run in parallel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Classical(pub Planner);
+pub struct Classical(PolicyKind);
+
+impl Classical {
+    /// `kind` if it is a classical planner.
+    pub fn new(kind: PolicyKind) -> Result<Classical, NotAPlanner> {
+        if kind.is_planner() {
+            Ok(Classical(kind))
+        } else {
+            Err(NotAPlanner::Learned(kind))
+        }
+    }
+
+    pub fn kind(self) -> PolicyKind {
+        self.0
+    }
+}
+
+impl std::str::FromStr for Classical {
+    type Err = NotAPlanner;
+
+    fn from_str(name: &str) -> Result<Classical, NotAPlanner> {
+        parse_planner(name).map(Classical)
+    }
+}
 
 impl Policy for Classical {
     fn name(&self) -> &str {
@@ -94,11 +120,12 @@ impl Policy for Classical {
             }
         };
         match self.0 {
-            Planner::Opt => whole(&|| optimum(table)),
-            Planner::Greedy => whole(&|| greedy(table)),
-            Planner::Random => whole(&|| random_moves(n, &mut case.rng())),
-            Planner::Decent => per_robot(&|r| decent_choice(table, case.graph, r)),
-            Planner::Myopic => per_robot(&|r| myopic_choice(table, r)),
+            PolicyKind::Optimum => whole(&|| optimum(table)),
+            PolicyKind::Greedy => whole(&|| greedy(table)),
+            PolicyKind::Random => whole(&|| random_moves(n, &mut case.rng())),
+            PolicyKind::Decent => per_robot(&|r| decent_choice(table, case.graph, r)),
+            PolicyKind::Myopic => per_robot(&|r| myopic_choice(table, r)),
+            PolicyKind::Gnn => unreachable!("Classical::new refuses learned policies"),
         }
     }
 }
