@@ -9,10 +9,10 @@ use std::time::Instant;
 use tracking::PolicyKind;
 use tracking::planner::greedy;
 
-/// Largest team `compare` runs the optimum on without `--force`: measured on `paper`, its median
-/// per instance is about 6 ms at N = 14 and 25 ms at N = 16, and it grows by about 4x per
-/// two robots, so 1000 trials at N = 20 already take hours.
-const OPT_LIMIT: usize = 16;
+/// Largest team `compare` runs the optimum on without `--force`: measured on `paper`, its
+/// median per instance is about 6 ms at N = 14 and 25 ms at N = 16, and it grows by about 4x
+/// per two robots, so 1000 trials at N = 20 already take hours.
+const OPTIMUM_LIMIT: usize = 16;
 
 /// Prints the comparison's tables, and writes its JSON to `json`.
 pub(super) fn compare(
@@ -25,13 +25,13 @@ pub(super) fn compare(
     force: bool,
 ) -> Result<(), CliError> {
     let s = Scenario::resolve(scenario)?;
-    if let Some(&n) = robots.iter().find(|&&n| n > OPT_LIMIT)
+    if let Some(&n) = robots.iter().find(|&&n| n > OPTIMUM_LIMIT)
         && planners.iter().any(|p| p.kind() == PolicyKind::Optimum)
         && !force
     {
         return Err(CliError::OptTooLarge {
             robots: n,
-            limit: OPT_LIMIT,
+            limit: OPTIMUM_LIMIT,
         });
     }
     let spec = CompareSpec {
