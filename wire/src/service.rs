@@ -92,12 +92,10 @@ impl RunName {
         &self.0
     }
 
-    /// A 64-bit tag of the run (FNV-1a of the name), carried in every payload so that a
-    /// message that somehow crossed runs is recognised.
+    /// A 64-bit tag of the run (the content hash of the name), carried in every payload so
+    /// that a message that somehow crossed runs is recognised.
     pub fn id(&self) -> u64 {
-        self.0.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
-            (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-        })
+        support::content_hash(self.0.as_bytes())
     }
 
     /// The prefix of every file the run's nodes and services create.

@@ -98,7 +98,7 @@ pub fn write_mcap(steps: &[StepRecord], path: &Path) -> Result<(), RecordingErro
     };
     let mut bytes = std::io::Cursor::new(Vec::new());
     write_to(steps, &mut bytes).map_err(|e| fail(e.to_string()))?;
-    crate::instance::write_atomically(path, bytes.get_ref()).map_err(|e| fail(e.to_string()))
+    support::write_atomically(path, bytes.get_ref()).map_err(|e| fail(e.to_string()))
 }
 
 #[derive(Debug, thiserror::Error)]
