@@ -45,9 +45,9 @@ impl GsoRule {
         let n = graph.len();
         let mut s = vec![0.0; n * n];
         for i in 0..n {
-            let di = graph.neighbors(i).len() as u32;
-            for &j in graph.neighbors(i) {
-                let dj = graph.neighbors(j as usize).len() as u32;
+            let di = graph.neighbours(i).len() as u32;
+            for &j in graph.neighbours(i) {
+                let dj = graph.neighbours(j as usize).len() as u32;
                 s[i * n + j as usize] = self.weight(di, dj);
             }
         }
@@ -81,7 +81,7 @@ mod tests {
 
     fn path() -> CommGraph {
         // 0 - 1 - 2, and 3 alone.
-        CommGraph::from_neighbors(vec![vec![1], vec![0, 2], vec![1], vec![]])
+        CommGraph::from_neighbours(vec![vec![1], vec![0, 2], vec![1], vec![]])
     }
 
     #[test]
@@ -100,7 +100,7 @@ mod tests {
 
     #[test]
     fn symmetric_rule_is_symmetric_and_mean_rows_sum_to_one() {
-        let g = CommGraph::from_neighbors(vec![vec![1, 2, 3], vec![0], vec![0, 3], vec![0, 2]]);
+        let g = CommGraph::from_neighbours(vec![vec![1, 2, 3], vec![0], vec![0, 3], vec![0, 2]]);
         let n = g.len();
         let s = GsoRule::Symmetric.dense(&g);
         let m = GsoRule::Mean.dense(&g);

@@ -356,7 +356,7 @@ pub fn simulate_team(
         }
     };
     for (i, robot) in robots.iter_mut().enumerate() {
-        let degree = graph.neighbors(i).len() as u32;
+        let degree = graph.neighbours(i).len() as u32;
         let step = robot.start(
             0,
             i as RobotId,
@@ -373,7 +373,7 @@ pub fn simulate_team(
                 continue;
             }
             let inbox: Vec<GnnMessage> = graph
-                .neighbors(i)
+                .neighbours(i)
                 .iter()
                 .filter_map(|&j| outbox[j as usize].clone())
                 .collect();

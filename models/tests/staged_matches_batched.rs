@@ -44,7 +44,7 @@ fn staged_equals_batched_on_random_instances() {
                     assert_eq!(
                         common::observed_degrees(&inst),
                         (0..n)
-                            .map(|i| inst.graph.neighbors(i).len() as u32)
+                            .map(|i| inst.graph.neighbours(i).len() as u32)
                             .collect::<Vec<_>>(),
                         "a robot counts the same neighbours the team graph has"
                     );

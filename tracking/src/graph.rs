@@ -16,13 +16,13 @@ pub fn in_range(dx: f32, dy: f32, range: f32) -> bool {
 /// Neighbour lists of a team, each ascending.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct CommGraph {
-    neighbors: Vec<Vec<RobotId>>,
+    neighbours: Vec<Vec<RobotId>>,
 }
 
 impl CommGraph {
     /// The graph of robots at `positions` with communication range `range`.
     pub fn new(positions: &[Cell], range: f32) -> CommGraph {
-        let neighbors = positions
+        let neighbours = positions
             .iter()
             .map(|&p| {
                 positions
@@ -33,35 +33,35 @@ impl CommGraph {
                     .collect()
             })
             .collect();
-        CommGraph { neighbors }
+        CommGraph { neighbours }
     }
 
     /// A graph from explicit neighbour lists (each sorted on construction).
-    pub fn from_neighbors(mut neighbors: Vec<Vec<RobotId>>) -> CommGraph {
-        for list in &mut neighbors {
+    pub fn from_neighbours(mut neighbours: Vec<Vec<RobotId>>) -> CommGraph {
+        for list in &mut neighbours {
             list.sort_unstable();
             list.dedup();
         }
-        CommGraph { neighbors }
+        CommGraph { neighbours }
     }
 
     /// Number of robots.
     pub fn len(&self) -> usize {
-        self.neighbors.len()
+        self.neighbours.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.neighbors.is_empty()
+        self.neighbours.is_empty()
     }
 
     /// Robot `i`'s neighbours, ascending.
-    pub fn neighbors(&self, i: usize) -> &[RobotId] {
-        &self.neighbors[i]
+    pub fn neighbours(&self, i: usize) -> &[RobotId] {
+        &self.neighbours[i]
     }
 
     /// Number of undirected edges.
     pub fn edge_count(&self) -> usize {
-        self.neighbors.iter().map(Vec::len).sum::<usize>() / 2
+        self.neighbours.iter().map(Vec::len).sum::<usize>() / 2
     }
 }
 
@@ -80,9 +80,9 @@ mod tests {
             ],
             10.0,
         );
-        assert_eq!(g.neighbors(0), &[1]);
-        assert_eq!(g.neighbors(1), &[0, 2, 3]);
-        assert_eq!(g.neighbors(3), &[1]);
+        assert_eq!(g.neighbours(0), &[1]);
+        assert_eq!(g.neighbours(1), &[0, 2, 3]);
+        assert_eq!(g.neighbours(3), &[1]);
         assert_eq!(g.edge_count(), 3);
     }
 }

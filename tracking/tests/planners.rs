@@ -139,12 +139,12 @@ proptest! {
                 lists[j].push(i as RobotId);
             }
         }
-        let graph = CommGraph::from_neighbors(lists);
+        let graph = CommGraph::from_neighbours(lists);
         let r = robot.index(n);
         let before = decent_choice(&table(&sets), &graph, r);
         let mut changed = sets.clone();
         for (k, robot_sets) in changed.iter_mut().enumerate() {
-            if k != r && !graph.neighbors(r).contains(&(k as RobotId)) {
+            if k != r && !graph.neighbours(r).contains(&(k as RobotId)) {
                 *robot_sets = replacement[k].clone();
             }
         }
@@ -158,7 +158,7 @@ proptest! {
         // With everyone linked, robot r's order is all other robots ascending, then r.
         let n = sets.len();
         let t = table(&sets);
-        let graph = CommGraph::from_neighbors(
+        let graph = CommGraph::from_neighbours(
             (0..n).map(|i| (0..n).filter(|&j| j != i).map(|j| j as RobotId).collect()).collect(),
         );
         for r in 0..n {

@@ -25,7 +25,11 @@ pub fn sequential_greedy(table: &CoverageTable, order: &[usize]) -> Vec<Primitiv
 
 /// What robot `robot` executes under Decent-gre on `graph`.
 pub fn decent_choice(table: &CoverageTable, graph: &CommGraph, robot: usize) -> Primitive {
-    let neighbours: Vec<usize> = graph.neighbors(robot).iter().map(|&j| j as usize).collect();
+    let neighbours: Vec<usize> = graph
+        .neighbours(robot)
+        .iter()
+        .map(|&j| j as usize)
+        .collect();
     neighbourhood_choice(table, &neighbours, robot)
 }
 

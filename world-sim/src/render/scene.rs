@@ -63,7 +63,7 @@ impl Scene {
         let links = (0..robots.len())
             .flat_map(|i| {
                 graph
-                    .neighbors(i)
+                    .neighbours(i)
                     .iter()
                     .map(move |&j| (i, j as usize))
                     .filter(|&(i, j)| i < j)
