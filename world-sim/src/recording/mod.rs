@@ -1,14 +1,15 @@
 //! Record files: reading a served episode back, as JSON lines or as MCAP, and writing MCAP.
 //!
 //! The JSON-lines record ([`crate::serve::StepRecord`], one object per line) is what
-//! `world-sim serve` writes; MCAP ([`mcap_file`]) is the same steps split into one channel per
-//! message kind, for robotics tools. [`read`] tells the two apart by the file's first bytes,
-//! so every reader of a record accepts both.
+//! `world-sim serve` writes; [`RecordLines`] is its one reader, strict or lenient
+//! ([`Leniency`]). MCAP ([`mcap_file`]) is the same steps split into one channel per message
+//! kind, for robotics tools. [`read`] tells the two apart by the file's first bytes, so every
+//! reader of a record accepts both.
 
 mod json_lines;
 pub mod mcap_file;
 
-pub use json_lines::parse_json_lines;
+pub use json_lines::{Leniency, RecordLines, parse_json_lines};
 pub use mcap_file::{CHANNELS, write_mcap};
 
 use crate::serve::StepRecord;
@@ -40,22 +41,21 @@ pub fn is_mcap_path(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("mcap"))
 }
 
-/// Reads the steps of the record at `path`, JSON lines or MCAP.
+/// Reads the steps of the record at `path`, JSON lines (strictly, see [`Leniency::Strict`])
+/// or MCAP.
 pub fn read(path: &Path) -> Result<Vec<StepRecord>, RecordingError> {
+    use std::io::{BufRead, Read};
     let shown = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| RecordingError::Read {
+    let read_error = |source| RecordingError::Read {
         path: shown.clone(),
         source,
-    })?;
-    if bytes.starts_with(mcap::MAGIC) {
+    };
+    let file = std::fs::File::open(path).map_err(read_error)?;
+    let mut reader = std::io::BufReader::new(file);
+    if reader.fill_buf().map_err(read_error)?.starts_with(mcap::MAGIC) {
+        let mut bytes = Vec::new();
+        reader.read_to_end(&mut bytes).map_err(read_error)?;
         return mcap_file::read_mcap(&bytes, &shown);
     }
-    let text = String::from_utf8(bytes).map_err(|e| RecordingError::Mcap {
-        path: shown.clone(),
-        message: format!(
-            "neither MCAP nor JSON lines (not UTF-8 at byte {})",
-            e.utf8_error().valid_up_to()
-        ),
-    })?;
-    parse_json_lines(&text, &shown)
+    RecordLines::new(reader, shown, Leniency::Strict).collect()
 }
