@@ -51,7 +51,7 @@ pub struct Report {
     /// What the team and the greedy covered at each step.
     #[serde(default)]
     pub per_step: Vec<StepCoverage>,
-    pub weights_versions: Vec<serde_json::Value>,
+    pub weights_versions: Vec<u32>,
     pub mixed_version_steps: u64,
     pub per_robot: Vec<RobotReport>,
     pub deaths: Vec<Death>,
@@ -257,8 +257,8 @@ mod tests {
     use clap::Parser;
     use nix::sys::signal::Signal;
 
-    const RECORD: &str = r#"{"step": 0, "covered": 9, "greedy_covered": 10, "missing": [], "team_latency_us": 100, "robots": [{"id": 0, "decision_us": 5, "compute_us": 2, "wait_us": 3, "weights_version": 1}, {"id": 1, "decision_us": 7, "compute_us": 3, "wait_us": 4, "weights_version": 1}]}
-{"step": 1, "covered": 10, "greedy_covered": 10, "missing": [1], "team_latency_us": 200, "robots": [{"id": 0, "decision_us": 6, "compute_us": 2, "wait_us": 4, "weights_version": 1}]}"#;
+    const RECORD: &str = r#"{"step": 0, "covered": 9, "greedy_covered": 10, "missing": [], "late": 0, "team_latency_us": 100, "actions": [0, 0], "robots": [{"id": 0, "decision_us": 5, "compute_us": 2, "wait_us": 3, "weights_version": 1, "neighbours": 1, "missed": 0}, {"id": 1, "decision_us": 7, "compute_us": 3, "wait_us": 4, "weights_version": 1, "neighbours": 1, "missed": 0}]}
+{"step": 1, "covered": 10, "greedy_covered": 10, "missing": [1], "late": 0, "team_latency_us": 200, "actions": [0, 0], "robots": [{"id": 0, "decision_us": 6, "compute_us": 2, "wait_us": 4, "weights_version": 1, "neighbours": 1, "missed": 0}]}"#;
 
     fn memory() -> MemoryReport {
         use crate::memory::{MemorySample, MemoryUsage, Sampled};
@@ -280,7 +280,7 @@ mod tests {
         ])
         .launch;
         let config = TeamConfig::merge(&args, LaunchFile::default()).unwrap();
-        let summary = Summary::from_lines(RECORD.lines());
+        let summary = Summary::from_reader(RECORD.as_bytes(), "r.jsonl").unwrap();
         Report::new(
             &config,
             &summary,

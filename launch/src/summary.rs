@@ -1,7 +1,10 @@
 //! What a run did, computed from world-sim's per-step record (one JSON object per line).
 //!
 //! The record is the single source of the figures: it is flushed per step, so the same code
-//! summarizes a finished run, an interrupted one and one whose simulator crashed.
+//! summarizes a finished run, an interrupted one and one whose simulator crashed. It is read
+//! with world-sim's own reader and type ([`world_sim::recording::RecordLines`],
+//! [`StepRecord`]), leniently: a line that is not a step (the one a crash cut, say) is left
+//! out and counted, and one line at a time, so a long run's record is never all in memory.
 
 use crate::histogram::LogHistogram;
 use crate::percentile::Quantiles;
@@ -9,31 +12,8 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::BufRead;
 use std::path::Path;
-
-/// One line of the record. Unknown fields are ignored so the record can grow.
-#[derive(Clone, Debug, Deserialize)]
-pub struct StepRecord {
-    pub step: u64,
-    pub covered: u64,
-    pub greedy_covered: u64,
-    #[serde(default)]
-    pub missing: Vec<u32>,
-    pub team_latency_us: Option<f64>,
-    #[serde(default)]
-    pub robots: Vec<RobotStep>,
-}
-
-/// One robot's timings in one step; absent fields are a robot that did not answer.
-#[derive(Clone, Debug, Deserialize)]
-pub struct RobotStep {
-    pub id: u32,
-    pub decision_us: Option<f64>,
-    pub compute_us: Option<f64>,
-    pub wait_us: Option<f64>,
-    pub weights_version: Option<serde_json::Value>,
-    /// Neighbour messages that missed their hop deadline (absent in older records).
-    pub missed: Option<u64>,
-}
+use world_sim::recording::{Leniency, RecordLines, RecordingError};
+use world_sim::serve::StepRecord;
 
 /// The first step of a run's clean part. Step 0 is the team's first contact: every robot
 /// maps its neighbours' memory, and world-sim gives that step a longer deadline. The
@@ -50,16 +30,6 @@ pub struct CleanPart {
     pub missed_actions: u64,
     /// Neighbour messages that missed their hop deadline there.
     pub missed_neighbour_messages: u64,
-}
-
-/// A record that could not be read at all.
-#[derive(Debug, thiserror::Error)]
-pub enum RecordError {
-    #[error("cannot read record {path}: {source}")]
-    Read {
-        path: String,
-        source: std::io::Error,
-    },
 }
 
 /// The figures of a run.
@@ -87,7 +57,7 @@ pub struct Summary {
     pub per_step: Vec<StepCoverage>,
     pub per_robot: BTreeMap<u32, RobotFigures>,
     /// Distinct weights versions, in the order they first appear.
-    pub weights_versions: Vec<serde_json::Value>,
+    pub weights_versions: Vec<u32>,
     /// Steps in which robots reported more than one weights version.
     pub mixed_version_steps: u64,
     /// Lines that were not a step record (a line cut by a crash, for instance).
@@ -114,112 +84,139 @@ pub struct RobotFigures {
 
 impl Summary {
     /// Summarizes the record at `path`; a missing record is an empty run.
-    pub fn from_file(path: &Path) -> Result<Summary, RecordError> {
-        let read_error = |source| RecordError::Read {
-            path: path.display().to_string(),
-            source,
-        };
+    pub fn from_file(path: &Path) -> Result<Summary, RecordingError> {
+        let origin = path.display().to_string();
         let file = match std::fs::File::open(path) {
             Ok(file) => file,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Summary::default()),
-            Err(e) => return Err(read_error(e)),
+            Err(source) => {
+                return Err(RecordingError::Read {
+                    path: origin,
+                    source,
+                });
+            }
         };
-        // Line by line: a long run's record is far larger than what is kept of it.
-        let mut failed = None;
-        let lines = std::io::BufReader::new(file)
-            .lines()
-            .map_while(|line| line.map_err(|e| failed = Some(e)).ok());
-        let summary = Summary::from_lines(lines);
-        match failed {
-            Some(e) => Err(read_error(e)),
-            None => Ok(summary),
-        }
+        Summary::from_reader(std::io::BufReader::new(file), &origin)
     }
 
-    /// Summarizes record lines; blank lines are skipped, unparsable ones counted.
-    pub fn from_lines(lines: impl IntoIterator<Item = impl AsRef<str>>) -> Summary {
-        let mut unreadable = 0;
-        let records = lines.into_iter().filter_map(|line| {
-            let line = line.as_ref();
-            if line.trim().is_empty() {
-                return None;
-            }
-            serde_json::from_str(line)
-                .inspect_err(|e| {
-                    unreadable += 1;
-                    tracing::warn!("skipping a record line that is not a step: {e}");
-                })
-                .ok()
-        });
-        let mut summary = Summary::from_records(records);
-        summary.unreadable_lines = unreadable;
-        summary
+    /// Summarizes the record read from `reader` (`origin` names it in warnings and errors),
+    /// one line at a time; lines that are not a step are left out and counted. Only a failed
+    /// read is an error.
+    pub fn from_reader(reader: impl BufRead, origin: &str) -> Result<Summary, RecordingError> {
+        let mut lines = RecordLines::new(reader, origin, Leniency::SkipBad);
+        let mut failed = None;
+        let steps = lines
+            .by_ref()
+            .map_while(|step| step.map_err(|e| failed = Some(e)).ok());
+        let mut summary = Summary::from_records(steps);
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        summary.unreadable_lines = lines.skipped();
+        Ok(summary)
     }
 
     /// Summarizes parsed steps, one at a time.
     pub fn from_records(records: impl IntoIterator<Item = StepRecord>) -> Summary {
-        let mut s = Summary {
-            clean: CleanPart {
-                from_step: CLEAN_FROM_STEP,
-                ..CleanPart::default()
-            },
+        let mut accumulator = Accumulator::new();
+        for record in records {
+            accumulator.add(&record);
+        }
+        accumulator.finish()
+    }
+}
+
+/// A summary being built, step by step: the counts so far and every timing the figures
+/// summarize.
+#[derive(Default)]
+struct Accumulator {
+    summary: Summary,
+    decision: Vec<f64>,
+    compute: Vec<f64>,
+    wait: Vec<f64>,
+    team: Vec<f64>,
+    /// Each robot's decision, compute and wait times.
+    by_robot: BTreeMap<u32, [Vec<f64>; 3]>,
+}
+
+impl Accumulator {
+    fn new() -> Accumulator {
+        let clean = CleanPart {
+            from_step: CLEAN_FROM_STEP,
+            ..CleanPart::default()
+        };
+        let summary = Summary {
+            clean,
             ..Summary::default()
         };
-        let (mut decision, mut compute, mut wait, mut team) = (vec![], vec![], vec![], vec![]);
-        let mut by_robot: BTreeMap<u32, [Vec<f64>; 3]> = BTreeMap::new();
-        for r in records {
-            s.steps += 1;
-            s.last_step = s.last_step.max(Some(r.step));
-            s.per_step.push(StepCoverage {
-                step: r.step,
-                covered: r.covered,
-                greedy_covered: r.greedy_covered,
-            });
-            s.covered += r.covered;
-            s.greedy_covered += r.greedy_covered;
-            s.missed_actions += r.missing.len() as u64;
-            let missed_messages: u64 = r.robots.iter().filter_map(|robot| robot.missed).sum();
-            s.missed_neighbour_messages += missed_messages;
-            if r.step >= CLEAN_FROM_STEP {
-                s.clean.steps += 1;
-                s.clean.missed_actions += r.missing.len() as u64;
-                s.clean.missed_neighbour_messages += missed_messages;
+        Accumulator {
+            summary,
+            ..Accumulator::default()
+        }
+    }
+
+    fn add(&mut self, r: &StepRecord) {
+        let s = &mut self.summary;
+        s.steps += 1;
+        s.last_step = s.last_step.max(Some(r.step));
+        let coverage = StepCoverage {
+            step: r.step,
+            covered: r.covered as u64,
+            greedy_covered: r.greedy_covered as u64,
+        };
+        s.per_step.push(coverage);
+        s.covered += coverage.covered;
+        s.greedy_covered += coverage.greedy_covered;
+        let missed_actions = r.missing.len() as u64;
+        let missed_messages: u64 = r.robots.iter().map(|robot| u64::from(robot.missed)).sum();
+        s.missed_actions += missed_actions;
+        s.missed_neighbour_messages += missed_messages;
+        if r.step >= CLEAN_FROM_STEP {
+            s.clean.steps += 1;
+            s.clean.missed_actions += missed_actions;
+            s.clean.missed_neighbour_messages += missed_messages;
+        }
+        self.team.push(r.team_latency_us);
+        self.add_robots(r);
+    }
+
+    /// The timings and weights versions of the robots that answered at step `r`.
+    fn add_robots(&mut self, r: &StepRecord) {
+        let mut versions_this_step: Vec<u32> = vec![];
+        for robot in &r.robots {
+            let mine = self.by_robot.entry(robot.id).or_default();
+            for (all, own, value) in [
+                (&mut self.decision, 0, robot.decision_us),
+                (&mut self.compute, 1, robot.compute_us),
+                (&mut self.wait, 2, robot.wait_us),
+            ] {
+                all.push(value);
+                mine[own].push(value);
             }
-            team.extend(r.team_latency_us);
-            let mut versions_this_step: Vec<&serde_json::Value> = vec![];
-            for robot in &r.robots {
-                let mine = by_robot.entry(robot.id).or_default();
-                for (all, own, value) in [
-                    (&mut decision, 0, robot.decision_us),
-                    (&mut compute, 1, robot.compute_us),
-                    (&mut wait, 2, robot.wait_us),
-                ] {
-                    if let Some(v) = value {
-                        all.push(v);
-                        mine[own].push(v);
-                    }
-                }
-                if let Some(v) = &robot.weights_version {
-                    if !versions_this_step.contains(&v) {
-                        versions_this_step.push(v);
-                    }
-                    if !s.weights_versions.contains(v) {
-                        s.weights_versions.push(v.clone());
-                    }
-                }
+            let version = robot.weights_version;
+            if !versions_this_step.contains(&version) {
+                versions_this_step.push(version);
             }
-            if versions_this_step.len() > 1 {
-                s.mixed_version_steps += 1;
+            if !self.summary.weights_versions.contains(&version) {
+                self.summary.weights_versions.push(version);
             }
         }
+        if versions_this_step.len() > 1 {
+            self.summary.mixed_version_steps += 1;
+        }
+    }
+
+    fn finish(self) -> Summary {
+        let mut s = self.summary;
         s.coverage_ratio =
             (s.greedy_covered > 0).then(|| s.covered as f64 / s.greedy_covered as f64);
-        s.decision_histogram_us = LogHistogram::of(&decision);
-        s.decision_us = Quantiles::of(decision);
-        s.compute_us = Quantiles::of(compute);
-        s.wait_us = Quantiles::of(wait);
-        s.team_step_us = Quantiles::of(team);
-        s.per_robot = by_robot
+        s.decision_histogram_us = LogHistogram::of(&self.decision);
+        s.decision_us = Quantiles::of(self.decision);
+        s.compute_us = Quantiles::of(self.compute);
+        s.wait_us = Quantiles::of(self.wait);
+        s.team_step_us = Quantiles::of(self.team);
+        s.per_robot = self
+            .by_robot
             .into_iter()
             .map(|(id, [d, c, w])| {
                 let decision = Quantiles::of(d.clone());
@@ -249,32 +246,55 @@ pub fn last_recorded_step(path: &Path) -> Option<u64> {
     const TAILS: [u64; 2] = [64 * 1024, 1024 * 1024];
     let mut file = std::fs::File::open(path).ok()?;
     let len = file.metadata().ok()?.len();
+    let origin = path.display().to_string();
     let mut tail = Vec::new();
     TAILS.iter().find_map(|&size| {
-        file.seek(SeekFrom::Start(len.saturating_sub(size))).ok()?;
+        let start = len.saturating_sub(size);
+        file.seek(SeekFrom::Start(start)).ok()?;
         tail.clear();
         file.read_to_end(&mut tail).ok()?;
-        String::from_utf8_lossy(&tail)
-            .lines()
-            .rev()
-            .find_map(|l| serde_json::from_str::<StepRecord>(l).ok())
+        let lines = whole_lines(&tail, start == 0);
+        RecordLines::new(lines, origin.as_str(), Leniency::SkipBad)
+            .filter_map(Result::ok)
+            .last()
             .map(|r| r.step)
     })
+}
+
+/// The whole lines of a record's `tail`: from the first line that begins in it (all of it
+/// when it is the record's start) to its last newline (a line after that is still being
+/// written, or was cut).
+fn whole_lines(tail: &[u8], starts_the_record: bool) -> &[u8] {
+    let end = tail.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let begin = match starts_the_record {
+        true => 0,
+        false => tail[..end]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(end, |i| i + 1),
+    };
+    &tail[begin..end]
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    const RECORD: &str = r#"{"step": 0, "covered": 40, "greedy_covered": 50, "missing": [], "team_latency_us": 300, "actions": [1, 2], "robots": [{"id": 0, "decision_us": 10, "compute_us": 4, "wait_us": 6, "weights_version": 1, "missed": 2}, {"id": 1, "decision_us": 20, "compute_us": 5, "wait_us": 15, "weights_version": 1}]}
-{"step": 1, "covered": 45, "greedy_covered": 50, "missing": [1], "team_latency_us": 900, "actions": [3, 0], "robots": [{"id": 0, "decision_us": 30, "compute_us": 6, "wait_us": 24, "weights_version": 1, "missed": 3}, {"id": 1}]}
+    /// Three steps as world-sim writes them (robot 1 missed step 1's deadline), a blank line,
+    /// and a fourth cut by a crash.
+    const RECORD: &str = r#"{"step": 0, "covered": 40, "greedy_covered": 50, "missing": [], "late": 0, "team_latency_us": 300, "actions": [1, 2], "robots": [{"id": 0, "decision_us": 10, "compute_us": 4, "wait_us": 6, "weights_version": 1, "neighbours": 1, "missed": 2}, {"id": 1, "decision_us": 20, "compute_us": 5, "wait_us": 15, "weights_version": 1, "neighbours": 1, "missed": 0}]}
+{"step": 1, "covered": 45, "greedy_covered": 50, "missing": [1], "late": 0, "team_latency_us": 900, "actions": [3, 0], "robots": [{"id": 0, "decision_us": 30, "compute_us": 6, "wait_us": 24, "weights_version": 1, "neighbours": 1, "missed": 3}]}
 
-{"step": 2, "covered": 50, "greedy_covered": 50, "missing": [], "team_latency_us": 600, "actions": [0, 0], "robots": [{"id": 0, "decision_us": 40, "compute_us": 7, "wait_us": 33, "weights_version": 2}, {"id": 1, "decision_us": 50, "compute_us": 8, "wait_us": 42, "weights_version": 2}]}
+{"step": 2, "covered": 50, "greedy_covered": 50, "missing": [], "late": 1, "team_latency_us": 600, "actions": [0, 0], "robots": [{"id": 0, "decision_us": 40, "compute_us": 7, "wait_us": 33, "weights_version": 2, "neighbours": 1, "missed": 0}, {"id": 1, "decision_us": 50, "compute_us": 8, "wait_us": 42, "weights_version": 2, "neighbours": 1, "missed": 0}]}
 {"step": 3, "covered": 4"#;
+
+    fn summarize(text: &str) -> Summary {
+        Summary::from_reader(text.as_bytes(), "r.jsonl").unwrap()
+    }
 
     #[test]
     fn handwritten_record() {
-        let s = Summary::from_lines(RECORD.lines());
+        let s = summarize(RECORD);
         assert_eq!(s.steps, 3);
         assert_eq!(s.last_step, Some(2));
         assert_eq!((s.covered, s.greedy_covered), (135, 150));
@@ -304,10 +324,7 @@ mod tests {
         // team 300, 900, 600: p50 rank 2 of sorted 300, 600, 900.
         let t = s.team_step_us.unwrap();
         assert_eq!((t.p50, t.p90, t.max), (600.0, 900.0, 900.0));
-        assert_eq!(
-            s.weights_versions,
-            [serde_json::json!(1), serde_json::json!(2)]
-        );
+        assert_eq!(s.weights_versions, [1, 2]);
         assert_eq!(s.mixed_version_steps, 0);
         // robot 0: 10, 30, 40 -> 30; robot 1: 20, 50 -> 20.
         assert_eq!(s.per_robot[&0].decision_p50_us, Some(30.0));
@@ -326,13 +343,13 @@ mod tests {
 
     #[test]
     fn a_step_with_two_versions_is_counted() {
-        let line = r#"{"step": 0, "covered": 1, "greedy_covered": 1, "team_latency_us": 1, "robots": [{"id": 0, "weights_version": 1}, {"id": 1, "weights_version": 2}]}"#;
-        assert_eq!(Summary::from_lines([line]).mixed_version_steps, 1);
+        let line = r#"{"step": 0, "covered": 1, "greedy_covered": 1, "missing": [], "late": 0, "team_latency_us": 1, "actions": [0, 0], "robots": [{"id": 0, "decision_us": 1, "compute_us": 1, "wait_us": 0, "weights_version": 1, "neighbours": 0, "missed": 0}, {"id": 1, "decision_us": 1, "compute_us": 1, "wait_us": 0, "weights_version": 2, "neighbours": 0, "missed": 0}]}"#;
+        assert_eq!(summarize(line).mixed_version_steps, 1);
     }
 
     #[test]
     fn empty_record_has_no_figures() {
-        let s = Summary::from_lines([""; 0]);
+        let s = summarize("");
         assert_eq!(s.steps, 0);
         assert_eq!(s.coverage_ratio, None);
         assert_eq!(s.decision_us, None);
@@ -361,7 +378,7 @@ mod tests {
         let padding = "x".repeat(100 * 1024);
         let line = |step: u64| {
             format!(
-                "{{\"step\": {step}, \"covered\": 1, \"greedy_covered\": 1, \"pad\": \"{padding}\"}}\n"
+                "{{\"step\": {step}, \"covered\": 1, \"greedy_covered\": 1, \"missing\": [], \"late\": 0, \"team_latency_us\": 1, \"robots\": [], \"actions\": [], \"pad\": \"{padding}\"}}\n"
             )
         };
         std::fs::write(&path, format!("{}{}", line(7), line(8))).unwrap();
