@@ -162,6 +162,27 @@ impl Report {
     /// The human summary printed at the end of a run.
     pub fn table(&self) -> String {
         let mut out = String::new();
+        self.write_outcome(&mut out);
+        self.write_latencies(&mut out);
+        for d in &self.deaths {
+            let _ = writeln!(
+                out,
+                "robot {} died during step {}: {}{}",
+                d.id,
+                d.step,
+                d.status,
+                if d.respawned { ", respawned" } else { "" }
+            );
+        }
+        let _ = writeln!(out, "memory          {}", self.memory.line());
+        if !self.unreaped.is_empty() {
+            let _ = writeln!(out, "NOT REAPED: {}", self.unreaped.join(", "));
+        }
+        out
+    }
+
+    /// The table's first lines: the run, its coverage, its missed deadlines and weights.
+    fn write_outcome(&self, out: &mut String) {
         let _ = writeln!(
             out,
             "run {}: {} robots, policy {}, scenario {}, {} of {} steps, {}{}",
@@ -212,6 +233,10 @@ impl Report {
                 String::new()
             }
         );
+    }
+
+    /// The table's latency figures, one line per measure.
+    fn write_latencies(&self, out: &mut String) {
         let _ = writeln!(
             out,
             "latency (us)            {:>10} {:>10} {:>10} {:>10}",
@@ -232,21 +257,6 @@ impl Report {
                 None => writeln!(out, "  {name:<22}{:>10}", "n/a"),
             };
         }
-        for d in &self.deaths {
-            let _ = writeln!(
-                out,
-                "robot {} died during step {}: {}{}",
-                d.id,
-                d.step,
-                d.status,
-                if d.respawned { ", respawned" } else { "" }
-            );
-        }
-        let _ = writeln!(out, "memory          {}", self.memory.line());
-        if !self.unreaped.is_empty() {
-            let _ = writeln!(out, "NOT REAPED: {}", self.unreaped.join(", "));
-        }
-        out
     }
 }
 
