@@ -1,6 +1,8 @@
 //! Log-spaced histograms: a latency distribution small enough to keep in a report, with
-//! the same relative resolution at 50 µs as at 50 ms.
+//! the same relative resolution at 50 µs as at 50 ms. Binned from the run's HDR histogram
+//! ([`Latencies`]), whose buckets (0.1 %) are far finer than these bins (12 %).
 
+use crate::percentile::Latencies;
 use serde::{Deserialize, Serialize};
 
 /// Counts of values in bins of equal width on a log scale.
@@ -21,20 +23,17 @@ pub const BINS_PER_DECADE: u32 = 20;
 const SMALLEST: f64 = 1e-3;
 
 impl LogHistogram {
-    /// The histogram of `values` from the lowest to the highest non-empty bin; `None` when
-    /// there are no finite values.
-    pub fn of(values: &[f64]) -> Option<LogHistogram> {
+    /// The histogram of `latencies` from the lowest to the highest non-empty bin; `None` when
+    /// there are none.
+    pub fn of(latencies: &Latencies) -> Option<LogHistogram> {
         let bins_per_decade = BINS_PER_DECADE;
         let bin = |v: f64| (v.max(SMALLEST).log10() * f64::from(bins_per_decade)).floor() as i32;
-        let bins: Vec<i32> = values
-            .iter()
-            .filter(|v| v.is_finite())
-            .map(|&v| bin(v))
-            .collect();
-        let (&lo, &hi) = (bins.iter().min()?, bins.iter().max()?);
+        let bins: Vec<(i32, u64)> = latencies.recorded().map(|(v, n)| (bin(v), n)).collect();
+        // Ascending values, so ascending bins.
+        let (lo, hi) = (bins.first()?.0, bins.last()?.0);
         let mut counts = vec![0u64; (hi - lo + 1) as usize];
-        for b in bins {
-            counts[(b - lo) as usize] += 1;
+        for (b, n) in bins {
+            counts[(b - lo) as usize] += n;
         }
         Some(LogHistogram {
             bins_per_decade,
@@ -60,10 +59,18 @@ impl LogHistogram {
 mod tests {
     use super::*;
 
+    fn latencies(values: &[f64]) -> Latencies {
+        let mut latencies = Latencies::default();
+        for &v in values {
+            latencies.record(v);
+        }
+        latencies
+    }
+
     #[test]
     fn values_land_in_the_bin_whose_edges_hold_them() {
         let values = [1.0, 1.1, 10.0, 95.0, 1000.0, 0.0];
-        let h = LogHistogram::of(&values).unwrap();
+        let h = LogHistogram::of(&latencies(&values)).unwrap();
         assert_eq!(h.count(), 6);
         for v in values {
             let i = (0..h.counts.len())
@@ -83,7 +90,7 @@ mod tests {
 
     #[test]
     fn no_values_no_histogram() {
-        assert_eq!(LogHistogram::of(&[]), None);
-        assert_eq!(LogHistogram::of(&[f64::NAN]), None);
+        assert_eq!(LogHistogram::of(&latencies(&[])), None);
+        assert_eq!(LogHistogram::of(&latencies(&[f64::NAN])), None);
     }
 }

@@ -318,7 +318,8 @@ mod tests {
                 assert!(json[key][q].is_number(), "{key}.{q}");
             }
         }
-        assert_eq!(json["decision_latency_us"]["p50"], 6.0);
+        let p50 = json["decision_latency_us"]["p50"].as_f64().unwrap();
+        crate::percentile::assert_within_precision(&[p50], &[6.0]);
         assert_eq!(json["team_step_latency_us"]["max"], 200.0);
         assert_eq!(json["weights_versions"], serde_json::json!([1]));
         assert_eq!(json["per_robot"][1]["decision_p50_us"], 7.0);

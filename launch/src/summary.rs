@@ -7,7 +7,7 @@
 //! out and counted, and one line at a time, so a long run's record is never all in memory.
 
 use crate::histogram::LogHistogram;
-use crate::percentile::Quantiles;
+use crate::percentile::{Latencies, Quantiles};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::BufRead;
@@ -126,17 +126,17 @@ impl Summary {
     }
 }
 
-/// A summary being built, step by step: the counts so far and every timing the figures
-/// summarize.
+/// A summary being built, step by step: the counts so far and the histograms of every timing
+/// the figures summarize (a fixed size however long the run).
 #[derive(Default)]
 struct Accumulator {
     summary: Summary,
-    decision: Vec<f64>,
-    compute: Vec<f64>,
-    wait: Vec<f64>,
-    team: Vec<f64>,
+    decision: Latencies,
+    compute: Latencies,
+    wait: Latencies,
+    team: Latencies,
     /// Each robot's decision, compute and wait times.
-    by_robot: BTreeMap<u32, [Vec<f64>; 3]>,
+    by_robot: BTreeMap<u32, [Latencies; 3]>,
 }
 
 impl Accumulator {
@@ -176,7 +176,7 @@ impl Accumulator {
             s.clean.missed_actions += missed_actions;
             s.clean.missed_neighbour_messages += missed_messages;
         }
-        self.team.push(r.team_latency_us);
+        self.team.record(r.team_latency_us);
         self.add_robots(r);
     }
 
@@ -190,8 +190,8 @@ impl Accumulator {
                 (&mut self.compute, 1, robot.compute_us),
                 (&mut self.wait, 2, robot.wait_us),
             ] {
-                all.push(value);
-                mine[own].push(value);
+                all.record(value);
+                mine[own].record(value);
             }
             let version = robot.weights_version;
             if !versions_this_step.contains(&version) {
@@ -211,21 +211,20 @@ impl Accumulator {
         s.coverage_ratio =
             (s.greedy_covered > 0).then(|| s.covered as f64 / s.greedy_covered as f64);
         s.decision_histogram_us = LogHistogram::of(&self.decision);
-        s.decision_us = Quantiles::of(self.decision);
-        s.compute_us = Quantiles::of(self.compute);
-        s.wait_us = Quantiles::of(self.wait);
-        s.team_step_us = Quantiles::of(self.team);
+        s.decision_us = self.decision.quantiles();
+        s.compute_us = self.compute.quantiles();
+        s.wait_us = self.wait.quantiles();
+        s.team_step_us = self.team.quantiles();
         s.per_robot = self
             .by_robot
             .into_iter()
             .map(|(id, [d, c, w])| {
-                let decision = Quantiles::of(d.clone());
                 let figures = RobotFigures {
-                    steps: d.len().max(c.len()).max(w.len()),
-                    decision_p50_us: decision.map(|q| q.p50),
-                    decision_p99_us: decision.map(|q| q.p99),
-                    compute_p50_us: Quantiles::of(c).map(|q| q.p50),
-                    wait_p50_us: Quantiles::of(w).map(|q| q.p50),
+                    steps: d.count() as usize,
+                    decision_p50_us: d.quantile(0.50),
+                    decision_p99_us: d.quantile(0.99),
+                    compute_p50_us: c.quantile(0.50),
+                    wait_p50_us: w.quantile(0.50),
                 };
                 (id, figures)
             })
@@ -279,6 +278,7 @@ fn whole_lines(tail: &[u8], starts_the_record: bool) -> &[u8] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::percentile::assert_within_precision;
 
     /// Three steps as world-sim writes them (robot 1 missed step 1's deadline), a blank line,
     /// and a fourth cut by a crash.
@@ -313,25 +313,27 @@ mod tests {
         assert_eq!(s.unreadable_lines, 1, "the cut last line");
         // decisions 10, 20, 30, 40, 50: p50 rank 3, p90 and p99 rank 5.
         let d = s.decision_us.unwrap();
-        assert_eq!(
-            (d.p50, d.p90, d.p99, d.max, d.count),
-            (30.0, 50.0, 50.0, 50.0, 5)
-        );
+        assert_within_precision(&[d.p50, d.p90, d.p99], &[30.0, 50.0, 50.0]);
+        assert_eq!((d.max, d.count), (50.0, 5));
         let c = s.compute_us.unwrap();
-        assert_eq!((c.p50, c.max), (6.0, 8.0));
+        assert_within_precision(&[c.p50], &[6.0]);
+        assert_eq!(c.max, 8.0);
         let w = s.wait_us.unwrap();
-        assert_eq!((w.p50, w.max), (24.0, 42.0));
+        assert_within_precision(&[w.p50], &[24.0]);
+        assert_eq!(w.max, 42.0);
         // team 300, 900, 600: p50 rank 2 of sorted 300, 600, 900.
         let t = s.team_step_us.unwrap();
-        assert_eq!((t.p50, t.p90, t.max), (600.0, 900.0, 900.0));
+        assert_within_precision(&[t.p50, t.p90], &[600.0, 900.0]);
+        assert_eq!(t.max, 900.0);
         assert_eq!(s.weights_versions, [1, 2]);
         assert_eq!(s.mixed_version_steps, 0);
         // robot 0: 10, 30, 40 -> 30; robot 1: 20, 50 -> 20.
-        assert_eq!(s.per_robot[&0].decision_p50_us, Some(30.0));
+        let robot = |id: u32| &s.per_robot[&id];
+        assert_within_precision(&[robot(0).decision_p50_us.unwrap()], &[30.0]);
         assert_eq!(s.per_robot[&0].steps, 3);
-        assert_eq!(s.per_robot[&1].decision_p50_us, Some(20.0));
+        assert_within_precision(&[robot(1).decision_p50_us.unwrap()], &[20.0]);
         assert_eq!(s.per_robot[&1].steps, 2);
-        assert_eq!(s.per_robot[&0].decision_p99_us, Some(40.0));
+        assert_within_precision(&[robot(0).decision_p99_us.unwrap()], &[40.0]);
         let per_step: Vec<(u64, u64, u64)> = s
             .per_step
             .iter()
