@@ -52,7 +52,11 @@ pub fn read(path: &Path) -> Result<Vec<StepRecord>, RecordingError> {
     };
     let file = std::fs::File::open(path).map_err(read_error)?;
     let mut reader = std::io::BufReader::new(file);
-    if reader.fill_buf().map_err(read_error)?.starts_with(mcap::MAGIC) {
+    if reader
+        .fill_buf()
+        .map_err(read_error)?
+        .starts_with(mcap::MAGIC)
+    {
         let mut bytes = Vec::new();
         reader.read_to_end(&mut bytes).map_err(read_error)?;
         return mcap_file::read_mcap(&bytes, &shown);
