@@ -25,7 +25,7 @@ pub enum Command {
     /// SVG and PNG: give one report per team size for the latency distribution per N.
     Report(ReportArgs),
     #[command(flatten)]
-    Hosted(crate::hosted::Hosted),
+    Hosted(crate::supervise::hosted::Hosted),
 }
 
 /// Arguments of `launch report`.

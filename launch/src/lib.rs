@@ -1,23 +1,20 @@
 //! The launcher: starts world-sim and N robot-node processes from a launch file or flags,
 //! supervises them, removes the run's shared memory, and reports the run.
 //!
+//! Its parts, each with one job: what to launch ([`cli`], [`launch_file`], [`config`],
+//! [`policy`]); starting, supervising and stopping the processes ([`supervise`]); and what
+//! the run did, from the record the simulator wrote and what supervision saw ([`report`]:
+//! the summary, the JSON report and its table, latency percentiles, the memory samples,
+//! the figures). [`launch`] runs the three in order.
+//!
 //! The library holds every piece so that tests and other binaries can drive a launch; the
 //! `launch` binary is [`main`].
 
-pub mod cleanup;
 pub mod cli;
 pub mod config;
-pub mod figures;
-pub mod histogram;
-pub mod hosted;
 pub mod launch_file;
-pub mod lock;
-pub mod memory;
-pub mod percentile;
 pub mod policy;
-pub mod program;
 pub mod report;
-pub mod summary;
 pub mod supervise;
 
 use anyhow::{Context, bail};
@@ -27,7 +24,7 @@ use config::TeamConfig;
 use nix::sys::signal::Signal;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use supervise::End;
+use supervise::{End, cleanup, lock, program};
 use tracking::wire::{RunName, run_is_active};
 
 /// The `launch` command: parse, launch, report; errors end as one line on stderr.
@@ -59,9 +56,9 @@ fn report_figures(args: &cli::ReportArgs) -> ExitCode {
     let drawn = args
         .inputs
         .iter()
-        .map(|path| figures::ReportFigures::load(path))
+        .map(|path| report::figures::ReportFigures::load(path))
         .collect::<Result<Vec<_>, _>>()
-        .and_then(|reports| figures::draw_figures(&reports, &args.out));
+        .and_then(|reports| report::figures::draw_figures(&reports, &args.out));
     match drawn {
         Ok(paths) => {
             for path in paths {
@@ -115,8 +112,8 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<ExitCode> {
     let mut outcome = runtime.block_on(supervisor.run());
     drop(runtime);
 
-    let summary = summary::Summary::from_file(&record.path)?;
-    outcome.memory.launcher_peak_kb = memory::own_peak_rss_kb();
+    let summary = report::summary::Summary::from_file(&record.path)?;
+    outcome.memory.launcher_peak_kb = supervise::memory_usage::own_peak_rss_kb();
     let report = report::Report::new(&config, &summary, &outcome);
     print!("{}", report.table());
     if let Some(path) = &config.report {

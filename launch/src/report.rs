@@ -1,17 +1,24 @@
-//! The run's report: the summary's figures with what the launcher saw, printed as a table
-//! and written as JSON (atomically, so a reader never sees half a report and a failed write
-//! never destroys the previous one).
+//! What a run did: the summary of the record the simulator wrote ([`summary`]), with what
+//! supervision saw, as the run's report, printed as a table and written as JSON (atomically,
+//! so a reader never sees half a report and a failed write never destroys the previous one);
+//! and the figures drawn from reports ([`figures`]). Nothing here starts or stops a process.
+
+pub mod figures;
+pub mod histogram;
+pub mod memory;
+pub mod percentile;
+pub mod summary;
 
 use crate::config::TeamConfig;
-use crate::histogram::LogHistogram;
-use crate::memory::MemoryReport;
-use crate::percentile::Quantiles;
-use crate::summary::{CleanPart, StepCoverage, Summary};
 use crate::supervise::{Death, End, Outcome};
+use histogram::LogHistogram;
+use memory::MemoryReport;
+use percentile::Quantiles;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
+use summary::{CleanPart, StepCoverage, Summary};
 
 /// The JSON report of a run. It reads back (`launch report` draws figures from reports),
 /// also from an older launch, whose report lacks the fields marked `default`.
@@ -271,7 +278,8 @@ mod tests {
 {"step": 1, "covered": 10, "greedy_covered": 10, "missing": [1], "late": 0, "team_latency_us": 200, "actions": [0, 0], "robots": [{"id": 0, "decision_us": 6, "compute_us": 2, "wait_us": 4, "weights_version": 1, "neighbours": 1, "missed": 0}]}"#;
 
     fn memory() -> MemoryReport {
-        use crate::memory::{MemorySample, MemoryUsage, Sampled};
+        use crate::report::memory::{MemorySample, Sampled};
+        use crate::supervise::memory_usage::MemoryUsage;
         let mut memory = MemoryReport::new(1000);
         for (step, rss_kb) in [(1, 8192), (2, 9216)] {
             let usage = MemoryUsage {
@@ -319,7 +327,7 @@ mod tests {
             }
         }
         let p50 = json["decision_latency_us"]["p50"].as_f64().unwrap();
-        crate::percentile::assert_within_precision(&[p50], &[6.0]);
+        crate::report::percentile::assert_within_precision(&[p50], &[6.0]);
         assert_eq!(json["team_step_latency_us"]["max"], 200.0);
         assert_eq!(json["weights_versions"], serde_json::json!([1]));
         assert_eq!(json["per_robot"][1]["decision_p50_us"], 7.0);

@@ -1,31 +1,43 @@
-//! Supervision of one run: world-sim first, then the robots once it is ready; every child
-//! reaped; signals forwarded; a dead robot reported (and restarted if asked); a dead
-//! simulator stops the team.
+//! Starting, supervising and stopping one run's processes: world-sim first, then the robots
+//! once it is ready; every child reaped; signals forwarded; a dead robot reported (and
+//! restarted if asked); a dead simulator stops the team. This is the launcher's one job
+//! beside reporting the run ([`crate::report`]), which reads what supervision saw
+//! ([`Outcome`]) and the record the simulator wrote.
 //!
-//! Each child is owned by one task that both reaps it and delivers signals to it, so a
-//! signal can never reach a pid that was already reaped and reused. Children run in their
-//! own process groups, so a terminal's Ctrl-C reaches only the launcher, which then stops
-//! the team in order; and they get SIGTERM if the launcher itself dies.
+//! Each child is owned by one task ([`child`]) that both reaps it and delivers signals to it,
+//! so a signal can never reach a pid that was already reaped and reused. Children run in
+//! their own process groups, so a terminal's Ctrl-C reaches only the launcher, which then
+//! stops the team in order; and they get SIGTERM if the launcher itself dies.
 //!
 //! While the team runs, every child's memory is sampled by the same task (so that a sample,
-//! too, never reads a reaped pid) on the supervisor's tick, and the launcher's own with it.
+//! too, never reads a reaped pid) on the supervisor's tick, and the launcher's own with it
+//! ([`memory_usage`]); the samples go to the report's memory part.
+
+mod child;
+pub mod cleanup;
+pub mod hosted;
+pub mod lock;
+pub mod memory_usage;
+pub mod program;
+mod sampling;
+
+pub use child::describe;
 
 use crate::config::TeamConfig;
-use crate::memory::{MemoryReport, MemorySample, MemoryUsage, Sampled};
-use crate::program::Program;
-use crate::summary::{CLEAN_FROM_STEP, last_recorded_step};
+use crate::report::memory::MemoryReport;
+use crate::report::summary::{CLEAN_FROM_STEP, last_recorded_step};
+use child::{Exited, Running, Who};
 use nix::sys::signal::Signal;
-use nix::unistd::Pid;
+use program::Program;
+use sampling::Sampler;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::{ExitStatus, Stdio};
 use std::time::Duration;
-use tokio::io::{AsyncBufReadExt, BufReader};
-use tokio::process::{Child, ChildStdout, Command};
 use tokio::signal::unix::{SignalKind, signal};
 use tokio::sync::mpsc;
-use tokio::time::{Instant, Interval, MissedTickBehavior, interval_at, sleep, sleep_until};
+use tokio::time::{Instant, sleep, sleep_until};
 use tracking::wire::{RunName, SIM_NODE, live_nodes};
 
 /// The exit code of world-sim and robot-node for bad input.
@@ -69,56 +81,6 @@ pub struct Outcome {
     pub memory: MemoryReport,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-enum Who {
-    Simulator,
-    Robot(u32),
-}
-
-impl From<Who> for Sampled {
-    fn from(who: Who) -> Sampled {
-        match who {
-            Who::Simulator => Sampled::WorldSim,
-            Who::Robot(id) => Sampled::Robot(id),
-        }
-    }
-}
-
-impl std::fmt::Display for Who {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Who::Simulator => f.write_str("world-sim"),
-            Who::Robot(id) => write!(f, "robot {id}"),
-        }
-    }
-}
-
-struct Exited {
-    who: Who,
-    status: std::io::Result<ExitStatus>,
-}
-
-/// A running child, reached through the task that owns it.
-struct Running {
-    control: mpsc::UnboundedSender<Control>,
-}
-
-/// What the task owning a child is asked to do with it.
-enum Control {
-    Signal(Signal),
-    /// Read its memory, tied to the simulator's `step`.
-    SampleMemory {
-        step: u64,
-    },
-}
-
-/// One child's memory sample, sent back by the task that owns it.
-struct ChildSample {
-    who: Who,
-    pid: u32,
-    sample: MemorySample,
-}
-
 /// Supervises one run of `config`, the simulator writing its record to `record`.
 pub struct Supervisor {
     config: TeamConfig,
@@ -130,9 +92,7 @@ pub struct Supervisor {
     exits: mpsc::UnboundedReceiver<Exited>,
     respawns: BTreeMap<u32, u32>,
     deaths: Vec<Death>,
-    samples_tx: mpsc::UnboundedSender<ChildSample>,
-    samples: mpsc::UnboundedReceiver<ChildSample>,
-    memory: MemoryReport,
+    memory: Sampler,
 }
 
 /// Signals the launcher reacts to.
@@ -167,11 +127,7 @@ enum Ready {
 impl Supervisor {
     pub fn new(config: TeamConfig, run: RunName, program: Program, record: PathBuf) -> Supervisor {
         let (exits_tx, exits) = mpsc::unbounded_channel();
-        let (samples_tx, samples) = mpsc::unbounded_channel();
-        let interval_ms = match config.memory_sample {
-            Some(every) if crate::memory::SUPPORTED => every.as_millis() as u64,
-            _ => 0,
-        };
+        let memory = Sampler::new(config.memory_sample);
         Supervisor {
             config,
             run,
@@ -182,9 +138,7 @@ impl Supervisor {
             exits,
             respawns: BTreeMap::new(),
             deaths: Vec::new(),
-            samples_tx,
-            samples,
-            memory: MemoryReport::new(interval_ms),
+            memory,
         }
     }
 
@@ -200,9 +154,6 @@ impl Supervisor {
         };
         let end = self.start_and_watch(&mut signals).await;
         let unreaped = self.stop_all(&mut signals).await;
-        while let Ok(sample) = self.samples.try_recv() {
-            self.record_sample(sample);
-        }
         Outcome {
             unreaped,
             ..self.outcome(end)
@@ -214,7 +165,7 @@ impl Supervisor {
             end,
             deaths: std::mem::take(&mut self.deaths),
             unreaped: Vec::new(),
-            memory: std::mem::take(&mut self.memory).finish(),
+            memory: self.memory.finish(),
         }
     }
 
@@ -255,9 +206,9 @@ impl Supervisor {
     fn start_simulator(&mut self) -> Result<(), String> {
         let mut command = self.program.simulator(&self.config, &self.record);
         command.stdout(Stdio::piped());
-        let mut child = self.spawn(Who::Simulator, command)?;
+        let mut child = child::spawn(Who::Simulator, command)?;
         if let Some(stdout) = child.stdout.take() {
-            tokio::spawn(forward_simulator_stdout(stdout));
+            tokio::spawn(child::forward_simulator_stdout(stdout));
         }
         self.adopt(Who::Simulator, child);
         Ok(())
@@ -266,100 +217,28 @@ impl Supervisor {
     fn start_robot(&mut self, id: u32) -> Result<(), String> {
         let mut command = self.program.robot(&self.config, id);
         command.stdout(Stdio::inherit());
-        let child = self.spawn(Who::Robot(id), command)?;
+        let child = child::spawn(Who::Robot(id), command)?;
         self.adopt(Who::Robot(id), child);
         Ok(())
     }
 
-    fn spawn(&self, who: Who, mut command: Command) -> Result<Child, String> {
-        command
-            .stdin(Stdio::null())
-            .stderr(Stdio::inherit())
-            .process_group(0)
-            .kill_on_drop(true);
-        // SAFETY: prctl is async-signal-safe and touches no memory of the parent.
-        unsafe {
-            command.pre_exec(|| {
-                nix::sys::prctl::set_pdeathsig(Signal::SIGTERM).map_err(std::io::Error::from)
-            });
-        }
-        let child = command
-            .spawn()
-            .map_err(|e| format!("cannot start {who} ({:?}): {e}", command.as_std()))?;
-        tracing::debug!(%who, pid = child.id(), "started");
-        Ok(child)
-    }
-
-    /// Hands `child` to a task that reaps it, delivers the signals sent to it and samples
-    /// its memory: `child.id()` is `None` once reaped, so neither can reach a reused pid.
-    fn adopt(&mut self, who: Who, mut child: Child) {
-        let (control, mut incoming) = mpsc::unbounded_channel::<Control>();
+    /// Hands `child` to the task that owns it from now on.
+    fn adopt(&mut self, who: Who, child: tokio::process::Child) {
         let exits = self.exits_tx.clone();
-        let samples = self.samples_tx.clone();
-        tokio::spawn(async move {
-            let status = loop {
-                tokio::select! {
-                    status = child.wait() => break status,
-                    Some(control) = incoming.recv() => {
-                        let Some(pid) = child.id() else { continue };
-                        match control {
-                            Control::Signal(signal) => {
-                                // A failure means it is already gone; its exit is on its way.
-                                let _ = nix::sys::signal::kill(Pid::from_raw(pid as i32), signal);
-                            }
-                            Control::SampleMemory { step } => match MemoryUsage::read(pid) {
-                                Ok(usage) => {
-                                    let sample = MemorySample { step, usage };
-                                    let _ = samples.send(ChildSample { who, pid, sample });
-                                }
-                                // Exiting (a zombie has no memory lines): nothing to sample.
-                                Err(e) => tracing::debug!(%who, "memory not sampled: {e}"),
-                            },
-                        }
-                    }
-                }
-            };
-            let _ = exits.send(Exited { who, status });
-        });
-        self.running.insert(who, Running { control });
+        let samples = self.memory.sender();
+        let running = child::adopt(who, child, exits, samples);
+        self.running.insert(who, running);
     }
 
-    /// The memory tick: `None` when memory is not sampled. It first fires one period after
-    /// the robots start.
-    fn memory_ticker(&self) -> Option<Interval> {
-        let every = self
-            .config
-            .memory_sample
-            .filter(|_| self.memory.interval_ms > 0)?;
-        let mut ticker = interval_at(Instant::now() + every, every);
-        ticker.set_missed_tick_behavior(MissedTickBehavior::Delay);
-        Some(ticker)
-    }
-
-    /// Samples the launcher and asks every child's task for its sample, all tied to the
-    /// step in progress. Only while the episode runs: before the clean part the processes
-    /// are still starting, and once the last step is recorded they are releasing their
-    /// memory on the way out, which is neither the running team's memory.
+    /// Samples every process's memory, tied to the step in progress. Only while the episode
+    /// runs: before the clean part the processes are still starting, and once the last step
+    /// is recorded they are releasing their memory on the way out, which is neither the
+    /// running team's memory.
     fn sample_memory(&mut self) {
         let step = self.current_step();
-        if !(CLEAN_FROM_STEP..self.config.steps).contains(&step) {
-            return;
+        if (CLEAN_FROM_STEP..self.config.steps).contains(&step) {
+            self.memory.sample(step, self.running.values());
         }
-        let launcher = std::process::id();
-        match MemoryUsage::read(launcher) {
-            Ok(usage) => {
-                self.memory
-                    .record(Sampled::Launcher, launcher, MemorySample { step, usage })
-            }
-            Err(e) => tracing::debug!("the launcher's memory not sampled: {e}"),
-        }
-        for running in self.running.values() {
-            let _ = running.control.send(Control::SampleMemory { step });
-        }
-    }
-
-    fn record_sample(&mut self, s: ChildSample) {
-        self.memory.record(s.who.into(), s.pid, s.sample);
     }
 
     /// Waits until world-sim's iceoryx2 node is alive: robots started before it would only
@@ -387,11 +266,11 @@ impl Supervisor {
 
     /// Until the simulator ends or a signal arrives.
     async fn watch(&mut self, signals: &mut Signals) -> End {
-        let mut memory_ticker = self.memory_ticker();
+        let mut memory_ticker = self.memory.ticker();
         loop {
             tokio::select! {
-                Some(sample) = self.samples.recv() => self.record_sample(sample),
-                _ = tick(&mut memory_ticker) => self.sample_memory(),
+                Some(sample) = self.memory.next() => self.memory.record(sample),
+                _ = sampling::tick(&mut memory_ticker) => self.sample_memory(),
                 Some(exit) = self.exits.recv() => {
                     self.running.remove(&exit.who);
                     match exit.who {
@@ -514,18 +393,8 @@ impl Supervisor {
 
     fn signal_all(&self, signal: Signal) {
         for running in self.running.values() {
-            let _ = running.control.send(Control::Signal(signal));
+            running.signal(signal);
         }
-    }
-}
-
-/// The next tick of `ticker`; never, without one.
-async fn tick(ticker: &mut Option<Interval>) {
-    match ticker {
-        Some(ticker) => {
-            ticker.tick().await;
-        }
-        None => std::future::pending().await,
     }
 }
 
@@ -537,46 +406,5 @@ fn simulator_alive(run: &RunName) -> bool {
             tracing::debug!("cannot list the run's nodes yet: {e}");
             false
         }
-    }
-}
-
-/// Forwards world-sim's stdout to the log; reads to the end so the pipe never fills and
-/// blocks the simulator.
-async fn forward_simulator_stdout(stdout: ChildStdout) {
-    let mut lines = BufReader::new(stdout).lines();
-    while let Ok(Some(line)) = lines.next_line().await {
-        tracing::info!(target: "world-sim", "{line}");
-    }
-}
-
-/// An exit status in words: `exit code 1`, `signal 9 (SIGKILL)`.
-pub fn describe(status: &std::io::Result<ExitStatus>) -> String {
-    use std::os::unix::process::ExitStatusExt;
-    match status {
-        Err(e) => format!("unknown ({e})"),
-        Ok(s) => match (s.code(), s.signal()) {
-            (Some(code), _) => format!("exit code {code}"),
-            (None, Some(n)) => match Signal::try_from(n) {
-                Ok(sig) => format!("signal {n} ({sig})"),
-                Err(_) => format!("signal {n}"),
-            },
-            (None, None) => format!("{s}"),
-        },
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use std::os::unix::process::ExitStatusExt;
-
-    #[test]
-    fn statuses_in_words() {
-        assert_eq!(describe(&Ok(ExitStatus::from_raw(1 << 8))), "exit code 1");
-        assert_eq!(describe(&Ok(ExitStatus::from_raw(9))), "signal 9 (SIGKILL)");
-        assert_eq!(
-            describe(&Ok(ExitStatus::from_raw(15))),
-            "signal 15 (SIGTERM)"
-        );
     }
 }

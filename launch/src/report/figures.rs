@@ -6,9 +6,9 @@
 //! - `coverage`: for each report, the targets the policy covered at each step against what
 //!   the centralized greedy covers on the same state.
 
-use crate::histogram::LogHistogram;
 use crate::report::Report;
-use crate::summary::StepCoverage;
+use crate::report::histogram::LogHistogram;
+use crate::report::summary::StepCoverage;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};

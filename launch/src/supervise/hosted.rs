@@ -2,7 +2,7 @@
 //! and `launch __robot ...` take exactly the arguments of `world-sim serve` and `robot-node`,
 //! and end with the same exit codes (0 done, 2 bad input, 1 other failure).
 
-use crate::program::{ROBOT_SUBCOMMAND, SIMULATOR_SUBCOMMAND};
+use crate::supervise::program::{ROBOT_SUBCOMMAND, SIMULATOR_SUBCOMMAND};
 use std::process::ExitCode;
 
 /// A program the launcher re-executes itself as.
@@ -54,7 +54,7 @@ mod tests {
     use crate::cli::Cli;
     use crate::config::{RobotSettings, TeamConfig};
     use crate::launch_file::LaunchFile;
-    use crate::program::{robot_args, simulator_args};
+    use crate::supervise::program::{robot_args, simulator_args};
     use clap::Parser;
     use std::ffi::OsString;
     use std::path::Path;

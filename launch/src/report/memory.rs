@@ -1,119 +1,20 @@
-//! Resident memory of the run's processes, sampled while the team runs, so that a long run
-//! (the soak of docs/reliability.md) shows whether any process grows.
+//! The memory part of the run's report: for each process of the team and the launcher, the
+//! few samples that say whether it grew (first, last, largest), kept as the samples come so
+//! that sampling a long run does not grow the launcher, and the team's totals.
 //!
-//! Each sample reads two files of `/proc/<pid>`:
+//! A leak is growth of private memory (`anon_kb`): RSS also grows when a process first touches
+//! a shared segment (a robot first hearing a neighbour) or a code page, and the same shared
+//! page shows in the RSS of every robot that maps it, so RSS growth alone does not mean a leak.
 //!
-//! - `status`: `VmRSS` (what `top` shows), split by the kernel into `RssAnon` (private heap
-//!   and stacks), `RssFile` (the binary and libraries) and `RssShmem` (shared memory: the
-//!   iceoryx2 segments in `/dev/shm` this process has touched).
-//! - `smaps_rollup`: `Pss`, the process's fair share of its pages, a shared page counting
-//!   `1/k` in each of its `k` mappers, so that summing it over the team counts every page
-//!   once.
-//!
-//! A leak is growth of `RssAnon`: RSS also grows when a process first touches a shared
-//! segment (a robot first hearing a neighbour) or a code page, and the same shared page shows
-//! in the RSS of every robot that maps it, so RSS growth alone does not mean a leak.
-//!
-//! Samples are recorded from the team's clean part on ([`crate::summary::CLEAN_FROM_STEP`]):
-//! before the first step is done the processes are still starting, which is not growth.
-//! Reading `/proc` is Linux-only; elsewhere the report says memory was not sampled.
+//! Samples are recorded from the team's clean part on ([`CLEAN_FROM_STEP`]): before the first
+//! step is done the processes are still starting, which is not growth. They are read by the
+//! supervisor ([`crate::supervise::memory_usage`]).
 
-use crate::percentile::nearest_rank;
+use crate::report::percentile::nearest_rank;
+use crate::report::summary::CLEAN_FROM_STEP;
+use crate::supervise::memory_usage::{MemoryError, MemoryUsage, SUPPORTED};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
-
-/// Whether this build can sample memory (it reads `/proc`).
-pub const SUPPORTED: bool = cfg!(target_os = "linux");
-
-/// What one process holds in memory at one moment, in kB as the kernel reports it.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub struct MemoryUsage {
-    /// Resident set (`VmRSS`): private, file and shared pages alike.
-    pub rss_kb: u64,
-    /// Private anonymous pages (`RssAnon`): heap and stacks, where a leak shows.
-    pub anon_kb: u64,
-    /// Shared-memory pages (`RssShmem`), each counted in every process that maps it.
-    pub shmem_kb: u64,
-    /// Proportional share (`Pss`): sums over processes without counting shared pages twice.
-    pub pss_kb: u64,
-}
-
-impl MemoryUsage {
-    /// Reads the usage from the texts of `/proc/<pid>/status` and `/proc/<pid>/smaps_rollup`.
-    pub fn parse(status: &str, smaps_rollup: &str) -> Result<MemoryUsage, MemoryError> {
-        let field = |text: &str, file: &'static str, key: &'static str| {
-            kb_field(text, key).ok_or(MemoryError::MissingField { file, key })
-        };
-        Ok(MemoryUsage {
-            rss_kb: field(status, "status", "VmRSS")?,
-            anon_kb: field(status, "status", "RssAnon")?,
-            shmem_kb: field(status, "status", "RssShmem")?,
-            pss_kb: field(smaps_rollup, "smaps_rollup", "Pss")?,
-        })
-    }
-
-    /// The usage of process `pid` now.
-    #[cfg(target_os = "linux")]
-    pub fn read(pid: u32) -> Result<MemoryUsage, MemoryError> {
-        let read = |file: &'static str| {
-            std::fs::read_to_string(format!("/proc/{pid}/{file}"))
-                .map_err(|source| MemoryError::Read { pid, file, source })
-        };
-        MemoryUsage::parse(&read("status")?, &read("smaps_rollup")?)
-    }
-
-    /// Memory is read from `/proc`, which this system does not have.
-    #[cfg(not(target_os = "linux"))]
-    pub fn read(_pid: u32) -> Result<MemoryUsage, MemoryError> {
-        Err(MemoryError::Unsupported)
-    }
-
-    fn add(&mut self, other: &MemoryUsage) {
-        self.rss_kb += other.rss_kb;
-        self.anon_kb += other.anon_kb;
-        self.shmem_kb += other.shmem_kb;
-        self.pss_kb += other.pss_kb;
-    }
-}
-
-/// The launcher's own peak RSS so far (`VmHWM`). Read once the run is summarized: reading a
-/// long run's record is the launcher's largest moment, after the team has stopped.
-#[cfg(target_os = "linux")]
-pub fn own_peak_rss_kb() -> Option<u64> {
-    kb_field(&std::fs::read_to_string("/proc/self/status").ok()?, "VmHWM")
-}
-
-/// Memory is read from `/proc`, which this system does not have.
-#[cfg(not(target_os = "linux"))]
-pub fn own_peak_rss_kb() -> Option<u64> {
-    None
-}
-
-/// The value of a `Key:   1234 kB` line of a `/proc` file.
-fn kb_field(text: &str, key: &str) -> Option<u64> {
-    text.lines().find_map(|line| {
-        let value = line.strip_prefix(key)?.strip_prefix(':')?;
-        value.trim().strip_suffix("kB")?.trim().parse().ok()
-    })
-}
-
-/// A process whose memory could not be read (gone, or a zombie, whose memory is freed).
-#[derive(Debug, thiserror::Error)]
-pub enum MemoryError {
-    #[error("cannot read /proc/{pid}/{file}: {source}")]
-    Read {
-        pid: u32,
-        file: &'static str,
-        source: std::io::Error,
-    },
-    #[error("/proc/<pid>/{file} has no `{key}` line (an exited process, or an old kernel)")]
-    MissingField {
-        file: &'static str,
-        key: &'static str,
-    },
-    #[error("memory is read from /proc, which only Linux has")]
-    Unsupported,
-}
 
 /// A usage tied to the step the simulator was on when it was read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -272,7 +173,7 @@ impl MemoryReport {
             } else {
                 format!(
                     "the run ended before a sample was taken after step {} was done",
-                    crate::summary::CLEAN_FROM_STEP - 1
+                    CLEAN_FROM_STEP - 1
                 )
             });
         }
@@ -346,11 +247,6 @@ fn megabytes(kb: u64) -> String {
 mod tests {
     use super::*;
 
-    const STATUS: &str = "Name:\tlaunch\nUmask:\t0022\nState:\tS (sleeping)\nVmPeak:\t  120000 kB\nVmRSS:\t    9216 kB\nRssAnon:\t    3072 kB\nRssFile:\t    4096 kB\nRssShmem:\t    2048 kB\nVmSwap:\t       0 kB\nThreads:\t2\n";
-    const SMAPS_ROLLUP: &str = "56207b905000-7ffebdbe4000 ---p 00000000 00:00 0                          [rollup]\nRss:                9216 kB\nPss:                5000 kB\nPss_Dirty:           112 kB\nPss_Anon:           3072 kB\n";
-    /// A zombie's status: its memory is gone, and so are the memory lines.
-    const ZOMBIE_STATUS: &str = "Name:\trobot\nState:\tZ (zombie)\nThreads:\t1\n";
-
     fn usage(rss_kb: u64, anon_kb: u64) -> MemoryUsage {
         MemoryUsage {
             rss_kb,
@@ -365,54 +261,6 @@ mod tests {
             step,
             usage: usage(rss_kb, anon_kb),
         }
-    }
-
-    #[test]
-    fn proc_files_parse() {
-        assert_eq!(
-            MemoryUsage::parse(STATUS, SMAPS_ROLLUP).unwrap(),
-            MemoryUsage {
-                rss_kb: 9216,
-                anon_kb: 3072,
-                shmem_kb: 2048,
-                pss_kb: 5000,
-            }
-        );
-    }
-
-    #[test]
-    fn a_key_is_matched_whole() {
-        // `Pss_Anon:` must not be read as `Pss:`, nor `VmRSS` found inside another key.
-        assert_eq!(kb_field("Pss_Anon:  7 kB\nPss:  9 kB\n", "Pss"), Some(9));
-        assert_eq!(kb_field("XVmRSS:  7 kB\n", "VmRSS"), None);
-        assert_eq!(kb_field("VmRSS:  many kB\n", "VmRSS"), None);
-        assert_eq!(kb_field("VmRSS:  7 pages\n", "VmRSS"), None);
-    }
-
-    #[test]
-    fn a_zombie_or_an_old_kernel_is_an_error_naming_the_line() {
-        let e = MemoryUsage::parse(ZOMBIE_STATUS, SMAPS_ROLLUP).unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "/proc/<pid>/status has no `VmRSS` line (an exited process, or an old kernel)"
-        );
-        let e = MemoryUsage::parse(STATUS, "Rss: 1 kB\n").unwrap_err();
-        assert!(matches!(e, MemoryError::MissingField { key: "Pss", .. }));
-    }
-
-    #[cfg(target_os = "linux")]
-    #[test]
-    fn this_process_reads() {
-        let own = MemoryUsage::read(std::process::id()).unwrap();
-        assert!(own.rss_kb > 0 && own.anon_kb > 0, "{own:?}");
-        assert!(own.anon_kb + own.shmem_kb <= own.rss_kb, "{own:?}");
-        assert!(own.pss_kb <= own.rss_kb, "{own:?}");
-        let peak = own_peak_rss_kb().unwrap();
-        assert!(peak >= own.rss_kb, "the peak {peak} kB is below {own:?}");
-        assert!(matches!(
-            MemoryUsage::read(u32::MAX),
-            Err(MemoryError::Read { .. })
-        ));
     }
 
     #[test]
