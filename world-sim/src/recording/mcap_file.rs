@@ -171,6 +171,14 @@ fn write_to<W: Write + std::io::Seek>(steps: &[StepRecord], out: W) -> Result<()
     Ok(())
 }
 
+/// The messages of one step, as they are read.
+#[derive(Default)]
+struct Parts {
+    step: Option<StepMessage>,
+    robots: Vec<RobotRecord>,
+    world: Option<WorldSnapshot>,
+}
+
 /// The steps of an MCAP record; `origin` names it in errors. Topics other than the three
 /// are ignored, so a file with more channels still reads.
 pub(super) fn read_mcap(bytes: &[u8], origin: &str) -> Result<Vec<StepRecord>, RecordingError> {
@@ -178,85 +186,83 @@ pub(super) fn read_mcap(bytes: &[u8], origin: &str) -> Result<Vec<StepRecord>, R
         path: origin.to_owned(),
         message,
     };
-    #[derive(Default)]
-    struct Parts {
-        step: Option<StepMessage>,
-        robots: Vec<RobotRecord>,
-        world: Option<WorldSnapshot>,
-    }
     let mut parts: BTreeMap<u64, Parts> = BTreeMap::new();
     let stream = mcap::MessageStream::new(bytes).map_err(|e| fail(e.to_string()))?;
     for message in stream {
         let message = message.map_err(|e| fail(e.to_string()))?;
-        let topic = message.channel.topic.as_str();
-        if !CHANNELS.iter().any(|c| c.topic == topic) {
-            continue;
-        }
-        if message.channel.message_encoding != "json" {
-            return Err(fail(format!(
-                "channel {topic} is encoded as `{}`, not json",
-                message.channel.message_encoding
-            )));
-        }
-        let bad = |e: serde_json::Error| {
-            fail(format!(
-                "message {} on {topic} is not a {topic} message: {e}",
-                message.sequence
-            ))
-        };
-        match topic {
-            STEP_TOPIC => {
-                let m: StepMessage = serde_json::from_slice(&message.data).map_err(bad)?;
-                let step = m.step;
-                if parts.entry(step).or_default().step.replace(m).is_some() {
-                    return Err(fail(format!("step {step} has two {STEP_TOPIC} messages")));
-                }
-            }
-            ROBOT_TOPIC => {
-                let m: RobotMessage = serde_json::from_slice(&message.data).map_err(bad)?;
-                parts.entry(m.step).or_default().robots.push(m.robot);
-            }
-            _ => {
-                let m: WorldMessage = serde_json::from_slice(&message.data).map_err(bad)?;
-                let step = m.step;
-                if parts
-                    .entry(step)
-                    .or_default()
-                    .world
-                    .replace(m.world)
-                    .is_some()
-                {
-                    return Err(fail(format!("step {step} has two {WORLD_TOPIC} messages")));
-                }
-            }
-        }
+        add_message(&mut parts, &message).map_err(fail)?;
     }
     parts
         .into_iter()
-        .map(|(number, mut p)| {
-            let s = p.step.ok_or_else(|| {
-                fail(format!(
-                    "step {number} has {ROBOT_TOPIC} or {WORLD_TOPIC} messages but no {STEP_TOPIC} message"
-                ))
-            })?;
-            p.robots.sort_by_key(|r| r.id);
-            let record = StepRecord {
-                step: s.step,
-                covered: s.covered,
-                greedy_covered: s.greedy_covered,
-                missing: s.missing,
-                late: s.late,
-                team_latency_us: s.team_latency_us,
-                weights_version: s.weights_version,
-                robots: p.robots,
-                actions: s.actions,
-                time_unix_ns: s.time_unix_ns,
-                world: p.world,
-            };
-            record
-                .check()
-                .map_err(|message| fail(format!("step {number}: {message}")))?;
-            Ok(record)
-        })
+        .map(|(number, p)| step_record(number, p).map_err(fail))
         .collect()
+}
+
+/// Files `message` under its step, or says why it cannot be.
+fn add_message(parts: &mut BTreeMap<u64, Parts>, message: &mcap::Message) -> Result<(), String> {
+    let topic = message.channel.topic.as_str();
+    if !CHANNELS.iter().any(|c| c.topic == topic) {
+        return Ok(());
+    }
+    if message.channel.message_encoding != "json" {
+        return Err(format!(
+            "channel {topic} is encoded as `{}`, not json",
+            message.channel.message_encoding
+        ));
+    }
+    let bad = |e: serde_json::Error| {
+        format!(
+            "message {} on {topic} is not a {topic} message: {e}",
+            message.sequence
+        )
+    };
+    match topic {
+        STEP_TOPIC => {
+            let m: StepMessage = serde_json::from_slice(&message.data).map_err(bad)?;
+            let step = m.step;
+            if parts.entry(step).or_default().step.replace(m).is_some() {
+                return Err(format!("step {step} has two {STEP_TOPIC} messages"));
+            }
+        }
+        ROBOT_TOPIC => {
+            let m: RobotMessage = serde_json::from_slice(&message.data).map_err(bad)?;
+            parts.entry(m.step).or_default().robots.push(m.robot);
+        }
+        _ => {
+            let m: WorldMessage = serde_json::from_slice(&message.data).map_err(bad)?;
+            let step = m.step;
+            let world = &mut parts.entry(step).or_default().world;
+            if world.replace(m.world).is_some() {
+                return Err(format!("step {step} has two {WORLD_TOPIC} messages"));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Step `number`'s record from its messages, checked like a JSON line.
+fn step_record(number: u64, mut p: Parts) -> Result<StepRecord, String> {
+    let s = p.step.ok_or_else(|| {
+        format!(
+            "step {number} has {ROBOT_TOPIC} or {WORLD_TOPIC} messages but no {STEP_TOPIC} message"
+        )
+    })?;
+    p.robots.sort_by_key(|r| r.id);
+    let record = StepRecord {
+        step: s.step,
+        covered: s.covered,
+        greedy_covered: s.greedy_covered,
+        missing: s.missing,
+        late: s.late,
+        team_latency_us: s.team_latency_us,
+        weights_version: s.weights_version,
+        robots: p.robots,
+        actions: s.actions,
+        time_unix_ns: s.time_unix_ns,
+        world: p.world,
+    };
+    record
+        .check()
+        .map_err(|message| format!("step {number}: {message}"))?;
+    Ok(record)
 }
