@@ -17,7 +17,6 @@ pub mod policy;
 pub mod report;
 pub mod supervise;
 
-use anyhow::{Context, bail};
 use clap::Parser;
 use cli::LaunchArgs;
 use config::TeamConfig;
@@ -25,7 +24,8 @@ use nix::sys::signal::Signal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use supervise::{End, cleanup, lock, program};
-use tracking::wire::{RunName, run_is_active};
+use tracking::wire::{RunName, WireError, run_is_active};
+use world_sim::recording::RecordingError;
 
 /// The `launch` command: parse, launch, report; errors end as one line on stderr.
 pub fn main() -> ExitCode {
@@ -45,7 +45,7 @@ pub fn main() -> ExitCode {
     match launch(&cli.launch) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("launch: {e:#}");
+            eprintln!("launch: {}", with_sources(&e));
             ExitCode::FAILURE
         }
     }
@@ -85,28 +85,79 @@ fn init_tracing(default: &str) {
         .try_init();
 }
 
+/// `error` and its sources in one line: `outer: inner: innermost`.
+fn with_sources(error: &dyn std::error::Error) -> String {
+    let mut line = error.to_string();
+    let mut source = error.source();
+    while let Some(e) = source {
+        line.push_str(&format!(": {e}"));
+        source = e.source();
+    }
+    line
+}
+
+/// Why a launch could not run or could not be reported.
+#[derive(Debug, thiserror::Error)]
+pub enum LaunchError {
+    #[error(transparent)]
+    Config(#[from] config::ConfigError),
+    #[error(transparent)]
+    Wire(#[from] WireError),
+    #[error("cannot locate the simulator and robot programs")]
+    Programs(#[source] std::io::Error),
+    #[error("{0}")]
+    MissingProgram(String),
+    #[error(transparent)]
+    Lock(#[from] lock::LockError),
+    #[error(
+        "run `{0}` already has live iceoryx2 processes (started without this launcher?); choose another --run"
+    )]
+    AlreadyActive(RunName),
+    #[error("cannot remove the leftovers of an earlier run `{run}`")]
+    Leftovers {
+        run: RunName,
+        #[source]
+        error: WireError,
+    },
+    #[error("cannot replace {}", .path.display())]
+    ReplaceRecord {
+        path: PathBuf,
+        #[source]
+        error: std::io::Error,
+    },
+    #[error("cannot start the async runtime")]
+    Runtime(#[source] std::io::Error),
+    #[error(transparent)]
+    Record(#[from] RecordingError),
+    #[error("cannot write the report {}", .path.display())]
+    WriteReport {
+        path: PathBuf,
+        #[source]
+        error: std::io::Error,
+    },
+}
+
 /// One launch, from flags to the printed summary; the exit code says how the run ended.
-pub fn launch(args: &LaunchArgs) -> anyhow::Result<ExitCode> {
+pub fn launch(args: &LaunchArgs) -> Result<ExitCode, LaunchError> {
     let config = TeamConfig::resolve(args)?;
     let run = RunName::new(&config.run)?;
-    let program = program::Program::new(args.bin_dir.clone())
-        .context("cannot locate the simulator and robot programs")?;
-    program.check().map_err(anyhow::Error::msg)?;
+    let program = program::Program::new(args.bin_dir.clone()).map_err(LaunchError::Programs)?;
+    program.check().map_err(LaunchError::MissingProgram)?;
     let lock = lock::RunLock::acquire(&config.run)?;
     if run_is_active(&run)? {
-        bail!(
-            "run `{run}` already has live iceoryx2 processes (started without this launcher?); choose another --run"
-        );
+        return Err(LaunchError::AlreadyActive(run));
     }
     let cleanup = cleanup::CleanupOnDrop(run.clone());
-    cleanup::remove_run_resources(&run)
-        .with_context(|| format!("cannot remove the leftovers of an earlier run `{run}`"))?;
+    cleanup::remove_run_resources(&run).map_err(|error| LaunchError::Leftovers {
+        run: run.clone(),
+        error,
+    })?;
     let record = RecordFile::new(&config, &lock)?;
 
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
-        .context("cannot start the async runtime")?;
+        .map_err(LaunchError::Runtime)?;
     let supervisor =
         supervise::Supervisor::new(config.clone(), run.clone(), program, record.path.clone());
     let mut outcome = runtime.block_on(supervisor.run());
@@ -119,7 +170,10 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<ExitCode> {
     if let Some(path) = &config.report {
         report
             .write_atomically(path)
-            .with_context(|| format!("cannot write the report {}", path.display()))?;
+            .map_err(|error| LaunchError::WriteReport {
+                path: path.clone(),
+                error,
+            })?;
     }
     record.write_mcap()?;
     drop(cleanup);
@@ -143,7 +197,7 @@ struct RecordFile {
 }
 
 impl RecordFile {
-    fn new(config: &TeamConfig, lock: &lock::RunLock) -> anyhow::Result<RecordFile> {
+    fn new(config: &TeamConfig, lock: &lock::RunLock) -> Result<RecordFile, LaunchError> {
         let temporary_path = || lock.path().with_extension("record.jsonl");
         let (path, temporary, mcap) = match &config.record {
             Some(path) if world_sim::recording::is_mcap_path(path) => {
@@ -156,9 +210,7 @@ impl RecordFile {
         match std::fs::remove_file(&path) {
             Ok(()) => tracing::info!("replacing the earlier record {}", path.display()),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-            Err(e) => {
-                return Err(e).with_context(|| format!("cannot replace {}", path.display()));
-            }
+            Err(error) => return Err(LaunchError::ReplaceRecord { path, error }),
         }
         Ok(RecordFile {
             path,
@@ -169,7 +221,7 @@ impl RecordFile {
 
     /// Writes the MCAP record, if one was asked for, from the steps recorded (none if the
     /// simulator never wrote one).
-    fn write_mcap(&self) -> anyhow::Result<()> {
+    fn write_mcap(&self) -> Result<(), RecordingError> {
         let Some(mcap) = &self.mcap else {
             return Ok(());
         };
