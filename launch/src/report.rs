@@ -66,7 +66,7 @@ pub struct Report {
     pub unreadable_record_lines: u64,
     /// Processes that could not be reaped (always empty unless something is badly wrong).
     pub unreaped: Vec<String>,
-    /// Every process's memory while the team ran (see `launch::memory`).
+    /// Every process's memory while the team ran (see [`memory`]).
     #[serde(default)]
     pub memory: MemoryReport,
 }
