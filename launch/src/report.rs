@@ -1,16 +1,23 @@
-//! The run's report: the summary's figures with what the launcher saw, printed as a table
-//! and written as JSON (atomically, so a reader never sees half a report and a failed write
-//! never destroys the previous one).
+//! What a run did: the summary of the record the simulator wrote ([`summary`]), with what
+//! supervision saw, as the run's report, printed as a table and written as JSON (atomically,
+//! so a reader never sees half a report and a failed write never destroys the previous one);
+//! and the figures drawn from reports ([`figures`]). Nothing here starts or stops a process.
+
+pub mod figures;
+pub mod histogram;
+pub mod memory;
+pub mod percentile;
+pub mod summary;
 
 use crate::config::TeamConfig;
-use crate::histogram::LogHistogram;
-use crate::memory::MemoryReport;
-use crate::percentile::Quantiles;
-use crate::summary::{CleanPart, StepCoverage, Summary};
 use crate::supervise::{Death, End, Outcome};
+use histogram::LogHistogram;
+use memory::MemoryReport;
+use percentile::Quantiles;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
+use summary::{CleanPart, StepCoverage, Summary};
 
 /// The JSON report of a run. It reads back (`launch report` draws figures from reports),
 /// also from an older launch, whose report lacks the fields marked `default`.
@@ -50,7 +57,7 @@ pub struct Report {
     /// What the team and the greedy covered at each step.
     #[serde(default)]
     pub per_step: Vec<StepCoverage>,
-    pub weights_versions: Vec<serde_json::Value>,
+    pub weights_versions: Vec<u32>,
     pub mixed_version_steps: u64,
     pub per_robot: Vec<RobotReport>,
     pub deaths: Vec<Death>,
@@ -58,7 +65,7 @@ pub struct Report {
     pub unreadable_record_lines: u64,
     /// Processes that could not be reaped (always empty unless something is badly wrong).
     pub unreaped: Vec<String>,
-    /// Every process's memory while the team ran (see `launch::memory`).
+    /// Every process's memory while the team ran (see [`memory`]).
     #[serde(default)]
     pub memory: MemoryReport,
 }
@@ -139,6 +146,27 @@ impl Report {
     /// The human summary printed at the end of a run.
     pub fn table(&self) -> String {
         let mut out = String::new();
+        self.write_outcome(&mut out);
+        self.write_latencies(&mut out);
+        for d in &self.deaths {
+            let _ = writeln!(
+                out,
+                "robot {} died during step {}: {}{}",
+                d.id,
+                d.step,
+                d.status,
+                if d.respawned { ", respawned" } else { "" }
+            );
+        }
+        let _ = writeln!(out, "memory          {}", self.memory.line());
+        if !self.unreaped.is_empty() {
+            let _ = writeln!(out, "NOT REAPED: {}", self.unreaped.join(", "));
+        }
+        out
+    }
+
+    /// The table's first lines: the run, its coverage, its missed deadlines and weights.
+    fn write_outcome(&self, out: &mut String) {
         let _ = writeln!(
             out,
             "run {}: {} robots, policy {}, scenario {}, {} of {} steps, {}{}",
@@ -189,6 +217,10 @@ impl Report {
                 String::new()
             }
         );
+    }
+
+    /// The table's latency figures, one line per measure.
+    fn write_latencies(&self, out: &mut String) {
         let _ = writeln!(
             out,
             "latency (us)            {:>10} {:>10} {:>10} {:>10}",
@@ -209,21 +241,6 @@ impl Report {
                 None => writeln!(out, "  {name:<22}{:>10}", "n/a"),
             };
         }
-        for d in &self.deaths {
-            let _ = writeln!(
-                out,
-                "robot {} died during step {}: {}{}",
-                d.id,
-                d.step,
-                d.status,
-                if d.respawned { ", respawned" } else { "" }
-            );
-        }
-        let _ = writeln!(out, "memory          {}", self.memory.line());
-        if !self.unreaped.is_empty() {
-            let _ = writeln!(out, "NOT REAPED: {}", self.unreaped.join(", "));
-        }
-        out
     }
 }
 
@@ -234,11 +251,12 @@ mod tests {
     use clap::Parser;
     use nix::sys::signal::Signal;
 
-    const RECORD: &str = r#"{"step": 0, "covered": 9, "greedy_covered": 10, "missing": [], "team_latency_us": 100, "robots": [{"id": 0, "decision_us": 5, "compute_us": 2, "wait_us": 3, "weights_version": 1}, {"id": 1, "decision_us": 7, "compute_us": 3, "wait_us": 4, "weights_version": 1}]}
-{"step": 1, "covered": 10, "greedy_covered": 10, "missing": [1], "team_latency_us": 200, "robots": [{"id": 0, "decision_us": 6, "compute_us": 2, "wait_us": 4, "weights_version": 1}]}"#;
+    const RECORD: &str = r#"{"step": 0, "covered": 9, "greedy_covered": 10, "missing": [], "late": 0, "team_latency_us": 100, "actions": [0, 0], "robots": [{"id": 0, "decision_us": 5, "compute_us": 2, "wait_us": 3, "weights_version": 1, "neighbours": 1, "missed": 0}, {"id": 1, "decision_us": 7, "compute_us": 3, "wait_us": 4, "weights_version": 1, "neighbours": 1, "missed": 0}]}
+{"step": 1, "covered": 10, "greedy_covered": 10, "missing": [1], "late": 0, "team_latency_us": 200, "actions": [0, 0], "robots": [{"id": 0, "decision_us": 6, "compute_us": 2, "wait_us": 4, "weights_version": 1, "neighbours": 1, "missed": 0}]}"#;
 
     fn memory() -> MemoryReport {
-        use crate::memory::{MemorySample, MemoryUsage, Sampled};
+        use crate::report::memory::{MemorySample, Sampled};
+        use crate::supervise::memory_usage::MemoryUsage;
         let mut memory = MemoryReport::new(1000);
         for (step, rss_kb) in [(1, 8192), (2, 9216)] {
             let usage = MemoryUsage {
@@ -257,7 +275,7 @@ mod tests {
         ])
         .launch;
         let config = TeamConfig::merge(&args, LaunchFile::default()).unwrap();
-        let summary = Summary::from_lines(RECORD.lines());
+        let summary = Summary::from_reader(RECORD.as_bytes(), "r.jsonl").unwrap();
         Report::new(
             &config,
             &summary,
@@ -285,7 +303,8 @@ mod tests {
                 assert!(json[key][q].is_number(), "{key}.{q}");
             }
         }
-        assert_eq!(json["decision_latency_us"]["p50"], 6.0);
+        let p50 = json["decision_latency_us"]["p50"].as_f64().unwrap();
+        crate::report::percentile::assert_within_precision(&[p50], &[6.0]);
         assert_eq!(json["team_step_latency_us"]["max"], 200.0);
         assert_eq!(json["weights_versions"], serde_json::json!([1]));
         assert_eq!(json["per_robot"][1]["decision_p50_us"], 7.0);

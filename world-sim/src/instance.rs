@@ -137,12 +137,6 @@ impl Instance {
     }
 }
 
-/// [`support::write_atomically`] with the bare I/O error, for callers whose own error names
-/// the file.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    Ok(support::write_atomically(path, bytes)?)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -171,7 +171,7 @@ fn write_to<W: Write + std::io::Seek>(steps: &[StepRecord], out: W) -> Result<()
     Ok(())
 }
 
-/// One step's messages, gathered from the record's three channels.
+/// The messages of one step, as they are read.
 #[derive(Default)]
 struct Parts {
     step: Option<StepMessage>,
@@ -190,19 +190,16 @@ pub(super) fn read_mcap(bytes: &[u8], origin: &str) -> Result<Vec<StepRecord>, R
     let stream = mcap::MessageStream::new(bytes).map_err(|e| fail(e.to_string()))?;
     for message in stream {
         let message = message.map_err(|e| fail(e.to_string()))?;
-        file_message(&message, &mut parts).map_err(fail)?;
+        add_message(&mut parts, &message).map_err(fail)?;
     }
     parts
         .into_iter()
-        .map(|(number, p)| assemble(number, p).map_err(fail))
+        .map(|(number, p)| step_record(number, p).map_err(fail))
         .collect()
 }
 
-/// Files `message` with its step's parts; ignores topics other than the record's.
-fn file_message(
-    message: &mcap::Message<'_>,
-    parts: &mut BTreeMap<u64, Parts>,
-) -> Result<(), String> {
+/// Files `message` under its step, or says why it cannot be.
+fn add_message(parts: &mut BTreeMap<u64, Parts>, message: &mcap::Message) -> Result<(), String> {
     let topic = message.channel.topic.as_str();
     if !CHANNELS.iter().any(|c| c.topic == topic) {
         return Ok(());
@@ -243,8 +240,8 @@ fn file_message(
     Ok(())
 }
 
-/// Step `number`'s record from its parts, checked.
-fn assemble(number: u64, mut p: Parts) -> Result<StepRecord, String> {
+/// Step `number`'s record from its messages, checked like a JSON line.
+fn step_record(number: u64, mut p: Parts) -> Result<StepRecord, String> {
     let s = p.step.ok_or_else(|| {
         format!(
             "step {number} has {ROBOT_TOPIC} or {WORLD_TOPIC} messages but no {STEP_TOPIC} message"

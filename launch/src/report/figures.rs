@@ -6,9 +6,9 @@
 //! - `coverage`: for each report, the targets the policy covered at each step against what
 //!   the centralized greedy covers on the same state.
 
-use crate::histogram::LogHistogram;
 use crate::report::Report;
-use crate::summary::StepCoverage;
+use crate::report::histogram::LogHistogram;
+use crate::report::summary::StepCoverage;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -375,8 +375,8 @@ pub fn draw_figures(reports: &[ReportFigures], dir: &Path) -> Result<Vec<PathBuf
             let path = path.display().to_string();
             move |source| FigureError::Write { path, source }
         };
-        world_sim::instance::write_atomically(&svg_path, svg.as_bytes())
-            .map_err(write_error(&svg_path))?;
+        support::write_atomically(&svg_path, svg.as_bytes())
+            .map_err(|e| write_error(&svg_path)(e.into()))?;
         world_sim::render::write_png(&png_path, &rgb, size).map_err(write_error(&png_path))?;
         written.extend([svg_path, png_path]);
     }

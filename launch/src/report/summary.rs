@@ -1,0 +1,389 @@
+//! What a run did, computed from world-sim's per-step record (one JSON object per line).
+//!
+//! The record is the single source of the figures: it is flushed per step, so the same code
+//! summarizes a finished run, an interrupted one and one whose simulator crashed. It is read
+//! with world-sim's own reader and type ([`world_sim::recording::RecordLines`],
+//! [`StepRecord`]), leniently: a line that is not a step (the one a crash cut, say) is left
+//! out and counted, and one line at a time, so a long run's record is never all in memory.
+
+use crate::report::histogram::LogHistogram;
+use crate::report::percentile::{Latencies, Quantiles};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::io::BufRead;
+use std::path::Path;
+use world_sim::recording::{Leniency, RecordLines, RecordingError};
+use world_sim::serve::StepRecord;
+
+/// The first step of a run's clean part. Step 0 is the team's first contact: every robot
+/// maps its neighbours' memory, and world-sim gives that step a longer deadline. The
+/// steady-state claims of a run (no missed deadline, no memory growth) are made from here.
+pub const CLEAN_FROM_STEP: u64 = 1;
+
+/// The deadlines missed in the clean part of a run (steps from [`CLEAN_FROM_STEP`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CleanPart {
+    pub from_step: u64,
+    /// Steps recorded from `from_step` on.
+    pub steps: u64,
+    /// Actions that missed the step deadline there.
+    pub missed_actions: u64,
+    /// Neighbour messages that missed their hop deadline there.
+    pub missed_neighbour_messages: u64,
+}
+
+/// The figures of a run.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Summary {
+    pub steps: u64,
+    /// The last step number recorded, if any.
+    pub last_step: Option<u64>,
+    pub covered: u64,
+    pub greedy_covered: u64,
+    /// `covered / greedy_covered` summed over steps; `None` if greedy covered nothing.
+    pub coverage_ratio: Option<f64>,
+    pub missed_actions: u64,
+    /// Neighbour messages that missed their hop deadline, over every robot and step.
+    pub missed_neighbour_messages: u64,
+    /// What the clean part of the run missed.
+    pub clean: CleanPart,
+    pub decision_us: Option<Quantiles>,
+    pub compute_us: Option<Quantiles>,
+    pub wait_us: Option<Quantiles>,
+    pub team_step_us: Option<Quantiles>,
+    /// Every decision of every robot, binned: the distribution the quantiles summarize.
+    pub decision_histogram_us: Option<LogHistogram>,
+    /// What the team and the greedy covered, step by step.
+    pub per_step: Vec<StepCoverage>,
+    pub per_robot: BTreeMap<u32, RobotFigures>,
+    /// Distinct weights versions, in the order they first appear.
+    pub weights_versions: Vec<u32>,
+    /// Steps in which robots reported more than one weights version.
+    pub mixed_version_steps: u64,
+    /// Lines that were not a step record (a line cut by a crash, for instance).
+    pub unreadable_lines: u64,
+}
+
+/// One step's coverage: the team's and the centralized greedy's on the same state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StepCoverage {
+    pub step: u64,
+    pub covered: u64,
+    pub greedy_covered: u64,
+}
+
+/// One robot's medians (and decision p99).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RobotFigures {
+    pub steps: usize,
+    pub decision_p50_us: Option<f64>,
+    pub decision_p99_us: Option<f64>,
+    pub compute_p50_us: Option<f64>,
+    pub wait_p50_us: Option<f64>,
+}
+
+impl Summary {
+    /// Summarizes the record at `path`; a missing record is an empty run.
+    pub fn from_file(path: &Path) -> Result<Summary, RecordingError> {
+        let origin = path.display().to_string();
+        let file = match std::fs::File::open(path) {
+            Ok(file) => file,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Summary::default()),
+            Err(source) => {
+                return Err(RecordingError::Read {
+                    path: origin,
+                    source,
+                });
+            }
+        };
+        Summary::from_reader(std::io::BufReader::new(file), &origin)
+    }
+
+    /// Summarizes the record read from `reader` (`origin` names it in warnings and errors),
+    /// one line at a time; lines that are not a step are left out and counted. Only a failed
+    /// read is an error.
+    pub fn from_reader(reader: impl BufRead, origin: &str) -> Result<Summary, RecordingError> {
+        let mut lines = RecordLines::new(reader, origin, Leniency::SkipBad);
+        let mut failed = None;
+        let steps = lines
+            .by_ref()
+            .map_while(|step| step.map_err(|e| failed = Some(e)).ok());
+        let mut summary = Summary::from_records(steps);
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        summary.unreadable_lines = lines.skipped();
+        Ok(summary)
+    }
+
+    /// Summarizes parsed steps, one at a time.
+    pub fn from_records(records: impl IntoIterator<Item = StepRecord>) -> Summary {
+        let mut accumulator = Accumulator::new();
+        for record in records {
+            accumulator.add(&record);
+        }
+        accumulator.finish()
+    }
+}
+
+/// A summary being built, step by step: the counts so far and the histograms of every timing
+/// the figures summarize (a fixed size however long the run).
+#[derive(Default)]
+struct Accumulator {
+    summary: Summary,
+    decision: Latencies,
+    compute: Latencies,
+    wait: Latencies,
+    team: Latencies,
+    /// Each robot's decision, compute and wait times.
+    by_robot: BTreeMap<u32, [Latencies; 3]>,
+}
+
+impl Accumulator {
+    fn new() -> Accumulator {
+        let clean = CleanPart {
+            from_step: CLEAN_FROM_STEP,
+            ..CleanPart::default()
+        };
+        let summary = Summary {
+            clean,
+            ..Summary::default()
+        };
+        Accumulator {
+            summary,
+            ..Accumulator::default()
+        }
+    }
+
+    fn add(&mut self, r: &StepRecord) {
+        let s = &mut self.summary;
+        s.steps += 1;
+        s.last_step = s.last_step.max(Some(r.step));
+        let coverage = StepCoverage {
+            step: r.step,
+            covered: r.covered as u64,
+            greedy_covered: r.greedy_covered as u64,
+        };
+        s.per_step.push(coverage);
+        s.covered += coverage.covered;
+        s.greedy_covered += coverage.greedy_covered;
+        let missed_actions = r.missing.len() as u64;
+        let missed_messages: u64 = r.robots.iter().map(|robot| u64::from(robot.missed)).sum();
+        s.missed_actions += missed_actions;
+        s.missed_neighbour_messages += missed_messages;
+        if r.step >= CLEAN_FROM_STEP {
+            s.clean.steps += 1;
+            s.clean.missed_actions += missed_actions;
+            s.clean.missed_neighbour_messages += missed_messages;
+        }
+        self.team.record(r.team_latency_us);
+        self.add_robots(r);
+    }
+
+    /// The timings and weights versions of the robots that answered at step `r`.
+    fn add_robots(&mut self, r: &StepRecord) {
+        let mut versions_this_step: Vec<u32> = vec![];
+        for robot in &r.robots {
+            let mine = self.by_robot.entry(robot.id).or_default();
+            for (all, own, value) in [
+                (&mut self.decision, 0, robot.decision_us),
+                (&mut self.compute, 1, robot.compute_us),
+                (&mut self.wait, 2, robot.wait_us),
+            ] {
+                all.record(value);
+                mine[own].record(value);
+            }
+            let version = robot.weights_version;
+            if !versions_this_step.contains(&version) {
+                versions_this_step.push(version);
+            }
+            if !self.summary.weights_versions.contains(&version) {
+                self.summary.weights_versions.push(version);
+            }
+        }
+        if versions_this_step.len() > 1 {
+            self.summary.mixed_version_steps += 1;
+        }
+    }
+
+    fn finish(self) -> Summary {
+        let mut s = self.summary;
+        s.coverage_ratio =
+            (s.greedy_covered > 0).then(|| s.covered as f64 / s.greedy_covered as f64);
+        s.decision_histogram_us = LogHistogram::of(&self.decision);
+        s.decision_us = self.decision.quantiles();
+        s.compute_us = self.compute.quantiles();
+        s.wait_us = self.wait.quantiles();
+        s.team_step_us = self.team.quantiles();
+        s.per_robot = self
+            .by_robot
+            .into_iter()
+            .map(|(id, [d, c, w])| {
+                let figures = RobotFigures {
+                    steps: d.count() as usize,
+                    decision_p50_us: d.quantile(0.50),
+                    decision_p99_us: d.quantile(0.99),
+                    compute_p50_us: c.quantile(0.50),
+                    wait_p50_us: w.quantile(0.50),
+                };
+                (id, figures)
+            })
+            .collect();
+        s
+    }
+}
+
+/// The last step number in the record at `path`, read from its tail so that it stays cheap
+/// on a long run. Used to say at which step a robot died, and to tie memory samples to steps.
+///
+/// It reads a small tail first (a team of 20 writes lines of about 4 kB, one of 100 about
+/// 20 kB) and a larger one only if that holds no whole line. The small read, once a second
+/// for the memory samples, stays below glibc's mmap threshold: a 256 kB read raises the
+/// threshold and stays in the launcher's heap, which a soak then reports as growth.
+pub fn last_recorded_step(path: &Path) -> Option<u64> {
+    use std::io::{Read, Seek, SeekFrom};
+    const TAILS: [u64; 2] = [64 * 1024, 1024 * 1024];
+    let mut file = std::fs::File::open(path).ok()?;
+    let len = file.metadata().ok()?.len();
+    let origin = path.display().to_string();
+    let mut tail = Vec::new();
+    TAILS.iter().find_map(|&size| {
+        let start = len.saturating_sub(size);
+        file.seek(SeekFrom::Start(start)).ok()?;
+        tail.clear();
+        file.read_to_end(&mut tail).ok()?;
+        let lines = whole_lines(&tail, start == 0);
+        RecordLines::new(lines, origin.as_str(), Leniency::SkipBad)
+            .filter_map(Result::ok)
+            .last()
+            .map(|r| r.step)
+    })
+}
+
+/// The whole lines of a record's `tail`: from the first line that begins in it (all of it
+/// when it is the record's start) to its last newline (a line after that is still being
+/// written, or was cut).
+fn whole_lines(tail: &[u8], starts_the_record: bool) -> &[u8] {
+    let end = tail.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let begin = match starts_the_record {
+        true => 0,
+        false => tail[..end]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(end, |i| i + 1),
+    };
+    &tail[begin..end]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::percentile::assert_within_precision;
+
+    /// Three steps as world-sim writes them (robot 1 missed step 1's deadline), a blank line,
+    /// and a fourth cut by a crash.
+    const RECORD: &str = r#"{"step": 0, "covered": 40, "greedy_covered": 50, "missing": [], "late": 0, "team_latency_us": 300, "actions": [1, 2], "robots": [{"id": 0, "decision_us": 10, "compute_us": 4, "wait_us": 6, "weights_version": 1, "neighbours": 1, "missed": 2}, {"id": 1, "decision_us": 20, "compute_us": 5, "wait_us": 15, "weights_version": 1, "neighbours": 1, "missed": 0}]}
+{"step": 1, "covered": 45, "greedy_covered": 50, "missing": [1], "late": 0, "team_latency_us": 900, "actions": [3, 0], "robots": [{"id": 0, "decision_us": 30, "compute_us": 6, "wait_us": 24, "weights_version": 1, "neighbours": 1, "missed": 3}]}
+
+{"step": 2, "covered": 50, "greedy_covered": 50, "missing": [], "late": 1, "team_latency_us": 600, "actions": [0, 0], "robots": [{"id": 0, "decision_us": 40, "compute_us": 7, "wait_us": 33, "weights_version": 2, "neighbours": 1, "missed": 0}, {"id": 1, "decision_us": 50, "compute_us": 8, "wait_us": 42, "weights_version": 2, "neighbours": 1, "missed": 0}]}
+{"step": 3, "covered": 4"#;
+
+    fn summarize(text: &str) -> Summary {
+        Summary::from_reader(text.as_bytes(), "r.jsonl").unwrap()
+    }
+
+    #[test]
+    fn handwritten_record() {
+        let s = summarize(RECORD);
+        assert_eq!(s.steps, 3);
+        assert_eq!(s.last_step, Some(2));
+        assert_eq!((s.covered, s.greedy_covered), (135, 150));
+        assert_eq!(s.coverage_ratio, Some(0.9));
+        assert_eq!(s.missed_actions, 1);
+        assert_eq!(s.missed_neighbour_messages, 5);
+        assert_eq!(
+            s.clean,
+            CleanPart {
+                from_step: 1,
+                steps: 2,
+                missed_actions: 1,
+                missed_neighbour_messages: 3,
+            }
+        );
+        assert_eq!(s.unreadable_lines, 1, "the cut last line");
+        // decisions 10, 20, 30, 40, 50: p50 rank 3, p90 and p99 rank 5.
+        let d = s.decision_us.unwrap();
+        assert_within_precision(&[d.p50, d.p90, d.p99], &[30.0, 50.0, 50.0]);
+        assert_eq!((d.max, d.count), (50.0, 5));
+        let c = s.compute_us.unwrap();
+        assert_within_precision(&[c.p50], &[6.0]);
+        assert_eq!(c.max, 8.0);
+        let w = s.wait_us.unwrap();
+        assert_within_precision(&[w.p50], &[24.0]);
+        assert_eq!(w.max, 42.0);
+        // team 300, 900, 600: p50 rank 2 of sorted 300, 600, 900.
+        let t = s.team_step_us.unwrap();
+        assert_within_precision(&[t.p50, t.p90], &[600.0, 900.0]);
+        assert_eq!(t.max, 900.0);
+        assert_eq!(s.weights_versions, [1, 2]);
+        assert_eq!(s.mixed_version_steps, 0);
+        // robot 0: 10, 30, 40 -> 30; robot 1: 20, 50 -> 20.
+        let robot = |id: u32| &s.per_robot[&id];
+        assert_within_precision(&[robot(0).decision_p50_us.unwrap()], &[30.0]);
+        assert_eq!(s.per_robot[&0].steps, 3);
+        assert_within_precision(&[robot(1).decision_p50_us.unwrap()], &[20.0]);
+        assert_eq!(s.per_robot[&1].steps, 2);
+        assert_within_precision(&[robot(0).decision_p99_us.unwrap()], &[40.0]);
+        let per_step: Vec<(u64, u64, u64)> = s
+            .per_step
+            .iter()
+            .map(|c| (c.step, c.covered, c.greedy_covered))
+            .collect();
+        assert_eq!(per_step, [(0, 40, 50), (1, 45, 50), (2, 50, 50)]);
+        assert_eq!(s.decision_histogram_us.unwrap().count(), 5);
+    }
+
+    #[test]
+    fn a_step_with_two_versions_is_counted() {
+        let line = r#"{"step": 0, "covered": 1, "greedy_covered": 1, "missing": [], "late": 0, "team_latency_us": 1, "actions": [0, 0], "robots": [{"id": 0, "decision_us": 1, "compute_us": 1, "wait_us": 0, "weights_version": 1, "neighbours": 0, "missed": 0}, {"id": 1, "decision_us": 1, "compute_us": 1, "wait_us": 0, "weights_version": 2, "neighbours": 0, "missed": 0}]}"#;
+        assert_eq!(summarize(line).mixed_version_steps, 1);
+    }
+
+    #[test]
+    fn empty_record_has_no_figures() {
+        let s = summarize("");
+        assert_eq!(s.steps, 0);
+        assert_eq!(s.coverage_ratio, None);
+        assert_eq!(s.decision_us, None);
+        assert_eq!(s.last_step, None);
+    }
+
+    #[test]
+    fn missing_file_is_an_empty_run() {
+        let s = Summary::from_file(Path::new("/nonexistent/record.jsonl")).unwrap();
+        assert_eq!(s, Summary::default());
+    }
+
+    #[test]
+    fn last_step_skips_a_cut_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("r.jsonl");
+        std::fs::write(&path, RECORD).unwrap();
+        assert_eq!(last_recorded_step(&path), Some(2));
+        assert_eq!(last_recorded_step(&dir.path().join("none")), None);
+    }
+
+    #[test]
+    fn last_step_of_lines_longer_than_the_small_tail() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("r.jsonl");
+        let padding = "x".repeat(100 * 1024);
+        let line = |step: u64| {
+            format!(
+                "{{\"step\": {step}, \"covered\": 1, \"greedy_covered\": 1, \"missing\": [], \"late\": 0, \"team_latency_us\": 1, \"robots\": [], \"actions\": [], \"pad\": \"{padding}\"}}\n"
+            )
+        };
+        std::fs::write(&path, format!("{}{}", line(7), line(8))).unwrap();
+        assert_eq!(last_recorded_step(&path), Some(8));
+    }
+}
