@@ -14,7 +14,7 @@ use tracking::ActionReport;
 pub use tracking::rollout::PushOutcome;
 use tracking::rollout::{holding, next_version, push_outcome};
 use wire::{
-    Ipc, RunName, Topic, WireAction, WireError, WireWeightsHeader, decode_action, open_topic,
+    Ipc, RunName, Topic, WireAction, WireError, decode_action, encode_weights_header, open_topic,
     open_weights, run_is_active,
 };
 
@@ -121,12 +121,7 @@ pub fn push(
     let mut sample = publisher
         .loan_slice_uninit(bytes.len())
         .map_err(|e| port("loan a weights sample", e))?;
-    *sample.user_header_mut() = WireWeightsHeader {
-        run: run.id(),
-        version,
-        _pad: 0,
-        len,
-    };
+    *sample.user_header_mut() = encode_weights_header(version, len, run.id());
     let sample = sample.write_from_slice(bytes);
     sample.send().map_err(|e| port("send the weights", e))?;
     tracing::info!(%run, version, bytes = bytes.len(), "weights pushed");

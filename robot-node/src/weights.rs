@@ -1,12 +1,7 @@
 //! Where pushed weights come from: a coordinator publishes a bundle to the run, every robot
 //! receives the same bytes, validates them and holds them until the team switches.
 
-/// A weights bundle as pushed, not yet validated.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct PushedWeights {
-    pub version: u32,
-    pub bytes: Vec<u8>,
-}
+pub use tracking::rollout::PushedWeights;
 
 /// A weights source that can no longer deliver.
 #[derive(Debug, thiserror::Error)]

@@ -20,6 +20,13 @@ pub const INITIAL_VERSION: u32 = 1;
 /// No version: a policy without weights, nothing staged, nothing rejected.
 pub const NO_VERSION: u32 = 0;
 
+/// A weights bundle as pushed to a team under `version`, not yet validated.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PushedWeights {
+    pub version: u32,
+    pub bytes: Vec<u8>,
+}
+
 /// Which weights versions a robot holds, as it reports them with every action.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct WeightsState {

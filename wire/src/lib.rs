@@ -28,8 +28,8 @@ mod service;
 
 pub use cleanup::{CleanupReport, cleanup_run, leftover_files, live_nodes, run_is_active};
 pub use convert::{
-    Discarded, decode_action, decode_coverage, decode_gnn, decode_observation, encode_action,
-    encode_coverage, encode_gnn, encode_observation,
+    Discarded, decode_action, decode_coverage, decode_gnn, decode_observation, decode_weights,
+    encode_action, encode_coverage, encode_gnn, encode_observation, encode_weights_header,
 };
 pub use payload::*;
 pub use service::{

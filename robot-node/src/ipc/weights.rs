@@ -3,7 +3,7 @@
 use super::{IpcError, port_error};
 use crate::weights::{PushedWeights, WeightsInbox, WeightsInboxError};
 use iceoryx2::port::subscriber::Subscriber;
-use wire::{Ipc, RunName, WireWeightsHeader, open_weights};
+use wire::{Ipc, RunName, WireWeightsHeader, decode_weights, open_weights};
 
 /// Robot's subscription to the run's weights bundles.
 pub struct IpcWeights {
@@ -35,26 +35,10 @@ impl WeightsInbox for IpcWeights {
             .receive()
             .map_err(|e| WeightsInboxError(format!("{e:?}")))?
         {
-            let header = *sample.user_header();
-            if header.run != self.run_id {
-                tracing::warn!("weights of another run ignored");
-                continue;
+            match decode_weights(sample.user_header(), sample.payload(), self.run_id) {
+                Ok(pushed) => newest = Some(pushed),
+                Err(why) => tracing::warn!("weights sample ignored: {why}"),
             }
-            let bytes = sample.payload();
-            let len = usize::try_from(header.len).unwrap_or(usize::MAX);
-            if len != bytes.len() {
-                tracing::warn!(
-                    version = header.version,
-                    stated = header.len,
-                    received = bytes.len(),
-                    "weights sample with a wrong length ignored"
-                );
-                continue;
-            }
-            newest = Some(PushedWeights {
-                version: header.version,
-                bytes: bytes.to_vec(),
-            });
         }
         Ok(newest)
     }

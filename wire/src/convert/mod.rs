@@ -10,10 +10,12 @@
 mod action;
 mod message;
 mod observation;
+mod weights;
 
 pub use action::{decode_action, encode_action};
 pub use message::{decode_coverage, decode_gnn, encode_coverage, encode_gnn};
 pub use observation::{decode_observation, encode_observation};
+pub use weights::{decode_weights, encode_weights_header};
 
 use tracking::RobotId;
 
@@ -24,6 +26,12 @@ pub enum Discarded {
     ForeignRun { expected: u64, found: u64 },
     #[error("gnn message of robot {sender} at step {step} has a non-finite vector")]
     NonFiniteVector { sender: RobotId, step: u64 },
+    #[error("weights version {version} states {stated} bytes, {received} arrived")]
+    WrongLength {
+        version: u32,
+        stated: u64,
+        received: usize,
+    },
 }
 
 /// Checks that a payload stamped `found` belongs to run `expected`.
