@@ -2,7 +2,7 @@
 //! and call.
 
 use crate::dataset::DatasetError;
-use crate::eval::{EvalError, EvalSpec, default_planners};
+use crate::eval::{EvalError, EvalSpec, Messages, default_planners};
 use crate::paper::PaperError;
 use crate::push::{PushError, PushOutcome};
 use crate::train::{TrainError, TrainOptions};
@@ -131,6 +131,10 @@ pub struct EvalArgs {
     /// when every team has at most 10 robots).
     #[arg(long, value_delimiter = ',')]
     planners: Option<Vec<String>>,
+    /// Cut every GNN message: each robot decides from its own features alone, which
+    /// measures what talking is worth (the classical planners are unchanged).
+    #[arg(long)]
+    cut_messages: bool,
     /// Also write the report as JSON (the schema of `world-sim compare --json`).
     #[arg(long)]
     json: Option<PathBuf>,
@@ -218,6 +222,11 @@ impl EvalArgs {
             weights: self.weights,
             scenario: self.scenario,
             robots: self.robots,
+            messages: if self.cut_messages {
+                Messages::Cut
+            } else {
+                Messages::Exchanged
+            },
             trials: self.trials,
             seed: self.seed,
             planners,

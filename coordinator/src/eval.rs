@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 use tracking::PolicyKind;
+use tracking::graph::CommGraph;
 use tracking::planner::PLANNERS;
 use world_sim::compare::{
     Case, Classical, CompareError, CompareSpec, Decision, Policy, Report, compare,
@@ -26,14 +27,27 @@ pub struct GnnPolicy {
     name: String,
     model: Arc<StagedModel>,
     features: FeatureConfig,
+    messages: Messages,
+}
+
+/// Whether the GNN's robots talk: the team's communication graph, or none at all.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Messages {
+    /// Neighbours within `r_c` exchange every hop, as in the runtime.
+    #[default]
+    Exchanged,
+    /// Every message is cut: each robot decides from its own features alone (its neighbours
+    /// still appear in them). What talking is worth is the difference.
+    Cut,
 }
 
 impl GnnPolicy {
-    pub fn new(name: impl Into<String>, bundle: &Bundle) -> GnnPolicy {
+    pub fn new(name: impl Into<String>, bundle: &Bundle, messages: Messages) -> GnnPolicy {
         GnnPolicy {
             name: name.into(),
             model: Arc::new(StagedModel::new(bundle)),
             features: bundle.manifest().features,
+            messages,
         }
     }
 }
@@ -46,7 +60,11 @@ impl Policy for GnnPolicy {
     fn decide(&mut self, case: &Case<'_>) -> Decision {
         let observations = case.world.observations(0);
         let start = Instant::now();
-        let team = TeamInputs::from_observations(&observations, case.graph.clone(), &self.features);
+        let graph = match self.messages {
+            Messages::Exchanged => case.graph.clone(),
+            Messages::Cut => CommGraph::from_neighbours(vec![Vec::new(); case.graph.len()]),
+        };
+        let team = TeamInputs::from_observations(&observations, graph, &self.features);
         let logits = simulate_team(&self.model, &team.features, &team.graph)
             .expect("features have the model's width");
         let elapsed = start.elapsed();
@@ -77,6 +95,13 @@ pub enum EvalError {
     Compare(#[from] CompareError),
     #[error(transparent)]
     Planner(#[from] tracking::planner::NotAPlanner),
+    #[error("the network `{name}` does not fit scenario `{scenario}`: {source}")]
+    OtherRobots {
+        name: String,
+        scenario: String,
+        #[source]
+        source: models::features::FeatureConfigError,
+    },
     #[error(transparent)]
     Json(#[from] serde_json::Error),
     #[error(transparent)]
@@ -92,6 +117,7 @@ pub struct EvalSpec {
     pub trials: usize,
     pub seed: u64,
     pub planners: Vec<PolicyKind>,
+    pub messages: Messages,
     pub json: Option<PathBuf>,
 }
 
@@ -125,6 +151,7 @@ pub fn compare_with_gnn(
     seed: u64,
     planners: &[PolicyKind],
     gnn: &[(&str, &Bundle)],
+    messages: Messages,
 ) -> Result<Report, EvalError> {
     if trials == 0 {
         return Err(EvalError::NoTrials);
@@ -132,8 +159,20 @@ pub fn compare_with_gnn(
     if robots.is_empty() || robots.contains(&0) {
         return Err(EvalError::NoTeamSizes);
     }
+    let resolved = Scenario::resolve(scenario)?;
+    for (name, bundle) in gnn {
+        bundle
+            .manifest()
+            .features
+            .check_robots(&resolved.robot_config(1))
+            .map_err(|source| EvalError::OtherRobots {
+                name: (*name).to_owned(),
+                scenario: scenario.to_owned(),
+                source,
+            })?;
+    }
     let spec = CompareSpec {
-        scenario: Scenario::resolve(scenario)?,
+        scenario: resolved,
         scenario_name: scenario.to_owned(),
         robots: robots.to_vec(),
         trials,
@@ -145,7 +184,7 @@ pub fn compare_with_gnn(
         .collect::<Result<Vec<_>, _>>()?;
     let mut learned: Vec<GnnPolicy> = gnn
         .iter()
-        .map(|(name, b)| GnnPolicy::new(*name, b))
+        .map(|(name, b)| GnnPolicy::new(*name, b, messages))
         .collect();
     let mut policies: Vec<&mut dyn Policy> = Vec::new();
     let mut learned_iter = learned.iter_mut();
@@ -187,9 +226,48 @@ pub fn eval(spec: &EvalSpec) -> Result<Report, EvalError> {
         spec.seed,
         &spec.planners,
         &[("gnn", &bundle)],
+        spec.messages,
     )?;
     if let Some(path) = &spec.json {
         write_file(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
     }
     Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_bundle_built_for_other_robots_is_refused() {
+        let bundle = models::default_bundle();
+        let err = compare_with_gnn(
+            "paper-text",
+            &[4],
+            1,
+            0,
+            &[],
+            &[("gnn", &bundle)],
+            Messages::Exchanged,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(&err, EvalError::OtherRobots { name, .. } if name == "gnn"),
+            "{err}"
+        );
+        assert!(err.to_string().contains("paper-text"), "{err}");
+    }
+
+    #[test]
+    fn cut_messages_decide_from_own_features_alone() {
+        let bundle = models::default_bundle();
+        let run = |messages| {
+            compare_with_gnn("paper", &[20], 20, 3, &[], &[("gnn", &bundle)], messages)
+                .unwrap()
+                .rows[0]
+                .mean_covered
+        };
+        let (talking, silent) = (run(Messages::Exchanged), run(Messages::Cut));
+        assert!(talking != silent, "20 instances of 20 robots have links");
+    }
 }

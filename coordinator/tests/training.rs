@@ -46,7 +46,7 @@ fn a_few_seconds_of_training_beat_random_on_held_out_instances() {
         trials: 150,
         seed: 1_000_003,
     };
-    let mut gnn = GnnPolicy::new("gnn", &bundle);
+    let mut gnn = GnnPolicy::new("gnn", &bundle, coordinator::eval::Messages::Exchanged);
     let mut random = Classical::new(PolicyKind::Random).unwrap();
     let mut greedy = Classical::new(PolicyKind::Greedy).unwrap();
     let mut policies: Vec<&mut dyn Policy> = vec![&mut greedy, &mut gnn, &mut random];
