@@ -8,6 +8,7 @@
 
 use std::io::BufRead;
 use std::time::Instant;
+use tracking::rollout::NO_VERSION;
 use tracking::{Observation, RobotId};
 
 /// An observation and when this process received it (the start of its decision latency).
@@ -15,7 +16,8 @@ use tracking::{Observation, RobotId};
 pub struct Sensed {
     pub observation: Observation,
     pub received: Instant,
-    /// The weights version the team decides with at this step; 0 for the initial weights.
+    /// The weights version the team decides with at this step; `NO_VERSION` when the source
+    /// announces none (the robot keeps its active weights).
     pub weights_version: u32,
 }
 
@@ -72,7 +74,7 @@ impl<R: BufRead> Sensor for ReplaySensor<R> {
                 return Ok(Some(Sensed {
                     observation: obs,
                     received: Instant::now(),
-                    weights_version: 0,
+                    weights_version: NO_VERSION,
                 }));
             }
         }
@@ -96,7 +98,7 @@ impl<I: Iterator<Item = Observation>> Sensor for ScriptedSensor<I> {
         Ok(self.observations.next().map(|observation| Sensed {
             observation,
             received: Instant::now(),
-            weights_version: 0,
+            weights_version: NO_VERSION,
         }))
     }
 }

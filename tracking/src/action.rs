@@ -1,5 +1,6 @@
 //! What a robot reports with each action: its choice and what the decision cost.
 
+use crate::rollout::NO_VERSION;
 use crate::{Primitive, RobotId};
 use std::time::Duration;
 
@@ -16,11 +17,11 @@ pub struct ActionReport {
     pub compute: Duration,
     /// Blocked waiting on neighbours.
     pub wait: Duration,
-    /// The weights version that made the decision (0 for a policy without weights).
+    /// The weights version that made the decision (`NO_VERSION` for a policy without weights).
     pub weights_version: u32,
-    /// A validated version held for the team's next switch (0 if none).
+    /// A validated version held for the team's next switch (`NO_VERSION` if none).
     pub staged_version: u32,
-    /// The last version rejected (0 if none).
+    /// The last version rejected (`NO_VERSION` if none).
     pub rejected_version: u32,
     /// Neighbours within communication range.
     pub neighbours: u32,
@@ -38,9 +39,9 @@ impl ActionReport {
             decision: Duration::ZERO,
             compute: Duration::ZERO,
             wait: Duration::ZERO,
-            weights_version: 0,
-            staged_version: 0,
-            rejected_version: 0,
+            weights_version: NO_VERSION,
+            staged_version: NO_VERSION,
+            rejected_version: NO_VERSION,
             neighbours: 0,
             missed: 0,
         }

@@ -25,7 +25,7 @@ pub mod rollout;
 pub use action::ActionReport;
 pub use coverage::{CoverageSet, CoverageTable, CoveredTargets};
 pub use geometry::{Cell, Geometry, Grid, Rect};
-pub use message::{CoverageMessage, GnnMessage, MessageKind, NeighbourMessage, Tag};
+pub use message::{Control, CoverageMessage, GnnMessage, MessageKind, NeighbourMessage, Tag};
 pub use observation::{Observation, SensedRobot, SensedTarget};
 pub use policy::PolicyKind;
 pub use primitive::{Action, Primitive};

@@ -44,6 +44,13 @@ pub enum NeighbourMessage {
     Gnn(GnnMessage),
 }
 
+/// A command from the process that numbers the steps (world-sim) to every robot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Control {
+    /// The episode is over after `last_step`: exit.
+    Stop { last_step: u64 },
+}
+
 /// What a policy exchanges: a transport may keep one link per kind and neighbour.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum MessageKind {

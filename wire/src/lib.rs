@@ -28,8 +28,9 @@ mod service;
 
 pub use cleanup::{CleanupReport, cleanup_run, leftover_files, live_nodes, run_is_active};
 pub use convert::{
-    Discarded, decode_action, decode_coverage, decode_gnn, decode_observation, decode_weights,
-    encode_action, encode_coverage, encode_gnn, encode_observation, encode_weights_header,
+    DecodedObservation, Discarded, decode_action, decode_control, decode_coverage, decode_gnn,
+    decode_observation, decode_weights, encode_action, encode_control, encode_coverage, encode_gnn,
+    encode_observation, encode_weights_header,
 };
 pub use payload::*;
 pub use service::{

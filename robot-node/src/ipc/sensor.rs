@@ -14,9 +14,9 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::subscriber::Subscriber;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
-use tracking::RobotId;
+use tracking::{Control, RobotId};
 use wire::{
-    CONTROL_STOP, Ipc, RunName, SIM_NODE, Topic, Wake, WireControl, WireObservation,
+    Ipc, RunName, SIM_NODE, Topic, Wake, WireControl, WireObservation, decode_control,
     decode_observation, live_nodes, open_topic, open_wake,
 };
 
@@ -77,8 +77,10 @@ impl IpcSensor {
     fn stop_requested(&self) -> Result<bool, SensorError> {
         let mut stop = false;
         while let Some(sample) = self.control.receive().map_err(transport)? {
-            if sample.run == self.run.id() && sample.kind == CONTROL_STOP {
-                stop = true;
+            match decode_control(&sample, self.run.id()) {
+                Ok(Some(Control::Stop { .. })) => stop = true,
+                Ok(None) => tracing::warn!(robot = self.robot, "unknown control ignored"),
+                Err(why) => tracing::warn!(robot = self.robot, "control ignored: {why}"),
             }
         }
         Ok(stop)
@@ -89,14 +91,15 @@ impl IpcSensor {
         let mut newest: Option<Sensed> = None;
         while let Some(sample) = self.observations.receive().map_err(transport)? {
             let received = Instant::now();
-            let (observation, repairs) = match decode_observation(&sample, self.run.id()) {
+            let decoded = match decode_observation(&sample, self.run.id()) {
                 Ok(decoded) => decoded,
                 Err(why) => {
                     tracing::warn!(robot = self.robot, "observation dropped: {why}");
                     continue;
                 }
             };
-            for repair in repairs {
+            let observation = decoded.observation;
+            for repair in decoded.repairs {
                 tracing::warn!(
                     robot = self.robot,
                     step = observation.step,
@@ -113,7 +116,7 @@ impl IpcSensor {
             newest = Some(Sensed {
                 observation,
                 received,
-                weights_version: sample.weights_version,
+                weights_version: decoded.weights_version,
             });
         }
         Ok(newest)

@@ -16,7 +16,7 @@ use crate::neighbourhood::Neighbourhood;
 use crate::radio::RadioError;
 use tracking::MessageKind;
 use tracking::policy::{PolicyKind, UnknownPolicy};
-use tracking::rollout::{RolloutError, WeightsState};
+use tracking::rollout::{NO_VERSION, RolloutError, WeightsState};
 use tracking::{Observation, Primitive, RobotId};
 
 /// A policy's choice for one step.
@@ -34,7 +34,7 @@ impl Decision {
     pub fn of(primitive: Primitive) -> Decision {
         Decision {
             primitive,
-            weights_version: 0,
+            weights_version: NO_VERSION,
             logits: None,
         }
     }
@@ -73,7 +73,8 @@ pub trait Policy {
         Err(PolicyError::NoWeights(version))
     }
 
-    /// The team decides with weights `version` from this step on (0: the initial weights).
+    /// The team decides with weights `version` from this step on (`NO_VERSION`: none
+    /// announced, keep the active weights).
     fn use_weights(&mut self, _version: u32) -> Result<(), PolicyError> {
         Ok(())
     }

@@ -57,11 +57,20 @@ pub fn encode_observation(
     repairs
 }
 
+/// An observation as decoded, with the weights version the team decides with at its step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DecodedObservation {
+    pub observation: Observation,
+    pub weights_version: u32,
+    /// Counts clipped to the payload's capacity.
+    pub repairs: Vec<Repair>,
+}
+
 /// Reads an observation of run `run` from `wire`, clipping its counts to the capacity.
 pub fn decode_observation(
     wire: &WireObservation,
     run: u64,
-) -> Result<(Observation, Vec<Repair>), Discarded> {
+) -> Result<DecodedObservation, Discarded> {
     same_run(run, wire.run)?;
     let mut repairs = Vec::new();
     let robot_count = clip_count(wire.robot_count, MAX_SENSED_ROBOTS);
@@ -97,7 +106,11 @@ pub fn decode_observation(
             })
             .collect(),
     };
-    Ok((obs, repairs))
+    Ok(DecodedObservation {
+        observation: obs,
+        weights_version: wire.weights_version,
+        repairs,
+    })
 }
 
 fn clip_count(count: u32, capacity: usize) -> usize {
@@ -149,9 +162,9 @@ mod tests {
         let mut wire = WireObservation::empty(0, 0, 0);
         assert!(encode_observation(&o, 7, 99, 3, &mut wire).is_empty());
         assert_eq!((wire.run, wire.stamp_ns, wire.weights_version), (7, 99, 3));
-        let (back, repairs) = decode_observation(&wire, 7).unwrap();
-        assert!(repairs.is_empty());
-        assert_eq!(back, o);
+        let back = decode_observation(&wire, 7).unwrap();
+        assert!(back.repairs.is_empty());
+        assert_eq!((back.observation, back.weights_version), (o, 3));
     }
 
     #[test]
@@ -171,7 +184,8 @@ mod tests {
         let mut wire = WireObservation::empty(0, 1, 2);
         encode_observation(&obs(3, 3), 5, 0, 0, &mut wire);
         wire.robot_count = u32::MAX;
-        let (o, repairs) = decode_observation(&wire, 5).unwrap();
+        let decoded = decode_observation(&wire, 5).unwrap();
+        let (o, repairs) = (decoded.observation, decoded.repairs);
         assert!(repairs.contains(&Repair::TooManyRobots {
             found: u32::MAX as usize,
             capacity: MAX_SENSED_ROBOTS

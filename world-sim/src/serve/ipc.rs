@@ -10,10 +10,10 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::PortFactory;
 use std::time::{Duration, Instant};
-use tracking::Observation;
+use tracking::{Control, Observation};
 use wire::{
-    CONTROL_STOP, EventService, Ipc, PubSub, RunName, SIM_NODE, Topic, Wake, WireAction,
-    WireControl, WireObservation, decode_action, encode_observation, live_nodes, monotonic_ns,
+    EventService, Ipc, PubSub, RunName, SIM_NODE, Topic, Wake, WireAction, WireControl,
+    WireObservation, decode_action, encode_control, encode_observation, live_nodes, monotonic_ns,
     open_topic, open_wake,
 };
 
@@ -191,12 +191,7 @@ impl Team for IpcTeam {
 
     fn stop(&mut self, last_step: u64) -> Result<(), ServeError> {
         self.control
-            .send_copy(WireControl {
-                run: self.run_id,
-                kind: CONTROL_STOP,
-                step: last_step,
-                ..WireControl::default()
-            })
+            .send_copy(encode_control(Control::Stop { last_step }, self.run_id))
             .map_err(|e| port_error("publish stop", e))?;
         for ports in &self.robots {
             if let Err(e) = ports.wake.notify() {

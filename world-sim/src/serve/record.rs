@@ -6,8 +6,10 @@
 //!   "weights_version", "neighbours", "missed", "staged_version"?, "rejected_version"?}],
 //!   "actions": [primitive index per robot, missing ones 0]}`
 //!
-//! The step's `weights_version` is the one world-sim told the team to use (0: each robot's
-//! initial weights); each robot's is the one it decided with.
+//! The step's `weights_version` is the one world-sim told the team to use (from 1, the
+//! weights every robot starts with; records written before the redesign start at 0); each
+//! robot's is the one it decided with (0 for a policy without weights). See
+//! `tracking::rollout`.
 //!
 //! A line also carries `"time_unix_ns"` (when the observations went out) and `"world"`, the
 //! world at the start of the step with its geometry (see [`WorldSnapshot`]), so that a record
@@ -41,7 +43,7 @@ pub struct RobotRecord {
 }
 
 fn is_zero(v: &u32) -> bool {
-    *v == 0
+    *v == tracking::rollout::NO_VERSION
 }
 
 /// One line of the record.
@@ -58,7 +60,7 @@ pub struct StepRecord {
     pub late: u32,
     /// Observations published -> last action received.
     pub team_latency_us: f64,
-    /// The weights version the team was told to decide with (0: initial weights).
+    /// The weights version the team was told to decide with (`tracking::rollout`).
     #[serde(default)]
     pub weights_version: u32,
     /// The robots that answered, ascending id.
