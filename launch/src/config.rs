@@ -67,9 +67,14 @@ pub enum ConfigError {
     #[error("robot {id} is overridden in the launch file but the team has {robots} robots")]
     OverrideOutOfTeam { id: u32, robots: u32 },
     #[error(
-        "policy {policy} needs the whole team's coverage sets: robots run one of gnn, decent, myopic, random"
+        "policy {policy} needs the whole team's coverage sets: robots run one of {}",
+        robot_policies()
     )]
     Centralized { policy: PolicyKind },
+    #[error(
+        "robot {id}'s args set {flag}, which the scenario sets for every robot: change the scenario instead"
+    )]
+    ScenarioFlag { id: u32, flag: String },
     #[error("--weights {path}: {source}")]
     Bundle {
         path: PathBuf,
@@ -81,6 +86,17 @@ pub enum ConfigError {
         scenario: String,
         source: models::features::FeatureConfigError,
     },
+}
+
+/// The policies a robot can run, for messages.
+fn robot_policies() -> String {
+    PolicyKind::names(PolicyKind::ALL.into_iter().filter(|p| p.runs_on_a_robot()))
+}
+
+/// Whether a robot argument is one of the flags the scenario sets for every robot.
+fn owned_flag(arg: &str) -> bool {
+    let flag = arg.split('=').next().unwrap_or(arg);
+    robot_node::cli::RobotConfigArgs::FLAGS.contains(&flag)
 }
 
 /// `Err(problem)` unless `name` is a valid run name (it prefixes iceoryx2 files and names
@@ -130,6 +146,12 @@ impl TeamConfig {
             let id = over.id.into_inner();
             if id >= robots {
                 return Err(ConfigError::OverrideOutOfTeam { id, robots });
+            }
+            if let Some(flag) = over.args.iter().find(|a| owned_flag(a)) {
+                return Err(ConfigError::ScenarioFlag {
+                    id,
+                    flag: flag.clone(),
+                });
             }
             overrides.insert(
                 id,
@@ -185,7 +207,7 @@ impl TeamConfig {
     /// error, not one per robot.
     fn check_bundles(&self) -> Result<(), ConfigError> {
         let mut checked: Vec<Option<&PathBuf>> = Vec::new();
-        for id in (0..self.robots).filter(|&id| self.policy_of(id) == PolicyKind::Gnn) {
+        for id in (0..self.robots).filter(|&id| self.policy_of(id).needs_weights()) {
             let path = self.weights_of(id);
             if checked.contains(&path) {
                 continue;
@@ -329,5 +351,23 @@ mod tests {
         let e = TeamConfig::merge(&args(&["--scenario", "nowhere"]), LaunchFile::default())
             .unwrap_err();
         assert!(matches!(e, ConfigError::Scenario(_)));
+    }
+
+    #[test]
+    fn a_robot_cannot_override_what_the_scenario_sets() {
+        let file = LaunchFile::parse(
+            "[[robot]]\nid = 1\nargs = [\"--communication-range=30\"]\n",
+            "team.toml",
+        )
+        .unwrap();
+        let e = TeamConfig::merge(&args(&[]), file).unwrap_err();
+        assert!(matches!(e, ConfigError::ScenarioFlag { id: 1, .. }), "{e}");
+    }
+
+    #[test]
+    fn a_centralized_policy_is_refused_naming_the_robot_policies() {
+        let file = LaunchFile::parse("policy = \"greedy\"\n", "team.toml").unwrap();
+        let e = TeamConfig::merge(&args(&[]), file).unwrap_err();
+        assert!(e.to_string().contains("decent, myopic, random, gnn"), "{e}");
     }
 }

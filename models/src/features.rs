@@ -136,13 +136,7 @@ pub enum FeatureConfigError {
 impl FeatureConfig {
     /// The paper's geometry (`r_c = 10`, `r_s = 20`, `d_m = 20`, half width 6) with `set`.
     pub fn paper(set: FeatureSet) -> FeatureConfig {
-        FeatureConfig {
-            set,
-            communication_range: 10.0,
-            sensing_range: 20.0,
-            move_length: 20.0,
-            half_width: 6.0,
-        }
+        FeatureConfig::for_robots(set, &RobotConfig::PAPER)
     }
 
     /// Features `set` for robots configured as `robot`.

@@ -77,7 +77,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         actuator: JsonLinesActuator(std::io::stdout().lock()),
         policy: Box::new(Myopic),
         hood: Neighbourhood::new(Box::new(net.radio(0)), Duration::from_millis(10)),
-        config: tracking::RobotConfig::paper(tracking::Grid::new(100, 100)),
+        config: tracking::RobotConfig::PAPER,
         slow: None,
         weights: None,
         decisions: None,

@@ -89,7 +89,7 @@ fn run(policy: Box<dyn Policy>) -> Vec<ActionReport> {
         actuator: Vec::new(),
         policy,
         hood: Neighbourhood::new(Box::new(net.radio(ME)), Duration::from_millis(1)),
-        config: tracking::RobotConfig::paper(tracking::Grid::new(100, 100)),
+        config: tracking::RobotConfig::PAPER,
         slow: None,
         weights: None,
         decisions: None,
@@ -112,16 +112,14 @@ fn myopic_keeps_deciding_through_bad_readings() {
 
 #[test]
 fn decent_keeps_deciding_through_bad_readings() {
-    assert_decides_on_every_admissible_step(Box::new(Decent { range: 10.0 }));
+    assert_decides_on_every_admissible_step(Box::new(Decent {
+        robot: tracking::RobotConfig::PAPER,
+    }));
 }
 
 #[test]
 fn gnn_keeps_deciding_through_bad_readings() {
-    let gnn = Gnn::new(
-        &models::default_bundle(),
-        &tracking::RobotConfig::paper(tracking::Grid::new(100, 100)),
-    )
-    .unwrap();
+    let gnn = Gnn::new(&models::default_bundle(), &tracking::RobotConfig::PAPER).unwrap();
     assert_decides_on_every_admissible_step(Box::new(gnn));
 }
 
@@ -173,7 +171,7 @@ fn a_custom_sensor_gets_the_same_repairs_and_step_rules() {
         actuator: Vec::new(),
         policy: Box::new(Witness(std::rc::Rc::clone(&seen))),
         hood: Neighbourhood::new(Box::new(net.radio(ME)), Duration::from_millis(1)),
-        config: tracking::RobotConfig::paper(tracking::Grid::new(100, 100)),
+        config: tracking::RobotConfig::PAPER,
         slow: None,
         weights: None,
         decisions: None,

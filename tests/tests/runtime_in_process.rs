@@ -10,7 +10,8 @@ use tracking::{Observation, Primitive};
 use world_sim::Scenario;
 use world_sim::serve::{Episode, Pace, Received, ServeError, StepRecord, Team, run_episode};
 
-const RANGE: f32 = 10.0;
+/// The paper scenario's robots (the map's size does not enter a decision).
+const ROBOT: tracking::RobotConfig = tracking::RobotConfig::PAPER;
 
 /// Every robot decides on its observation, each in its own thread, over one in-process net.
 fn decide_in_threads(
@@ -34,10 +35,7 @@ fn decide_in_threads(
                         actuator: Vec::new(),
                         policy: policy(),
                         hood: Neighbourhood::new(Box::new(radio), Duration::from_secs(10)),
-                        config: tracking::RobotConfig {
-                            communication_range: RANGE,
-                            ..tracking::RobotConfig::paper(tracking::Grid::new(100, 100))
-                        },
+                        config: ROBOT,
                         slow: None,
                         weights: None,
                         decisions: None,
@@ -55,7 +53,7 @@ fn decide_in_threads(
 }
 
 fn decent_policy() -> Box<dyn Policy> {
-    Box::new(Decent { range: RANGE })
+    Box::new(Decent { robot: ROBOT })
 }
 
 #[test]

@@ -19,16 +19,26 @@ pub struct RobotConfig {
 }
 
 impl RobotConfig {
-    /// The paper's robots (`d_m = 20`, half width 6, `r_s = 20`, `r_c = 10`) over `area`.
+    /// The paper's robots (`d_m = 20`, half width 6, `r_s = 20`, `r_c = 10`) on the map of a
+    /// team of 20 (100 x 100 cells): the one place these values are written.
+    pub const PAPER: RobotConfig = RobotConfig {
+        geometry: Geometry {
+            grid: Grid::new(100, 100),
+            move_length: 20,
+            half_width: 6,
+        },
+        sensing_range: 20.0,
+        communication_range: 10.0,
+    };
+
+    /// The paper's robots over `area`.
     pub fn paper(area: Grid) -> RobotConfig {
         RobotConfig {
             geometry: Geometry {
                 grid: area,
-                move_length: 20,
-                half_width: 6,
+                ..RobotConfig::PAPER.geometry
             },
-            sensing_range: 20.0,
-            communication_range: 10.0,
+            ..RobotConfig::PAPER
         }
     }
 }

@@ -107,9 +107,7 @@ impl NodeError {
 fn policy(args: &RobotArgs) -> Result<Box<dyn Policy>, NodeError> {
     let config = args.robot.config();
     Ok(match args.policy {
-        PolicyKind::Decent => Box::new(Decent {
-            range: config.communication_range,
-        }),
+        PolicyKind::Decent => Box::new(Decent { robot: config }),
         PolicyKind::Myopic => Box::new(Myopic),
         PolicyKind::Optimum | PolicyKind::Greedy => {
             return Err(NodeError::Centralized(args.policy));

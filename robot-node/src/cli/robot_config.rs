@@ -3,27 +3,27 @@
 
 use tracking::{Geometry, Grid, RobotConfig};
 
-/// The flags of a [`RobotConfig`]; the defaults are the paper's robots on the map of a team
-/// of 20. The launcher always passes the scenario's values.
+/// The flags of a [`RobotConfig`]; the defaults are [`RobotConfig::PAPER`]. The launcher
+/// always passes the scenario's values.
 #[derive(clap::Args, Clone, Debug, PartialEq)]
 pub struct RobotConfigArgs {
     /// Robots within this distance are neighbours (the paper's r_c).
-    #[arg(long, default_value_t = 10.0, value_parser = positive)]
+    #[arg(long, default_value_t = RobotConfig::PAPER.communication_range, value_parser = positive)]
     pub communication_range: f32,
     /// How far the robot-detecting sensor reaches (r_s).
-    #[arg(long, default_value_t = 20.0, value_parser = positive)]
+    #[arg(long, default_value_t = RobotConfig::PAPER.sensing_range, value_parser = positive)]
     pub sensing_range: f32,
     /// Cells a moving primitive flies (d_m).
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = RobotConfig::PAPER.geometry.move_length)]
     pub move_length: u32,
     /// Cells the camera sees on each side of the flown segment.
-    #[arg(long, default_value_t = 6)]
+    #[arg(long, default_value_t = RobotConfig::PAPER.geometry.half_width)]
     pub half_width: u32,
     /// The area's width in cells.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = RobotConfig::PAPER.geometry.grid.width)]
     pub area_width: u32,
     /// The area's height in cells.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = RobotConfig::PAPER.geometry.grid.height)]
     pub area_height: u32,
 }
 
@@ -47,6 +47,16 @@ impl RobotConfigArgs {
             communication_range: self.communication_range,
         }
     }
+
+    /// The flags these arguments own, which nothing else may pass to a robot.
+    pub const FLAGS: [&'static str; 6] = [
+        "--communication-range",
+        "--sensing-range",
+        "--move-length",
+        "--half-width",
+        "--area-width",
+        "--area-height",
+    ];
 
     /// The command-line arguments that give a robot `config`.
     pub fn args_of(config: &RobotConfig) -> Vec<String> {
@@ -96,6 +106,6 @@ mod tests {
         assert!(Cli::try_parse_from(["robot", "--communication-range", "0"]).is_err());
         assert!(Cli::try_parse_from(["robot", "--sensing-range", "NaN"]).is_err());
         let defaults = Cli::parse_from(["robot"]).robot.config();
-        assert_eq!(defaults, RobotConfig::paper(Grid::new(100, 100)));
+        assert_eq!(defaults, RobotConfig::PAPER);
     }
 }

@@ -9,12 +9,14 @@ use super::{Decision, Policy, PolicyError, neighbours};
 use crate::neighbourhood::Neighbourhood;
 use tracking::observation::sets_of_masks;
 use tracking::planner::neighbourhood_choice;
-use tracking::{CoverageMessage, CoverageTable, MessageKind, NeighbourMessage, Observation};
+use tracking::{
+    CoverageMessage, CoverageTable, MessageKind, NeighbourMessage, Observation, RobotConfig,
+};
 
-/// Decent-gre with communication range `range`.
+/// Decent-gre over the neighbours within the robot's `r_c`.
 #[derive(Clone, Copy, Debug)]
 pub struct Decent {
-    pub range: f32,
+    pub robot: RobotConfig,
 }
 
 impl Policy for Decent {
@@ -27,7 +29,7 @@ impl Policy for Decent {
         obs: &Observation,
         hood: &mut Neighbourhood,
     ) -> Result<Decision, PolicyError> {
-        let near = neighbours(obs, self.range);
+        let near = neighbours(obs, self.robot.communication_range);
         let own = CoverageMessage {
             step: obs.step,
             sender: obs.robot,
