@@ -23,7 +23,7 @@ fn main() -> ExitCode {
     match coordinator::cli::run(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {:#}", anyhow::Error::from(e));
+            eprintln!("error: {}", support::error_line(&e));
             ExitCode::from(2)
         }
     }

@@ -65,7 +65,7 @@ pub fn figures(
 
 /// Fig. 4: small teams (with the optimum) and large teams, the GNN against the classical planners.
 fn fig4(out: &Path, bundle: &Bundle, trials: usize, seed: u64) -> Result<(), PaperError> {
-    let gnn = [("gnn", bundle)];
+    let gnn = [(PolicyKind::Gnn.name(), bundle)];
     let small = compare_with_gnn(
         "paper",
         &[4, 6, 8, 10],
@@ -117,7 +117,7 @@ fn table_one(out: &Path, trials: usize, seed: u64, table: &[String]) -> Result<(
             trials,
             seed,
             &[],
-            &[("gnn", bundle)],
+            &[(PolicyKind::Gnn.name(), bundle)],
             Messages::Exchanged,
         )?;
         cells.push(gnn_ratios(&report, &sizes));
@@ -157,7 +157,7 @@ fn gnn_ratios(report: &Report, sizes: &[usize]) -> Vec<f64> {
             report
                 .rows
                 .iter()
-                .find(|r| r.robots == n && r.planner == "gnn")
+                .find(|r| r.robots == n && r.planner == PolicyKind::Gnn.name())
                 .map_or(f64::NAN, |r| r.ratio_to_greedy)
         })
         .collect()

@@ -44,7 +44,7 @@ pub fn main() -> ExitCode {
     match launch(&cli.launch) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("launch: {}", with_sources(&e));
+            eprintln!("launch: {}", support::error_line(&e));
             ExitCode::FAILURE
         }
     }
@@ -77,17 +77,6 @@ fn report_figures(args: &cli::ReportArgs) -> ExitCode {
 fn init_tracing(default: &str) {
     wire::quiet_iceoryx_log();
     support::logging::init(default);
-}
-
-/// `error` and its sources in one line: `outer: inner: innermost`.
-fn with_sources(error: &dyn std::error::Error) -> String {
-    let mut line = error.to_string();
-    let mut source = error.source();
-    while let Some(e) = source {
-        line.push_str(&format!(": {e}"));
-        source = e.source();
-    }
-    line
 }
 
 /// Why a launch could not run or could not be reported.

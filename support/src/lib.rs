@@ -1,13 +1,16 @@
 //! What every crate of the workspace needs once: the logging set-up of a binary
-//! ([`logging::init`]), writing a file atomically ([`write_atomically`]), and the content hash
-//! stored in bundles and data sets ([`content_hash`]).
+//! ([`logging::init`]) and how it shows an error ([`error_line`]), writing a file atomically
+//! ([`write_atomically`]), and the content hash stored in bundles and data sets
+//! ([`content_hash`]).
 //!
 //! It depends on no workspace crate, no transport and no learning library, so that any crate
 //! can use it.
 
+mod error;
 mod fs;
 mod hash;
 pub mod logging;
 
+pub use error::error_line;
 pub use fs::{WriteError, write_atomically};
 pub use hash::content_hash;

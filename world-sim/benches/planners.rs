@@ -26,7 +26,7 @@ fn pool(robots: usize) -> Vec<(CoverageTable, CommGraph)> {
 }
 
 fn planners(c: &mut Criterion) {
-    let mut group = c.benchmark_group("opt");
+    let mut group = c.benchmark_group("optimum");
     group.sample_size(20);
     for n in [10, 14] {
         let tables = pool(n);

@@ -36,28 +36,10 @@ fn main() -> ExitCode {
     match world_sim::cli::run(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", one_line(&chain(&e)));
+            eprintln!("error: {}", one_line(&support::error_line(&e)));
             ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
         }
     }
-}
-
-/// The error and its causes joined by ": ", leaving out a cause whose text the message before
-/// it already shows (several library errors print their source themselves).
-fn chain(e: &dyn std::error::Error) -> String {
-    let mut shown = String::new();
-    let mut cause = Some(e);
-    while let Some(e) = cause {
-        let text = e.to_string();
-        if !shown.contains(&text) {
-            if !shown.is_empty() {
-                shown.push_str(": ");
-            }
-            shown.push_str(&text);
-        }
-        cause = e.source();
-    }
-    shown
 }
 
 /// Clap's message without its usage block, on one line.

@@ -309,7 +309,7 @@ fn draw_coverage<DB: DrawingBackend>(
             .draw()?;
         for (name, colour, value) in [
             (
-                "greedy",
+                tracking::PolicyKind::Greedy.name(),
                 INK,
                 (|s: &StepCoverage| s.greedy_covered) as fn(&StepCoverage) -> u64,
             ),

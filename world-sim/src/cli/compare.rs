@@ -29,7 +29,7 @@ pub(super) fn compare(
         && planners.iter().any(|p| p.kind() == PolicyKind::Optimum)
         && !force
     {
-        return Err(CliError::OptTooLarge {
+        return Err(CliError::OptimumTooLarge {
             robots: n,
             limit: OPTIMUM_LIMIT,
         });

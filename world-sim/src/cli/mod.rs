@@ -163,7 +163,7 @@ pub enum CliError {
     #[error(transparent)]
     Write(#[from] support::WriteError),
     #[error("optimum on {robots} robots may take very long (limit {limit} without --force)")]
-    OptTooLarge { robots: usize, limit: usize },
+    OptimumTooLarge { robots: usize, limit: usize },
     #[error("scenario `{scenario}` gives no linked instance of {robots} robots")]
     NoInstance { scenario: String, robots: usize },
     #[error(transparent)]
@@ -177,7 +177,7 @@ impl CliError {
         match self {
             CliError::Scenario(_)
             | CliError::Compare(_)
-            | CliError::OptTooLarge { .. }
+            | CliError::OptimumTooLarge { .. }
             | CliError::NoInstance { .. } => true,
             CliError::Instance(e) => !matches!(e, InstanceError::Write { .. }),
             CliError::Recording(e) => !matches!(e, RecordingError::Write { .. }),
