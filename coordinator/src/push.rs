@@ -14,8 +14,8 @@ use tracking::ActionReport;
 pub use tracking::rollout::PushOutcome;
 use tracking::rollout::{holding, next_version, push_outcome};
 use wire::{
-    Ipc, RunName, Topic, WireAction, WireError, decode_action, encode_weights_header, open_topic,
-    open_weights, run_is_active,
+    COORDINATOR_NODE, Ipc, RunName, Topic, WireAction, WireError, decode_action,
+    encode_weights_header, open_topic, open_weights, run_is_active,
 };
 
 /// How often the coordinator looks at the team's actions while it waits.
@@ -28,8 +28,6 @@ pub enum PushError {
     Wire(#[from] WireError),
     #[error("no run named `{0}` is active (is the team running?)")]
     NoRun(String),
-    #[error("iceoryx2 could not {what}: {detail}")]
-    Port { what: String, detail: String },
     #[error("the team of run `{run}` acted no step within {waited:?}")]
     NoActions { run: String, waited: Duration },
     #[error(
@@ -46,10 +44,7 @@ pub enum PushError {
 }
 
 fn port(what: &str, e: impl std::fmt::Debug) -> PushError {
-    PushError::Port {
-        what: what.to_owned(),
-        detail: format!("{e:?}"),
-    }
+    PushError::Wire(wire::iceoryx(what, e))
 }
 
 /// The latest action of every robot seen so far.
@@ -92,7 +87,7 @@ pub fn push(
         return Err(PushError::NoRun(run.to_string()));
     }
     let len = u64::try_from(bytes.len()).map_err(|_| PushError::TooLarge(bytes.len()))?;
-    let node = run.node("coordinator")?;
+    let node = run.node(COORDINATOR_NODE)?;
     let mut team = TeamView {
         subscriber: open_topic::<WireAction>(&node, run, Topic::Action)?
             .subscriber_builder()

@@ -1,8 +1,8 @@
 //! Where a robot's chosen primitive goes, with what the decision cost.
 
 use std::io::Write;
-use std::time::Duration;
 use tracking::ActionReport;
+use tracking::action::micros;
 
 /// An actuator that can no longer take actions.
 #[derive(Debug, thiserror::Error)]
@@ -44,9 +44,4 @@ impl<W: Write> Actuator for JsonLinesActuator<W> {
         self.0.flush()?;
         Ok(())
     }
-}
-
-/// Microseconds with nanosecond resolution.
-pub fn micros(d: Duration) -> f64 {
-    d.as_nanos() as f64 / 1000.0
 }

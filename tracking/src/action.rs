@@ -47,3 +47,9 @@ impl ActionReport {
         }
     }
 }
+
+/// `d` in microseconds with nanosecond resolution: the unit of every timing in records and
+/// reports.
+pub fn micros(d: Duration) -> f64 {
+    d.as_nanos() as f64 / 1000.0
+}

@@ -34,7 +34,7 @@ pub use convert::{
 };
 pub use payload::*;
 pub use service::{
-    EventLimits, EventService, Ipc, PubSub, PubSubLimits, RunName, SIM_NODE, Topic, Wake,
-    WeightsService, WireError, monotonic_ns, open_existing_topic, open_existing_wake, open_topic,
-    open_wake, open_weights, quiet_iceoryx_log, robot_node_name,
+    COORDINATOR_NODE, EventLimits, EventService, Ipc, PubSub, PubSubLimits, RunName, SIM_NODE,
+    Topic, Wake, WeightsService, WireError, iceoryx, monotonic_ns, open_existing_topic,
+    open_existing_wake, open_topic, open_wake, open_weights, quiet_iceoryx_log, robot_node_name,
 };

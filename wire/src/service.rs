@@ -36,6 +36,8 @@ pub fn quiet_iceoryx_log() {
 
 /// The name of world-sim's node in every run: robots watch it to know the world is alive.
 pub const SIM_NODE: &str = "world-sim";
+/// The name of a coordinator's node while it pushes weights into a run.
+pub const COORDINATOR_NODE: &str = "coordinator";
 
 /// The name of robot `id`'s node.
 pub fn robot_node_name(id: RobotId) -> String {
@@ -63,7 +65,8 @@ pub enum WireError {
     },
 }
 
-pub(crate) fn iceoryx(what: impl Into<String>, detail: impl Debug) -> WireError {
+/// An iceoryx2 failure to `what`: the one error every process's ports report.
+pub fn iceoryx(what: impl Into<String>, detail: impl Debug) -> WireError {
     WireError::Iceoryx {
         what: what.into(),
         detail: format!("{detail:?}"),

@@ -27,15 +27,10 @@ use wire::{Ipc, RunName, WireError, robot_node_name};
 pub enum IpcError {
     #[error(transparent)]
     Wire(#[from] WireError),
-    #[error("iceoryx2 could not {what}: {detail}")]
-    Port { what: String, detail: String },
 }
 
 pub(crate) fn port_error(what: &str, e: impl Debug) -> IpcError {
-    IpcError::Port {
-        what: what.to_owned(),
-        detail: format!("{e:?}"),
-    }
+    IpcError::Wire(wire::iceoryx(what, e))
 }
 
 /// How long a starting robot waits for its teammates' inboxes to appear.

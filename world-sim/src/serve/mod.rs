@@ -20,6 +20,7 @@ use crate::{Scenario, ScenarioError};
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
+use tracking::action::micros;
 use tracking::planner::greedy;
 use tracking::rollout::TeamSwitch;
 use tracking::{ActionReport, Observation, Primitive};
@@ -65,8 +66,6 @@ pub enum ServeError {
     Scenario(#[from] ScenarioError),
     #[error(transparent)]
     Wire(#[from] WireError),
-    #[error("iceoryx2 could not {what}: {detail}")]
-    Port { what: String, detail: String },
     #[error("scenario `{scenario}` gives no linked instance of {robots} robots")]
     NoInstance { scenario: String, robots: u32 },
     #[error("run `{0}` already has a live world-sim")]
@@ -76,10 +75,7 @@ pub enum ServeError {
 }
 
 pub(crate) fn port_error(what: &str, e: impl std::fmt::Debug) -> ServeError {
-    ServeError::Port {
-        what: what.to_owned(),
-        detail: format!("{e:?}"),
-    }
+    ServeError::Wire(wire::iceoryx(what, e))
 }
 
 /// An action as world-sim received it.
@@ -316,8 +312,4 @@ pub fn run_serve(args: &ServeArgs) -> Result<EpisodeSummary, ServeError> {
         &mut team,
         record.as_mut().map(|w| w as &mut dyn Write),
     )
-}
-
-fn micros(d: Duration) -> f64 {
-    d.as_nanos() as f64 / 1000.0
 }
