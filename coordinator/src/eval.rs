@@ -4,7 +4,7 @@
 //! every robot's own features; `world_sim::compare` supplies the instances, the planners and
 //! the tables, so the GNN's rows are computed exactly as every other row.
 
-use crate::team::TeamInputs;
+use crate::inputs::TeamInputs;
 use crate::{WriteFileError, write_file};
 use models::{Bundle, BundleError, FeatureConfig, StagedModel, argmax, simulate_team};
 use std::path::{Path, PathBuf};

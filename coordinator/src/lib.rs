@@ -5,9 +5,9 @@ pub mod cli;
 pub mod dataset;
 pub mod eval;
 pub mod figures;
+pub mod inputs;
 pub mod paper;
 pub mod push;
-pub mod team;
 pub mod train;
 
 use std::path::{Path, PathBuf};

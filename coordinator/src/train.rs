@@ -6,7 +6,7 @@
 //! the best epoch by that ratio is kept (accuracy alone rewards copying easy robots).
 
 use crate::dataset::{Dataset, Example};
-use crate::team::{TeamInputs, feature_config};
+use crate::inputs::{TeamInputs, feature_config};
 use burn::nn::loss::CrossEntropyLoss;
 use burn::nn::loss::CrossEntropyLossConfig;
 use burn::optim::lr_scheduler::cosine::CosineAnnealingLrSchedulerConfig;

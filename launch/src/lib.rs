@@ -1,8 +1,8 @@
 //! The launcher: starts world-sim and N robot-node processes from a launch file or flags,
 //! supervises them, removes the run's shared memory, and reports the run.
 //!
-//! Its parts, each with one job: what to launch ([`cli`], [`launch_file`], [`config`],
-//! [`policy`]); starting, supervising and stopping the processes ([`supervise`]); and what
+//! Its parts, each with one job: what to launch ([`cli`], [`launch_file`], [`config`]);
+//! starting, supervising and stopping the processes ([`supervise`]); and what
 //! the run did, from the record the simulator wrote and what supervision saw ([`report`]:
 //! the summary, the JSON report and its table, latency percentiles, the memory samples,
 //! the figures). [`launch`] runs the three in order.

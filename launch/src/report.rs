@@ -4,16 +4,16 @@
 //! and the figures drawn from reports ([`figures`]). Nothing here starts or stops a process.
 
 pub mod figures;
-pub mod histogram;
+pub mod latencies;
+pub mod log_histogram;
 pub mod memory;
-pub mod percentile;
 pub mod summary;
 
 use crate::config::TeamConfig;
 use crate::supervise::{Death, End, Outcome};
-use histogram::LogHistogram;
+use latencies::Quantiles;
+use log_histogram::LogHistogram;
 use memory::MemoryReport;
-use percentile::Quantiles;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -304,7 +304,7 @@ mod tests {
             }
         }
         let p50 = json["decision_latency_us"]["p50"].as_f64().unwrap();
-        crate::report::percentile::assert_within_precision(&[p50], &[6.0]);
+        crate::report::latencies::assert_within_precision(&[p50], &[6.0]);
         assert_eq!(json["team_step_latency_us"]["max"], 200.0);
         assert_eq!(json["weights_versions"], serde_json::json!([1]));
         assert_eq!(json["per_robot"][1]["decision_p50_us"], 7.0);

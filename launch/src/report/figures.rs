@@ -7,7 +7,7 @@
 //!   the centralized greedy covers on the same state.
 
 use crate::report::Report;
-use crate::report::histogram::LogHistogram;
+use crate::report::log_histogram::LogHistogram;
 use crate::report::summary::StepCoverage;
 use plotters::coord::Shift;
 use plotters::prelude::*;

@@ -10,7 +10,7 @@
 //! step is done the processes are still starting, which is not growth. They are read by the
 //! supervisor ([`crate::supervise::memory_usage`]).
 
-use crate::report::percentile::nearest_rank;
+use crate::report::latencies::nearest_rank;
 use crate::report::summary::CLEAN_FROM_STEP;
 use crate::supervise::memory_usage::{MemoryError, MemoryUsage, SUPPORTED};
 use serde::{Deserialize, Serialize};

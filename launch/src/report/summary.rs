@@ -6,8 +6,8 @@
 //! [`StepRecord`]), leniently: a line that is not a step (the one a crash cut, say) is left
 //! out and counted, and one line at a time, so a long run's record is never all in memory.
 
-use crate::report::histogram::LogHistogram;
-use crate::report::percentile::{Latencies, Quantiles};
+use crate::report::latencies::{Latencies, Quantiles};
+use crate::report::log_histogram::LogHistogram;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::BufRead;
@@ -278,7 +278,7 @@ fn whole_lines(tail: &[u8], starts_the_record: bool) -> &[u8] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::report::percentile::assert_within_precision;
+    use crate::report::latencies::assert_within_precision;
 
     /// Three steps as world-sim writes them (robot 1 missed step 1's deadline), a blank line,
     /// and a fourth cut by a crash.

@@ -75,8 +75,8 @@ pub fn greedy_record(
         Some(&mut lines),
     )?;
     let text = String::from_utf8(lines).expect("the record is JSON");
-    Ok(text
-        .lines()
-        .map(|l| serde_json::from_str(l).expect("a record line reads back"))
-        .collect())
+    Ok(
+        crate::recording::parse_json_lines(&text, "<greedy episode>")
+            .expect("the record just written reads back"),
+    )
 }

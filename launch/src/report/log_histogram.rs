@@ -2,7 +2,7 @@
 //! the same relative resolution at 50 µs as at 50 ms. Binned from the run's HDR histogram
 //! ([`Latencies`]), whose buckets (0.1 %) are far finer than these bins (12 %).
 
-use crate::report::percentile::Latencies;
+use crate::report::latencies::Latencies;
 use serde::{Deserialize, Serialize};
 
 /// Counts of values in bins of equal width on a log scale.
