@@ -5,13 +5,14 @@
 //! one [`Sensor`] among others, and the same loop runs against a real one.
 //!
 //! - [`sensor`]: where observations come from (world-sim over iceoryx2, a file replay).
-//! - [`radio`]: neighbour messaging (iceoryx2, in-process).
+//! - [`radio`]: neighbour messaging (iceoryx2, zenoh, in-process).
 //! - [`neighbourhood`]: tagged exchanges with per-hop deadlines on top of a radio.
 //! - [`policy`]: `gnn` (staged inference hop by hop), `decent`, `myopic`, `random`.
 //! - [`actuator`]: where the chosen primitive goes, with its timings.
 //! - [`robot`]: the loop, and what each step cost.
 //! - [`weights`]: pushed weights bundles, held until the team switches.
 //! - [`ipc`]: the iceoryx2 sensor, radio and actuator.
+//! - [`zenoh_radio`]: the radio over zenoh, for neighbours on other hosts.
 //! - [`cli`]: the process's arguments and entry point, hostable by another binary.
 
 pub mod actuator;
@@ -23,6 +24,7 @@ pub mod radio;
 pub mod robot;
 pub mod sensor;
 pub mod weights;
+pub mod zenoh_radio;
 
 pub use actuator::{Actuator, ActuatorError};
 pub use neighbourhood::{Neighbourhood, StepTiming};

@@ -25,6 +25,7 @@ mod cleanup;
 mod convert;
 mod payload;
 mod service;
+pub mod zenoh;
 
 pub use cleanup::{CleanupReport, cleanup_run, leftover_files, live_nodes, run_is_active};
 pub use convert::{

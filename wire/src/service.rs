@@ -56,6 +56,8 @@ pub enum WireError {
     BadRunName(String),
     #[error("iceoryx2 could not {what}: {detail}")]
     Iceoryx { what: String, detail: String },
+    #[error("zenoh could not {what}: {detail}")]
+    Zenoh { what: String, detail: String },
     #[error("run `{run}` is in use by {alive} live iceoryx2 node(s)")]
     RunActive { run: String, alive: usize },
     #[error("could not remove {path}: {source}")]

@@ -28,6 +28,8 @@ pub enum Discarded {
     ForeignRun { expected: u64, found: u64 },
     #[error("gnn message of robot {sender} at step {step} has a non-finite vector")]
     NonFiniteVector { sender: RobotId, step: u64 },
+    #[error("malformed message: {0}")]
+    Malformed(String),
     #[error("weights version {version} states {stated} bytes, {received} arrived")]
     WrongLength {
         version: u32,
