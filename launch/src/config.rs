@@ -68,7 +68,7 @@ pub enum ConfigError {
     OverrideOutOfTeam { id: u32, robots: u32 },
     #[error(
         "policy {policy} needs the whole team's coverage sets: robots run one of {}",
-        robot_policies()
+        PolicyKind::names(PolicyKind::on_a_robot())
     )]
     Centralized { policy: PolicyKind },
     #[error(
@@ -86,11 +86,6 @@ pub enum ConfigError {
         scenario: String,
         source: models::features::FeatureConfigError,
     },
-}
-
-/// The policies a robot can run, for messages.
-fn robot_policies() -> String {
-    PolicyKind::names(PolicyKind::ALL.into_iter().filter(|p| p.runs_on_a_robot()))
 }
 
 /// Whether a robot argument is one of the flags the scenario sets for every robot.

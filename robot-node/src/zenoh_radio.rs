@@ -12,6 +12,7 @@ use tracking::{MessageKind, NeighbourMessage, RobotId};
 use wire::RunName;
 use wire::zenoh::{decode_message, encode_message, inbox_key};
 use zenoh::Wait;
+use zenoh::bytes::ZBytes;
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::Sample;
@@ -87,7 +88,8 @@ impl ZenohRadio {
 
 impl Radio for ZenohRadio {
     fn send(&mut self, to: &[RobotId], message: &NeighbourMessage) -> Result<(), RadioError> {
-        let bytes = encode_message(message, self.run.id());
+        // Encoded once; each put shares the buffer (a ZBytes clone is a reference count).
+        let bytes = ZBytes::from(encode_message(message, self.run.id()));
         let me = self.me;
         for &j in to.iter().filter(|&&j| j != me) {
             match self.link(j) {

@@ -65,6 +65,11 @@ impl PolicyKind {
         !matches!(self, PolicyKind::Optimum | PolicyKind::Greedy)
     }
 
+    /// The policies one robot can run, in registry order.
+    pub fn on_a_robot() -> impl Iterator<Item = PolicyKind> + Clone {
+        PolicyKind::ALL.into_iter().filter(|k| k.runs_on_a_robot())
+    }
+
     /// Whether it is one of the classical planners (`tracking::planner`), not learned.
     pub fn is_planner(self) -> bool {
         !self.needs_weights()
@@ -114,11 +119,10 @@ mod tests {
                 assert!(kind.runs_on_a_robot() && !kind.is_planner());
             }
         }
-        let robots: Vec<_> = PolicyKind::ALL
-            .into_iter()
-            .filter(|k| k.runs_on_a_robot())
-            .collect();
-        assert_eq!(PolicyKind::names(robots), "decent, myopic, random, gnn");
+        assert_eq!(
+            PolicyKind::names(PolicyKind::on_a_robot()),
+            "decent, myopic, random, gnn"
+        );
         assert!("opt".parse::<PolicyKind>().is_err());
     }
 }

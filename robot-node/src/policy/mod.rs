@@ -94,7 +94,7 @@ pub fn robot_policy(name: &str) -> Result<PolicyKind, String> {
     } else {
         Err(format!(
             "{kind} needs the whole team's coverage sets; a robot runs one of {}",
-            PolicyKind::names(PolicyKind::ALL.into_iter().filter(|k| k.runs_on_a_robot()))
+            PolicyKind::names(PolicyKind::on_a_robot())
         ))
     }
 }

@@ -40,7 +40,11 @@ pub enum NotAPlanner {
 
 /// `name` as a classical planner: the parser of every `--planner` and `--planners`.
 pub fn parse_planner(name: &str) -> Result<PolicyKind, NotAPlanner> {
-    let kind: PolicyKind = name.parse()?;
+    as_planner(name.parse()?)
+}
+
+/// `kind`, if it is a classical planner.
+pub fn as_planner(kind: PolicyKind) -> Result<PolicyKind, NotAPlanner> {
     if kind.is_planner() {
         Ok(kind)
     } else {

@@ -23,7 +23,7 @@ fn zenoh_error(what: &str, e: impl std::fmt::Display) -> WireError {
 /// accident.
 pub fn open_session(endpoints: &ZenohEndpoints) -> Result<Session, WireError> {
     let mut config = zenoh::Config::default();
-    let list = |items: &[String]| serde_list(items);
+    let list = |items: &[String]| serde_json::to_string(items).expect("strings serialize");
     for (key, value) in [
         ("mode", "\"peer\"".to_owned()),
         ("scouting/multicast/enabled", "false".to_owned()),
@@ -48,13 +48,4 @@ pub fn listening_on(session: &Session) -> Vec<String> {
         .into_iter()
         .map(|l| l.to_string())
         .collect()
-}
-
-/// `items` as a JSON list of strings.
-fn serde_list(items: &[String]) -> String {
-    let quoted: Vec<String> = items
-        .iter()
-        .map(|i| format!("\"{}\"", i.replace('\\', "\\\\").replace('"', "\\\"")))
-        .collect();
-    format!("[{}]", quoted.join(","))
 }

@@ -8,7 +8,8 @@ use std::time::{Duration, Instant};
 use tracking::PolicyKind;
 use tracking::graph::CommGraph;
 use tracking::planner::{
-    NotAPlanner, decent_choice, greedy, myopic_choice, optimum, parse_planner, random_moves,
+    NotAPlanner, as_planner, decent_choice, greedy, myopic_choice, optimum, parse_planner,
+    random_moves,
 };
 use tracking::{CoverageTable, Primitive};
 
@@ -68,11 +69,7 @@ pub struct Classical(PolicyKind);
 impl Classical {
     /// `kind` if it is a classical planner.
     pub fn new(kind: PolicyKind) -> Result<Classical, NotAPlanner> {
-        if kind.is_planner() {
-            Ok(Classical(kind))
-        } else {
-            Err(NotAPlanner::Learned(kind))
-        }
+        as_planner(kind).map(Classical)
     }
 
     pub fn kind(self) -> PolicyKind {
