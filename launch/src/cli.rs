@@ -49,6 +49,11 @@ pub struct LaunchArgs {
     /// Team size [default: 20].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub robots: Option<u32>,
+    /// Simulated hosts, 1..=N: robot j lives on host j % K, world-sim on host 0; each host
+    /// is its own iceoryx2 domain and the hosts are joined by zenoh on loopback, through a
+    /// router this launcher runs [default: 1].
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u32).range(1..))]
+    pub hosts: Option<u32>,
     /// Steps of the episode [default: 200].
     #[arg(long, value_name = "T", value_parser = clap::value_parser!(u64).range(1..))]
     pub steps: Option<u64>,

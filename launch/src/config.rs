@@ -23,6 +23,10 @@ pub const DEFAULT_MEMORY_SAMPLE_MS: u64 = 1000;
 #[derive(Clone, Debug, PartialEq)]
 pub struct TeamConfig {
     pub robots: u32,
+    /// Simulated hosts (1: everything on this host's iceoryx2).
+    pub hosts: u32,
+    /// The zenoh router joining the hosts, once the launcher has started it.
+    pub zenoh_router: Option<String>,
     pub steps: u64,
     pub policy: PolicyKind,
     pub weights: Option<PathBuf>,
@@ -64,6 +68,8 @@ pub enum ConfigError {
     Scenario(#[from] world_sim::ScenarioError),
     #[error("invalid --run `{name}`: {problem}")]
     RunName { name: String, problem: String },
+    #[error("--hosts {hosts} must be between 1 and the team size {robots}")]
+    Hosts { hosts: u32, robots: u32 },
     #[error("robot {id} is overridden in the launch file but the team has {robots} robots")]
     OverrideOutOfTeam { id: u32, robots: u32 },
     #[error(
@@ -158,8 +164,17 @@ impl TeamConfig {
                 },
             );
         }
+        let hosts = args
+            .hosts
+            .or(file.hosts.map(|h| h.into_inner()))
+            .unwrap_or(1);
+        if hosts == 0 || hosts > robots {
+            return Err(ConfigError::Hosts { hosts, robots });
+        }
         let config = TeamConfig {
             robots,
+            hosts,
+            zenoh_router: None,
             steps: args
                 .steps
                 .or(file.steps.map(|s| s.into_inner()))

@@ -15,6 +15,7 @@ use tracking::PolicyKind;
 #[serde(deny_unknown_fields)]
 pub struct LaunchFile {
     pub robots: Option<Spanned<usize>>,
+    pub hosts: Option<Spanned<u32>>,
     pub steps: Option<Spanned<u64>>,
     pub policy: Option<PolicyKind>,
     pub weights: Option<PathBuf>,
@@ -109,6 +110,17 @@ impl LaunchFile {
                 origin,
                 robots.span().start,
                 Some("robots".into()),
+                "must be at least 1".into(),
+            ));
+        }
+        if let Some(hosts) = &self.hosts
+            && *hosts.get_ref() == 0
+        {
+            return Err(invalid(
+                text,
+                origin,
+                hosts.span().start,
+                Some("hosts".into()),
                 "must be at least 1".into(),
             ));
         }

@@ -45,7 +45,11 @@ pub fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("launch: {}", support::error_line(&e));
-            ExitCode::FAILURE
+            ExitCode::from(if matches!(e, LaunchError::Config(_)) {
+                2
+            } else {
+                1
+            })
         }
     }
 }
@@ -136,6 +140,8 @@ pub fn launch(args: &LaunchArgs) -> Result<ExitCode, LaunchError> {
         error,
     })?;
     let record = RecordFile::new(&config, &lock)?;
+    let mut config = config;
+    let router = start_router(&mut config)?;
 
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
@@ -159,6 +165,7 @@ pub fn launch(args: &LaunchArgs) -> Result<ExitCode, LaunchError> {
             })?;
     }
     record.write_mcap()?;
+    drop(router);
     drop(cleanup);
     drop(lock);
     Ok(match outcome.end {
@@ -169,6 +176,28 @@ pub fn launch(args: &LaunchArgs) -> Result<ExitCode, LaunchError> {
             ExitCode::FAILURE
         }
     })
+}
+
+/// For a team over several hosts, the zenoh router joining them, in this process; its
+/// endpoint goes into `config`. Dropped, the router closes its port.
+fn start_router(config: &mut TeamConfig) -> Result<Option<zenoh::Session>, LaunchError> {
+    if config.hosts <= 1 {
+        return Ok(None);
+    }
+    let router = wire::zenoh::open_router(&wire::zenoh::ZenohEndpoints {
+        listen: vec![program::LOOPBACK_ANY_PORT.to_owned()],
+        ..Default::default()
+    })?;
+    let endpoint = wire::zenoh::listening_on(&router)
+        .into_iter()
+        .find(|e| e.starts_with("tcp/"))
+        .ok_or_else(|| WireError::Zenoh {
+            what: "say where the router listens".to_owned(),
+            detail: "no tcp endpoint".to_owned(),
+        })?;
+    tracing::info!(hosts = config.hosts, "zenoh router listening on {endpoint}");
+    config.zenoh_router = Some(endpoint);
+    Ok(Some(router))
 }
 
 /// Where world-sim records the run (JSON lines): `--record`, or a temporary file removed

@@ -17,7 +17,7 @@ use memory::MemoryReport;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
-use summary::{CleanPart, StepCoverage, Summary};
+use summary::{CleanPart, Messages, StepCoverage, Summary};
 
 /// The JSON report of a run. It reads back (`launch report` draws figures from reports),
 /// also from an older launch, whose report lacks the fields marked `default`.
@@ -25,6 +25,15 @@ use summary::{CleanPart, StepCoverage, Summary};
 pub struct Report {
     pub run: String,
     pub robots: u32,
+    /// Simulated hosts the team spanned.
+    #[serde(default = "one")]
+    pub hosts: u32,
+    /// `iceoryx2`, `iceoryx2+zenoh` or `zenoh` (see `wire::Hosts::transport`).
+    #[serde(default)]
+    pub transport: String,
+    /// Messages of the run by transport.
+    #[serde(default)]
+    pub messages: Messages,
     /// Steps recorded.
     pub steps: u64,
     pub steps_requested: u64,
@@ -70,6 +79,10 @@ pub struct Report {
     pub memory: MemoryReport,
 }
 
+fn one() -> u32 {
+    1
+}
+
 /// One robot's medians (and decision p99).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RobotReport {
@@ -94,6 +107,12 @@ impl Report {
         Report {
             run: config.run.clone(),
             robots: config.robots,
+            hosts: config.hosts,
+            transport: wire::Hosts::new(config.hosts)
+                .unwrap_or(wire::Hosts::ONE)
+                .transport(config.robots)
+                .to_owned(),
+            messages: summary.messages,
             steps: summary.steps,
             steps_requested: config.steps,
             policy: config.policy.to_string(),

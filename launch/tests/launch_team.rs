@@ -310,12 +310,50 @@ fn a_bad_launch_file_names_file_line_and_key() {
     let file = s.path("team.toml");
     std::fs::write(&file, "robots = 4\nrespwn = true\n").unwrap();
     let output = s.launch().arg("--file").arg(&file).output().unwrap();
-    assert_eq!(code(output.status), Some(1));
+    assert_eq!(code(output.status), Some(2), "bad input");
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(
         stderr.contains(&format!("launch file {}:2:1: key `respwn`", file.display())),
         "{stderr}"
     );
+    s.assert_nothing_left();
+}
+
+#[test]
+fn hosts_outside_one_to_the_team_size_are_refused_before_any_process_starts() {
+    let s = Scratch::new("badhosts");
+    for hosts in ["0", "5"] {
+        let output = s
+            .launch()
+            .args(["--robots", "4", "--hosts", hosts])
+            .output()
+            .unwrap();
+        assert_eq!(
+            code(output.status),
+            Some(2),
+            "--hosts {hosts}: {}",
+            show(&output)
+        );
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(stderr.contains("--hosts"), "{stderr}");
+    }
+    s.assert_nothing_left();
+}
+
+#[test]
+fn a_team_over_two_hosts_reports_its_transports() {
+    let s = Scratch::new("twohosts");
+    let output = s.team(6, 12).args(["--hosts", "2"]).output().unwrap();
+    assert!(output.status.success(), "{}", show(&output));
+    let report = s.report();
+    assert_eq!(report["hosts"], 2);
+    assert_eq!(report["transport"], "iceoryx2+zenoh");
+    assert_eq!(report["missed_actions"], 0);
+    let messages = &report["messages"];
+    for key in ["iceoryx2_sent", "zenoh_sent"] {
+        assert!(messages[key].as_u64().unwrap() > 0, "{key}: {messages}");
+    }
+    assert_eq!(messages["zenoh_dropped"], 0);
     s.assert_nothing_left();
 }
 

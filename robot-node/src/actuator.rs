@@ -18,6 +18,12 @@ pub trait Actuator {
     fn act(&mut self, report: &ActionReport) -> Result<(), ActuatorError>;
 }
 
+impl<A: Actuator + ?Sized> Actuator for Box<A> {
+    fn act(&mut self, report: &ActionReport) -> Result<(), ActuatorError> {
+        (**self).act(report)
+    }
+}
+
 /// Recording actuator: keeps every report.
 impl Actuator for Vec<ActionReport> {
     fn act(&mut self, report: &ActionReport) -> Result<(), ActuatorError> {

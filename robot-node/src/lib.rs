@@ -11,22 +11,27 @@
 //! - [`actuator`]: where the chosen primitive goes, with its timings.
 //! - [`robot`]: the loop, and what each step cost.
 //! - [`weights`]: pushed weights bundles, held until the team switches.
-//! - [`ipc`]: the iceoryx2 sensor, radio and actuator.
-//! - [`zenoh_radio`]: the radio over zenoh, for neighbours on other hosts.
+//! - [`ipc`]: the iceoryx2 sensor, radio, actuator and weights inbox.
+//! - [`net`]: over zenoh, for a team spread over hosts: the radio to other hosts' robots,
+//!   and the sensor, actuator and weights inbox of a robot on another host than world-sim.
+//! - [`host_radio`]: iceoryx2 to the robot's own host, zenoh to the others, in one radio.
 //! - [`cli`]: the process's arguments and entry point, hostable by another binary.
 
 pub mod actuator;
 pub mod cli;
+pub mod host_radio;
 pub mod ipc;
 pub mod neighbourhood;
+pub mod net;
 pub mod policy;
 pub mod radio;
 pub mod robot;
 pub mod sensor;
 pub mod weights;
-pub mod zenoh_radio;
+mod world_link;
 
 pub use actuator::{Actuator, ActuatorError};
+pub use host_radio::HostRadio;
 pub use neighbourhood::{Neighbourhood, StepTiming};
 pub use policy::{Decision, Policy, PolicyError};
 pub use radio::{InProcessNet, InProcessRadio, Radio, RadioError};

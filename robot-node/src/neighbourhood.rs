@@ -9,7 +9,7 @@
 use crate::radio::{Radio, RadioError};
 use std::time::{Duration, Instant};
 use tracking::RobotId;
-use tracking::{MessageKind, NeighbourMessage, Tag};
+use tracking::{MessageKind, MessagesSent, NeighbourMessage, Tag};
 
 /// Early messages kept at most; beyond it the oldest are dropped.
 const MAX_EARLY: usize = 4096;
@@ -25,6 +25,8 @@ pub struct StepTiming {
     pub missed: u32,
     /// Messages dropped because their exchange was over.
     pub late: u32,
+    /// Messages handed to the radio.
+    pub sent: MessagesSent,
 }
 
 /// A robot's exchanges with its neighbours over a [`Radio`].
@@ -36,6 +38,8 @@ pub struct Neighbourhood {
     inbox: Vec<NeighbourMessage>,
     timing: StepTiming,
     dropped: Vec<RobotId>,
+    /// The radio's counts when the step began.
+    sent_before: MessagesSent,
 }
 
 impl Neighbourhood {
@@ -49,6 +53,7 @@ impl Neighbourhood {
             inbox: Vec::new(),
             timing: StepTiming::default(),
             dropped: Vec::new(),
+            sent_before: MessagesSent::default(),
         }
     }
 
@@ -62,10 +67,14 @@ impl Neighbourhood {
             ..StepTiming::default()
         };
         self.dropped.clear();
+        self.sent_before = self.radio.sent();
     }
 
     pub fn timing(&self) -> StepTiming {
-        self.timing
+        StepTiming {
+            sent: self.radio.sent().since(self.sent_before),
+            ..self.timing
+        }
     }
 
     /// Sends `message` to `neighbours` and returns their messages of the same tag, in

@@ -7,7 +7,7 @@
 use std::collections::{HashMap, VecDeque};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::Instant;
-use tracking::{MessageKind, NeighbourMessage, RobotId};
+use tracking::{MessageKind, MessagesSent, NeighbourMessage, RobotId};
 
 /// A radio failure that the robot cannot work around (a lost transport, not a lost message).
 #[derive(Debug, thiserror::Error)]
@@ -32,6 +32,33 @@ pub trait Radio {
     /// path.
     fn prepare(&mut self, _peers: &[RobotId], _kind: MessageKind) -> Result<(), RadioError> {
         Ok(())
+    }
+
+    /// Messages handed to the transport so far, one per message and recipient.
+    fn sent(&self) -> MessagesSent;
+}
+
+/// A transport's inbox, as [`receive_until`] drives it.
+pub(crate) trait Inbox {
+    /// Appends what has arrived to `into`, without blocking.
+    fn take(&mut self, into: &mut Vec<NeighbourMessage>) -> Result<(), RadioError>;
+    /// Blocks until something may have arrived, at most until `deadline`.
+    fn wait(&mut self, deadline: Instant) -> Result<(), RadioError>;
+}
+
+/// [`Radio::receive`] over `inbox`: returns as soon as something arrived, or at `deadline`.
+pub(crate) fn receive_until(
+    inbox: &mut impl Inbox,
+    deadline: Instant,
+    into: &mut Vec<NeighbourMessage>,
+) -> Result<(), RadioError> {
+    loop {
+        let before = into.len();
+        inbox.take(into)?;
+        if into.len() > before || Instant::now() >= deadline {
+            return Ok(());
+        }
+        inbox.wait(deadline)?;
     }
 }
 
@@ -64,6 +91,7 @@ impl InProcessNet {
         InProcessRadio {
             id,
             net: self.clone(),
+            sent: MessagesSent::default(),
         }
     }
 }
@@ -73,6 +101,7 @@ impl InProcessNet {
 pub struct InProcessRadio {
     id: RobotId,
     net: InProcessNet,
+    sent: MessagesSent,
 }
 
 impl Radio for InProcessRadio {
@@ -82,6 +111,7 @@ impl Radio for InProcessRadio {
         for id in to {
             if let Some(queue) = inboxes.queues.get_mut(id) {
                 queue.push_back(message.clone());
+                self.sent.local += 1;
             }
         }
         wake.notify_all();
@@ -110,5 +140,9 @@ impl Radio for InProcessRadio {
                 .map_err(|e| RadioError(e.to_string()))?
                 .0;
         }
+    }
+
+    fn sent(&self) -> MessagesSent {
+        self.sent
     }
 }

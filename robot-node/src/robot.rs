@@ -90,6 +90,7 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
                 rejected_version: weights.rejected,
                 neighbours: neighbours(obs, self.config.communication_range).len() as u32,
                 missed: timing.missed,
+                sent: timing.sent,
             };
             self.actuator.act(&report)?;
             if let Some(out) = self.decisions.as_mut() {

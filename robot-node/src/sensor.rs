@@ -37,6 +37,12 @@ pub trait Sensor {
     fn next(&mut self) -> Result<Option<Sensed>, SensorError>;
 }
 
+impl<S: Sensor + ?Sized> Sensor for Box<S> {
+    fn next(&mut self) -> Result<Option<Sensed>, SensorError> {
+        (**self).next()
+    }
+}
+
 /// Observations of one robot read from JSON lines of [`Observation`]s. Lines of other robots
 /// are passed over; malformed lines are skipped with a warning.
 pub struct ReplaySensor<R> {

@@ -4,7 +4,7 @@
 //! steps would keep them; and two runs on one network that never hear each other.
 
 use robot_node::Neighbourhood;
-use robot_node::zenoh_radio::ZenohRadio;
+use robot_node::net::ZenohRadio;
 use std::sync::Barrier;
 use std::time::Duration;
 use tracking::{GnnMessage, NeighbourMessage, RobotId};
@@ -31,7 +31,7 @@ fn gnn(step: u64, sender: RobotId, value: f32) -> NeighbourMessage {
 fn listening() -> (zenoh::Session, Vec<String>) {
     let session = open_session(&ZenohEndpoints {
         listen: vec!["tcp/127.0.0.1:0".to_owned()],
-        connect: Vec::new(),
+        ..ZenohEndpoints::default()
     })
     .unwrap();
     let endpoints = listening_on(&session);
@@ -50,6 +50,7 @@ fn joined(endpoints: &[String]) -> zenoh::Session {
     open_session(&ZenohEndpoints {
         listen: vec!["tcp/127.0.0.1:0".to_owned()],
         connect: endpoints.to_vec(),
+        ..ZenohEndpoints::default()
     })
     .unwrap()
 }

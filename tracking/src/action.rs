@@ -27,6 +27,37 @@ pub struct ActionReport {
     pub neighbours: u32,
     /// Neighbour messages that missed their deadline.
     pub missed: u32,
+    /// Neighbour messages this robot sent in the step.
+    pub sent: MessagesSent,
+}
+
+/// Messages handed to the transports, one per message and recipient: over shared memory to
+/// processes of the same host, over the network to other hosts. A message the network lost
+/// (an injected fault, a failed put) is counted in `network` and in `network_dropped`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct MessagesSent {
+    pub local: u32,
+    pub network: u32,
+    pub network_dropped: u32,
+}
+
+impl MessagesSent {
+    /// What was sent since `earlier`, a reading of the same cumulative counts.
+    pub fn since(self, earlier: MessagesSent) -> MessagesSent {
+        MessagesSent {
+            local: self.local.wrapping_sub(earlier.local),
+            network: self.network.wrapping_sub(earlier.network),
+            network_dropped: self.network_dropped.wrapping_sub(earlier.network_dropped),
+        }
+    }
+}
+
+impl std::ops::AddAssign for MessagesSent {
+    fn add_assign(&mut self, other: MessagesSent) {
+        self.local += other.local;
+        self.network += other.network;
+        self.network_dropped += other.network_dropped;
+    }
 }
 
 impl ActionReport {
@@ -44,6 +75,7 @@ impl ActionReport {
             rejected_version: NO_VERSION,
             neighbours: 0,
             missed: 0,
+            sent: MessagesSent::default(),
         }
     }
 }

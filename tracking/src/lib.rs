@@ -22,7 +22,7 @@ pub mod primitive;
 pub mod robot_config;
 pub mod rollout;
 
-pub use action::ActionReport;
+pub use action::{ActionReport, MessagesSent};
 pub use coverage::{CoverageSet, CoverageTable, CoveredTargets};
 pub use geometry::{Cell, Geometry, Grid, Rect};
 pub use message::{Control, CoverageMessage, GnnMessage, MessageKind, NeighbourMessage, Tag};

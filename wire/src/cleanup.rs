@@ -28,7 +28,7 @@ pub struct CleanupReport {
     pub files: Vec<PathBuf>,
 }
 
-/// The names of the run's live nodes (`world-sim`, `robot-3`, ...).
+/// The names of the live nodes (`world-sim`, `robot-3`, ...) in `run`'s host domain.
 pub fn live_nodes(run: &RunName) -> Result<Vec<String>, WireError> {
     let config = run.config()?;
     let mut alive = Vec::new();
@@ -44,28 +44,68 @@ pub fn live_nodes(run: &RunName) -> Result<Vec<String>, WireError> {
     Ok(alive)
 }
 
-/// Whether any process of `run` is alive: a second run of that name must not start.
-pub fn run_is_active(run: &RunName) -> Result<bool, WireError> {
-    Ok(!live_nodes(run)?.is_empty())
+/// The names of the services in `run`'s host domain (`tt/<run>/robot/3/gnn`, ...).
+pub fn services(run: &RunName) -> Result<Vec<String>, WireError> {
+    use iceoryx2::service::Service as _;
+    let config = run.config()?;
+    let service_dir = run.root_dir() + "services";
+    if !Path::new(&service_dir).exists() {
+        return Ok(Vec::new());
+    }
+    let mut names = Vec::new();
+    Ipc::list(&config, |service| {
+        names.push(service.static_details.name().as_str().to_owned());
+        CallbackProgression::Continue
+    })
+    .map_err(|e| iceoryx("list the run's services", e))?;
+    names.sort();
+    Ok(names)
 }
 
-/// Removes every iceoryx2 resource of `run`: first the dead nodes through iceoryx2, then any
-/// file left with the run's prefix. Refuses while a node of the run is alive.
+/// Whether any process of `run` is alive on any host of this machine: a second run of that
+/// name must not start.
+pub fn run_is_active(run: &RunName) -> Result<bool, WireError> {
+    for host in hosts(run) {
+        if !live_nodes(&host)?.is_empty() {
+            return Ok(true);
+        }
+    }
+    Ok(false)
+}
+
+/// `run` in every host domain this machine has a root directory for (host 0 always).
+fn hosts(run: &RunName) -> Vec<RunName> {
+    let others = std::fs::read_dir(run.on_host(0).root_dir())
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| e.file_name().to_str()?.strip_prefix("host-")?.parse().ok())
+        .filter(|&h: &u32| h > 0);
+    std::iter::once(0)
+        .chain(others)
+        .map(|h| run.on_host(h))
+        .collect()
+}
+
+/// Removes every iceoryx2 resource of `run` on every host of this machine: first the dead
+/// nodes through iceoryx2, then any file left with the run's prefix. Refuses while a node of
+/// the run is alive.
 pub fn cleanup_run(run: &RunName) -> Result<CleanupReport, WireError> {
-    let config = run.config()?;
     let mut report = CleanupReport::default();
     let mut alive = 0;
-    list_nodes(&config, |state| match state {
-        NodeState::Alive(_) => alive += 1,
-        NodeState::Dead(view) => match view.blocking_remove_stale_resources(CLEANUP_WAIT) {
-            Ok(()) => report.dead_nodes += 1,
-            Err(e) => {
-                tracing::warn!(run = %run, "iceoryx2 could not clean a dead node: {e:?}");
-                report.failed_nodes += 1;
-            }
-        },
-        NodeState::Inaccessible(_) | NodeState::Undefined(_) => report.failed_nodes += 1,
-    })?;
+    for host in hosts(run) {
+        list_nodes(&host.config()?, |state| match state {
+            NodeState::Alive(_) => alive += 1,
+            NodeState::Dead(view) => match view.blocking_remove_stale_resources(CLEANUP_WAIT) {
+                Ok(()) => report.dead_nodes += 1,
+                Err(e) => {
+                    tracing::warn!(run = %run, "iceoryx2 could not clean a dead node: {e:?}");
+                    report.failed_nodes += 1;
+                }
+            },
+            NodeState::Inaccessible(_) | NodeState::Undefined(_) => report.failed_nodes += 1,
+        })?;
+    }
     if alive > 0 {
         return Err(WireError::RunActive {
             run: run.to_string(),
@@ -82,11 +122,11 @@ pub fn cleanup_run(run: &RunName) -> Result<CleanupReport, WireError> {
     Ok(report)
 }
 
-/// Every file in `/dev/shm` and under the iceoryx2 root whose name has the run's prefix.
+/// Every file in `/dev/shm` and under the iceoryx2 root (every host's) whose name has the
+/// run's prefix.
 pub fn leftover_files(run: &RunName) -> Result<Vec<PathBuf>, WireError> {
-    let config = run.config()?;
     let prefix = run.file_prefix();
-    let root = String::from_utf8_lossy(config.global.root_path().as_bytes()).into_owned();
+    let root = run.on_host(0).root_dir();
     let mut found = Vec::new();
     for dir in [Path::new(SHM_DIR), Path::new(&root)] {
         collect_prefixed(dir, &prefix, &mut found);

@@ -23,16 +23,20 @@
 
 mod cleanup;
 mod convert;
+mod hosts;
 mod payload;
 mod service;
 pub mod zenoh;
 
-pub use cleanup::{CleanupReport, cleanup_run, leftover_files, live_nodes, run_is_active};
+pub use cleanup::{
+    CleanupReport, cleanup_run, leftover_files, live_nodes, run_is_active, services,
+};
 pub use convert::{
     DecodedObservation, Discarded, decode_action, decode_control, decode_coverage, decode_gnn,
     decode_observation, decode_weights, encode_action, encode_control, encode_coverage, encode_gnn,
     encode_observation, encode_weights_header,
 };
+pub use hosts::{Hosts, SIM_HOST};
 pub use payload::*;
 pub use service::{
     COORDINATOR_NODE, EventLimits, EventService, Ipc, PubSub, PubSubLimits, RunName, SIM_NODE,

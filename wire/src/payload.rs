@@ -101,7 +101,7 @@ pub struct WireCoverage {
 /// A robot's decision at `step` and what it cost.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("tt::WireAction/2")]
+#[type_name("tt::WireAction/3")]
 pub struct WireAction {
     pub run: u64,
     pub step: u64,
@@ -124,6 +124,11 @@ pub struct WireAction {
     pub staged_version: u32,
     /// The last weights version the robot rejected; 0 if none.
     pub rejected_version: u32,
+    /// Neighbour messages sent this step over shared memory.
+    pub sent_local: u32,
+    /// Neighbour messages sent this step over the network, and of those, lost.
+    pub sent_network: u32,
+    pub dropped_network: u32,
     pub _pad2: u32,
 }
 

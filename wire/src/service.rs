@@ -2,7 +2,11 @@
 //!
 //! A run is isolated twice: every service is named `tt/<run>/...`, and every node uses an
 //! iceoryx2 config whose `global.prefix` is `tt.<run>.`, so the files of two runs never share
-//! a name and one run's cleanup never touches another's (a run name has no `.`). iceoryx2
+//! a name and one run's cleanup never touches another's (a run name has no `.`).
+//!
+//! A run can span hosts ([`RunName::on_host`]): each host is its own iceoryx2 domain, with
+//! its own root directory and prefix, and the hosts are joined by zenoh (`crate::zenoh`).
+//! Host 0 is world-sim's and keeps the single-host names, so a run on one host is unchanged. iceoryx2
 //! refuses an opener that asks for more ports than the creator reserved, so the limits are
 //! a function of the topic alone, decided once in [`Topic::limits`] and [`Wake::limits`].
 
@@ -58,6 +62,12 @@ pub enum WireError {
     Iceoryx { what: String, detail: String },
     #[error("zenoh could not {what}: {detail}")]
     Zenoh { what: String, detail: String },
+    #[error("run `{run}` already has a live `{node}` on the zenoh network")]
+    NodeTaken { run: String, node: String },
+    #[error(
+        "`{node}` speaks wire format v{found}, this build v{ours}: build every process from one version"
+    )]
+    OtherFormat { node: String, found: u32, ours: u32 },
     #[error("run `{run}` is in use by {alive} live iceoryx2 node(s)")]
     RunActive { run: String, alive: usize },
     #[error("could not remove {path}: {source}")]
@@ -75,9 +85,13 @@ pub fn iceoryx(what: impl Into<String>, detail: impl Debug) -> WireError {
     }
 }
 
-/// A validated run name, and everything derived from it.
+/// A validated run name and the host whose iceoryx2 domain a process uses, and everything
+/// derived from them.
 #[derive(Clone, PartialEq, Eq, Hash)]
-pub struct RunName(String);
+pub struct RunName {
+    name: String,
+    host: u32,
+}
 
 impl RunName {
     pub fn new(name: &str) -> Result<RunName, WireError> {
@@ -87,25 +101,61 @@ impl RunName {
                 .bytes()
                 .all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_');
         if ok {
-            Ok(RunName(name.to_owned()))
+            Ok(RunName {
+                name: name.to_owned(),
+                host: 0,
+            })
         } else {
             Err(WireError::BadRunName(name.to_owned()))
         }
     }
 
     pub fn as_str(&self) -> &str {
-        &self.0
+        &self.name
+    }
+
+    /// The same run in host `host`'s iceoryx2 domain: its own root directory
+    /// (`ROOT_DIR/host-<h>/`) and file prefix (`tt.<run>.h<h>.`), so that no shared-memory
+    /// resource is shared between hosts. Service names, the run's id and zenoh keys do not
+    /// depend on the host.
+    pub fn on_host(&self, host: u32) -> RunName {
+        RunName {
+            name: self.name.clone(),
+            host,
+        }
+    }
+
+    /// The host whose domain this name opens.
+    pub fn host(&self) -> u32 {
+        self.host
     }
 
     /// A 64-bit tag of the run (the content hash of the name), carried in every payload so
     /// that a message that somehow crossed runs is recognised.
     pub fn id(&self) -> u64 {
-        support::content_hash(self.0.as_bytes())
+        support::content_hash(self.name.as_bytes())
     }
 
-    /// The prefix of every file the run's nodes and services create.
+    /// The prefix of every file the run's nodes and services create, on every host: host
+    /// `h`'s prefix is this one followed by `h<h>.`.
     pub fn file_prefix(&self) -> String {
-        format!("tt.{}.", self.0)
+        format!("tt.{}.", self.name)
+    }
+
+    /// The prefix of the files of this host's domain.
+    pub fn host_file_prefix(&self) -> String {
+        match self.host {
+            0 => self.file_prefix(),
+            h => format!("{}h{h}.", self.file_prefix()),
+        }
+    }
+
+    /// The iceoryx2 root directory of this host's domain.
+    pub fn root_dir(&self) -> String {
+        match self.host {
+            0 => ROOT_DIR.to_owned(),
+            h => format!("{ROOT_DIR}host-{h}/"),
+        }
     }
 
     /// The iceoryx2 config of the run: iceoryx2's defaults with the run's prefix. Defined in
@@ -122,10 +172,11 @@ impl RunName {
     /// syncs files there.
     pub fn config(&self) -> Result<Config, WireError> {
         let mut config = Config::default();
-        config.global.prefix = FileName::new(self.file_prefix().as_bytes())
+        config.global.prefix = FileName::new(self.host_file_prefix().as_bytes())
             .map_err(|e| iceoryx("use the run's file prefix", e))?;
         config.global.set_root_path(
-            &Path::new(ROOT_DIR.as_bytes()).map_err(|e| iceoryx("use the root directory", e))?,
+            &Path::new(self.root_dir().as_bytes())
+                .map_err(|e| iceoryx("use the root directory", e))?,
         );
         config.global.service.cleanup_dead_nodes_on_open = false;
         Ok(config)
@@ -143,20 +194,20 @@ impl RunName {
     }
 
     fn service_name(&self, path: fmt::Arguments<'_>) -> Result<ServiceName, WireError> {
-        let name = format!("tt/{}/{}", self.0, path);
+        let name = format!("tt/{}/{}", self.name, path);
         ServiceName::new(&name).map_err(|e| iceoryx(format!("name service `{name}`"), e))
     }
 }
 
 impl fmt::Display for RunName {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
+        f.write_str(&self.name)
     }
 }
 
 impl Debug for RunName {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "RunName({})", self.0)
+        write!(f, "RunName({} on host {})", self.name, self.host)
     }
 }
 
@@ -420,6 +471,29 @@ mod tests {
             RunName::new("a").unwrap().id(),
             RunName::new("b").unwrap().id()
         );
+    }
+
+    #[test]
+    fn each_host_is_its_own_domain() {
+        let run = RunName::new("r").unwrap();
+        let (h0, h1, h2) = (run.on_host(0), run.on_host(1), run.on_host(2));
+        assert_eq!(h0, run);
+        assert_eq!((h1.id(), h1.as_str()), (run.id(), "r"));
+        let roots = [h0.root_dir(), h1.root_dir(), h2.root_dir()];
+        let prefixes = [
+            h0.host_file_prefix(),
+            h1.host_file_prefix(),
+            h2.host_file_prefix(),
+        ];
+        for i in 0..3 {
+            assert!(prefixes[i].starts_with(&run.file_prefix()));
+            for j in 0..3 {
+                if i != j {
+                    assert_ne!(roots[i], roots[j]);
+                    assert_ne!(prefixes[i], prefixes[j]);
+                }
+            }
+        }
     }
 
     #[test]

@@ -62,6 +62,26 @@ pub struct Summary {
     pub mixed_version_steps: u64,
     /// Lines that were not a step record (a line cut by a crash, for instance).
     pub unreadable_lines: u64,
+    /// Every message of the run by transport: world-sim's observations and the actions it
+    /// received, and the robots' neighbour messages.
+    pub messages: Messages,
+}
+
+/// Messages by transport, one per message and recipient; a message the network lost is
+/// counted in `zenoh_sent` and in `zenoh_dropped`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Messages {
+    pub iceoryx2_sent: u64,
+    pub zenoh_sent: u64,
+    pub zenoh_dropped: u64,
+}
+
+impl Messages {
+    fn add(&mut self, sent: tracking::MessagesSent) {
+        self.iceoryx2_sent += u64::from(sent.local);
+        self.zenoh_sent += u64::from(sent.network);
+        self.zenoh_dropped += u64::from(sent.network_dropped);
+    }
 }
 
 /// One step's coverage: the team's and the centralized greedy's on the same state.
@@ -175,6 +195,10 @@ impl Accumulator {
             s.clean.steps += 1;
             s.clean.missed_actions += missed_actions;
             s.clean.missed_neighbour_messages += missed_messages;
+        }
+        s.messages.add(r.messages);
+        for robot in &r.robots {
+            s.messages.add(robot.sent);
         }
         self.team.record(r.team_latency_us);
         self.add_robots(r);

@@ -10,10 +10,10 @@ use std::process::ExitCode;
 pub enum Hosted {
     /// world-sim serve (internal: started by the launcher).
     #[command(name = SIMULATOR_SUBCOMMAND, hide = true)]
-    WorldSim(world_sim::serve::ServeArgs),
+    WorldSim(Box<world_sim::serve::ServeArgs>),
     /// robot-node (internal: started by the launcher).
     #[command(name = ROBOT_SUBCOMMAND, hide = true)]
-    Robot(robot_node::cli::RobotArgs),
+    Robot(Box<robot_node::cli::RobotArgs>),
 }
 
 impl Hosted {

@@ -101,8 +101,29 @@ pub fn simulator_args(config: &TeamConfig, record: &Path) -> Vec<OsString> {
         args.extend(["--period-ms".into(), period.to_string().into()]);
     }
     args.extend(["--record".into(), record.as_os_str().to_owned()]);
+    args.extend(network_args(config));
     args
 }
+
+/// The hosts and the zenoh network of a team spread over simulated hosts: every process
+/// joins the launcher's router, and listens on a loopback port of its own so that the
+/// processes of different hosts link directly once the router has introduced them.
+fn network_args(config: &TeamConfig) -> Vec<OsString> {
+    let Some(router) = config.zenoh_router.as_ref().filter(|_| config.hosts > 1) else {
+        return Vec::new();
+    };
+    vec![
+        "--hosts".into(),
+        config.hosts.to_string().into(),
+        "--zenoh-connect".into(),
+        router.into(),
+        "--zenoh-listen".into(),
+        LOOPBACK_ANY_PORT.into(),
+    ]
+}
+
+/// A zenoh endpoint on loopback whose port the OS picks.
+pub const LOOPBACK_ANY_PORT: &str = "tcp/127.0.0.1:0";
 
 /// `robot-node` arguments for robot `id`, with its overrides applied.
 pub fn robot_args(config: &TeamConfig, id: u32) -> Vec<OsString> {
@@ -131,6 +152,7 @@ pub fn robot_args(config: &TeamConfig, id: u32) -> Vec<OsString> {
     {
         args.extend(["--hop-deadline-us".into(), hop.to_string().into()]);
     }
+    args.extend(network_args(config));
     if let Some(own) = own {
         args.extend(own.args.iter().map(OsString::from));
     }

@@ -15,7 +15,8 @@ use crate::{
 use std::path::PathBuf;
 use std::time::Duration;
 use tracking::{PolicyKind, RobotId};
-use wire::RunName;
+use wire::zenoh::{ZenohEndpoints, open_session};
+use wire::{Hosts, RunName};
 
 /// Arguments of `robot-node`.
 #[derive(clap::Args, Clone, Debug)]
@@ -57,6 +58,13 @@ pub struct RobotArgs {
     /// How long to wait for world-sim to appear.
     #[arg(long, default_value_t = 30_000)]
     pub startup_grace_ms: u64,
+    /// The team spans this many hosts: robot j lives on host j % K, world-sim on host 0.
+    /// Robots of one host talk over its iceoryx2 domain, of different hosts over zenoh
+    /// (which needs the zenoh flags below).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub hosts: u32,
+    #[command(flatten)]
+    pub zenoh: ZenohEndpoints,
 }
 
 /// Why a robot process could not run its episode.
@@ -64,6 +72,12 @@ pub struct RobotArgs {
 pub enum NodeError {
     #[error(transparent)]
     Ipc(#[from] IpcError),
+    #[error(transparent)]
+    Net(#[from] crate::net::NetError),
+    #[error(transparent)]
+    Zenoh(#[from] wire::WireError),
+    #[error("{0}")]
+    Hosts(&'static str),
     #[error(transparent)]
     Robot(#[from] RobotError),
     #[error("opening the replay {path}: {source}")]
@@ -100,6 +114,7 @@ impl NodeError {
                 | NodeError::DecisionLog { .. }
                 | NodeError::OtherRobots { .. }
                 | NodeError::Centralized(_)
+                | NodeError::Hosts(_)
         )
     }
 }
@@ -144,6 +159,26 @@ fn links(args: &RobotArgs, policy: &dyn Policy) -> Option<ipc::Links> {
 /// Runs robot `args.id` until its episode ends.
 pub fn run_robot(args: &RobotArgs) -> Result<RunSummary, NodeError> {
     let policy = policy(args)?;
+    let hosts = Hosts::joined_by(args.hosts, &args.zenoh).map_err(NodeError::Hosts)?;
+    if hosts.count() > 1 && args.replay.is_none() {
+        let session = open_session(&args.zenoh)?;
+        let robot = crate::net::connect(
+            &args.run,
+            args.id,
+            hosts,
+            session,
+            links(args, policy.as_ref()).as_ref(),
+            Duration::from_millis(args.startup_grace_ms),
+        )?;
+        return drive(
+            args,
+            robot.sensor,
+            robot.radio,
+            robot.actuator,
+            policy,
+            Some(robot.weights),
+        );
+    }
     match &args.replay {
         Some(path) => {
             let file = std::fs::File::open(path).map_err(|source| NodeError::Replay {

@@ -9,7 +9,7 @@
 //! sensing range, one step ahead of need.
 
 use super::{IpcError, port_error};
-use crate::radio::{Radio, RadioError};
+use crate::radio::{Inbox, Radio, RadioError, receive_until};
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -18,7 +18,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use std::collections::HashMap;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
-use tracking::{MessageKind, NeighbourMessage, RobotId};
+use tracking::{MessageKind, MessagesSent, NeighbourMessage, RobotId};
 use wire::{
     Ipc, RunName, Topic, Wake, WireCoverage, WireGnnMessage, decode_coverage, decode_gnn,
     encode_coverage, encode_gnn, open_existing_topic, open_existing_wake, open_topic, open_wake,
@@ -79,6 +79,7 @@ pub struct IpcRadio {
     links: HashMap<RobotId, Link>,
     coverage_out: Box<WireCoverage>,
     gnn_out: Box<WireGnnMessage>,
+    sent: MessagesSent,
 }
 
 impl IpcRadio {
@@ -109,6 +110,7 @@ impl IpcRadio {
             links: HashMap::new(),
             coverage_out: Box::new(WireCoverage::empty()),
             gnn_out: Box::new(WireGnnMessage::empty()),
+            sent: MessagesSent::default(),
         })
     }
 
@@ -201,7 +203,21 @@ impl IpcRadio {
         message.kind()
     }
 
-    fn drain(&self, into: &mut Vec<NeighbourMessage>) -> Result<(), RadioError> {
+    /// The descriptor that is readable while a neighbour's wake-up is pending, so that a
+    /// radio over two transports can wait on both at once ([`crate::HostRadio`]).
+    pub(crate) fn wake_fd(&self) -> std::os::fd::RawFd {
+        use iceoryx2::prelude::FileDescriptorBased;
+        // SAFETY: the descriptor stays owned by the listener, which outlives every use.
+        unsafe { self.wake.file_descriptor().native_handle() }
+    }
+
+    /// Consumes pending wake-ups without blocking (after a wait on [`Self::wake_fd`]).
+    pub(crate) fn clear_wakes(&self) -> Result<(), RadioError> {
+        self.wake.try_wait(|_| {}).map(drop).map_err(radio_error)
+    }
+
+    /// Appends every message waiting in the inboxes to `into`.
+    pub(crate) fn drain(&self, into: &mut Vec<NeighbourMessage>) -> Result<(), RadioError> {
         let run = self.run.id();
         while let Some(s) = self.coverage_in.receive().map_err(radio_error)? {
             match decode_coverage(&s, run) {
@@ -216,6 +232,20 @@ impl IpcRadio {
             }
         }
         Ok(())
+    }
+}
+
+impl Inbox for IpcRadio {
+    fn take(&mut self, into: &mut Vec<NeighbourMessage>) -> Result<(), RadioError> {
+        self.drain(into)
+    }
+
+    fn wait(&mut self, deadline: Instant) -> Result<(), RadioError> {
+        let left = deadline.saturating_duration_since(Instant::now());
+        self.wake
+            .timed_wait(|_| {}, left)
+            .map(drop)
+            .map_err(radio_error)
     }
 }
 
@@ -252,6 +282,7 @@ impl Radio for IpcRadio {
             if let Some(Err(e)) = link.wake.as_ref().map(|n| n.notify()) {
                 tracing::warn!(neighbour = j, "wake failed: {e:?}");
             }
+            self.sent.local += 1;
         }
         Ok(())
     }
@@ -261,20 +292,7 @@ impl Radio for IpcRadio {
         deadline: Instant,
         into: &mut Vec<NeighbourMessage>,
     ) -> Result<(), RadioError> {
-        loop {
-            let before = into.len();
-            self.drain(into)?;
-            if into.len() > before {
-                return Ok(());
-            }
-            let now = Instant::now();
-            if now >= deadline {
-                return Ok(());
-            }
-            self.wake
-                .timed_wait(|_| {}, deadline - now)
-                .map_err(radio_error)?;
-        }
+        receive_until(self, deadline, into)
     }
 
     fn prepare(&mut self, peers: &[RobotId], kind: MessageKind) -> Result<(), RadioError> {
@@ -286,5 +304,9 @@ impl Radio for IpcRadio {
             }
         }
         Ok(())
+    }
+
+    fn sent(&self) -> MessagesSent {
+        self.sent
     }
 }

@@ -1,14 +1,12 @@
 //! Observations from world-sim: the robot's observation service, its wake-up event, and the
 //! run's control service (stop).
 //!
-//! The sensor ends its stream when world-sim says stop, when a termination signal arrives,
-//! or when world-sim's node is no longer alive: a robot never outlives its world by more than
-//! a couple of seconds. Liveness is checked only while no observation arrives: the
-//! check lists the run's nodes (a file read and parse per node), which a hundred robots doing
-//! it all the time would turn into the machine's main load.
+//! The stream ends as `crate::world_link` says; world-sim is alive while its node is in the
+//! run's node list.
 
 use super::{IpcError, port_error};
 use crate::sensor::{Sensed, Sensor, SensorError};
+use crate::world_link::{WorldLink, WorldWatch};
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::subscriber::Subscriber;
@@ -20,24 +18,20 @@ use wire::{
     decode_observation, live_nodes, open_topic, open_wake,
 };
 
-/// The longest single wait, between looks at the stop and termination signals.
-const LIVENESS_PERIOD: Duration = Duration::from_millis(200);
-/// How long a robot goes without an observation before it checks that world-sim is alive,
-/// and how often it checks again: well above a step of a large team on a busy machine.
-const SILENCE_BEFORE_CHECK: Duration = Duration::from_secs(1);
-
+/// world-sim's observations and commands over iceoryx2, and when it was last seen.
 pub struct IpcSensor {
+    link: Link,
+    watch: WorldWatch,
+}
+
+/// The iceoryx2 ports of the link.
+struct Link {
     node: Rc<Node<Ipc>>,
     run: RunName,
     robot: RobotId,
     observations: Subscriber<Ipc, WireObservation, ()>,
     control: Subscriber<Ipc, WireControl, ()>,
     wake: Listener<Ipc>,
-    started: Instant,
-    startup_grace: Duration,
-    sim_seen: bool,
-    /// The last observation, or the last liveness check, whichever is later.
-    last_sign_of_life: Instant,
 }
 
 impl IpcSensor {
@@ -59,22 +53,26 @@ impl IpcSensor {
             .listener_builder()
             .create()
             .map_err(|e| port_error("listen for observations", e))?;
-        let now = Instant::now();
         Ok(IpcSensor {
-            node,
-            run: run.clone(),
-            robot,
-            observations,
-            control,
-            wake,
-            started: now,
-            startup_grace,
-            sim_seen: false,
-            last_sign_of_life: now,
+            link: Link {
+                node,
+                run: run.clone(),
+                robot,
+                observations,
+                control,
+                wake,
+            },
+            watch: WorldWatch::new(robot, startup_grace),
         })
     }
+}
 
-    fn stop_requested(&self) -> Result<bool, SensorError> {
+fn transport(e: impl std::fmt::Debug) -> SensorError {
+    SensorError::Transport(format!("{e:?}"))
+}
+
+impl WorldLink for Link {
+    fn stop_requested(&mut self) -> Result<bool, SensorError> {
         let mut stop = false;
         while let Some(sample) = self.control.receive().map_err(transport)? {
             match decode_control(&sample, self.run.id()) {
@@ -86,7 +84,6 @@ impl IpcSensor {
         Ok(stop)
     }
 
-    /// The newest observation of this run waiting, if any; older ones are skipped.
     fn newest(&mut self) -> Result<Option<Sensed>, SensorError> {
         let mut newest: Option<Sensed> = None;
         while let Some(sample) = self.observations.receive().map_err(transport)? {
@@ -122,50 +119,26 @@ impl IpcSensor {
         Ok(newest)
     }
 
-    /// Whether world-sim should be considered gone.
-    fn sim_gone(&mut self) -> bool {
-        if self.last_sign_of_life.elapsed() < SILENCE_BEFORE_CHECK {
-            return false;
-        }
-        self.last_sign_of_life = Instant::now();
-        let alive = live_nodes(&self.run)
-            .map(|names| names.iter().any(|n| n == SIM_NODE))
-            .unwrap_or(true);
-        if alive {
-            self.sim_seen = true;
-            return false;
-        }
-        self.sim_seen || self.started.elapsed() > self.startup_grace
+    fn terminated(&self) -> bool {
+        self.node.wait(Duration::ZERO).is_err()
     }
-}
 
-fn transport(e: impl std::fmt::Debug) -> SensorError {
-    SensorError::Transport(format!("{e:?}"))
+    fn world_alive(&mut self) -> bool {
+        live_nodes(&self.run)
+            .map(|names| names.iter().any(|n| n == SIM_NODE))
+            .unwrap_or(true)
+    }
+
+    fn wait(&mut self, timeout: Duration) -> Result<(), SensorError> {
+        self.wake
+            .timed_wait(|_| {}, timeout)
+            .map(drop)
+            .map_err(transport)
+    }
 }
 
 impl Sensor for IpcSensor {
     fn next(&mut self) -> Result<Option<Sensed>, SensorError> {
-        loop {
-            if let Some(sensed) = self.newest()? {
-                self.sim_seen = true;
-                self.last_sign_of_life = sensed.received;
-                return Ok(Some(sensed));
-            }
-            if self.stop_requested()? {
-                tracing::info!(robot = self.robot, "world-sim said stop");
-                return Ok(None);
-            }
-            if self.node.wait(Duration::ZERO).is_err() {
-                tracing::info!(robot = self.robot, "termination requested");
-                return Ok(None);
-            }
-            if self.sim_gone() {
-                tracing::warn!(robot = self.robot, "world-sim is gone");
-                return Ok(None);
-            }
-            self.wake
-                .timed_wait(|_| {}, LIVENESS_PERIOD)
-                .map_err(transport)?;
-        }
+        self.watch.next(&mut self.link)
     }
 }

@@ -3,7 +3,7 @@
 use super::{Discarded, same_run};
 use crate::payload::WireAction;
 use std::time::Duration;
-use tracking::{ActionReport, Primitive};
+use tracking::{ActionReport, MessagesSent, Primitive};
 
 /// The payload of `r` in run `run`.
 pub fn encode_action(r: &ActionReport, run: u64) -> WireAction {
@@ -20,6 +20,9 @@ pub fn encode_action(r: &ActionReport, run: u64) -> WireAction {
         rejected_version: r.rejected_version,
         neighbours: r.neighbours,
         missed: r.missed,
+        sent_local: r.sent.local,
+        sent_network: r.sent.network,
+        dropped_network: r.sent.network_dropped,
         ..WireAction::default()
     }
 }
@@ -49,6 +52,11 @@ pub fn decode_action(wire: &WireAction, run: u64) -> Result<ActionReport, Discar
         rejected_version: wire.rejected_version,
         neighbours: wire.neighbours,
         missed: wire.missed,
+        sent: MessagesSent {
+            local: wire.sent_local,
+            network: wire.sent_network,
+            network_dropped: wire.dropped_network,
+        },
     })
 }
 
@@ -70,6 +78,11 @@ mod tests {
             staged_version: 3,
             neighbours: 4,
             missed: 1,
+            sent: MessagesSent {
+                local: 3,
+                network: 2,
+                network_dropped: 1,
+            },
             ..ActionReport::of(5, 6, Primitive::Left)
         };
         let wire = encode_action(&report, 11);

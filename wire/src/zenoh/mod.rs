@@ -1,16 +1,32 @@
 //! The team over zenoh, between hosts: key expressions isolated per run, sessions that listen
-//! where the OS lets them and say where, and the bytes of a neighbour message.
+//! where the OS lets them and say where, who is in a run, a subscription that waits with
+//! iceoryx2, and the bytes of every message.
 //!
-//! Every key of run `R` starts with `tt/R/v<FORMAT_VERSION>/`: two runs never see each
+//! Every data key of run `R` starts with `tt/R/v<FORMAT_VERSION>/`: two runs never see each
 //! other, and a process built for another message format subscribes to other keys instead of
-//! misreading bytes. Robot `i`'s inbox is `tt/R/v1/robot/i/inbox`; a neighbour puts a message
-//! there, tagged with its kind (see [`encode_message`]).
+//! misreading bytes (and is refused by name, see [`announce`]). The keys (`i` a robot id):
+//!
+//! | key | bytes | from -> to |
+//! |---|---|---|
+//! | `tt/R/v1/robot/i/inbox` | [`encode_message`] | neighbours on other hosts -> robot i |
+//! | `tt/R/v1/robot/i/observation` | [`encode_observation`] | world-sim -> robot i |
+//! | `tt/R/v1/action` | [`encode_action`] | robots on other hosts -> world-sim |
+//! | `tt/R/v1/control` | [`encode_control`] | world-sim -> robots on other hosts |
+//! | `tt/R/v1/weights` | [`encode_weights`] | a coordinator -> robots on other hosts |
+//! | `tt/R/alive/<node>/v1` | liveliness token | every process, while it lives |
 
 mod bytes;
+mod mailbox;
+mod presence;
 mod session;
 
-pub use bytes::{decode_message, encode_message};
-pub use session::{ZenohEndpoints, listening_on, open_session};
+pub use bytes::{
+    decode_action, decode_control, decode_message, decode_observation, decode_weights,
+    encode_action, encode_control, encode_message, encode_observation, encode_weights,
+};
+pub use mailbox::Mailbox;
+pub use presence::{Presence, announce, members};
+pub use session::{ZenohEndpoints, listening_on, open_router, open_session};
 
 use crate::RunName;
 use tracking::RobotId;
@@ -28,6 +44,26 @@ pub fn inbox_key(run: &RunName, robot: RobotId) -> String {
     format!("{}/robot/{robot}/inbox", run_prefix(run))
 }
 
+/// Where world-sim puts robot `robot`'s observations.
+pub fn observation_key(run: &RunName, robot: RobotId) -> String {
+    format!("{}/robot/{robot}/observation", run_prefix(run))
+}
+
+/// Where robots on other hosts than world-sim's put their actions.
+pub fn action_key(run: &RunName) -> String {
+    format!("{}/action", run_prefix(run))
+}
+
+/// Where world-sim puts commands to every robot (stop).
+pub fn control_key(run: &RunName) -> String {
+    format!("{}/control", run_prefix(run))
+}
+
+/// Where a coordinator puts weights bundles.
+pub fn weights_key(run: &RunName) -> String {
+    format!("{}/weights", run_prefix(run))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -37,6 +73,16 @@ mod tests {
         let a = RunName::new("a").unwrap();
         let ab = RunName::new("a_b").unwrap();
         assert_eq!(inbox_key(&a, 3), "tt/a/v1/robot/3/inbox");
-        assert!(!inbox_key(&ab, 3).starts_with(&run_prefix(&a)));
+        assert_eq!(observation_key(&a, 3), "tt/a/v1/robot/3/observation");
+        for key in [
+            inbox_key(&ab, 3),
+            observation_key(&ab, 3),
+            action_key(&ab),
+            control_key(&ab),
+            weights_key(&ab),
+        ] {
+            assert!(!key.starts_with(&run_prefix(&a)), "{key}");
+        }
+        assert_eq!(inbox_key(&a.on_host(2), 3), inbox_key(&a, 3));
     }
 }

@@ -1,14 +1,26 @@
-//! Opening a zenoh session for a process of the team.
+//! Opening a zenoh session for a process of the team, or a router for a team's hosts.
 
 use crate::WireError;
+use std::path::PathBuf;
 use zenoh::{Session, Wait};
 
-/// Where a session listens and whom it connects to, as zenoh endpoints (`tcp/HOST:PORT`).
-/// A listen endpoint with port 0 gets a free port from the OS; [`listening_on`] says which.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+/// Where a session listens and whom it connects to, as zenoh endpoints (`tcp/HOST:PORT`),
+/// on top of an optional zenoh configuration file. A listen endpoint with port 0 gets a free
+/// port from the OS; [`listening_on`] says which.
+#[derive(clap::Args, Clone, Debug, Default, PartialEq, Eq)]
 pub struct ZenohEndpoints {
+    /// A zenoh endpoint to listen on, for instance `tcp/0.0.0.0:7447` (repeatable; port 0
+    /// takes a free port).
+    #[arg(long = "zenoh-listen", value_name = "ENDPOINT")]
     pub listen: Vec<String>,
+    /// A zenoh endpoint to connect to, a router's or a peer's, for instance
+    /// `tcp/192.168.1.10:7447` (repeatable).
+    #[arg(long = "zenoh-connect", value_name = "ENDPOINT")]
     pub connect: Vec<String>,
+    /// A zenoh configuration file (JSON5: TLS, user/password authentication, ...); the
+    /// endpoints above are added to it.
+    #[arg(long = "zenoh-config", value_name = "FILE")]
+    pub config: Option<PathBuf>,
 }
 
 fn zenoh_error(what: &str, e: impl std::fmt::Display) -> WireError {
@@ -18,25 +30,54 @@ fn zenoh_error(what: &str, e: impl std::fmt::Display) -> WireError {
     }
 }
 
-/// A peer session on `endpoints`. Multicast scouting is off: a team is joined by the
-/// endpoints it is given, so that runs and tests on one network never find each other by
-/// accident.
-pub fn open_session(endpoints: &ZenohEndpoints) -> Result<Session, WireError> {
-    let mut config = zenoh::Config::default();
-    let list = |items: &[String]| serde_json::to_string(items).expect("strings serialize");
-    for (key, value) in [
-        ("mode", "\"peer\"".to_owned()),
-        ("scouting/multicast/enabled", "false".to_owned()),
-        ("listen/endpoints", list(&endpoints.listen)),
-        ("connect/endpoints", list(&endpoints.connect)),
-    ] {
-        config
-            .insert_json5(key, &value)
-            .map_err(|e| zenoh_error(&format!("set `{key}` to {value}"), e))?;
+impl ZenohEndpoints {
+    /// The zenoh config of a session in `mode` (`peer` or `router`). Multicast scouting is
+    /// off: a team is joined by the endpoints it is given, so that runs and tests on one
+    /// network never find each other by accident.
+    fn config(&self, mode: &str) -> Result<zenoh::Config, WireError> {
+        let mut config = match &self.config {
+            Some(path) => zenoh::Config::from_file(path)
+                .map_err(|e| zenoh_error(&format!("read the config file {}", path.display()), e))?,
+            None => zenoh::Config::default(),
+        };
+        let list = |items: &[String]| serde_json::to_string(items).expect("strings serialize");
+        let mut settings = vec![
+            ("mode", format!("\"{mode}\"")),
+            ("scouting/multicast/enabled", "false".to_owned()),
+        ];
+        if !self.listen.is_empty() {
+            settings.push(("listen/endpoints", list(&self.listen)));
+        }
+        if !self.connect.is_empty() {
+            settings.push(("connect/endpoints", list(&self.connect)));
+        }
+        for (key, value) in settings {
+            config
+                .insert_json5(key, &value)
+                .map_err(|e| zenoh_error(&format!("set `{key}` to {value}"), e))?;
+        }
+        Ok(config)
     }
-    zenoh::open(config)
+
+    /// Whether any endpoint or config file is given: the process joins a zenoh network.
+    pub fn is_set(&self) -> bool {
+        !self.listen.is_empty() || !self.connect.is_empty() || self.config.is_some()
+    }
+}
+
+/// A peer session on `endpoints`.
+pub fn open_session(endpoints: &ZenohEndpoints) -> Result<Session, WireError> {
+    zenoh::open(endpoints.config("peer")?)
         .wait()
         .map_err(|e| zenoh_error("open a session", e))
+}
+
+/// A zenoh router on `endpoints`, in this process: the rendezvous of a team's hosts when no
+/// `zenohd` is at hand (the launcher starts one for `--hosts`).
+pub fn open_router(endpoints: &ZenohEndpoints) -> Result<Session, WireError> {
+    zenoh::open(endpoints.config("router")?)
+        .wait()
+        .map_err(|e| zenoh_error("open a router", e))
 }
 
 /// The endpoints `session` listens on, with the ports the OS gave it.

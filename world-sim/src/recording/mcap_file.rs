@@ -70,6 +70,8 @@ struct StepMessage {
     team_latency_us: f64,
     #[serde(default)]
     weights_version: u32,
+    #[serde(default)]
+    messages: tracking::MessagesSent,
     actions: Vec<u8>,
 }
 
@@ -149,6 +151,7 @@ fn write_to<W: Write + std::io::Seek>(steps: &[StepRecord], out: W) -> Result<()
             late: s.late,
             team_latency_us: s.team_latency_us,
             weights_version: s.weights_version,
+            messages: s.messages,
             actions: s.actions.clone(),
         };
         put(&mut writer, 0, time, &serde_json::to_vec(&message)?)?;
@@ -256,6 +259,7 @@ fn step_record(number: u64, mut p: Parts) -> Result<StepRecord, String> {
         late: s.late,
         team_latency_us: s.team_latency_us,
         weights_version: s.weights_version,
+        messages: s.messages,
         robots: p.robots,
         actions: s.actions,
         time_unix_ns: s.time_unix_ns,

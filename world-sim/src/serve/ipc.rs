@@ -1,8 +1,8 @@
-//! The team of robot processes, over iceoryx2: per robot an observation publisher and a
-//! notifier on its sensor's wake-up event; one action subscriber woken by the robots; one
-//! control publisher for stop.
+//! The robot processes of world-sim's host, over iceoryx2: per robot an observation
+//! publisher and a notifier on its sensor's wake-up event; one action subscriber woken by the
+//! robots; one control publisher for stop.
 
-use super::{Received, ServeError, Team, port_error};
+use super::{ActionInbox, Received, ServeError, Team, collect_until, port_error};
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -10,7 +10,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::PortFactory;
 use std::time::{Duration, Instant};
-use tracking::{Control, Observation};
+use tracking::{Control, MessagesSent, Observation, RobotId};
 use wire::{
     EventService, Ipc, PubSub, RunName, SIM_NODE, Topic, Wake, WireAction, WireControl,
     WireObservation, decode_action, encode_control, encode_observation, live_nodes, monotonic_ns,
@@ -21,6 +21,7 @@ use wire::{
 const READY_POLL: Duration = Duration::from_millis(10);
 
 struct RobotPorts {
+    id: RobotId,
     observation_service: PubSub<WireObservation>,
     wake_service: EventService,
     observations: Publisher<Ipc, WireObservation, ()>,
@@ -35,12 +36,13 @@ pub struct IpcTeam {
     wake: Listener<Ipc>,
     control: Publisher<Ipc, WireControl, ()>,
     scratch: Box<WireObservation>,
+    sent: MessagesSent,
 }
 
 impl IpcTeam {
-    /// Creates world-sim's node and ports for a team of `robots` in `run`; refuses a run
-    /// that already has a live world-sim.
-    pub fn open(run: &RunName, robots: u32) -> Result<IpcTeam, ServeError> {
+    /// Creates world-sim's node and ports for the robots `robots` of `run` (those of its
+    /// host); refuses a run that already has a live world-sim.
+    pub fn open(run: &RunName, robots: &[RobotId]) -> Result<IpcTeam, ServeError> {
         if live_nodes(run)?.iter().any(|n| n == SIM_NODE) {
             return Err(ServeError::AlreadyServed(run.to_string()));
         }
@@ -57,8 +59,9 @@ impl IpcTeam {
             .publisher_builder()
             .create()
             .map_err(|e| port_error("publish control", e))?;
-        let robots = (0..robots)
-            .map(|i| {
+        let robots = robots
+            .iter()
+            .map(|&i| {
                 let observation_service =
                     open_topic::<WireObservation>(&node, run, Topic::Observation(i))?;
                 let observations = observation_service
@@ -71,6 +74,7 @@ impl IpcTeam {
                     .create()
                     .map_err(|e| port_error("create a robot notifier", e))?;
                 Ok(RobotPorts {
+                    id: i,
                     observation_service,
                     wake_service,
                     observations,
@@ -86,6 +90,7 @@ impl IpcTeam {
             wake,
             control,
             scratch: Box::new(WireObservation::empty(run.id(), 0, 0)),
+            sent: MessagesSent::default(),
         })
     }
 
@@ -94,24 +99,89 @@ impl IpcTeam {
     pub fn wait_ready(&self, timeout: Duration) -> Vec<u32> {
         let start = Instant::now();
         loop {
-            let absent: Vec<u32> = self
-                .robots
-                .iter()
-                .enumerate()
-                .filter(|(_, r)| {
-                    r.observation_service
-                        .dynamic_config()
-                        .number_of_subscribers()
-                        == 0
-                        || r.wake_service.dynamic_config().number_of_listeners() == 0
-                })
-                .map(|(i, _)| i as u32)
-                .collect();
+            let absent = self.absent();
             if absent.is_empty() || start.elapsed() >= timeout {
                 return absent;
             }
             std::thread::sleep(READY_POLL);
         }
+    }
+
+    /// The robots not listening for their observations yet.
+    pub(crate) fn absent(&self) -> Vec<RobotId> {
+        self.robots
+            .iter()
+            .filter(|r| {
+                r.observation_service
+                    .dynamic_config()
+                    .number_of_subscribers()
+                    == 0
+                    || r.wake_service.dynamic_config().number_of_listeners() == 0
+            })
+            .map(|r| r.id)
+            .collect()
+    }
+
+    /// The descriptor readable while a robot's wake-up is pending.
+    pub(crate) fn wake_fd(&self) -> std::os::fd::RawFd {
+        use iceoryx2::prelude::FileDescriptorBased;
+        // SAFETY: the descriptor stays owned by the listener, which outlives every use.
+        unsafe { self.wake.file_descriptor().native_handle() }
+    }
+
+    /// Consumes pending wake-ups without blocking.
+    pub(crate) fn clear_wakes(&self) -> Result<(), ServeError> {
+        self.wake
+            .try_wait(|_| {})
+            .map(drop)
+            .map_err(|e| port_error("wait for actions", e))
+    }
+}
+
+/// Files `received` into its robot's slot if it is of `step` and the slot is empty; 1 if it
+/// is of an earlier step (late), else 0.
+pub(crate) fn file_action(step: u64, received: Received, actions: &mut [Option<Received>]) -> u32 {
+    if received.action.step != step {
+        return 1;
+    }
+    if let Some(slot @ None) = actions.get_mut(received.action.robot as usize) {
+        *slot = Some(received);
+    }
+    0
+}
+
+impl ActionInbox for IpcTeam {
+    fn take_actions(
+        &mut self,
+        step: u64,
+        actions: &mut [Option<Received>],
+    ) -> Result<u32, ServeError> {
+        let mut late = 0;
+        while let Some(sample) = self
+            .actions
+            .receive()
+            .map_err(|e| port_error("receive actions", e))?
+        {
+            let at = Instant::now();
+            self.sent.local += 1;
+            let action = match decode_action(&sample, self.run_id) {
+                Ok(action) => action,
+                Err(why) => {
+                    tracing::warn!("action dropped: {why}");
+                    continue;
+                }
+            };
+            late += file_action(step, Received { action, at }, actions);
+        }
+        Ok(late)
+    }
+
+    fn wait(&mut self, deadline: Instant) -> Result<(), ServeError> {
+        let left = deadline.saturating_duration_since(Instant::now());
+        self.wake
+            .timed_wait(|_| {}, left)
+            .map(drop)
+            .map_err(|e| port_error("wait for actions", e))
     }
 }
 
@@ -122,7 +192,10 @@ impl Team for IpcTeam {
         weights_version: u32,
         observations: &[Observation],
     ) -> Result<(), ServeError> {
-        for (ports, obs) in self.robots.iter().zip(observations) {
+        for ports in &self.robots {
+            let Some(obs) = observations.get(ports.id as usize) else {
+                continue;
+            };
             let repairs = encode_observation(
                 obs,
                 self.run_id,
@@ -141,6 +214,7 @@ impl Team for IpcTeam {
                 .observations
                 .send_copy(*self.scratch)
                 .map_err(|e| port_error("publish an observation", e))?;
+            self.sent.local += 1;
             if let Err(e) = ports.wake.notify() {
                 tracing::warn!(robot = obs.robot, "could not wake: {e:?}");
             }
@@ -154,39 +228,7 @@ impl Team for IpcTeam {
         deadline: Instant,
         actions: &mut [Option<Received>],
     ) -> Result<u32, ServeError> {
-        let mut late = 0;
-        let mut pending = actions.iter().filter(|a| a.is_none()).count();
-        loop {
-            while let Some(sample) = self
-                .actions
-                .receive()
-                .map_err(|e| port_error("receive actions", e))?
-            {
-                let at = Instant::now();
-                let action = match decode_action(&sample, self.run_id) {
-                    Ok(action) => action,
-                    Err(why) => {
-                        tracing::warn!("action dropped: {why}");
-                        continue;
-                    }
-                };
-                if action.step != step {
-                    late += 1;
-                    continue;
-                }
-                if let Some(slot @ None) = actions.get_mut(action.robot as usize) {
-                    *slot = Some(Received { action, at });
-                    pending -= 1;
-                }
-            }
-            let now = Instant::now();
-            if pending == 0 || now >= deadline {
-                return Ok(late);
-            }
-            self.wake
-                .timed_wait(|_| {}, deadline - now)
-                .map_err(|e| port_error("wait for actions", e))?;
-        }
+        collect_until(self, step, deadline, actions)
     }
 
     fn stop(&mut self, last_step: u64) -> Result<(), ServeError> {
@@ -199,5 +241,9 @@ impl Team for IpcTeam {
             }
         }
         Ok(())
+    }
+
+    fn messages(&self) -> MessagesSent {
+        self.sent
     }
 }

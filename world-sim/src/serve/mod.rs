@@ -4,16 +4,21 @@
 //! missing one counts as staying in place and is reported), scores `f(U)` against the
 //! centralized greedy on the same state, moves robots and targets, and appends a line to the
 //! record. The loop ([`run_episode`]) is written against a [`Team`], so tests can drive it
-//! without processes; [`IpcTeam`] is the team of robot processes over iceoryx2.
+//! without processes; [`IpcTeam`] is the team of robot processes over iceoryx2 on one host,
+//! [`HostsTeam`] a team spread over hosts (iceoryx2 on world-sim's, zenoh to the others).
 
 mod episode;
 mod greedy_team;
+mod hosts;
 mod ipc;
+mod net;
 mod record;
 
 pub use episode::Episode;
 pub use greedy_team::{GreedyTeam, greedy_record};
+pub use hosts::HostsTeam;
 pub use ipc::IpcTeam;
+pub use net::ZenohTeam;
 pub use record::{RobotRecord, StepRecord, WorldSnapshot};
 
 use crate::{Scenario, ScenarioError};
@@ -23,8 +28,9 @@ use std::time::{Duration, Instant};
 use tracking::action::micros;
 use tracking::planner::greedy;
 use tracking::rollout::TeamSwitch;
-use tracking::{ActionReport, Observation, Primitive};
-use wire::{MAX_ROBOTS, RunName, WireError};
+use tracking::{ActionReport, MessagesSent, Observation, Primitive};
+use wire::zenoh::{ZenohEndpoints, open_session};
+use wire::{Hosts, MAX_ROBOTS, RunName, WireError};
 
 /// Arguments of `world-sim serve`.
 #[derive(clap::Args, Clone, Debug)]
@@ -57,6 +63,12 @@ pub struct ServeArgs {
     /// How long to wait for every robot to connect before the first step.
     #[arg(long, default_value_t = 30_000)]
     pub startup_timeout_ms: u64,
+    /// The team spans this many hosts: robot j lives on host j % K, world-sim on host 0.
+    /// Robots of other hosts are reached over zenoh (which needs the zenoh flags below).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub hosts: u32,
+    #[command(flatten)]
+    pub zenoh: ZenohEndpoints,
 }
 
 /// Why serving failed.
@@ -72,6 +84,8 @@ pub enum ServeError {
     AlreadyServed(String),
     #[error("writing the record: {0}")]
     Record(#[from] std::io::Error),
+    #[error("{0}")]
+    Hosts(&'static str),
 }
 
 pub(crate) fn port_error(what: &str, e: impl std::fmt::Debug) -> ServeError {
@@ -108,6 +122,41 @@ pub trait Team {
 
     /// Tells every robot the episode is over after `last_step`.
     fn stop(&mut self, last_step: u64) -> Result<(), ServeError>;
+
+    /// Observations sent and actions received so far, by transport.
+    fn messages(&self) -> MessagesSent {
+        MessagesSent::default()
+    }
+}
+
+/// Where a team's actions arrive, as [`collect_until`] drives it.
+pub(crate) trait ActionInbox {
+    /// Files the actions of `step` that have arrived into `actions`, without blocking;
+    /// returns how many actions of earlier steps arrived.
+    fn take_actions(
+        &mut self,
+        step: u64,
+        actions: &mut [Option<Received>],
+    ) -> Result<u32, ServeError>;
+    /// Blocks until an action may have arrived, at most until `deadline`.
+    fn wait(&mut self, deadline: Instant) -> Result<(), ServeError>;
+}
+
+/// [`Team::collect`] over `inbox`: until every robot answered or `deadline`.
+pub(crate) fn collect_until(
+    inbox: &mut impl ActionInbox,
+    step: u64,
+    deadline: Instant,
+    actions: &mut [Option<Received>],
+) -> Result<u32, ServeError> {
+    let mut late = 0;
+    loop {
+        late += inbox.take_actions(step, actions)?;
+        if actions.iter().all(Option::is_some) || Instant::now() >= deadline {
+            return Ok(late);
+        }
+        inbox.wait(deadline)?;
+    }
 }
 
 /// Totals of a served episode.
@@ -224,9 +273,11 @@ fn play_step(
     let time_unix_ns = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64);
+    let messages_before = team.messages();
     let published = Instant::now();
     team.observe(step, weights.version(), &observations)?;
     let late = team.collect(step, published + deadline, &mut slots)?;
+    let messages = team.messages().since(messages_before);
     let actions: Vec<Primitive> = slots
         .iter()
         .map(|s| s.map_or(Primitive::Stay, |r| r.action.primitive))
@@ -246,6 +297,7 @@ fn play_step(
             .max()
             .map_or(0.0, micros),
         weights_version: weights.version(),
+        messages,
         robots: slots
             .iter()
             .flatten()
@@ -259,6 +311,7 @@ fn play_step(
                 missed: r.action.missed,
                 staged_version: r.action.staged_version,
                 rejected_version: r.action.rejected_version,
+                sent: r.action.sent,
             })
             .collect(),
         actions: actions.iter().map(|&p| p as u8).collect(),
@@ -284,6 +337,7 @@ fn play_step(
 
 /// `world-sim serve`: opens the run, waits for the robots, plays the episode, stops the team.
 pub fn run_serve(args: &ServeArgs) -> Result<EpisodeSummary, ServeError> {
+    let hosts = Hosts::joined_by(args.hosts, &args.zenoh).map_err(ServeError::Hosts)?;
     let scenario = Scenario::resolve(&args.scenario)?;
     let mut episode =
         Episode::new(&scenario, args.robots as usize, args.seed).ok_or_else(|| {
@@ -296,20 +350,27 @@ pub fn run_serve(args: &ServeArgs) -> Result<EpisodeSummary, ServeError> {
         Some(path) => Some(std::io::BufWriter::new(std::fs::File::create(path)?)),
         None => None,
     };
-    let mut team = IpcTeam::open(&args.run, args.robots)?;
-    let absent = team.wait_ready(Duration::from_millis(args.startup_timeout_ms));
+    let pace = Pace {
+        deadline: Duration::from_millis(args.deadline_ms),
+        period: Duration::from_millis(args.period_ms),
+        first_deadline: FIRST_CONTACT.max(Duration::from_millis(args.deadline_ms)),
+    };
+    let startup = Duration::from_millis(args.startup_timeout_ms);
+    let record = record.as_mut().map(|w| w as &mut dyn Write);
+    if hosts.count() == 1 {
+        let ids: Vec<u32> = (0..args.robots).collect();
+        let mut team = IpcTeam::open(&args.run, &ids)?;
+        warn_absent(team.wait_ready(startup));
+        return run_episode(&mut episode, args.steps, pace, &mut team, record);
+    }
+    let session = open_session(&args.zenoh)?;
+    let mut team = HostsTeam::open(&session, &args.run, args.robots, hosts)?;
+    warn_absent(team.wait_ready(startup));
+    run_episode(&mut episode, args.steps, pace, &mut team, record)
+}
+
+fn warn_absent(absent: Vec<u32>) {
     if !absent.is_empty() {
         tracing::warn!(?absent, "starting without every robot");
     }
-    run_episode(
-        &mut episode,
-        args.steps,
-        Pace {
-            deadline: Duration::from_millis(args.deadline_ms),
-            period: Duration::from_millis(args.period_ms),
-            first_deadline: FIRST_CONTACT.max(Duration::from_millis(args.deadline_ms)),
-        },
-        &mut team,
-        record.as_mut().map(|w| w as &mut dyn Write),
-    )
 }

@@ -20,7 +20,7 @@ use crate::World;
 use serde::{Deserialize, Serialize};
 use tracking::coverage::TargetIndex;
 use tracking::graph::CommGraph;
-use tracking::{Cell, CoverageTable, Geometry, Grid, Primitive};
+use tracking::{Cell, CoverageTable, Geometry, Grid, MessagesSent, Primitive};
 
 /// What one robot reported at a step (times in microseconds).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -40,6 +40,9 @@ pub struct RobotRecord {
     /// The last pushed weights version the robot rejected.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub rejected_version: u32,
+    /// Neighbour messages the robot sent in the step, by transport.
+    #[serde(default)]
+    pub sent: MessagesSent,
 }
 
 fn is_zero(v: &u32) -> bool {
@@ -65,6 +68,9 @@ pub struct StepRecord {
     pub weights_version: u32,
     /// The robots that answered, ascending id.
     pub robots: Vec<RobotRecord>,
+    /// Observations world-sim sent and actions it received in the step, by transport.
+    #[serde(default)]
+    pub messages: MessagesSent,
     /// The executed primitive of every robot (index, see `tracking::Primitive`).
     pub actions: Vec<u8>,
     /// When the step's observations were published, in nanoseconds since the Unix epoch

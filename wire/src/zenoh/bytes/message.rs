@@ -1,10 +1,10 @@
-//! A neighbour message as bytes on zenoh: a small little-endian header and the payload, sized
-//! to what the message holds (unlike a shared-memory payload, which has a fixed capacity).
+//! A neighbour message as bytes on zenoh.
 //!
 //! Layout: kind `u8` (1 coverage, 2 gnn), run `u64`, step `u64`, sender `u32`, then for
 //! coverage a count `u32` and `count` entries of (target `u32`, mask `u8`); for gnn layer
 //! `u16`, hop `u16`, degree `u32`, a length `u32` and `length` values `f32`.
 
+use super::{Reader, Writer};
 use crate::convert::Discarded;
 use tracking::observation::validate::PRIMITIVE_BITS;
 use tracking::{CoverageMessage, GnnMessage, NeighbourMessage};
@@ -14,35 +14,25 @@ const GNN: u8 = 2;
 
 /// The bytes of `message` in run `run`.
 pub fn encode_message(message: &NeighbourMessage, run: u64) -> Vec<u8> {
-    let mut out = Vec::with_capacity(64);
+    let mut w = Writer::default();
     match message {
         NeighbourMessage::Coverage(m) => {
-            head(&mut out, COVERAGE, run, m.step, m.sender);
-            out.extend((m.targets.len() as u32).to_le_bytes());
+            w.u8(COVERAGE).u64(run).u64(m.step).u32(m.sender);
+            w.u32(m.targets.len() as u32);
             for &(id, mask) in &m.targets {
-                out.extend(id.to_le_bytes());
-                out.push(mask);
+                w.u32(id).u8(mask);
             }
         }
         NeighbourMessage::Gnn(m) => {
-            head(&mut out, GNN, run, m.step, m.sender);
-            out.extend(m.layer.to_le_bytes());
-            out.extend(m.hop.to_le_bytes());
-            out.extend(m.degree.to_le_bytes());
-            out.extend((m.vector.len() as u32).to_le_bytes());
-            for v in &m.vector {
-                out.extend(v.to_le_bytes());
+            w.u8(GNN).u64(run).u64(m.step).u32(m.sender);
+            w.u16(m.layer).u16(m.hop).u32(m.degree);
+            w.u32(m.vector.len() as u32);
+            for &v in &m.vector {
+                w.f32(v);
             }
         }
     }
-    out
-}
-
-fn head(out: &mut Vec<u8>, kind: u8, run: u64, step: u64, sender: u32) {
-    out.push(kind);
-    out.extend(run.to_le_bytes());
-    out.extend(step.to_le_bytes());
-    out.extend(sender.to_le_bytes());
+    w.0
 }
 
 /// Reads a message of run `run`; bytes that do not hold one are [`Discarded::Malformed`], a
@@ -50,18 +40,12 @@ fn head(out: &mut Vec<u8>, kind: u8, run: u64, step: u64, sender: u32) {
 pub fn decode_message(bytes: &[u8], run: u64) -> Result<NeighbourMessage, Discarded> {
     let mut r = Reader(bytes);
     let kind = r.u8()?;
-    let found_run = r.u64()?;
-    if found_run != run {
-        return Err(Discarded::ForeignRun {
-            expected: run,
-            found: found_run,
-        });
-    }
+    r.run(run)?;
     let (step, sender) = (r.u64()?, r.u32()?);
     let message = match kind {
         COVERAGE => {
             let count = r.u32()? as usize;
-            let mut targets = Vec::with_capacity(count.min(r.0.len() / 5));
+            let mut targets = Vec::with_capacity(r.capacity(count, 5));
             for _ in 0..count {
                 let (id, mask) = (r.u32()?, r.u8()? & PRIMITIVE_BITS);
                 if mask != 0 {
@@ -77,7 +61,7 @@ pub fn decode_message(bytes: &[u8], run: u64) -> Result<NeighbourMessage, Discar
         GNN => {
             let (layer, hop, degree) = (r.u16()?, r.u16()?, r.u32()?);
             let len = r.u32()? as usize;
-            let mut vector = Vec::with_capacity(len.min(r.0.len() / 4));
+            let mut vector = Vec::with_capacity(r.capacity(len, 4));
             for _ in 0..len {
                 vector.push(r.f32()?);
             }
@@ -99,47 +83,8 @@ pub fn decode_message(bytes: &[u8], run: u64) -> Result<NeighbourMessage, Discar
             )));
         }
     };
-    if !r.0.is_empty() {
-        return Err(Discarded::Malformed(format!(
-            "{} bytes after the message",
-            r.0.len()
-        )));
-    }
+    r.end()?;
     Ok(message)
-}
-
-/// Little-endian values off the front of a byte slice.
-struct Reader<'a>(&'a [u8]);
-
-impl Reader<'_> {
-    fn take<const N: usize>(&mut self) -> Result<[u8; N], Discarded> {
-        let (head, rest) = self
-            .0
-            .split_first_chunk::<N>()
-            .ok_or_else(|| Discarded::Malformed("the message is cut short".to_owned()))?;
-        self.0 = rest;
-        Ok(*head)
-    }
-
-    fn u8(&mut self) -> Result<u8, Discarded> {
-        Ok(self.take::<1>()?[0])
-    }
-
-    fn u16(&mut self) -> Result<u16, Discarded> {
-        self.take().map(u16::from_le_bytes)
-    }
-
-    fn u32(&mut self) -> Result<u32, Discarded> {
-        self.take().map(u32::from_le_bytes)
-    }
-
-    fn u64(&mut self) -> Result<u64, Discarded> {
-        self.take().map(u64::from_le_bytes)
-    }
-
-    fn f32(&mut self) -> Result<f32, Discarded> {
-        self.take().map(f32::from_le_bytes)
-    }
 }
 
 #[cfg(test)]

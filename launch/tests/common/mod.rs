@@ -1,0 +1,368 @@
+//! What the tests across processes share: a team of `world-sim serve` and N `robot-node`
+//! processes hosted by the launcher's binary, optionally spread over simulated hosts joined by
+//! a zenoh router; the checks of its record against the planners and the batched forward.
+
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+use tracking::Primitive;
+use tracking::planner::decent;
+use wire::{RunName, cleanup_run, leftover_files};
+use world_sim::Scenario;
+use world_sim::serve::{Episode, StepRecord};
+
+/// The launcher's binary, which hosts `world-sim serve` (`launch __world-sim`) and
+/// `robot-node` (`launch __robot`) with exactly their arguments and exit codes.
+pub const HOST: &str = env!("CARGO_BIN_EXE_launch");
+
+/// A run name no other test (or test process) uses.
+pub fn run_name(test: &str) -> RunName {
+    RunName::new(&format!("it-{test}-{}", std::process::id())).unwrap()
+}
+
+/// How a test team runs.
+pub struct Setup<'a> {
+    pub robots: u32,
+    pub steps: u64,
+    pub seed: u64,
+    pub deadline_ms: u64,
+    pub period_ms: u64,
+    /// `robot-node` arguments after `--run` and `--id`.
+    pub policy: &'a [&'a str],
+    /// Each robot logs its decisions to a file.
+    pub decisions: bool,
+    /// Simulated hosts: robot j on host j % hosts, joined by a zenoh router the test runs.
+    pub hosts: u32,
+}
+
+impl Setup<'_> {
+    pub fn decent(robots: u32, steps: u64, seed: u64, deadline_ms: u64) -> Setup<'static> {
+        Setup {
+            robots,
+            steps,
+            seed,
+            deadline_ms,
+            period_ms: 0,
+            policy: &["--policy", "decent"],
+            decisions: false,
+            hosts: 1,
+        }
+    }
+}
+
+pub struct Team {
+    pub sim: Child,
+    pub robots: Vec<Child>,
+    record: PathBuf,
+    decisions: Vec<PathBuf>,
+    /// The zenoh router joining the hosts, when there are several.
+    router: Option<zenoh::Session>,
+    robot_args: Vec<Vec<String>>,
+}
+
+/// For a team over `hosts` hosts, a zenoh router on a loopback port the OS picks, and the
+/// arguments that join a process to it (listening on a port of its own, as the launcher
+/// does).
+fn network(hosts: u32) -> (Option<zenoh::Session>, Vec<String>) {
+    if hosts <= 1 {
+        return (None, Vec::new());
+    }
+    let router = wire::zenoh::open_router(&wire::zenoh::ZenohEndpoints {
+        listen: vec!["tcp/127.0.0.1:0".to_owned()],
+        ..Default::default()
+    })
+    .expect("a zenoh router opens");
+    let endpoint = wire::zenoh::listening_on(&router).remove(0);
+    let args = ["--hosts", &hosts.to_string(), "--zenoh-connect", &endpoint]
+        .into_iter()
+        .chain(["--zenoh-listen", "tcp/127.0.0.1:0"])
+        .map(str::to_owned)
+        .collect();
+    (Some(router), args)
+}
+
+impl Team {
+    pub fn start(run: &RunName, setup: &Setup<'_>) -> Team {
+        let Setup {
+            robots,
+            steps,
+            seed,
+            deadline_ms,
+            period_ms,
+            ..
+        } = *setup;
+        let record = std::env::temp_dir().join(format!("{run}.jsonl"));
+        let _ = std::fs::remove_file(&record);
+        let decisions: Vec<PathBuf> = (0..robots)
+            .filter(|_| setup.decisions)
+            .map(|i| std::env::temp_dir().join(format!("{run}-robot-{i}.jsonl")))
+            .collect();
+        for d in &decisions {
+            let _ = std::fs::remove_file(d);
+        }
+        let (router, network) = network(setup.hosts);
+        let sim = Command::new(HOST)
+            .args(["__world-sim", "--run", run.as_str()])
+            .args([
+                "--robots",
+                &robots.to_string(),
+                "--steps",
+                &steps.to_string(),
+            ])
+            .args(["--seed", &seed.to_string()])
+            .args(["--deadline-ms", &deadline_ms.to_string()])
+            .args(["--period-ms", &period_ms.to_string()])
+            .arg("--record")
+            .arg(&record)
+            .args(&network)
+            .stdout(Stdio::null())
+            .spawn()
+            .expect("world-sim starts");
+        let robot_config = robot_node::cli::RobotConfigArgs::args_of(
+            &Scenario::resolve("paper")
+                .unwrap()
+                .robot_config(robots as usize),
+        );
+        let robot_args: Vec<Vec<String>> = (0..robots)
+            .map(|i| {
+                let mut args: Vec<String> = ["__robot", "--run", run.as_str(), "--id"]
+                    .into_iter()
+                    .map(str::to_owned)
+                    .collect();
+                args.push(i.to_string());
+                args.extend(setup.policy.iter().map(|a| a.to_string()));
+                args.extend(robot_config.iter().cloned());
+                args.extend(["--hop-deadline-us".to_owned(), "200000".to_owned()]);
+                args.extend(network.iter().cloned());
+                args
+            })
+            .collect();
+        let robots = robot_args
+            .iter()
+            .enumerate()
+            .map(|(i, args)| {
+                let mut robot = Command::new(HOST);
+                robot.args(args);
+                if let Some(log) = decisions.get(i) {
+                    robot.arg("--decisions").arg(log);
+                }
+                robot.spawn().expect("robot-node starts")
+            })
+            .collect();
+        Team {
+            sim,
+            robots,
+            record,
+            decisions,
+            router,
+            robot_args,
+        }
+    }
+
+    /// Robot `i`'s arguments to the launcher's binary, as the team started it.
+    pub fn robot_args(&self, i: usize) -> &[String] {
+        &self.robot_args[i]
+    }
+
+    /// Robot `i`'s logged decisions.
+    pub fn decisions(&self, i: usize) -> Vec<serde_json::Value> {
+        std::fs::read_to_string(&self.decisions[i])
+            .unwrap_or_default()
+            .lines()
+            .map(|l| serde_json::from_str(l).expect("a complete decision line"))
+            .collect()
+    }
+
+    /// Waits until the record has at least `n` steps.
+    pub fn wait_for_steps(&self, n: usize) {
+        let start = Instant::now();
+        while self.lines().len() < n {
+            assert!(
+                start.elapsed() < Duration::from_secs(120),
+                "the episode did not reach step {n}"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    pub fn lines(&self) -> Vec<StepRecord> {
+        std::fs::read_to_string(&self.record)
+            .unwrap_or_default()
+            .lines()
+            .map(|l| serde_json::from_str(l).expect("a complete record line"))
+            .collect()
+    }
+
+    /// Waits for every process to exit by itself within `limit`; kills and fails otherwise.
+    pub fn wait(&mut self, limit: Duration) {
+        let start = Instant::now();
+        let mut all: Vec<&mut Child> = std::iter::once(&mut self.sim)
+            .chain(self.robots.iter_mut())
+            .collect();
+        loop {
+            let mut running = 0;
+            for c in all.iter_mut() {
+                running += usize::from(c.try_wait().expect("try_wait").is_none());
+            }
+            if running == 0 {
+                return;
+            }
+            if start.elapsed() > limit {
+                for c in &mut all {
+                    let _ = c.kill();
+                    let _ = c.wait();
+                }
+                panic!("{running} processes still running after {limit:?}");
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+}
+
+impl Drop for Team {
+    fn drop(&mut self) {
+        for c in std::iter::once(&mut self.sim).chain(self.robots.iter_mut()) {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+        let _ = std::fs::remove_file(&self.record);
+        for d in &self.decisions {
+            let _ = std::fs::remove_file(d);
+        }
+        drop(self.router.take());
+    }
+}
+
+/// Replays the record on the seeded episode: every step's executed actions are `expected`'s.
+pub fn check_against_planner(lines: &[StepRecord], robots: usize, seed: u64) -> usize {
+    let scenario = Scenario::resolve("paper").unwrap();
+    let mut episode = Episode::new(&scenario, robots, seed).unwrap();
+    let mut linked = 0;
+    for line in lines {
+        assert_eq!(line.step, episode.step());
+        assert!(
+            line.missing.is_empty(),
+            "step {}: missing {:?}",
+            line.step,
+            line.missing
+        );
+        let world = episode.world();
+        let table = world.coverage_table();
+        let graph = world.graph();
+        linked += usize::from(graph.edge_count() > 0);
+        let actions: Vec<Primitive> = line
+            .actions
+            .iter()
+            .map(|&a| Primitive::from_index(a as usize).unwrap())
+            .collect();
+        assert_eq!(actions, decent(&table, &graph), "step {}", line.step);
+        assert_eq!(line.covered, table.objective(&actions));
+        episode.advance(&actions);
+    }
+    linked
+}
+
+pub fn assert_no_files(run: &RunName) {
+    let left = leftover_files(run).unwrap();
+    assert!(left.is_empty(), "leftover iceoryx2 files: {left:?}");
+}
+
+/// The batched forward of `bundle` on every robot's observation of `world`: `[N][5]` logits.
+pub fn batched_logits(
+    bundle: &models::Bundle,
+    world: &world_sim::World,
+    step: u64,
+) -> Vec<[f32; 5]> {
+    let device = burn::prelude::Device::flex();
+    let features = bundle.manifest().features;
+    let rows: Vec<f32> = world
+        .observations(step)
+        .iter()
+        .flat_map(|o| features.extract(o))
+        .collect();
+    let gnn = bundle.gnn(&device);
+    let logits: Vec<f32> = gnn
+        .forward(
+            models::feature_tensor(&rows, features.width(), &device),
+            models::gso_tensor(bundle.manifest().architecture.gso, &world.graph(), &device),
+        )
+        .into_data()
+        .try_into_vec_as::<f32>()
+        .unwrap();
+    logits
+        .chunks_exact(5)
+        .map(|c| c.try_into().unwrap())
+        .collect()
+}
+
+/// Runs a gnn team of `robots` over `hosts` hosts for `steps` steps of episode `seed` and
+/// checks the design's invariant: on every step every robot answered, the team chose what
+/// one batched forward of the same bundle chooses, and each robot's logits are within 1e-4
+/// of the batched ones (a NaN anywhere fails).
+pub fn assert_gnn_matches_batched(test: &str, robots: u32, hosts: u32, steps: u64, seed: u64) {
+    let run = run_name(test);
+    let setup = Setup {
+        robots,
+        steps,
+        seed,
+        deadline_ms: 5_000,
+        period_ms: 0,
+        policy: &["--policy", "gnn"],
+        decisions: true,
+        hosts,
+    };
+    let mut team = Team::start(&run, &setup);
+    team.wait(Duration::from_secs(120));
+    assert!(team.sim.wait().unwrap().success());
+    let lines = team.lines();
+    assert_eq!(lines.len(), setup.steps as usize);
+    let logged: Vec<Vec<serde_json::Value>> = (0..setup.robots as usize)
+        .map(|i| team.decisions(i))
+        .collect();
+    let bundle = models::default_bundle();
+    let scenario = Scenario::resolve("paper").unwrap();
+    let mut episode = Episode::new(&scenario, setup.robots as usize, setup.seed).unwrap();
+    let (mut linked, mut worst) = (0, 0.0f32);
+    for line in &lines {
+        assert!(
+            line.missing.is_empty(),
+            "step {}: {:?}",
+            line.step,
+            line.missing
+        );
+        let world = episode.world();
+        linked += usize::from(world.graph().edge_count() > 0);
+        let expected = batched_logits(&bundle, world, line.step);
+        let actions: Vec<Primitive> = line
+            .actions
+            .iter()
+            .map(|&a| Primitive::from_index(a as usize).unwrap())
+            .collect();
+        let batched: Vec<Primitive> = expected.iter().map(|l| models::argmax(l)).collect();
+        assert_eq!(actions, batched, "step {}", line.step);
+        for (i, robot) in logged.iter().enumerate() {
+            let d = &robot[line.step as usize];
+            assert_eq!(d["step"], line.step);
+            for (k, want) in expected[i].iter().enumerate() {
+                let got = d["logits"][k].as_f64().expect("a finite logit") as f32;
+                let gap = (got - want).abs();
+                assert!(
+                    gap <= 1e-4,
+                    "step {} robot {i} logit {k}: {got} against batched {want}",
+                    line.step
+                );
+                worst = worst.max(gap);
+            }
+        }
+        episode.advance(&actions);
+    }
+    assert!(
+        worst.is_finite() && worst <= 1e-4,
+        "logits differ by {worst}"
+    );
+    assert!(linked > 0, "some steps must exercise communication");
+    cleanup_run(&run).unwrap();
+    assert_no_files(&run);
+}

@@ -1,0 +1,106 @@
+//! The team spread over simulated hosts: each host its own iceoryx2 domain, the hosts joined
+//! by a zenoh router on loopback. The design's invariant holds over the network as on one
+//! host (the same actions as one batched forward, logits within 1e-4, no robot missing),
+//! robots of different hosts share no iceoryx2 resource, and a robot already on the network
+//! cannot be started twice.
+
+mod common;
+
+use common::{
+    HOST, Setup, Team, assert_gnn_matches_batched, assert_no_files, check_against_planner, run_name,
+};
+use std::process::Command;
+use std::time::Duration;
+use wire::{Hosts, cleanup_run, live_nodes, services};
+
+#[test]
+fn gnn_over_two_hosts_equals_the_batched_forward() {
+    assert_gnn_matches_batched("gnn-2hosts", 8, 2, 30, 12);
+}
+
+#[test]
+fn gnn_with_every_robot_on_its_own_host_equals_the_batched_forward() {
+    assert_gnn_matches_batched("gnn-8hosts", 8, 8, 30, 3);
+}
+
+#[test]
+fn decent_over_three_hosts_equals_the_planner() {
+    let run = run_name("decent-3hosts");
+    let (robots, steps, seed) = (9, 30, 11);
+    let setup = Setup {
+        hosts: 3,
+        ..Setup::decent(robots, steps, seed, 5_000)
+    };
+    let mut team = Team::start(&run, &setup);
+    team.wait(Duration::from_secs(120));
+    assert!(team.sim.wait().unwrap().success());
+    let lines = team.lines();
+    assert_eq!(lines.len(), steps as usize);
+    assert!(check_against_planner(&lines, robots as usize, seed) > 0);
+    let network: u32 = lines
+        .iter()
+        .flat_map(|l| &l.robots)
+        .map(|r| r.sent.network)
+        .sum();
+    assert!(network > 0, "neighbour messages crossed hosts over zenoh");
+    assert!(
+        lines
+            .iter()
+            .all(|l| l.messages.network > 0 && l.messages.local > 0)
+    );
+    cleanup_run(&run).unwrap();
+    assert_no_files(&run);
+}
+
+/// The robot id in a service name `tt/<run>/robot/<id>/...`, if it is a robot's.
+fn robot_of(service: &str) -> Option<u32> {
+    service.split('/').nth(3)?.parse().ok()
+}
+
+#[test]
+fn robots_of_different_hosts_share_no_iceoryx2_resource() {
+    let run = run_name("domains");
+    let (robots, hosts) = (6, 3);
+    let setup = Setup {
+        hosts,
+        period_ms: 20,
+        ..Setup::decent(robots, 200, 4, 5_000)
+    };
+    let mut team = Team::start(&run, &setup);
+    team.wait_for_steps(10);
+    let placement = Hosts::new(hosts).unwrap();
+    for host in 0..hosts {
+        let domain = run.on_host(host);
+        let mut nodes = live_nodes(&domain).unwrap();
+        nodes.sort();
+        let mut expected: Vec<String> = (0..robots)
+            .filter(|&i| placement.host_of(i) == host)
+            .map(wire::robot_node_name)
+            .collect();
+        if host == wire::SIM_HOST {
+            expected.push(wire::SIM_NODE.to_owned());
+        }
+        expected.sort();
+        assert_eq!(nodes, expected, "the nodes of host {host}");
+        let names = services(&domain).unwrap();
+        assert!(!names.is_empty(), "host {host} has services");
+        for name in &names {
+            match robot_of(name) {
+                Some(i) => assert_eq!(placement.host_of(i), host, "{name} on host {host}"),
+                None => assert_eq!(host, wire::SIM_HOST, "{name}: a team service off host 0"),
+            }
+        }
+    }
+
+    // Robot 1 again, on its host: the network already has a live robot-1 in this run.
+    let second = Command::new(HOST)
+        .args(team.robot_args(1))
+        .output()
+        .unwrap();
+    assert!(!second.status.success());
+    let stderr = String::from_utf8_lossy(&second.stderr);
+    assert!(stderr.contains("robot-1"), "{stderr}");
+    team.wait(Duration::from_secs(120));
+    cleanup_run(&run).unwrap();
+    assert_no_files(&run);
+}

@@ -1,0 +1,133 @@
+//! Observations from world-sim on another host, over zenoh: the robot's observation key and
+//! the run's control key (stop). The stream ends as `crate::world_link` says; world-sim is
+//! alive while its liveliness token is on the network.
+
+use crate::sensor::{Sensed, Sensor, SensorError};
+use crate::world_link::{WorldLink, WorldWatch};
+use iceoryx2::node::Node;
+use std::rc::Rc;
+use std::time::{Duration, Instant};
+use tracking::{Control, RobotId};
+use wire::zenoh::{
+    Mailbox, control_key, decode_control, decode_observation, members, observation_key,
+};
+use wire::{Ipc, RunName, SIM_NODE};
+use zenoh::bytes::ZBytes;
+
+/// Observations queued at most: the newest is used, older ones are skipped anyway.
+const QUEUE: usize = 8;
+
+/// world-sim's observations and commands over zenoh, and when it was last seen.
+pub struct ZenohSensor {
+    link: Link,
+    watch: WorldWatch,
+}
+
+/// The zenoh subscriptions of the link.
+struct Link {
+    node: Rc<Node<Ipc>>,
+    session: zenoh::Session,
+    run: RunName,
+    robot: RobotId,
+    observations: Mailbox,
+    control: Mailbox,
+    arrived: Vec<ZBytes>,
+}
+
+fn transport(e: impl std::fmt::Display) -> SensorError {
+    SensorError::Transport(e.to_string())
+}
+
+impl ZenohSensor {
+    /// Subscribes robot `robot` to its observations and the run's control; `node` is the
+    /// robot's iceoryx2 node on its host, through which termination signals are seen.
+    pub(crate) fn new(
+        node: Rc<Node<Ipc>>,
+        session: zenoh::Session,
+        run: &RunName,
+        robot: RobotId,
+        startup_grace: Duration,
+    ) -> Result<ZenohSensor, SensorError> {
+        let control = Mailbox::new(&session, &control_key(run), QUEUE).map_err(transport)?;
+        let observations =
+            Mailbox::new(&session, &observation_key(run, robot), QUEUE).map_err(transport)?;
+        Ok(ZenohSensor {
+            link: Link {
+                node,
+                session,
+                run: run.clone(),
+                robot,
+                observations,
+                control,
+                arrived: Vec::new(),
+            },
+            watch: WorldWatch::new(robot, startup_grace),
+        })
+    }
+}
+
+impl WorldLink for Link {
+    fn newest(&mut self) -> Result<Option<Sensed>, SensorError> {
+        self.arrived.clear();
+        self.observations.take(&mut self.arrived);
+        let received = Instant::now();
+        let mut newest: Option<Sensed> = None;
+        for bytes in &self.arrived {
+            let decoded = match decode_observation(&bytes.to_bytes(), self.run.id()) {
+                Ok(decoded) => decoded,
+                Err(why) => {
+                    tracing::warn!(robot = self.robot, "observation dropped: {why}");
+                    continue;
+                }
+            };
+            if let Some(old) = &newest {
+                tracing::warn!(
+                    robot = self.robot,
+                    step = old.observation.step,
+                    "fell behind: step skipped"
+                );
+            }
+            newest = Some(Sensed {
+                observation: decoded.observation,
+                received,
+                weights_version: decoded.weights_version,
+            });
+        }
+        Ok(newest)
+    }
+
+    fn stop_requested(&mut self) -> Result<bool, SensorError> {
+        self.arrived.clear();
+        self.control.take(&mut self.arrived);
+        let mut stop = false;
+        for bytes in &self.arrived {
+            match decode_control(&bytes.to_bytes(), self.run.id()) {
+                Ok(Some(Control::Stop { .. })) => stop = true,
+                Ok(None) => tracing::warn!(robot = self.robot, "unknown control ignored"),
+                Err(why) => tracing::warn!(robot = self.robot, "control ignored: {why}"),
+            }
+        }
+        Ok(stop)
+    }
+
+    fn terminated(&self) -> bool {
+        self.node.wait(Duration::ZERO).is_err()
+    }
+
+    fn world_alive(&mut self) -> bool {
+        members(&self.session, &self.run).map_or(true, |m| m.iter().any(|(n, _)| n == SIM_NODE))
+    }
+
+    fn wait(&mut self, timeout: Duration) -> Result<(), SensorError> {
+        let control = self.control.fd();
+        self.observations
+            .wait(Instant::now() + timeout, Some(control))
+            .map_err(transport)
+    }
+}
+
+impl Sensor for ZenohSensor {
+    fn next(&mut self) -> Result<Option<Sensed>, SensorError> {
+        self.watch.next(&mut self.link)
+    }
+}

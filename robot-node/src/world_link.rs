@@ -1,0 +1,95 @@
+//! What a robot's sensor does with world-sim whatever the transport (iceoryx2 on its host,
+//! zenoh from another): take the newest observation, end the stream when world-sim says stop,
+//! when a termination signal arrives or when world-sim is gone, and otherwise wait.
+//!
+//! Whether world-sim is alive is asked only while no observation arrives: the question costs
+//! a file listing (iceoryx2) or a network query (zenoh), which a hundred robots asking all
+//! the time would turn into the machine's main load.
+
+use crate::sensor::{Sensed, SensorError};
+use std::time::{Duration, Instant};
+use tracking::RobotId;
+
+/// The longest single wait, between looks at the stop and termination signals.
+pub(crate) const LIVENESS_PERIOD: Duration = Duration::from_millis(200);
+/// How long a robot goes without an observation before it asks whether world-sim is alive,
+/// and how often it asks again: well above a step of a large team on a busy machine.
+const SILENCE_BEFORE_CHECK: Duration = Duration::from_secs(1);
+
+/// A transport's side of a robot's link to world-sim.
+pub(crate) trait WorldLink {
+    /// The newest observation waiting, if any; older ones are skipped with a warning.
+    fn newest(&mut self) -> Result<Option<Sensed>, SensorError>;
+    /// Whether world-sim has said stop.
+    fn stop_requested(&mut self) -> Result<bool, SensorError>;
+    /// Whether this process was asked to terminate.
+    fn terminated(&self) -> bool;
+    /// Whether world-sim is alive (`true` when the question cannot be answered).
+    fn world_alive(&mut self) -> bool;
+    /// Blocks until something may have arrived, at most `timeout`.
+    fn wait(&mut self, timeout: Duration) -> Result<(), SensorError>;
+}
+
+/// When world-sim was last seen, to tell a slow world from a gone one.
+pub(crate) struct WorldWatch {
+    robot: RobotId,
+    started: Instant,
+    startup_grace: Duration,
+    seen: bool,
+    /// The last observation, or the last liveness check, whichever is later.
+    last_sign_of_life: Instant,
+}
+
+impl WorldWatch {
+    /// A watch for robot `robot`, which waits `startup_grace` for world-sim to appear.
+    pub(crate) fn new(robot: RobotId, startup_grace: Duration) -> WorldWatch {
+        let now = Instant::now();
+        WorldWatch {
+            robot,
+            started: now,
+            startup_grace,
+            seen: false,
+            last_sign_of_life: now,
+        }
+    }
+
+    /// Blocks until the next observation; `None` when the stream has ended.
+    pub(crate) fn next(
+        &mut self,
+        link: &mut impl WorldLink,
+    ) -> Result<Option<Sensed>, SensorError> {
+        loop {
+            if let Some(sensed) = link.newest()? {
+                self.seen = true;
+                self.last_sign_of_life = sensed.received;
+                return Ok(Some(sensed));
+            }
+            if link.stop_requested()? {
+                tracing::info!(robot = self.robot, "world-sim said stop");
+                return Ok(None);
+            }
+            if link.terminated() {
+                tracing::info!(robot = self.robot, "termination requested");
+                return Ok(None);
+            }
+            if self.world_gone(link) {
+                tracing::warn!(robot = self.robot, "world-sim is gone");
+                return Ok(None);
+            }
+            link.wait(LIVENESS_PERIOD)?;
+        }
+    }
+
+    fn world_gone(&mut self, link: &mut impl WorldLink) -> bool {
+        if self.last_sign_of_life.elapsed() < SILENCE_BEFORE_CHECK {
+            return false;
+        }
+        let alive = link.world_alive();
+        self.last_sign_of_life = Instant::now();
+        if alive {
+            self.seen = true;
+            return false;
+        }
+        self.seen || self.started.elapsed() > self.startup_grace
+    }
+}

@@ -1,0 +1,255 @@
+//! What world-sim and a robot on another host exchange: observations (with the weights
+//! version the team decides with), actions, the stop command and pushed weights bundles.
+//!
+//! Layouts (all little-endian, each starting with the run's id `u64`):
+//! - observation: step `u64`, robot `u32`, weights version `u32`, a count `u32` of sensed
+//!   robots (id `u32`, dx `f32`, dy `f32`), a count `u32` of sensed targets (id `u32`,
+//!   dx `f32`, dy `f32`, primitive mask `u8`);
+//! - action: step `u64`, robot `u32`, primitive `u8`, decision, compute and wait ns `u64`,
+//!   then `u32`s: weights, staged and rejected versions, neighbours, missed, and messages sent
+//!   locally, over the network and lost;
+//! - control: kind `u32` (1 stop), step `u64`;
+//! - weights: version `u32`, then the bundle's bytes.
+
+use super::{Reader, Writer};
+use crate::DecodedObservation;
+use crate::convert::Discarded;
+use crate::payload::CONTROL_STOP;
+use nalgebra::Vector2;
+use std::time::Duration;
+use tracking::rollout::PushedWeights;
+use tracking::{
+    ActionReport, Control, MessagesSent, Observation, Primitive, SensedRobot, SensedTarget,
+};
+
+/// The bytes of `obs` in run `run`, decided with weights `weights_version`.
+pub fn encode_observation(obs: &Observation, run: u64, weights_version: u32) -> Vec<u8> {
+    let mut w = Writer::default();
+    w.u64(run).u64(obs.step).u32(obs.robot).u32(weights_version);
+    w.u32(obs.robots.len() as u32);
+    for r in &obs.robots {
+        w.u32(r.id).f32(r.offset.x).f32(r.offset.y);
+    }
+    w.u32(obs.targets.len() as u32);
+    for t in &obs.targets {
+        w.u32(t.id).f32(t.offset.x).f32(t.offset.y).u8(t.primitives);
+    }
+    w.0
+}
+
+/// Reads an observation of run `run`. Nothing is clipped (the bytes have no fixed
+/// capacity); the robot validates what it holds, as for every sensor.
+pub fn decode_observation(bytes: &[u8], run: u64) -> Result<DecodedObservation, Discarded> {
+    let mut r = Reader(bytes);
+    r.run(run)?;
+    let (step, robot, weights_version) = (r.u64()?, r.u32()?, r.u32()?);
+    let count = r.u32()? as usize;
+    let mut robots = Vec::with_capacity(r.capacity(count, 12));
+    for _ in 0..count {
+        let (id, dx, dy) = (r.u32()?, r.f32()?, r.f32()?);
+        robots.push(SensedRobot {
+            id,
+            offset: Vector2::new(dx, dy),
+        });
+    }
+    let count = r.u32()? as usize;
+    let mut targets = Vec::with_capacity(r.capacity(count, 13));
+    for _ in 0..count {
+        let (id, dx, dy, primitives) = (r.u32()?, r.f32()?, r.f32()?, r.u8()?);
+        targets.push(SensedTarget {
+            id,
+            offset: Vector2::new(dx, dy),
+            primitives,
+        });
+    }
+    r.end()?;
+    Ok(DecodedObservation {
+        observation: Observation {
+            step,
+            robot,
+            robots,
+            targets,
+        },
+        weights_version,
+        repairs: Vec::new(),
+    })
+}
+
+/// The bytes of `a` in run `run`.
+pub fn encode_action(a: &ActionReport, run: u64) -> Vec<u8> {
+    let nanos = |d: Duration| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX);
+    let mut w = Writer::default();
+    w.u64(run).u64(a.step).u32(a.robot).u8(a.primitive as u8);
+    w.u64(nanos(a.decision))
+        .u64(nanos(a.compute))
+        .u64(nanos(a.wait));
+    w.u32(a.weights_version)
+        .u32(a.staged_version)
+        .u32(a.rejected_version);
+    w.u32(a.neighbours).u32(a.missed);
+    w.u32(a.sent.local)
+        .u32(a.sent.network)
+        .u32(a.sent.network_dropped);
+    w.0
+}
+
+/// Reads an action of run `run`; a primitive index that names no primitive is malformed.
+pub fn decode_action(bytes: &[u8], run: u64) -> Result<ActionReport, Discarded> {
+    let mut r = Reader(bytes);
+    r.run(run)?;
+    let (step, robot, index) = (r.u64()?, r.u32()?, r.u8()?);
+    let primitive = Primitive::from_index(index as usize).ok_or_else(|| {
+        Discarded::Malformed(format!("robot {robot}'s action names primitive {index}"))
+    })?;
+    let mut duration = || r.u64().map(Duration::from_nanos);
+    let (decision, compute, wait) = (duration()?, duration()?, duration()?);
+    let action = ActionReport {
+        step,
+        robot,
+        primitive,
+        decision,
+        compute,
+        wait,
+        weights_version: r.u32()?,
+        staged_version: r.u32()?,
+        rejected_version: r.u32()?,
+        neighbours: r.u32()?,
+        missed: r.u32()?,
+        sent: MessagesSent {
+            local: r.u32()?,
+            network: r.u32()?,
+            network_dropped: r.u32()?,
+        },
+    };
+    r.end()?;
+    Ok(action)
+}
+
+/// The bytes of `control` in run `run`.
+pub fn encode_control(control: Control, run: u64) -> Vec<u8> {
+    let mut w = Writer::default();
+    match control {
+        Control::Stop { last_step } => w.u64(run).u32(CONTROL_STOP).u64(last_step),
+    };
+    w.0
+}
+
+/// The command of run `run` the bytes carry; `None` for a kind this build does not know.
+pub fn decode_control(bytes: &[u8], run: u64) -> Result<Option<Control>, Discarded> {
+    let mut r = Reader(bytes);
+    r.run(run)?;
+    let (kind, step) = (r.u32()?, r.u64()?);
+    r.end()?;
+    Ok((kind == CONTROL_STOP).then_some(Control::Stop { last_step: step }))
+}
+
+/// The bytes of a bundle pushed as `version` to run `run`.
+pub fn encode_weights(version: u32, bundle: &[u8], run: u64) -> Vec<u8> {
+    let mut w = Writer::default();
+    w.u64(run).u32(version);
+    w.0.extend_from_slice(bundle);
+    w.0
+}
+
+/// The bundle pushed to run `run`, not yet validated.
+pub fn decode_weights(bytes: &[u8], run: u64) -> Result<PushedWeights, Discarded> {
+    let mut r = Reader(bytes);
+    r.run(run)?;
+    let version = r.u32()?;
+    Ok(PushedWeights {
+        version,
+        bytes: r.rest().to_vec(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn observation() -> Observation {
+        Observation {
+            step: 4,
+            robot: 2,
+            robots: vec![SensedRobot {
+                id: 7,
+                offset: Vector2::new(1.5, -2.0),
+            }],
+            targets: vec![SensedTarget {
+                id: 30,
+                offset: Vector2::new(0.5, 0.25),
+                primitives: 0b1_0010,
+            }],
+        }
+    }
+
+    /// Every cut of `bytes`, and `bytes` with one byte too many, is discarded.
+    fn never_misread<T: std::fmt::Debug>(
+        bytes: &[u8],
+        decode: impl Fn(&[u8]) -> Result<T, Discarded>,
+    ) {
+        for cut in 0..bytes.len() {
+            assert!(decode(&bytes[..cut]).is_err(), "cut at {cut}");
+        }
+        let mut long = bytes.to_vec();
+        long.push(0);
+        assert!(decode(&long).is_err());
+    }
+
+    #[test]
+    fn observations_round_trip_and_bad_bytes_are_discarded() {
+        let bytes = encode_observation(&observation(), 9, 3);
+        let decoded = decode_observation(&bytes, 9).unwrap();
+        assert_eq!(
+            (decoded.observation, decoded.weights_version),
+            (observation(), 3)
+        );
+        assert!(matches!(
+            decode_observation(&bytes, 8),
+            Err(Discarded::ForeignRun { .. })
+        ));
+        never_misread(&bytes, |b| decode_observation(b, 9));
+    }
+
+    #[test]
+    fn actions_round_trip_and_bad_bytes_are_discarded() {
+        let action = ActionReport {
+            decision: Duration::from_nanos(1500),
+            compute: Duration::from_nanos(700),
+            wait: Duration::from_nanos(600),
+            weights_version: 2,
+            staged_version: 3,
+            rejected_version: 1,
+            neighbours: 4,
+            missed: 1,
+            sent: MessagesSent {
+                local: 5,
+                network: 6,
+                network_dropped: 2,
+            },
+            ..ActionReport::of(5, 6, Primitive::Left)
+        };
+        let bytes = encode_action(&action, 11);
+        assert_eq!(decode_action(&bytes, 11).unwrap(), action);
+        assert!(decode_action(&bytes, 12).is_err());
+        never_misread(&bytes, |b| decode_action(b, 11));
+        let mut bad = bytes;
+        bad[20] = 200;
+        assert!(matches!(
+            decode_action(&bad, 11),
+            Err(Discarded::Malformed(_))
+        ));
+    }
+
+    #[test]
+    fn control_and_weights_round_trip() {
+        let stop = Control::Stop { last_step: 41 };
+        let bytes = encode_control(stop, 5);
+        assert_eq!(decode_control(&bytes, 5), Ok(Some(stop)));
+        assert!(decode_control(&bytes, 6).is_err());
+        never_misread(&bytes, |b| decode_control(b, 5));
+        let bytes = encode_weights(3, &[1, 2, 3], 5);
+        let pushed = decode_weights(&bytes, 5).unwrap();
+        assert_eq!((pushed.version, pushed.bytes), (3, vec![1, 2, 3]));
+        assert!(decode_weights(&bytes, 6).is_err());
+    }
+}

@@ -1,0 +1,142 @@
+//! The robot processes of other hosts than world-sim's, over zenoh: an observation publisher
+//! per robot, one action mailbox, one control publisher, and world-sim's presence on the
+//! network (a second world-sim of the run is refused).
+
+use super::ipc::file_action;
+use super::{Received, ServeError};
+use std::time::Instant;
+use tracking::{Control, MessagesSent, Observation, RobotId};
+use wire::zenoh::{
+    Mailbox, Presence, action_key, announce, control_key, decode_action, encode_control,
+    encode_observation, observation_key,
+};
+use wire::{RunName, SIM_NODE, WireError};
+use zenoh::Wait;
+use zenoh::bytes::ZBytes;
+use zenoh::pubsub::Publisher;
+
+/// Actions queued at most: a few steps of a large team.
+const ACTION_QUEUE: usize = 4096;
+
+fn zenoh_error(what: &str, e: impl std::fmt::Display) -> ServeError {
+    ServeError::Wire(WireError::Zenoh {
+        what: what.to_owned(),
+        detail: e.to_string(),
+    })
+}
+
+pub struct ZenohTeam {
+    run_id: u64,
+    robots: Vec<(RobotId, Publisher<'static>)>,
+    actions: Mailbox,
+    control: Publisher<'static>,
+    arrived: Vec<ZBytes>,
+    sent: MessagesSent,
+    _presence: Presence,
+}
+
+impl ZenohTeam {
+    /// Announces world-sim in `run` on `session` and opens the ports for `robots`.
+    pub fn open(
+        session: &zenoh::Session,
+        run: &RunName,
+        robots: &[RobotId],
+    ) -> Result<ZenohTeam, ServeError> {
+        let presence = announce(session, run, SIM_NODE).map_err(|e| match e {
+            WireError::NodeTaken { run, .. } => ServeError::AlreadyServed(run),
+            other => ServeError::Wire(other),
+        })?;
+        let actions = Mailbox::new(session, &action_key(run), ACTION_QUEUE)?;
+        let control = session
+            .declare_publisher(control_key(run))
+            .wait()
+            .map_err(|e| zenoh_error("declare the control publisher", e))?;
+        let robots = robots
+            .iter()
+            .map(|&i| {
+                let publisher = session
+                    .declare_publisher(observation_key(run, i))
+                    .wait()
+                    .map_err(|e| zenoh_error("declare an observation publisher", e))?;
+                Ok((i, publisher))
+            })
+            .collect::<Result<Vec<_>, ServeError>>()?;
+        Ok(ZenohTeam {
+            run_id: run.id(),
+            robots,
+            actions,
+            control,
+            arrived: Vec::new(),
+            sent: MessagesSent::default(),
+            _presence: presence,
+        })
+    }
+
+    /// The robots not subscribed to their observations yet (a robot subscribes last, once
+    /// all its ports exist).
+    pub(crate) fn absent(&self) -> Vec<RobotId> {
+        self.robots
+            .iter()
+            .filter(|(_, p)| !p.matching_status().wait().is_ok_and(|s| s.matching()))
+            .map(|&(i, _)| i)
+            .collect()
+    }
+
+    pub(crate) fn observe(
+        &mut self,
+        weights_version: u32,
+        observations: &[Observation],
+    ) -> Result<(), ServeError> {
+        for (i, publisher) in &self.robots {
+            let Some(obs) = observations.get(*i as usize) else {
+                continue;
+            };
+            self.sent.network += 1;
+            if let Err(e) = publisher
+                .put(encode_observation(obs, self.run_id, weights_version))
+                .wait()
+            {
+                tracing::warn!(robot = i, "observation lost: {e}");
+                self.sent.network_dropped += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// Files the actions of `step` that arrived into `actions`; returns how many of earlier
+    /// steps arrived.
+    pub(crate) fn take_actions(&mut self, step: u64, actions: &mut [Option<Received>]) -> u32 {
+        self.arrived.clear();
+        self.actions.take(&mut self.arrived);
+        let at = Instant::now();
+        let mut late = 0;
+        for bytes in &self.arrived {
+            self.sent.network += 1;
+            match decode_action(&bytes.to_bytes(), self.run_id) {
+                Ok(action) => late += file_action(step, Received { action, at }, actions),
+                Err(why) => tracing::warn!("action dropped: {why}"),
+            }
+        }
+        late
+    }
+
+    /// Blocks until an action is queued, `also` is readable or `deadline` passes.
+    pub(crate) fn wait(
+        &self,
+        deadline: Instant,
+        also: Option<std::os::fd::RawFd>,
+    ) -> Result<(), ServeError> {
+        Ok(self.actions.wait(deadline, also)?)
+    }
+
+    pub(crate) fn stop(&mut self, last_step: u64) -> Result<(), ServeError> {
+        self.control
+            .put(encode_control(Control::Stop { last_step }, self.run_id))
+            .wait()
+            .map_err(|e| zenoh_error("put stop", e))
+    }
+
+    pub(crate) fn messages(&self) -> MessagesSent {
+        self.sent
+    }
+}
