@@ -93,6 +93,10 @@ pub enum Command {
         /// Give up waiting for the team's answer after this long.
         #[arg(long, default_value_t = 10_000)]
         timeout_ms: u64,
+        /// The zenoh network of a team spread over hosts (the robots of other hosts than
+        /// this one get the bundle through it).
+        #[command(flatten)]
+        zenoh: wire::zenoh::ZenohEndpoints,
     },
     /// Regenerate the paper's Fig. 4 (SVG) and, given bundles trained on N = 20..50, Table I.
     Figures {
@@ -252,7 +256,8 @@ pub fn run(command: Command) -> Result<(), CliError> {
             version,
             unchecked,
             timeout_ms,
-        } => push(&weights, &run, version, unchecked, timeout_ms),
+            zenoh,
+        } => push(&weights, &run, version, unchecked, timeout_ms, &zenoh),
         Command::Eval(args) => {
             let report = crate::eval::eval(&args.into_spec()?)?;
             print!("{}", report.table());
@@ -347,6 +352,7 @@ fn push(
     version: Option<u32>,
     unchecked: bool,
     timeout_ms: u64,
+    zenoh: &wire::zenoh::ZenohEndpoints,
 ) -> Result<(), CliError> {
     let bytes = std::fs::read(weights).map_err(|source| CliError::ReadWeights {
         path: weights.to_path_buf(),
@@ -358,7 +364,12 @@ fn push(
             source,
         })?;
     }
-    let outcome = crate::push::push(run, &bytes, version, Duration::from_millis(timeout_ms))?;
+    let session = match zenoh.is_set() {
+        true => Some(wire::zenoh::open_session(zenoh).map_err(crate::push::PushError::Wire)?),
+        false => None,
+    };
+    let timeout = Duration::from_millis(timeout_ms);
+    let outcome = crate::push::push(run, &bytes, version, timeout, session.as_ref())?;
     match outcome {
         PushOutcome::Switched { version, step } => {
             println!("run {run}: the team uses weights version {version} from step {step}");

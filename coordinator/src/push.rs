@@ -6,13 +6,19 @@
 //! in use). Robots validate the bytes themselves and world-sim switches the whole team at one
 //! step boundary; the coordinator only delivers and observes. The publisher lives until the
 //! outcome is known, so no robot misses the bundle.
+//!
+//! A team spread over hosts is reached on the zenoh network too: the bundle is also put on
+//! the run's weights key, and the actions of the other hosts' robots are read off the run's
+//! action key.
 
 use iceoryx2::port::update_connections::UpdateConnections;
+use zenoh::Wait;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 use tracking::ActionReport;
 pub use tracking::rollout::PushOutcome;
 use tracking::rollout::{holding, next_version, push_outcome};
+use wire::zenoh::{Mailbox, action_key, encode_weights, weights_key};
 use wire::{
     COORDINATOR_NODE, Ipc, RunName, Topic, WireAction, WireError, decode_action,
     encode_weights_header, open_topic, open_weights, run_is_active,
@@ -50,6 +56,8 @@ fn port(what: &str, e: impl std::fmt::Debug) -> PushError {
 /// The latest action of every robot seen so far.
 struct TeamView {
     subscriber: iceoryx2::port::subscriber::Subscriber<Ipc, WireAction, ()>,
+    /// The actions of the robots on other hosts, when the team spans hosts.
+    network: Option<Mailbox>,
     run_id: u64,
     latest: BTreeMap<u32, ActionReport>,
 }
@@ -62,28 +70,87 @@ impl TeamView {
             .map_err(|e| port("receive actions", e))?
         {
             if let Ok(a) = decode_action(&sample, self.run_id) {
-                let newer = self
-                    .latest
-                    .get(&a.robot)
-                    .is_none_or(|old| a.step >= old.step);
-                if newer {
-                    self.latest.insert(a.robot, a);
-                }
+                self.see(a);
+            }
+        }
+        let mut arrived = Vec::new();
+        if let Some(mailbox) = &self.network {
+            mailbox.take(&mut arrived);
+        }
+        for bytes in arrived {
+            if let Ok(a) = wire::zenoh::decode_action(&bytes.to_bytes(), self.run_id) {
+                self.see(a);
             }
         }
         Ok(())
     }
+
+    fn see(&mut self, a: ActionReport) {
+        let newer = self
+            .latest
+            .get(&a.robot)
+            .is_none_or(|old| a.step >= old.step);
+        if newer {
+            self.latest.insert(a.robot, a);
+        }
+    }
 }
 
+/// Puts the bundle on the run's weights key once a robot of another host subscribes to it;
+/// the publisher is kept until the outcome is known.
+fn put_weights(
+    session: &zenoh::Session,
+    run: &RunName,
+    version: u32,
+    bytes: &[u8],
+) -> Result<zenoh::pubsub::Publisher<'static>, PushError> {
+    let zenoh_error = |what: &str, e: zenoh::Error| {
+        PushError::Wire(WireError::Zenoh {
+            what: what.to_owned(),
+            detail: e.to_string(),
+        })
+    };
+    let publisher = session
+        .declare_publisher(weights_key(run))
+        .wait()
+        .map_err(|e| zenoh_error("declare the weights publisher", e))?;
+    let start = Instant::now();
+    while !publisher.matching_status().wait().is_ok_and(|s| s.matching()) {
+        if start.elapsed() >= MATCH_WAIT {
+            tracing::warn!(%run, "no robot of another host subscribes to the weights");
+            break;
+        }
+        std::thread::sleep(POLL);
+    }
+    publisher
+        .put(encode_weights(version, bytes, run.id()))
+        .wait()
+        .map_err(|e| zenoh_error("put the weights", e))?;
+    Ok(publisher)
+}
+
+/// How long a push waits for a subscriber of another host to be known.
+const MATCH_WAIT: Duration = Duration::from_secs(2);
+
+/// Actions queued at most between two looks.
+const ACTION_QUEUE: usize = 4096;
+
 /// Pushes `bytes` to run `run` as `version` (default: one above the newest version the team
-/// uses or holds) and waits at most `timeout` for the outcome.
+/// uses or holds) and waits at most `timeout` for the outcome; with `network`, the zenoh
+/// session that reaches the team's other hosts, to those hosts' robots too.
 pub fn push(
     run: &RunName,
     bytes: &[u8],
     version: Option<u32>,
     timeout: Duration,
+    network: Option<&zenoh::Session>,
 ) -> Result<PushOutcome, PushError> {
-    if !run_is_active(run)? {
+    let on_network = || {
+        network.is_some_and(|session| {
+            wire::zenoh::members(session, run).is_ok_and(|m| !m.is_empty())
+        })
+    };
+    if !run_is_active(run)? && !on_network() {
         return Err(PushError::NoRun(run.to_string()));
     }
     let len = u64::try_from(bytes.len()).map_err(|_| PushError::TooLarge(bytes.len()))?;
@@ -93,6 +160,9 @@ pub fn push(
             .subscriber_builder()
             .create()
             .map_err(|e| port("subscribe to actions", e))?,
+        network: network
+            .map(|session| Mailbox::new(session, &action_key(run), ACTION_QUEUE))
+            .transpose()?,
         run_id: run.id(),
         latest: BTreeMap::new(),
     };
@@ -119,6 +189,10 @@ pub fn push(
     *sample.user_header_mut() = encode_weights_header(version, len, run.id());
     let sample = sample.write_from_slice(bytes);
     sample.send().map_err(|e| port("send the weights", e))?;
+    let _network_publisher = match network {
+        Some(session) => Some(put_weights(session, run, version, bytes)?),
+        None => None,
+    };
     tracing::info!(%run, version, bytes = bytes.len(), "weights pushed");
     loop {
         std::thread::sleep(POLL);

@@ -83,7 +83,18 @@ fn other_bundle() -> Vec<u8> {
 
 #[test]
 fn pushed_weights_switch_the_whole_team_at_one_step_and_bad_ones_are_rejected() {
-    let run = run_name("push");
+    push_to_a_team("push", 1);
+}
+
+#[test]
+fn pushed_weights_reach_a_team_over_two_hosts() {
+    push_to_a_team("push-2hosts", 2);
+}
+
+/// Pushes a tampered bundle (every robot rejects it) and a valid one (the team switches at one
+/// step) to a gnn team of 8 over `hosts` hosts, and checks the record.
+fn push_to_a_team(test: &str, hosts: u32) {
+    let run = run_name(test);
     let setup = Setup {
         robots: 8,
         steps: 250,
@@ -92,17 +103,19 @@ fn pushed_weights_switch_the_whole_team_at_one_step_and_bad_ones_are_rejected() 
         period_ms: 20,
         policy: &["--policy", "gnn"],
         decisions: false,
-        hosts: 1,
+        hosts,
     };
     let mut team = Team::start(&run, &setup);
     team.wait_for_steps(10);
     let timeout = Duration::from_secs(30);
+    let network = team.network_session();
+    let network = network.as_ref();
 
     // A tampered bundle: every robot rejects it and the team keeps version 1.
     let mut tampered = models::DEFAULT_BUNDLE.to_vec();
     let middle = tampered.len() / 2;
     tampered[middle] ^= 0x55;
-    let outcome = coordinator::push::push(&run, &tampered, None, timeout).unwrap();
+    let outcome = coordinator::push::push(&run, &tampered, None, timeout, network).unwrap();
     let coordinator::push::PushOutcome::Rejected {
         version: bad,
         robots,
@@ -114,7 +127,7 @@ fn pushed_weights_switch_the_whole_team_at_one_step_and_bad_ones_are_rejected() 
     assert!(!robots.is_empty());
 
     // A valid one: the team switches, all at one step.
-    let outcome = coordinator::push::push(&run, &other_bundle(), Some(3), timeout).unwrap();
+    let outcome = coordinator::push::push(&run, &other_bundle(), Some(3), timeout, network).unwrap();
     let coordinator::push::PushOutcome::Switched { version, step } = outcome else {
         panic!("a valid bundle was not taken: {outcome:?}");
     };

@@ -161,6 +161,19 @@ impl Team {
         }
     }
 
+    /// A zenoh session joined to the team's router, when the team spans hosts.
+    pub fn network_session(&self) -> Option<zenoh::Session> {
+        let router = self.router.as_ref()?;
+        let endpoint = wire::zenoh::listening_on(router).remove(0);
+        Some(
+            wire::zenoh::open_session(&wire::zenoh::ZenohEndpoints {
+                connect: vec![endpoint],
+                ..Default::default()
+            })
+            .expect("a zenoh session joins the router"),
+        )
+    }
+
     /// Robot `i`'s arguments to the launcher's binary, as the team started it.
     pub fn robot_args(&self, i: usize) -> &[String] {
         &self.robot_args[i]
