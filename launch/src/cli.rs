@@ -24,6 +24,28 @@ pub enum Command {
     /// Draw the latency and coverage figures of launch reports (`launch --report FILE`), as
     /// SVG and PNG: give one report per team size for the latency distribution per N.
     Report(ReportArgs),
+    /// Run a zenoh router for a team whose hosts are separate machines (see
+    /// docs/deployment.md); prints where it listens and runs until Ctrl-C or SIGTERM.
+    Router(crate::router::RouterArgs),
+    /// List the processes of a run on a zenoh network (world-sim, robot-<id>, coordinator),
+    /// with their wire format: how to check that the machines of a team see each other.
+    Members {
+        /// The run's name.
+        #[arg(long)]
+        run: wire::RunName,
+        #[command(flatten)]
+        zenoh: wire::zenoh::ZenohEndpoints,
+    },
+    /// Print the robot-node flags of a scenario for a team of N (its ranges, camera and
+    /// area), to start robots by hand as docs/deployment.md does.
+    RobotFlags {
+        /// Scenario preset name or scenario file.
+        #[arg(long, default_value = "paper")]
+        scenario: String,
+        /// Team size (the paper's area grows with it).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+        robots: u32,
+    },
     #[command(flatten)]
     Hosted(crate::supervise::hosted::Hosted),
 }

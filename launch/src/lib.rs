@@ -5,7 +5,8 @@
 //! starting, supervising and stopping the processes ([`supervise`]); and what
 //! the run did, from the record the simulator wrote and what supervision saw ([`report`]:
 //! the summary, the JSON report and its table, latency percentiles, the memory samples,
-//! the figures). [`launch`] runs the three in order.
+//! the figures). [`launch`] runs the three in order; [`router`] is the zenoh router of a team
+//! spread over machines.
 //!
 //! The library holds every piece so that tests and other binaries can drive a launch; the
 //! `launch` binary is [`main`].
@@ -14,6 +15,7 @@ pub mod cli;
 pub mod config;
 pub mod launch_file;
 pub mod report;
+pub mod router;
 pub mod supervise;
 
 use clap::Parser;
@@ -33,6 +35,30 @@ pub fn main() -> ExitCode {
         Some(cli::Command::Hosted(hosted)) => {
             init_tracing("warn");
             return hosted.run();
+        }
+        Some(cli::Command::Router(args)) => {
+            init_tracing("info");
+            return router::run(&args);
+        }
+        Some(cli::Command::Members { run, zenoh }) => {
+            init_tracing("warn");
+            return router::print_members(&run, &zenoh);
+        }
+        Some(cli::Command::RobotFlags { scenario, robots }) => {
+            return match world_sim::Scenario::resolve(&scenario) {
+                Ok(s) => {
+                    let config = s.robot_config(robots as usize);
+                    println!(
+                        "{}",
+                        robot_node::cli::RobotConfigArgs::args_of(&config).join(" ")
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("launch robot-flags: {e}");
+                    ExitCode::from(2)
+                }
+            };
         }
         Some(cli::Command::Report(args)) => {
             init_tracing("info");

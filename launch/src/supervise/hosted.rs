@@ -26,15 +26,8 @@ impl Hosted {
                     ExitCode::SUCCESS
                 }
                 Err(e) => {
-                    use world_sim::serve::ServeError;
                     eprintln!("world-sim: {e}");
-                    let bad_input = matches!(
-                        e,
-                        ServeError::Scenario(_)
-                            | ServeError::NoInstance { .. }
-                            | ServeError::AlreadyServed(_)
-                    );
-                    ExitCode::from(if bad_input { 2 } else { 1 })
+                    ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
                 }
             },
             Hosted::Robot(args) => match robot_node::cli::run_robot(&args) {

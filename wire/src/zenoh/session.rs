@@ -31,9 +31,10 @@ fn zenoh_error(what: &str, e: impl std::fmt::Display) -> WireError {
 }
 
 impl ZenohEndpoints {
-    /// The zenoh config of a session in `mode` (`peer` or `router`). Multicast scouting is
-    /// off: a team is joined by the endpoints it is given, so that runs and tests on one
-    /// network never find each other by accident.
+    /// The zenoh config of a session in `mode` (`peer` or `router`), unless the config file
+    /// names a mode (a process behind a firewall is a `client` of the router). Multicast
+    /// scouting is off: a team is joined by the endpoints it is given, so that runs and
+    /// tests on one network never find each other by accident.
     fn config(&self, mode: &str) -> Result<zenoh::Config, WireError> {
         let mut config = match &self.config {
             Some(path) => zenoh::Config::from_file(path)
@@ -41,10 +42,10 @@ impl ZenohEndpoints {
             None => zenoh::Config::default(),
         };
         let list = |items: &[String]| serde_json::to_string(items).expect("strings serialize");
-        let mut settings = vec![
-            ("mode", format!("\"{mode}\"")),
-            ("scouting/multicast/enabled", "false".to_owned()),
-        ];
+        let mut settings = vec![("scouting/multicast/enabled", "false".to_owned())];
+        if config.get_json("mode").is_ok_and(|m| m == "null") || self.config.is_none() {
+            settings.push(("mode", format!("\"{mode}\"")));
+        }
         if !self.listen.is_empty() {
             settings.push(("listen/endpoints", list(&self.listen)));
         }

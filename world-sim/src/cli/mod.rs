@@ -181,12 +181,7 @@ impl CliError {
             | CliError::NoInstance { .. } => true,
             CliError::Instance(e) => !matches!(e, InstanceError::Write { .. }),
             CliError::Recording(e) => !matches!(e, RecordingError::Write { .. }),
-            CliError::Serve(e) => matches!(
-                e,
-                ServeError::Scenario(_)
-                    | ServeError::NoInstance { .. }
-                    | ServeError::AlreadyServed(_)
-            ),
+            CliError::Serve(e) => e.is_bad_input(),
             CliError::Render { source, .. } => !matches!(
                 source,
                 RenderError::Write { .. } | RenderError::Encode { .. } | RenderError::Draw { .. }

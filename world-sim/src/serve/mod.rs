@@ -88,6 +88,19 @@ pub enum ServeError {
     Hosts(&'static str),
 }
 
+impl ServeError {
+    /// Whether the arguments, not the run, are at fault (exit code 2).
+    pub fn is_bad_input(&self) -> bool {
+        matches!(
+            self,
+            ServeError::Scenario(_)
+                | ServeError::NoInstance { .. }
+                | ServeError::AlreadyServed(_)
+                | ServeError::Hosts(_)
+        )
+    }
+}
+
 pub(crate) fn port_error(what: &str, e: impl std::fmt::Debug) -> ServeError {
     ServeError::Wire(wire::iceoryx(what, e))
 }
