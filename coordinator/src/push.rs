@@ -12,7 +12,6 @@
 //! action key.
 
 use iceoryx2::port::update_connections::UpdateConnections;
-use zenoh::Wait;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 use tracking::ActionReport;
@@ -23,6 +22,7 @@ use wire::{
     COORDINATOR_NODE, Ipc, RunName, Topic, WireAction, WireError, decode_action,
     encode_weights_header, open_topic, open_weights, run_is_active,
 };
+use zenoh::Wait;
 
 /// How often the coordinator looks at the team's actions while it waits.
 const POLL: Duration = Duration::from_millis(5);
@@ -115,7 +115,11 @@ fn put_weights(
         .wait()
         .map_err(|e| zenoh_error("declare the weights publisher", e))?;
     let start = Instant::now();
-    while !publisher.matching_status().wait().is_ok_and(|s| s.matching()) {
+    while !publisher
+        .matching_status()
+        .wait()
+        .is_ok_and(|s| s.matching())
+    {
         if start.elapsed() >= MATCH_WAIT {
             tracing::warn!(%run, "no robot of another host subscribes to the weights");
             break;
@@ -146,9 +150,8 @@ pub fn push(
     network: Option<&zenoh::Session>,
 ) -> Result<PushOutcome, PushError> {
     let on_network = || {
-        network.is_some_and(|session| {
-            wire::zenoh::members(session, run).is_ok_and(|m| !m.is_empty())
-        })
+        network
+            .is_some_and(|session| wire::zenoh::members(session, run).is_ok_and(|m| !m.is_empty()))
     };
     if !run_is_active(run)? && !on_network() {
         return Err(PushError::NoRun(run.to_string()));

@@ -127,6 +127,9 @@ pub struct LaunchArgs {
     /// `memory` (0: off) [default: 1000].
     #[arg(long, value_name = "MS")]
     pub memory_sample_ms: Option<u64>,
+    /// Faults on the links between hosts (need --hosts above 1).
+    #[command(flatten)]
+    pub faults: robot_node::net::LinkFaultArgs,
     /// How long children get to exit after SIGTERM before SIGKILL, in milliseconds.
     #[arg(long, value_name = "MS", default_value_t = 5000)]
     pub stop_timeout_ms: u64,

@@ -27,6 +27,8 @@ pub struct TeamConfig {
     pub hosts: u32,
     /// The zenoh router joining the hosts, once the launcher has started it.
     pub zenoh_router: Option<String>,
+    /// Faults on the links between hosts, given to every robot.
+    pub faults: robot_node::net::LinkFaultArgs,
     pub steps: u64,
     pub policy: PolicyKind,
     pub weights: Option<PathBuf>,
@@ -70,6 +72,8 @@ pub enum ConfigError {
     RunName { name: String, problem: String },
     #[error("--hosts {hosts} must be between 1 and the team size {robots}")]
     Hosts { hosts: u32, robots: u32 },
+    #[error("{0}")]
+    Faults(String),
     #[error("robot {id} is overridden in the launch file but the team has {robots} robots")]
     OverrideOutOfTeam { id: u32, robots: u32 },
     #[error(
@@ -92,6 +96,50 @@ pub enum ConfigError {
         scenario: String,
         source: models::features::FeatureConfigError,
     },
+}
+
+/// The link faults of the flags over those of the launch file; they need several hosts.
+fn link_faults(
+    args: &LaunchArgs,
+    file: &LaunchFile,
+    hosts: u32,
+) -> Result<robot_node::net::LinkFaultArgs, ConfigError> {
+    use robot_node::net::faults::loss_probability;
+    let from_file = |key: &str, problem: String| {
+        ConfigError::Faults(format!("launch file key `{key}`: {problem}"))
+    };
+    let link_loss = match (args.faults.link_loss, file.link_loss) {
+        (Some(p), _) => Some(p),
+        (None, Some(p)) => {
+            Some(loss_probability(&p.to_string()).map_err(|e| from_file("link_loss", e))?)
+        }
+        (None, None) => None,
+    };
+    let partition = if args.faults.partition.is_empty() {
+        file.partition
+            .iter()
+            .map(|p| p.parse().map_err(|e| from_file("partition", e)))
+            .collect::<Result<Vec<_>, _>>()?
+    } else {
+        args.faults.partition.clone()
+    };
+    let faults = robot_node::net::LinkFaultArgs {
+        link_loss,
+        link_delay_ms: args.faults.link_delay_ms.or(file.link_delay_ms),
+        partition,
+    };
+    if hosts <= 1 && !faults.faults().is_none() {
+        return Err(ConfigError::Faults(
+            "the link faults (--link-loss, --link-delay-ms, --partition) act between hosts: they need --hosts above 1".to_owned(),
+        ));
+    }
+    if let Some(p) = faults.partition.iter().find(|p| p.host >= hosts) {
+        return Err(ConfigError::Faults(format!(
+            "--partition {}:{}..{}: there is no host {} among {hosts}",
+            p.host, p.steps.start, p.steps.end, p.host
+        )));
+    }
+    Ok(faults)
 }
 
 /// Whether a robot argument is one of the flags the scenario sets for every robot.
@@ -125,8 +173,16 @@ impl TeamConfig {
     pub fn merge(args: &LaunchArgs, file: LaunchFile) -> Result<TeamConfig, ConfigError> {
         let robots = args
             .robots
-            .or(file.robots.map(|r| r.into_inner() as u32))
+            .or(file.robots.as_ref().map(|r| *r.get_ref() as u32))
             .unwrap_or(DEFAULT_ROBOTS);
+        let hosts = args
+            .hosts
+            .or(file.hosts.as_ref().map(|h| *h.get_ref()))
+            .unwrap_or(1);
+        if hosts == 0 || hosts > robots {
+            return Err(ConfigError::Hosts { hosts, robots });
+        }
+        let faults = link_faults(args, &file, hosts)?;
         let run = args
             .run
             .clone()
@@ -164,17 +220,11 @@ impl TeamConfig {
                 },
             );
         }
-        let hosts = args
-            .hosts
-            .or(file.hosts.map(|h| h.into_inner()))
-            .unwrap_or(1);
-        if hosts == 0 || hosts > robots {
-            return Err(ConfigError::Hosts { hosts, robots });
-        }
         let config = TeamConfig {
             robots,
             hosts,
             zenoh_router: None,
+            faults,
             steps: args
                 .steps
                 .or(file.steps.map(|s| s.into_inner()))

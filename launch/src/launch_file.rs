@@ -33,6 +33,11 @@ pub struct LaunchFile {
     pub max_respawns: Option<u32>,
     /// How often every process's memory is sampled, in milliseconds (0: off).
     pub memory_sample_ms: Option<u64>,
+    /// Faults between hosts: a loss probability, a delay, partitions `HOST:FROM..TO`.
+    pub link_loss: Option<f64>,
+    pub link_delay_ms: Option<u64>,
+    #[serde(default)]
+    pub partition: Vec<String>,
     /// Per-robot overrides, `[[robot]]` tables.
     #[serde(default)]
     pub robot: Vec<RobotOverride>,

@@ -63,7 +63,10 @@ pub fn run(args: &RouterArgs) -> ExitCode {
         let _ = writeln!(out, "zenoh router listening on {endpoint}");
     }
     let _ = out.flush();
-    let runtime = match tokio::runtime::Builder::new_current_thread().enable_all().build() {
+    let runtime = match tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+    {
         Ok(runtime) => runtime,
         Err(e) => {
             eprintln!("launch router: cannot start the async runtime: {e}");

@@ -430,3 +430,91 @@ fn a_slow_robot_is_timed_out_per_hop_and_the_team_goes_on() {
     );
     s.assert_nothing_left();
 }
+
+/// The neighbour messages the robots sent over zenoh at `step` of a record, and how many of
+/// them were dropped.
+fn network_messages(line: &Value) -> (u64, u64) {
+    line["robots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            let sent = &r["sent"];
+            (
+                sent["network"].as_u64().unwrap(),
+                sent["network_dropped"].as_u64().unwrap(),
+            )
+        })
+        .fold((0, 0), |(a, b), (c, d)| (a + c, b + d))
+}
+
+#[test]
+fn a_partitioned_host_is_cut_off_then_rejoins_and_nothing_crashes() {
+    let s = Scratch::new("partition");
+    let output = s
+        .team(8, 24)
+        .args(["--hosts", "2", "--partition", "1:6..14"])
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{}", show(&output));
+    let lines = record_lines(&s);
+    assert_eq!(lines.len(), 24);
+    let (mut cut, mut healed) = (0, 0);
+    for line in &lines {
+        assert_eq!(line["missing"], serde_json::json!([]), "every robot acts");
+        let step = line["step"].as_u64().unwrap();
+        let (sent, dropped) = network_messages(line);
+        if (6..14).contains(&step) {
+            assert_eq!(dropped, sent, "step {step}: nothing crosses the partition");
+            cut += sent;
+        } else {
+            assert_eq!(dropped, 0, "step {step}: the hosts talk");
+            healed += sent;
+        }
+    }
+    assert!(
+        cut > 0 && healed > 0,
+        "cross-host neighbours: {cut} cut, {healed} healed"
+    );
+    let report = s.report();
+    assert!(report["messages"]["zenoh_dropped"].as_u64().unwrap() >= cut);
+    assert!(report["missed_neighbour_messages"].as_u64().unwrap() > 0);
+    s.assert_nothing_left();
+}
+
+#[test]
+fn lost_links_drop_about_the_asked_share_and_the_episode_completes() {
+    let s = Scratch::new("loss");
+    let output = s
+        .team(8, 30)
+        .args(["--hosts", "2", "--link-loss", "0.5", "--seed", "4"])
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{}", show(&output));
+    let lines = record_lines(&s);
+    assert_eq!(lines.len(), 30);
+    assert!(lines.iter().all(|l| l["missing"] == serde_json::json!([])));
+    let (sent, dropped) = lines
+        .iter()
+        .map(network_messages)
+        .fold((0, 0), |(a, b), (c, d)| (a + c, b + d));
+    let share = dropped as f64 / sent as f64;
+    assert!(
+        sent >= 40 && (0.3..0.7).contains(&share),
+        "{dropped} of {sent} dropped"
+    );
+    s.assert_nothing_left();
+}
+
+#[test]
+fn link_faults_on_one_host_are_refused() {
+    let s = Scratch::new("faults1host");
+    let output = s
+        .launch()
+        .args(["--robots", "4", "--link-loss", "0.1"])
+        .output()
+        .unwrap();
+    assert_eq!(code(output.status), Some(2), "{}", show(&output));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("--hosts above 1"));
+    s.assert_nothing_left();
+}

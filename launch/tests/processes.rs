@@ -127,7 +127,8 @@ fn push_to_a_team(test: &str, hosts: u32) {
     assert!(!robots.is_empty());
 
     // A valid one: the team switches, all at one step.
-    let outcome = coordinator::push::push(&run, &other_bundle(), Some(3), timeout, network).unwrap();
+    let outcome =
+        coordinator::push::push(&run, &other_bundle(), Some(3), timeout, network).unwrap();
     let coordinator::push::PushOutcome::Switched { version, step } = outcome else {
         panic!("a valid bundle was not taken: {outcome:?}");
     };

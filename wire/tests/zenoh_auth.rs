@@ -74,8 +74,13 @@ fn only_processes_with_the_team_credentials_join_the_router() {
     if let Ok(intruder) = intruder {
         assert!(members(&intruder, &run).unwrap().is_empty());
     }
-    for name in ["dictionary", "router.json5", "member.json5", "teammate.json5", "intruder.json5"]
-    {
+    for name in [
+        "dictionary",
+        "router.json5",
+        "member.json5",
+        "teammate.json5",
+        "intruder.json5",
+    ] {
         let _ = std::fs::remove_file(
             std::env::temp_dir().join(format!("zenoh-auth-{}-{name}", std::process::id())),
         );

@@ -122,6 +122,26 @@ fn network_args(config: &TeamConfig) -> Vec<OsString> {
     ]
 }
 
+/// The link faults every robot injects, and the seed they are drawn from.
+fn fault_args(config: &TeamConfig) -> Vec<OsString> {
+    let f = &config.faults;
+    let mut args: Vec<OsString> = Vec::new();
+    if let Some(p) = f.link_loss {
+        args.extend(["--link-loss".into(), p.to_string().into()]);
+    }
+    if let Some(d) = f.link_delay_ms {
+        args.extend(["--link-delay-ms".into(), d.to_string().into()]);
+    }
+    for p in &f.partition {
+        let spec = format!("{}:{}..{}", p.host, p.steps.start, p.steps.end);
+        args.extend(["--partition".into(), spec.into()]);
+    }
+    if let (false, Some(seed)) = (args.is_empty(), config.seed) {
+        args.extend(["--seed".into(), seed.to_string().into()]);
+    }
+    args
+}
+
 /// A zenoh endpoint on loopback whose port the OS picks.
 pub const LOOPBACK_ANY_PORT: &str = "tcp/127.0.0.1:0";
 
@@ -153,6 +173,7 @@ pub fn robot_args(config: &TeamConfig, id: u32) -> Vec<OsString> {
         args.extend(["--hop-deadline-us".into(), hop.to_string().into()]);
     }
     args.extend(network_args(config));
+    args.extend(fault_args(config));
     if let Some(own) = own {
         args.extend(own.args.iter().map(OsString::from));
     }

@@ -65,6 +65,8 @@ pub struct RobotArgs {
     pub hosts: u32,
     #[command(flatten)]
     pub zenoh: ZenohEndpoints,
+    #[command(flatten)]
+    pub faults: crate::net::LinkFaultArgs,
 }
 
 /// Why a robot process could not run its episode.
@@ -160,12 +162,22 @@ fn links(args: &RobotArgs, policy: &dyn Policy) -> Option<ipc::Links> {
 pub fn run_robot(args: &RobotArgs) -> Result<RunSummary, NodeError> {
     let policy = policy(args)?;
     let hosts = Hosts::joined_by(args.hosts, &args.zenoh).map_err(NodeError::Hosts)?;
+    if hosts.count() == 1 && !args.faults.faults().is_none() {
+        return Err(NodeError::Hosts(
+            "the link faults (--link-loss, --link-delay-ms, --partition) act between hosts: they need --hosts above 1",
+        ));
+    }
     if hosts.count() > 1 && args.replay.is_none() {
         let session = open_session(&args.zenoh)?;
+        let placement = crate::net::Placement {
+            hosts,
+            faults: args.faults.faults(),
+            seed: args.seed,
+        };
         let robot = crate::net::connect(
             &args.run,
             args.id,
-            hosts,
+            placement,
             session,
             links(args, policy.as_ref()).as_ref(),
             Duration::from_millis(args.startup_grace_ms),

@@ -8,11 +8,13 @@
 //! observations as the sign that the robot is ready.
 
 mod actuator;
+pub mod faults;
 mod radio;
 mod sensor;
 mod weights;
 
 pub use actuator::ZenohActuator;
+pub use faults::{FaultyLinks, LinkFaultArgs, LinkFaults};
 pub use radio::ZenohRadio;
 pub use sensor::ZenohSensor;
 pub use weights::ZenohWeights;
@@ -55,20 +57,38 @@ pub struct HostedRobot {
     pub weights: Box<dyn WeightsInbox>,
 }
 
-/// Creates robot `id`'s endpoints in run `run` spread over `hosts`, joined by `session`, and
-/// the radio links of `links`.
+/// Where and how robot `id` joins a team spread over hosts.
+pub struct Placement {
+    pub hosts: Hosts,
+    /// Faults on the links to other hosts, drawn from `seed`.
+    pub faults: LinkFaults,
+    pub seed: u64,
+}
+
+/// Creates robot `id`'s endpoints in run `run` placed by `placement`, joined by `session`,
+/// and the radio links of `links`.
 pub fn connect(
     run: &RunName,
     id: RobotId,
-    hosts: Hosts,
+    placement: Placement,
     session: zenoh::Session,
     links: Option<&Links>,
     startup_grace: Duration,
 ) -> Result<HostedRobot, NetError> {
+    let hosts = placement.hosts;
     let domain = hosts.domain_of(run, id);
     let node = Rc::new(domain.node(&robot_node_name(id))?);
     let local = IpcRadio::new(Rc::clone(&node), &domain, id)?;
-    let remote = ZenohRadio::new(session.clone(), run, id)?;
+    let mut remote = ZenohRadio::new(session.clone(), run, id)?;
+    if !placement.faults.is_none() {
+        tracing::info!(robot = id, faults = ?placement.faults, "faults injected between hosts");
+        remote = remote.with_faults(FaultyLinks::new(
+            placement.faults,
+            hosts,
+            id,
+            placement.seed,
+        ));
+    }
     let mut radio = HostRadio::new(id, hosts, local, remote);
     if let Some(links) = links {
         let deadline = Instant::now() + LINK_WAIT.min(startup_grace);

@@ -6,8 +6,9 @@
 //! [`Radio::prepare`] names the robot), so that zenoh resolves the key once, off the critical
 //! path; [`ZenohRadio::open_links`] waits until the teammates' inboxes are known.
 
+use super::faults::FaultyLinks;
 use crate::radio::{Inbox, Radio, RadioError, receive_until};
-use std::collections::HashMap;
+use std::collections::{HashMap, VecDeque};
 use std::time::{Duration, Instant};
 use tracking::{MessageKind, MessagesSent, NeighbourMessage, RobotId};
 use wire::zenoh::{Mailbox, Presence, announce, decode_message, encode_message, inbox_key};
@@ -30,6 +31,9 @@ pub struct ZenohRadio {
     links: HashMap<RobotId, Publisher<'static>>,
     sent: MessagesSent,
     arrived: Vec<ZBytes>,
+    /// Injected faults, if any, and the messages held back by an injected delay.
+    faults: Option<FaultyLinks>,
+    held: VecDeque<(Instant, NeighbourMessage)>,
     _presence: Presence,
 }
 
@@ -58,8 +62,16 @@ impl ZenohRadio {
             links: HashMap::new(),
             sent: MessagesSent::default(),
             arrived: Vec::new(),
+            faults: None,
+            held: VecDeque::new(),
             _presence: presence,
         })
+    }
+
+    /// The same radio with `faults` injected on its links.
+    pub fn with_faults(mut self, faults: FaultyLinks) -> ZenohRadio {
+        self.faults = Some(faults);
+        self
     }
 
     /// The session, to ask where it listens.
@@ -98,15 +110,21 @@ impl ZenohRadio {
         Ok(&self.links[&to])
     }
 
-    /// Appends every message waiting in the inbox to `into`.
+    /// Appends every message waiting in the inbox to `into` (once its injected delay, if
+    /// any, has passed).
     pub(crate) fn drain(&mut self, into: &mut Vec<NeighbourMessage>) {
         self.arrived.clear();
         self.inbox.take(&mut self.arrived);
+        let due = Instant::now() + self.faults.as_ref().map_or(Duration::ZERO, |f| f.delay());
         for bytes in &self.arrived {
             match decode_message(&bytes.to_bytes(), self.run.id()) {
-                Ok(m) => into.push(m),
+                Ok(m) => self.held.push_back((due, m)),
                 Err(why) => tracing::warn!(robot = self.me, "zenoh message dropped: {why}"),
             }
+        }
+        let now = Instant::now();
+        while self.held.front().is_some_and(|(due, _)| *due <= now) {
+            into.extend(self.held.pop_front().map(|(_, m)| m));
         }
     }
 
@@ -116,8 +134,12 @@ impl ZenohRadio {
         deadline: Instant,
         also: Option<std::os::fd::RawFd>,
     ) -> Result<(), RadioError> {
+        let until = self
+            .held
+            .front()
+            .map_or(deadline, |&(due, _)| due.min(deadline));
         self.inbox
-            .wait(deadline, also)
+            .wait(until, also)
             .map_err(|e| RadioError(e.to_string()))
     }
 }
@@ -138,8 +160,13 @@ impl Radio for ZenohRadio {
         // Encoded once; each put shares the buffer (a ZBytes clone is a reference count).
         let bytes = ZBytes::from(encode_message(message, self.run.id()));
         let me = self.me;
+        let step = message.tag().step;
         for &j in to.iter().filter(|&&j| j != me) {
             self.sent.network += 1;
+            if self.faults.as_mut().is_some_and(|f| f.drops(step, j)) {
+                self.sent.network_dropped += 1;
+                continue;
+            }
             let put = self.link(j).and_then(|p| {
                 p.put(bytes.clone())
                     .wait()
