@@ -9,6 +9,7 @@ use crate::train::{TrainError, TrainOptions};
 use crate::{WriteFileError, write_file};
 use clap::Subcommand;
 use models::BundleError;
+use models::signing::TeamKey;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 use tracking::planner::NotAPlanner;
@@ -76,27 +77,13 @@ pub enum Command {
     /// Compare the GNN with the classical planners on random instances.
     Eval(EvalArgs),
     /// Send a weights bundle to a running team; report whether it switched or rejected it.
-    Push {
-        /// The bundle to push.
+    Push(PushArgs),
+    /// Make a team key: NAME.key (secret, for `push --key`) and NAME.pub (for every robot's
+    /// `--team-key`, or `launch --team-key`).
+    Keygen {
+        /// The key's path without extension, e.g. `team` for team.key and team.pub.
         #[arg(long)]
-        weights: PathBuf,
-        /// The running team's run name.
-        #[arg(long)]
-        run: wire::RunName,
-        /// The version to announce (default: one above the newest the team knows).
-        #[arg(long)]
-        version: Option<u32>,
-        /// Push the file even if it does not parse as a bundle (to exercise the robots'
-        /// own validation).
-        #[arg(long)]
-        unchecked: bool,
-        /// Give up waiting for the team's answer after this long.
-        #[arg(long, default_value_t = 10_000)]
-        timeout_ms: u64,
-        /// The zenoh network of a team spread over hosts (the robots of other hosts than
-        /// this one get the bundle through it).
-        #[command(flatten)]
-        zenoh: wire::zenoh::ZenohEndpoints,
+        out: PathBuf,
     },
     /// Regenerate the paper's Fig. 4 (SVG) and, given bundles trained on N = 20..50, Table I.
     Figures {
@@ -175,6 +162,8 @@ pub enum CliError {
     },
     #[error(transparent)]
     Push(#[from] PushError),
+    #[error(transparent)]
+    Key(#[from] models::signing::SigningError),
     #[error(
         "run {run}: robots {robots:?} rejected weights version {version}; the team keeps its weights"
     )]
@@ -250,14 +239,8 @@ pub fn run(command: Command) -> Result<(), CliError> {
             out,
             threads,
         } => dataset(&scenario, robots, instances, seed, &out, threads),
-        Command::Push {
-            weights,
-            run,
-            version,
-            unchecked,
-            timeout_ms,
-            zenoh,
-        } => push(&weights, &run, version, unchecked, timeout_ms, &zenoh),
+        Command::Push(args) => push(&args),
+        Command::Keygen { out } => keygen(&out),
         Command::Eval(args) => {
             let report = crate::eval::eval(&args.into_spec()?)?;
             print!("{}", report.table());
@@ -345,31 +328,61 @@ fn dataset(
     Ok(())
 }
 
-/// `coordinator push`: sends the bundle to the team and prints whether it switched.
-fn push(
-    weights: &Path,
-    run: &RunName,
+/// Arguments of `coordinator push`.
+#[derive(Debug, clap::Args)]
+pub struct PushArgs {
+    /// The bundle to push.
+    #[arg(long)]
+    weights: PathBuf,
+    /// The running team's run name.
+    #[arg(long)]
+    run: RunName,
+    /// The version to announce (default: one above the newest the team knows).
+    #[arg(long)]
     version: Option<u32>,
+    /// Sign the bundle with this team key (`coordinator keygen`); a team given the public
+    /// half rejects unsigned bundles.
+    #[arg(long, value_name = "FILE")]
+    key: Option<PathBuf>,
+    /// Push the file even if it does not parse as a bundle (to exercise the robots' own
+    /// validation).
+    #[arg(long)]
     unchecked: bool,
+    /// Give up waiting for the team's answer after this long.
+    #[arg(long, default_value_t = 10_000)]
     timeout_ms: u64,
-    zenoh: &wire::zenoh::ZenohEndpoints,
-) -> Result<(), CliError> {
-    let bytes = std::fs::read(weights).map_err(|source| CliError::ReadWeights {
-        path: weights.to_path_buf(),
+    /// The zenoh network of a team spread over hosts (the robots of other hosts than this
+    /// one get the bundle through it).
+    #[command(flatten)]
+    zenoh: wire::zenoh::ZenohEndpoints,
+}
+
+/// `coordinator push`: sends the bundle to the team and prints whether it switched.
+fn push(args: &PushArgs) -> Result<(), CliError> {
+    let bytes = std::fs::read(&args.weights).map_err(|source| CliError::ReadWeights {
+        path: args.weights.clone(),
         source,
     })?;
-    if !unchecked {
+    if !args.unchecked {
         models::Bundle::from_bytes(&bytes).map_err(|source| CliError::NotABundle {
-            path: weights.to_path_buf(),
+            path: args.weights.clone(),
             source,
         })?;
     }
-    let session = match zenoh.is_set() {
-        true => Some(wire::zenoh::open_session(zenoh).map_err(crate::push::PushError::Wire)?),
+    let key = args.key.as_deref().map(TeamKey::load).transpose()?;
+    let session = match args.zenoh.is_set() {
+        true => Some(wire::zenoh::open_session(&args.zenoh).map_err(PushError::Wire)?),
         false => None,
     };
-    let timeout = Duration::from_millis(timeout_ms);
-    let outcome = crate::push::push(run, &bytes, version, timeout, session.as_ref())?;
+    let run = &args.run;
+    let outcome = crate::push::push(&crate::push::Push {
+        run,
+        bundle: &bytes,
+        version: args.version,
+        key: key.as_ref(),
+        timeout: Duration::from_millis(args.timeout_ms),
+        network: session.as_ref(),
+    })?;
     match outcome {
         PushOutcome::Switched { version, step } => {
             println!("run {run}: the team uses weights version {version} from step {step}");
@@ -381,6 +394,18 @@ fn push(
             version,
         }),
     }
+}
+
+/// `coordinator keygen`: writes OUT.key and OUT.pub, and says where.
+fn keygen(out: &Path) -> Result<(), CliError> {
+    let (secret, public) = (out.with_extension("key"), out.with_extension("pub"));
+    TeamKey::generate()?.save(&secret, &public)?;
+    println!(
+        "team key {} (keep it secret), public key {} (give it to every robot)",
+        secret.display(),
+        public.display()
+    );
+    Ok(())
 }
 
 /// `coordinator train`: trains on the data set in `data`, writes the bundle to `out` and the

@@ -12,6 +12,7 @@
 //! action key.
 
 use iceoryx2::port::update_connections::UpdateConnections;
+use models::signing::TeamKey;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 use tracking::ActionReport;
@@ -101,8 +102,7 @@ impl TeamView {
 fn put_weights(
     session: &zenoh::Session,
     run: &RunName,
-    version: u32,
-    bytes: &[u8],
+    payload: Vec<u8>,
 ) -> Result<zenoh::pubsub::Publisher<'static>, PushError> {
     let zenoh_error = |what: &str, e: zenoh::Error| {
         PushError::Wire(WireError::Zenoh {
@@ -127,7 +127,7 @@ fn put_weights(
         std::thread::sleep(POLL);
     }
     publisher
-        .put(encode_weights(version, bytes, run.id()))
+        .put(payload)
         .wait()
         .map_err(|e| zenoh_error("put the weights", e))?;
     Ok(publisher)
@@ -139,16 +139,33 @@ const MATCH_WAIT: Duration = Duration::from_secs(2);
 /// Actions queued at most between two looks.
 const ACTION_QUEUE: usize = 4096;
 
-/// Pushes `bytes` to run `run` as `version` (default: one above the newest version the team
-/// uses or holds) and waits at most `timeout` for the outcome; with `network`, the zenoh
-/// session that reaches the team's other hosts, to those hosts' robots too.
-pub fn push(
-    run: &RunName,
-    bytes: &[u8],
-    version: Option<u32>,
-    timeout: Duration,
-    network: Option<&zenoh::Session>,
-) -> Result<PushOutcome, PushError> {
+/// A bundle to push into a running team.
+pub struct Push<'a> {
+    pub run: &'a RunName,
+    pub bundle: &'a [u8],
+    /// The version to announce (default: one above the newest the team uses or holds).
+    pub version: Option<u32>,
+    /// The team key to sign the bundle with; a team given its public half rejects an
+    /// unsigned bundle.
+    pub key: Option<&'a TeamKey>,
+    /// How long to wait for the outcome.
+    pub timeout: Duration,
+    /// The zenoh session that reaches the team's other hosts, if it spans hosts.
+    pub network: Option<&'a zenoh::Session>,
+}
+
+/// Pushes `push.bundle` into the team and waits for the outcome: the step from which every
+/// robot uses it, or the robots that rejected it.
+pub fn push(push: &Push<'_>) -> Result<PushOutcome, PushError> {
+    let Push {
+        run,
+        bundle: bytes,
+        version,
+        key,
+        timeout,
+        network,
+    } = *push;
+    let signature = key.map(|k| k.sign(bytes));
     let on_network = || {
         network
             .is_some_and(|session| wire::zenoh::members(session, run).is_ok_and(|m| !m.is_empty()))
@@ -189,11 +206,15 @@ pub fn push(
     let mut sample = publisher
         .loan_slice_uninit(bytes.len())
         .map_err(|e| port("loan a weights sample", e))?;
-    *sample.user_header_mut() = encode_weights_header(version, len, run.id());
+    *sample.user_header_mut() = encode_weights_header(version, len, run.id(), signature);
     let sample = sample.write_from_slice(bytes);
     sample.send().map_err(|e| port("send the weights", e))?;
     let _network_publisher = match network {
-        Some(session) => Some(put_weights(session, run, version, bytes)?),
+        Some(session) => Some(put_weights(
+            session,
+            run,
+            encode_weights(version, bytes, signature.as_ref(), run.id()),
+        )?),
         None => None,
     };
     tracing::info!(%run, version, bytes = bytes.len(), "weights pushed");

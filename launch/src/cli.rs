@@ -85,6 +85,10 @@ pub struct LaunchArgs {
     /// GNN weights bundle [default: the shipped weights].
     #[arg(long, value_name = "FILE")]
     pub weights: Option<PathBuf>,
+    /// The team's public key (`coordinator keygen`): every robot takes only pushed bundles
+    /// signed with it.
+    #[arg(long, value_name = "FILE")]
+    pub team_key: Option<PathBuf>,
     /// Scenario preset name or scenario file [default: paper].
     #[arg(long, value_name = "NAME|FILE")]
     pub scenario: Option<String>,

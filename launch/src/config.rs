@@ -27,6 +27,8 @@ pub struct TeamConfig {
     pub hosts: u32,
     /// The zenoh router joining the hosts, once the launcher has started it.
     pub zenoh_router: Option<String>,
+    /// The team's public key, given to every robot.
+    pub team_key: Option<PathBuf>,
     /// Faults on the links between hosts, given to every robot.
     pub faults: robot_node::net::LinkFaultArgs,
     pub steps: u64,
@@ -74,6 +76,8 @@ pub enum ConfigError {
     Hosts { hosts: u32, robots: u32 },
     #[error("{0}")]
     Faults(String),
+    #[error("--team-key: {0}")]
+    TeamKey(#[from] models::signing::SigningError),
     #[error("robot {id} is overridden in the launch file but the team has {robots} robots")]
     OverrideOutOfTeam { id: u32, robots: u32 },
     #[error(
@@ -166,6 +170,9 @@ impl TeamConfig {
         };
         let config = TeamConfig::merge(args, file)?;
         config.check_bundles()?;
+        if let Some(path) = &config.team_key {
+            models::signing::TeamPublicKey::load(path)?;
+        }
         Ok(config)
     }
 
@@ -224,6 +231,7 @@ impl TeamConfig {
             robots,
             hosts,
             zenoh_router: None,
+            team_key: args.team_key.clone().or(file.team_key.clone()),
             faults,
             steps: args
                 .steps

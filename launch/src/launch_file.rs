@@ -19,6 +19,7 @@ pub struct LaunchFile {
     pub steps: Option<Spanned<u64>>,
     pub policy: Option<PolicyKind>,
     pub weights: Option<PathBuf>,
+    pub team_key: Option<PathBuf>,
     pub scenario: Option<String>,
     pub run: Option<Spanned<String>>,
     pub seed: Option<u64>,

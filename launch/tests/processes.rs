@@ -13,6 +13,7 @@ mod common;
 use common::{
     Setup, Team, assert_gnn_matches_batched, assert_no_files, check_against_planner, run_name,
 };
+use models::signing::TeamKey;
 use std::time::Duration;
 use wire::cleanup_run;
 
@@ -83,62 +84,84 @@ fn other_bundle() -> Vec<u8> {
 
 #[test]
 fn pushed_weights_switch_the_whole_team_at_one_step_and_bad_ones_are_rejected() {
-    push_to_a_team("push", 1);
+    let mut tampered = models::DEFAULT_BUNDLE.to_vec();
+    let middle = tampered.len() / 2;
+    tampered[middle] ^= 0x55;
+    push_to_a_team("push", 1, None, &[(tampered, None)]);
 }
 
 #[test]
-fn pushed_weights_reach_a_team_over_two_hosts() {
-    push_to_a_team("push-2hosts", 2);
+fn a_team_with_a_key_takes_only_bundles_signed_with_it_over_two_hosts() {
+    let dir = tempfile::tempdir().unwrap();
+    let (secret, public) = (dir.path().join("team.key"), dir.path().join("team.pub"));
+    let key = TeamKey::generate().unwrap();
+    key.save(&secret, &public).unwrap();
+    let intruder = TeamKey::from_secret([3; 32]);
+    let rejected = [(other_bundle(), None), (other_bundle(), Some(&intruder))];
+    push_to_a_team("push-signed", 2, Some((&public, &key)), &rejected);
 }
 
-/// Pushes a tampered bundle (every robot rejects it) and a valid one (the team switches at one
-/// step) to a gnn team of 8 over `hosts` hosts, and checks the record.
-fn push_to_a_team(test: &str, hosts: u32) {
+/// Pushes each of `rejected` (a bundle and the key it is signed with), which every robot
+/// must reject, then a valid bundle (signed with the team's key if it has one), which the
+/// whole team switches to at one step, into a gnn team of 8 over `hosts` hosts; checks the
+/// record.
+fn push_to_a_team(
+    test: &str,
+    hosts: u32,
+    team_key: Option<(&std::path::Path, &TeamKey)>,
+    rejected: &[(Vec<u8>, Option<&TeamKey>)],
+) {
     let run = run_name(test);
+    let public = team_key.map(|(path, _)| path.display().to_string());
+    let mut policy = vec!["--policy", "gnn"];
+    if let Some(public) = &public {
+        policy.extend(["--team-key", public.as_str()]);
+    }
     let setup = Setup {
         robots: 8,
         steps: 250,
         seed: 3,
         deadline_ms: 5_000,
         period_ms: 20,
-        policy: &["--policy", "gnn"],
+        policy: &policy,
         decisions: false,
         hosts,
     };
     let mut team = Team::start(&run, &setup);
     team.wait_for_steps(10);
-    let timeout = Duration::from_secs(30);
     let network = team.network_session();
-    let network = network.as_ref();
-
-    // A tampered bundle: every robot rejects it and the team keeps version 1.
-    let mut tampered = models::DEFAULT_BUNDLE.to_vec();
-    let middle = tampered.len() / 2;
-    tampered[middle] ^= 0x55;
-    let outcome = coordinator::push::push(&run, &tampered, None, timeout, network).unwrap();
-    let coordinator::push::PushOutcome::Rejected {
-        version: bad,
-        robots,
-    } = outcome
-    else {
-        panic!("a tampered bundle was accepted: {outcome:?}");
+    let push = |bundle: &[u8], version: u32, key: Option<&TeamKey>| {
+        coordinator::push::push(&coordinator::push::Push {
+            run: &run,
+            bundle,
+            version: Some(version),
+            key,
+            timeout: Duration::from_secs(30),
+            network: network.as_ref(),
+        })
+        .unwrap()
     };
-    assert_eq!(bad, 2);
-    assert!(!robots.is_empty());
-
-    // A valid one: the team switches, all at one step.
-    let outcome =
-        coordinator::push::push(&run, &other_bundle(), Some(3), timeout, network).unwrap();
+    let mut version = 1;
+    for (bundle, key) in rejected {
+        version += 1;
+        let outcome = push(bundle, version, *key);
+        let coordinator::push::PushOutcome::Rejected { robots, .. } = outcome else {
+            panic!("version {version} was accepted: {outcome:?}");
+        };
+        assert!(!robots.is_empty(), "robots reject version {version}");
+    }
+    let good = version + 1;
+    let outcome = push(&other_bundle(), good, team_key.map(|(_, key)| key));
     let coordinator::push::PushOutcome::Switched { version, step } = outcome else {
         panic!("a valid bundle was not taken: {outcome:?}");
     };
-    assert_eq!(version, 3);
+    assert_eq!(version, good);
     team.wait(Duration::from_secs(120));
     let lines = team.lines();
     assert_eq!(lines.len(), setup.steps as usize);
     let switch = lines
         .iter()
-        .find(|l| l.weights_version == 3)
+        .find(|l| l.weights_version == good)
         .expect("the record shows the switch")
         .step;
     assert!(
@@ -152,18 +175,20 @@ fn push_to_a_team(test: &str, hosts: u32) {
             line.step,
             line.missing
         );
-        let want = if line.step < switch { 1 } else { 3 };
-        assert_eq!(line.weights_version == 3, line.step >= switch);
+        let want = if line.step < switch { 1 } else { good };
+        assert_eq!(line.weights_version == good, line.step >= switch);
         for r in &line.robots {
             assert_eq!(r.weights_version, want, "step {} robot {}", line.step, r.id);
         }
     }
-    assert!(
-        lines
-            .iter()
-            .any(|l| l.robots.iter().any(|r| r.rejected_version == 2)),
-        "the record shows the rejection"
-    );
+    for bad in 2..good {
+        assert!(
+            lines
+                .iter()
+                .any(|l| l.robots.iter().any(|r| r.rejected_version == bad)),
+            "the record shows the rejection of version {bad}"
+        );
+    }
     cleanup_run(&run).unwrap();
     assert_no_files(&run);
 }

@@ -22,6 +22,7 @@ pub mod features;
 #[cfg(feature = "burn")]
 pub mod gnn;
 pub mod gso;
+pub mod signing;
 pub mod staged;
 pub mod weights;
 

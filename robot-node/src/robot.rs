@@ -123,7 +123,7 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
             return;
         };
         match inbox.poll() {
-            Ok(Some(pushed)) => match self.policy.offer_weights(pushed.version, &pushed.bytes) {
+            Ok(Some(pushed)) => match self.policy.offer_weights(&pushed) {
                 Ok(()) => tracing::info!(
                     robot = self.id,
                     version = pushed.version,

@@ -37,13 +37,23 @@ impl From<WriteError> for std::io::Error {
 /// less the umask), and a failure reads as the system's error, as with `std::fs::write`.
 pub fn write_atomically(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), WriteError> {
     let path = path.as_ref();
-    replace(path, bytes).map_err(|source| WriteError {
+    replace(path, bytes, None).map_err(|source| WriteError {
         path: path.to_path_buf(),
         source,
     })
 }
 
-fn replace(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+/// [`write_atomically`] for a secret: the file is readable and writable by its owner only
+/// (mode 0o600) from the moment it is created.
+pub fn write_secret_atomically(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), WriteError> {
+    let path = path.as_ref();
+    replace(path, bytes, Some(0o600)).map_err(|source| WriteError {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+fn replace(path: &Path, bytes: &[u8], mode: Option<u32>) -> std::io::Result<()> {
     let dir = match path.parent() {
         Some(dir) if !dir.as_os_str().is_empty() => dir,
         _ => Path::new("."),
@@ -58,10 +68,13 @@ fn replace(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         .prefix(&prefix)
         .suffix(".tmp")
         .make_in(dir, |temp| {
-            std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(temp)
+            let mut options = std::fs::OpenOptions::new();
+            options.write(true).create_new(true);
+            #[cfg(unix)]
+            if let Some(mode) = mode {
+                std::os::unix::fs::OpenOptionsExt::mode(&mut options, mode);
+            }
+            options.open(temp)
         })?;
     file.as_file_mut().write_all(bytes)?;
     file.as_file().sync_all()?;

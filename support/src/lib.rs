@@ -12,5 +12,5 @@ mod hash;
 pub mod logging;
 
 pub use error::error_line;
-pub use fs::{WriteError, write_atomically};
+pub use fs::{WriteError, write_atomically, write_secret_atomically};
 pub use hash::content_hash;

@@ -25,6 +25,8 @@ pub const NO_VERSION: u32 = 0;
 pub struct PushedWeights {
     pub version: u32,
     pub bytes: Vec<u8>,
+    /// The team key's signature of `bytes`, if the pusher signed them.
+    pub signature: Option<[u8; 64]>,
 }
 
 /// Which weights versions a robot holds, as it reports them with every action.

@@ -146,15 +146,29 @@ pub struct WireControl {
 }
 
 /// The user header of a weights sample, whose payload is the bundle's bytes.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("tt::WireWeightsHeader/1")]
+#[type_name("tt::WireWeightsHeader/2")]
 pub struct WireWeightsHeader {
     pub run: u64,
     /// The bundle's version as its sender states it; the receiver validates the bundle.
     pub version: u32,
-    pub _pad: u32,
+    /// 1 if `signature` holds the team key's signature of the bundle, else 0.
+    pub signed: u32,
     pub len: u64,
+    pub signature: [u8; 64],
+}
+
+impl Default for WireWeightsHeader {
+    fn default() -> WireWeightsHeader {
+        WireWeightsHeader {
+            run: 0,
+            version: 0,
+            signed: 0,
+            len: 0,
+            signature: [0; 64],
+        }
+    }
 }
 
 impl WireObservation {

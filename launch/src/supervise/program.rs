@@ -166,6 +166,9 @@ pub fn robot_args(config: &TeamConfig, id: u32) -> Vec<OsString> {
     if let Some(weights) = config.weights_of(id) {
         args.extend(["--weights".into(), weights.as_os_str().to_owned()]);
     }
+    if let Some(key) = &config.team_key {
+        args.extend(["--team-key".into(), key.as_os_str().to_owned()]);
+    }
     if let Some(hop) = own
         .and_then(|o| o.hop_deadline_us)
         .or(config.hop_deadline_us)

@@ -33,6 +33,9 @@ pub struct RobotArgs {
     /// Weights bundle of the gnn policy (default: the bundle shipped with this build).
     #[arg(long)]
     pub weights: Option<PathBuf>,
+    /// The team's public key (`coordinator keygen`): pushed bundles must be signed with it.
+    #[arg(long, value_name = "FILE")]
+    pub team_key: Option<PathBuf>,
     #[command(flatten)]
     pub robot: RobotConfigArgs,
     /// Team size: links to robots 0..N are opened before the first step, so that none is
@@ -81,6 +84,8 @@ pub enum NodeError {
     #[error("{0}")]
     Hosts(&'static str),
     #[error(transparent)]
+    TeamKey(#[from] models::signing::SigningError),
+    #[error(transparent)]
     Robot(#[from] RobotError),
     #[error("opening the replay {path}: {source}")]
     Replay {
@@ -117,6 +122,7 @@ impl NodeError {
                 | NodeError::OtherRobots { .. }
                 | NodeError::Centralized(_)
                 | NodeError::Hosts(_)
+                | NodeError::TeamKey(_)
         )
     }
 }
@@ -145,7 +151,12 @@ fn policy(args: &RobotArgs) -> Result<Box<dyn Policy>, NodeError> {
                 ),
                 source,
             })?;
-            Box::new(gnn)
+            match &args.team_key {
+                Some(path) => {
+                    Box::new(gnn.with_team_key(models::signing::TeamPublicKey::load(path)?))
+                }
+                None => Box::new(gnn),
+            }
         }
     })
 }

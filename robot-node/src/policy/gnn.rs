@@ -10,15 +10,18 @@
 use super::{Decision, Policy, PolicyError, neighbours};
 use crate::neighbourhood::Neighbourhood;
 use models::features::FeatureConfigError;
+use models::signing::TeamPublicKey;
 use models::{Bundle, RobotInference, StagedModel, Step};
 use std::sync::Arc;
-use tracking::rollout::{Staging, WeightsState};
+use tracking::rollout::{PushedWeights, Staging, WeightsState};
 use tracking::{GnnMessage, MessageKind, NeighbourMessage, Observation, RobotConfig};
 
 /// The GNN policy: neighbours within the robot's `r_c`, which its features were built for.
 pub struct Gnn {
     robot: RobotConfig,
     weights: Staging<RobotInference>,
+    /// The team's public key: pushed bundles must carry its signature.
+    team_key: Option<TeamPublicKey>,
     features: Vec<f32>,
 }
 
@@ -34,8 +37,15 @@ impl Gnn {
         Ok(Gnn {
             robot: *robot,
             weights: Staging::new(inference(bundle)),
+            team_key: None,
             features: Vec::new(),
         })
+    }
+
+    /// The same policy accepting only pushed bundles signed with `key`'s team key.
+    pub fn with_team_key(mut self, key: TeamPublicKey) -> Gnn {
+        self.team_key = Some(key);
+        self
     }
 }
 
@@ -83,9 +93,14 @@ impl Policy for Gnn {
         }
     }
 
-    fn offer_weights(&mut self, version: u32, bytes: &[u8]) -> Result<(), PolicyError> {
+    fn offer_weights(&mut self, pushed: &PushedWeights) -> Result<(), PolicyError> {
+        let (version, bytes) = (pushed.version, &pushed.bytes);
         self.weights
             .offer(version, || {
+                if let Some(key) = &self.team_key {
+                    key.verify(bytes, pushed.signature.as_ref())
+                        .map_err(|e| e.to_string())?;
+                }
                 let bundle = Bundle::from_bytes(bytes).map_err(|e| e.to_string())?;
                 bundle
                     .manifest()

@@ -16,7 +16,7 @@ use crate::neighbourhood::Neighbourhood;
 use crate::radio::RadioError;
 use tracking::MessageKind;
 use tracking::policy::{PolicyKind, UnknownPolicy};
-use tracking::rollout::{NO_VERSION, RolloutError, WeightsState};
+use tracking::rollout::{NO_VERSION, PushedWeights, RolloutError, WeightsState};
 use tracking::{Observation, Primitive, RobotId};
 
 /// A policy's choice for one step.
@@ -66,11 +66,11 @@ pub trait Policy {
         None
     }
 
-    /// New weights arrived as version `version`: validate them and hold them, without using
-    /// them, until the team switches ([`Policy::use_weights`]). A rejected bundle leaves the
-    /// active weights in use.
-    fn offer_weights(&mut self, version: u32, _bytes: &[u8]) -> Result<(), PolicyError> {
-        Err(PolicyError::NoWeights(version))
+    /// New weights were pushed: validate them (and their signature, if the team has a key)
+    /// and hold them, without using them, until the team switches ([`Policy::use_weights`]).
+    /// A rejected bundle leaves the active weights in use.
+    fn offer_weights(&mut self, pushed: &PushedWeights) -> Result<(), PolicyError> {
+        Err(PolicyError::NoWeights(pushed.version))
     }
 
     /// The team decides with weights `version` from this step on (`NO_VERSION`: none

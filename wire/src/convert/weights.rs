@@ -4,13 +4,20 @@ use super::{Discarded, same_run};
 use crate::payload::WireWeightsHeader;
 use tracking::rollout::PushedWeights;
 
-/// The header of a bundle of `len` bytes pushed as `version` to run `run`.
-pub fn encode_weights_header(version: u32, len: u64, run: u64) -> WireWeightsHeader {
+/// The header of a bundle of `len` bytes pushed as `version` to run `run`, signed with the
+/// team key's `signature` if given.
+pub fn encode_weights_header(
+    version: u32,
+    len: u64,
+    run: u64,
+    signature: Option<[u8; 64]>,
+) -> WireWeightsHeader {
     WireWeightsHeader {
         run,
         version,
-        _pad: 0,
+        signed: u32::from(signature.is_some()),
         len,
+        signature: signature.unwrap_or([0; 64]),
     }
 }
 
@@ -32,6 +39,7 @@ pub fn decode_weights(
     Ok(PushedWeights {
         version: header.version,
         bytes: bytes.to_vec(),
+        signature: (header.signed == 1).then_some(header.signature),
     })
 }
 
@@ -41,7 +49,7 @@ mod tests {
 
     #[test]
     fn weights_round_trip_and_bad_lengths_are_discarded() {
-        let header = encode_weights_header(3, 4, 9);
+        let header = encode_weights_header(3, 4, 9, None);
         let pushed = decode_weights(&header, &[1, 2, 3, 4], 9).unwrap();
         assert_eq!(
             (pushed.version, pushed.bytes.as_slice()),

@@ -9,7 +9,8 @@
 //!   then `u32`s: weights, staged and rejected versions, neighbours, missed, and messages sent
 //!   locally, over the network and lost;
 //! - control: kind `u32` (1 stop), step `u64`;
-//! - weights: version `u32`, then the bundle's bytes.
+//! - weights: version `u32`, signed `u8` (1: the 64 bytes of the team key's signature
+//!   follow), then the bundle's bytes.
 
 use super::{Reader, Writer};
 use crate::DecodedObservation;
@@ -143,10 +144,17 @@ pub fn decode_control(bytes: &[u8], run: u64) -> Result<Option<Control>, Discard
     Ok((kind == CONTROL_STOP).then_some(Control::Stop { last_step: step }))
 }
 
-/// The bytes of a bundle pushed as `version` to run `run`.
-pub fn encode_weights(version: u32, bundle: &[u8], run: u64) -> Vec<u8> {
+/// The bytes of a bundle pushed as `version` to run `run`, signed with the team key's
+/// `signature` if given.
+pub fn encode_weights(
+    version: u32,
+    bundle: &[u8],
+    signature: Option<&[u8; 64]>,
+    run: u64,
+) -> Vec<u8> {
     let mut w = Writer::default();
-    w.u64(run).u32(version);
+    w.u64(run).u32(version).u8(u8::from(signature.is_some()));
+    w.0.extend_from_slice(signature.map_or(&[][..], |s| &s[..]));
     w.0.extend_from_slice(bundle);
     w.0
 }
@@ -156,9 +164,15 @@ pub fn decode_weights(bytes: &[u8], run: u64) -> Result<PushedWeights, Discarded
     let mut r = Reader(bytes);
     r.run(run)?;
     let version = r.u32()?;
+    let signature = match r.u8()? {
+        0 => None,
+        1 => Some(r.take::<64>()?),
+        other => return Err(Discarded::Malformed(format!("signed flag {other}"))),
+    };
     Ok(PushedWeights {
         version,
         bytes: r.rest().to_vec(),
+        signature,
     })
 }
 
@@ -247,9 +261,15 @@ mod tests {
         assert_eq!(decode_control(&bytes, 5), Ok(Some(stop)));
         assert!(decode_control(&bytes, 6).is_err());
         never_misread(&bytes, |b| decode_control(b, 5));
-        let bytes = encode_weights(3, &[1, 2, 3], 5);
+        let bytes = encode_weights(3, &[1, 2, 3], None, 5);
         let pushed = decode_weights(&bytes, 5).unwrap();
-        assert_eq!((pushed.version, pushed.bytes), (3, vec![1, 2, 3]));
+        assert_eq!(
+            (pushed.version, pushed.bytes, pushed.signature),
+            (3, vec![1, 2, 3], None)
+        );
         assert!(decode_weights(&bytes, 6).is_err());
+        let signed = decode_weights(&encode_weights(3, &[1], Some(&[9; 64]), 5), 5).unwrap();
+        assert_eq!((signed.bytes, signed.signature), (vec![1], Some([9; 64])));
+        assert!(decode_weights(&encode_weights(3, &[], Some(&[9; 64]), 5)[..40], 5).is_err());
     }
 }
