@@ -166,6 +166,18 @@ impl Report {
     pub fn table(&self) -> String {
         let mut out = String::new();
         self.write_outcome(&mut out);
+        let m = &self.messages;
+        let _ = writeln!(
+            out,
+            "transport       {} over {} host{}: {} messages over iceoryx2, {} over zenoh ({:.1} kB, {} dropped)",
+            self.transport,
+            self.hosts,
+            if self.hosts == 1 { "" } else { "s" },
+            m.iceoryx2_sent,
+            m.zenoh_sent,
+            m.zenoh_bytes as f64 / 1000.0,
+            m.zenoh_dropped
+        );
         self.write_latencies(&mut out);
         for d in &self.deaths {
             let _ = writeln!(

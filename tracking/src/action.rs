@@ -39,6 +39,10 @@ pub struct MessagesSent {
     pub local: u32,
     pub network: u32,
     pub network_dropped: u32,
+    /// The bytes of the messages handed to the network (zenoh's payloads, before its
+    /// framing and TCP/IP headers).
+    #[serde(default)]
+    pub network_bytes: u32,
 }
 
 impl MessagesSent {
@@ -48,6 +52,7 @@ impl MessagesSent {
             local: self.local.wrapping_sub(earlier.local),
             network: self.network.wrapping_sub(earlier.network),
             network_dropped: self.network_dropped.wrapping_sub(earlier.network_dropped),
+            network_bytes: self.network_bytes.wrapping_sub(earlier.network_bytes),
         }
     }
 }
@@ -57,6 +62,7 @@ impl std::ops::AddAssign for MessagesSent {
         self.local += other.local;
         self.network += other.network;
         self.network_dropped += other.network_dropped;
+        self.network_bytes += other.network_bytes;
     }
 }
 

@@ -101,7 +101,7 @@ pub struct WireCoverage {
 /// A robot's decision at `step` and what it cost.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("tt::WireAction/3")]
+#[type_name("tt::WireAction/4")]
 pub struct WireAction {
     pub run: u64,
     pub step: u64,
@@ -129,7 +129,8 @@ pub struct WireAction {
     /// Neighbour messages sent this step over the network, and of those, lost.
     pub sent_network: u32,
     pub dropped_network: u32,
-    pub _pad2: u32,
+    /// Bytes of the messages sent over the network this step.
+    pub bytes_network: u32,
 }
 
 /// A command from world-sim (or the launcher) to every robot of the run.

@@ -74,6 +74,9 @@ pub struct Messages {
     pub iceoryx2_sent: u64,
     pub zenoh_sent: u64,
     pub zenoh_dropped: u64,
+    /// The payload bytes of `zenoh_sent` (before zenoh's framing and TCP/IP headers).
+    #[serde(default)]
+    pub zenoh_bytes: u64,
 }
 
 impl Messages {
@@ -81,6 +84,7 @@ impl Messages {
         self.iceoryx2_sent += u64::from(sent.local);
         self.zenoh_sent += u64::from(sent.network);
         self.zenoh_dropped += u64::from(sent.network_dropped);
+        self.zenoh_bytes += u64::from(sent.network_bytes);
     }
 }
 

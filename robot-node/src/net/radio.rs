@@ -159,6 +159,7 @@ impl Radio for ZenohRadio {
     fn send(&mut self, to: &[RobotId], message: &NeighbourMessage) -> Result<(), RadioError> {
         // Encoded once; each put shares the buffer (a ZBytes clone is a reference count).
         let bytes = ZBytes::from(encode_message(message, self.run.id()));
+        let len = bytes.len() as u32;
         let me = self.me;
         let step = message.tag().step;
         for &j in to.iter().filter(|&&j| j != me) {
@@ -167,6 +168,7 @@ impl Radio for ZenohRadio {
                 self.sent.network_dropped += 1;
                 continue;
             }
+            self.sent.network_bytes += len;
             let put = self.link(j).and_then(|p| {
                 p.put(bytes.clone())
                     .wait()

@@ -23,6 +23,7 @@ pub fn encode_action(r: &ActionReport, run: u64) -> WireAction {
         sent_local: r.sent.local,
         sent_network: r.sent.network,
         dropped_network: r.sent.network_dropped,
+        bytes_network: r.sent.network_bytes,
         ..WireAction::default()
     }
 }
@@ -56,6 +57,7 @@ pub fn decode_action(wire: &WireAction, run: u64) -> Result<ActionReport, Discar
             local: wire.sent_local,
             network: wire.sent_network,
             network_dropped: wire.dropped_network,
+            network_bytes: wire.bytes_network,
         },
     })
 }
@@ -82,6 +84,7 @@ mod tests {
                 local: 3,
                 network: 2,
                 network_dropped: 1,
+                network_bytes: 640,
             },
             ..ActionReport::of(5, 6, Primitive::Left)
         };

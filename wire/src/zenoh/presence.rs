@@ -13,6 +13,12 @@ use zenoh::liveliness::LivelinessToken;
 
 /// How long a query for the run's members waits for answers.
 const ASK_TIMEOUT: Duration = Duration::from_millis(1500);
+/// How often, and at most how long, a new session is watched while it links to the peers the
+/// router tells it of.
+const SETTLE_POLL: Duration = Duration::from_millis(50);
+const SETTLE_MAX: Duration = Duration::from_secs(3);
+/// Polls without a new peer after which a session counts as linked to all it will find.
+const SETTLED_AFTER: u32 = 4;
 
 /// The liveliness key of `node` in `run`, speaking format `version`.
 fn token_key(run: &RunName, node: &str, version: u32) -> String {
@@ -49,6 +55,23 @@ pub fn members(session: &zenoh::Session, run: &RunName) -> Result<Vec<(String, u
     Ok(found)
 }
 
+/// Waits until `session` stops finding new peers (at most [`SETTLE_MAX`]). Peers learn of each
+/// other's liveliness tokens over their direct links, not from the router, so a session
+/// that has just opened sees only part of the run until it has linked to the rest.
+fn settle(session: &zenoh::Session) {
+    let start = std::time::Instant::now();
+    let (mut seen, mut quiet) = (usize::MAX, 0);
+    while quiet < SETTLED_AFTER && start.elapsed() < SETTLE_MAX {
+        let peers = session.info().peers_zid().wait().count();
+        if peers == seen {
+            quiet += 1;
+        } else {
+            (seen, quiet) = (peers, 0);
+        }
+        std::thread::sleep(SETTLE_POLL);
+    }
+}
+
 /// Announces `node` in `run`, after checking that no live process already is `node` in a run
 /// of that name and that every member speaks this build's wire format.
 pub fn announce(
@@ -56,6 +79,7 @@ pub fn announce(
     run: &RunName,
     node: &str,
 ) -> Result<Presence, WireError> {
+    settle(session);
     let members = members(session, run)?;
     if let Some((other, version)) = members.iter().find(|(_, v)| *v != FORMAT_VERSION) {
         return Err(WireError::OtherFormat {

@@ -92,10 +92,9 @@ impl ZenohTeam {
                 continue;
             };
             self.sent.network += 1;
-            if let Err(e) = publisher
-                .put(encode_observation(obs, self.run_id, weights_version))
-                .wait()
-            {
+            let bytes = encode_observation(obs, self.run_id, weights_version);
+            self.sent.network_bytes += bytes.len() as u32;
+            if let Err(e) = publisher.put(bytes).wait() {
                 tracing::warn!(robot = i, "observation lost: {e}");
                 self.sent.network_dropped += 1;
             }
@@ -112,6 +111,7 @@ impl ZenohTeam {
         let mut late = 0;
         for bytes in &self.arrived {
             self.sent.network += 1;
+            self.sent.network_bytes += bytes.len() as u32;
             match decode_action(&bytes.to_bytes(), self.run_id) {
                 Ok(action) => late += file_action(step, Received { action, at }, actions),
                 Err(why) => tracing::warn!("action dropped: {why}"),

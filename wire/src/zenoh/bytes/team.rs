@@ -7,7 +7,7 @@
 //!   dx `f32`, dy `f32`, primitive mask `u8`);
 //! - action: step `u64`, robot `u32`, primitive `u8`, decision, compute and wait ns `u64`,
 //!   then `u32`s: weights, staged and rejected versions, neighbours, missed, and messages sent
-//!   locally, over the network and lost;
+//!   locally, over the network and lost, and the bytes sent over the network;
 //! - control: kind `u32` (1 stop), step `u64`;
 //! - weights: version `u32`, signed `u8` (1: the 64 bytes of the team key's signature
 //!   follow), then the bundle's bytes.
@@ -90,7 +90,8 @@ pub fn encode_action(a: &ActionReport, run: u64) -> Vec<u8> {
     w.u32(a.neighbours).u32(a.missed);
     w.u32(a.sent.local)
         .u32(a.sent.network)
-        .u32(a.sent.network_dropped);
+        .u32(a.sent.network_dropped)
+        .u32(a.sent.network_bytes);
     w.0
 }
 
@@ -120,6 +121,7 @@ pub fn decode_action(bytes: &[u8], run: u64) -> Result<ActionReport, Discarded> 
             local: r.u32()?,
             network: r.u32()?,
             network_dropped: r.u32()?,
+            network_bytes: r.u32()?,
         },
     };
     r.end()?;
@@ -239,6 +241,7 @@ mod tests {
                 local: 5,
                 network: 6,
                 network_dropped: 2,
+                network_bytes: 900,
             },
             ..ActionReport::of(5, 6, Primitive::Left)
         };
