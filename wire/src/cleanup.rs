@@ -122,6 +122,34 @@ pub fn cleanup_run(run: &RunName) -> Result<CleanupReport, WireError> {
     Ok(report)
 }
 
+/// Removes what `run`'s host domain leaves in `/dev/shm` once none of its processes lives
+/// (iceoryx2 keeps a management segment per domain after its last node has gone). Each
+/// process of a run started without the launcher calls it as it exits; while another node
+/// of the domain is alive it does nothing. Returns the files removed.
+pub fn tidy_domain(run: &RunName) -> Result<Vec<PathBuf>, WireError> {
+    if !live_nodes(run)?.is_empty() {
+        return Ok(Vec::new());
+    }
+    let prefix = run.host_file_prefix();
+    // Host 0's prefix is also the start of the other hosts' (`tt.<run>.h1.`); its own files
+    // continue with a hex hash, never with `h`.
+    let ours = |name: &str| {
+        name.strip_prefix(&prefix)
+            .is_some_and(|rest| run.host() > 0 || !rest.starts_with('h'))
+    };
+    let mut removed = Vec::new();
+    for path in leftover_files(run)? {
+        let name = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or_default();
+        if ours(name) && std::fs::remove_file(&path).is_ok() {
+            removed.push(path);
+        }
+    }
+    Ok(removed)
+}
+
 /// Every file in `/dev/shm` and under the iceoryx2 root (every host's) whose name has the
 /// run's prefix.
 pub fn leftover_files(run: &RunName) -> Result<Vec<PathBuf>, WireError> {

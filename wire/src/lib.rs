@@ -29,7 +29,7 @@ mod service;
 pub mod zenoh;
 
 pub use cleanup::{
-    CleanupReport, cleanup_run, leftover_files, live_nodes, run_is_active, services,
+    CleanupReport, cleanup_run, leftover_files, live_nodes, run_is_active, services, tidy_domain,
 };
 pub use convert::{
     DecodedObservation, Discarded, decode_action, decode_control, decode_coverage, decode_gnn,

@@ -169,8 +169,20 @@ fn links(args: &RobotArgs, policy: &dyn Policy) -> Option<ipc::Links> {
     })
 }
 
-/// Runs robot `args.id` until its episode ends.
+/// Runs robot `args.id` until its episode ends, then tidies its host's iceoryx2 domain if it
+/// was the last of it.
 pub fn run_robot(args: &RobotArgs) -> Result<RunSummary, NodeError> {
+    let summary = play(args);
+    if args.replay.is_none() {
+        let hosts = Hosts::new(args.hosts).unwrap_or(Hosts::ONE);
+        if let Err(e) = wire::tidy_domain(&hosts.domain_of(&args.run, args.id)) {
+            tracing::debug!("could not tidy the host's iceoryx2 domain: {e}");
+        }
+    }
+    summary
+}
+
+fn play(args: &RobotArgs) -> Result<RunSummary, NodeError> {
     let policy = policy(args)?;
     let hosts = Hosts::joined_by(args.hosts, &args.zenoh).map_err(NodeError::Hosts)?;
     if hosts.count() == 1 && !args.faults.faults().is_none() {

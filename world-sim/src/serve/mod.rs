@@ -348,8 +348,17 @@ fn play_step(
     Ok(())
 }
 
-/// `world-sim serve`: opens the run, waits for the robots, plays the episode, stops the team.
+/// `world-sim serve`: opens the run, waits for the robots, plays the episode, stops the team;
+/// then tidies its host's iceoryx2 domain if it was the last of it.
 pub fn run_serve(args: &ServeArgs) -> Result<EpisodeSummary, ServeError> {
+    let summary = serve(args);
+    if let Err(e) = wire::tidy_domain(&args.run.on_host(wire::SIM_HOST)) {
+        tracing::debug!("could not tidy the host's iceoryx2 domain: {e}");
+    }
+    summary
+}
+
+fn serve(args: &ServeArgs) -> Result<EpisodeSummary, ServeError> {
     let hosts = Hosts::joined_by(args.hosts, &args.zenoh).map_err(ServeError::Hosts)?;
     let scenario = Scenario::resolve(&args.scenario)?;
     let mut episode =
