@@ -54,8 +54,41 @@ fn a_robot_killed_with_sigkill_is_missing_and_its_files_are_cleaned() {
     assert_eq!(lines.len(), steps as usize);
     assert!(lines.last().unwrap().missing.contains(&2));
     assert!(lines.iter().all(|l| l.missing.iter().all(|&m| m == 2)));
-    let report = cleanup_run(&run).unwrap();
-    assert!(report.dead_nodes + report.files.len() > 0, "{report:?}");
+    // The last process of the team to exit, or the cleanup, removes the killed robot's files.
+    cleanup_run(&run).unwrap();
+    assert_no_files(&run);
+}
+
+#[test]
+fn tidying_a_host_domain_removes_its_files_only_once_its_last_node_is_gone() {
+    let run = run_name("tidy");
+    let (host_0, host_1) = (run.on_host(0), run.on_host(1));
+    let keeper = host_0.node("keeper").unwrap();
+    let node = host_1.node("robot-1").unwrap();
+    let files_of = |prefix: &str| {
+        wire::leftover_files(&run)
+            .unwrap()
+            .into_iter()
+            .filter(|p| p.file_name().unwrap().to_str().unwrap().starts_with(prefix))
+            .count()
+    };
+    assert!(
+        wire::tidy_domain(&host_1).unwrap().is_empty(),
+        "robot-1 is alive"
+    );
+    drop(node);
+    assert!(!wire::tidy_domain(&host_1).unwrap().is_empty());
+    assert_eq!(files_of(&host_1.host_file_prefix()), 0);
+    assert!(
+        files_of(&host_0.host_file_prefix()) > 0,
+        "host 0 is untouched"
+    );
+    assert!(
+        wire::tidy_domain(&host_0).unwrap().is_empty(),
+        "keeper is alive"
+    );
+    drop(keeper);
+    wire::tidy_domain(&host_0).unwrap();
     assert_no_files(&run);
 }
 

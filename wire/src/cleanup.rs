@@ -94,17 +94,7 @@ pub fn cleanup_run(run: &RunName) -> Result<CleanupReport, WireError> {
     let mut report = CleanupReport::default();
     let mut alive = 0;
     for host in hosts(run) {
-        list_nodes(&host.config()?, |state| match state {
-            NodeState::Alive(_) => alive += 1,
-            NodeState::Dead(view) => match view.blocking_remove_stale_resources(CLEANUP_WAIT) {
-                Ok(()) => report.dead_nodes += 1,
-                Err(e) => {
-                    tracing::warn!(run = %run, "iceoryx2 could not clean a dead node: {e:?}");
-                    report.failed_nodes += 1;
-                }
-            },
-            NodeState::Inaccessible(_) | NodeState::Undefined(_) => report.failed_nodes += 1,
-        })?;
+        alive += remove_dead_nodes(&host, &mut report)?;
     }
     if alive > 0 {
         return Err(WireError::RunActive {
@@ -127,7 +117,7 @@ pub fn cleanup_run(run: &RunName) -> Result<CleanupReport, WireError> {
 /// process of a run started without the launcher calls it as it exits; while another node
 /// of the domain is alive it does nothing. Returns the files removed.
 pub fn tidy_domain(run: &RunName) -> Result<Vec<PathBuf>, WireError> {
-    if !live_nodes(run)?.is_empty() {
+    if remove_dead_nodes(run, &mut CleanupReport::default())? > 0 {
         return Ok(Vec::new());
     }
     let prefix = run.host_file_prefix();
@@ -179,6 +169,24 @@ fn collect_prefixed(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) {
             found.push(path);
         }
     }
+}
+
+/// Removes the resources of `domain`'s dead nodes through iceoryx2 (counted in `report`);
+/// returns how many of its nodes are alive.
+fn remove_dead_nodes(domain: &RunName, report: &mut CleanupReport) -> Result<usize, WireError> {
+    let mut alive = 0;
+    list_nodes(&domain.config()?, |state| match state {
+        NodeState::Alive(_) => alive += 1,
+        NodeState::Dead(view) => match view.blocking_remove_stale_resources(CLEANUP_WAIT) {
+            Ok(()) => report.dead_nodes += 1,
+            Err(e) => {
+                tracing::warn!(run = %domain, "iceoryx2 could not clean a dead node: {e:?}");
+                report.failed_nodes += 1;
+            }
+        },
+        NodeState::Inaccessible(_) | NodeState::Undefined(_) => report.failed_nodes += 1,
+    })?;
+    Ok(alive)
 }
 
 /// Calls `each` with the state of every node of `config`; a missing node directory means
