@@ -104,3 +104,47 @@ fn robots_of_different_hosts_share_no_iceoryx2_resource() {
     cleanup_run(&run).unwrap();
     assert_no_files(&run);
 }
+
+#[test]
+fn the_team_goes_on_when_the_router_or_a_robot_of_another_host_dies() {
+    let run = run_name("deaths");
+    let (robots, steps) = (6, 60);
+    let setup = Setup {
+        hosts: 2,
+        period_ms: 20,
+        ..Setup::decent(robots, steps, 6, 300)
+    };
+    let mut team = Team::start(&run, &setup);
+    team.wait_for_steps(10);
+    // The router goes: the peers it introduced keep their direct links.
+    team.stop_router();
+    team.wait_for_steps(20);
+    // Robot 3 (host 1) is killed: the others decide with whom they still hear.
+    team.robots[3].kill().unwrap();
+    team.robots[3].wait().unwrap();
+    team.wait(Duration::from_secs(120));
+    assert!(team.sim.wait().unwrap().success());
+    let lines = team.lines();
+    assert_eq!(lines.len(), steps as usize);
+    for line in &lines {
+        let allowed: &[u32] = if line.step < 20 { &[] } else { &[3] };
+        assert!(
+            line.missing.iter().all(|m| allowed.contains(m)),
+            "step {}: missing {:?}",
+            line.step,
+            line.missing
+        );
+    }
+    assert_eq!(
+        lines.last().unwrap().missing,
+        [3],
+        "robot 3 is reported missing"
+    );
+    let late = &lines[lines.len() - 1];
+    assert!(
+        late.messages.network > 0,
+        "the other host is still reached over zenoh"
+    );
+    cleanup_run(&run).unwrap();
+    assert_no_files(&run);
+}

@@ -161,6 +161,14 @@ impl Team {
         }
     }
 
+    /// Closes the team's zenoh router, as if its machine had gone.
+    pub fn stop_router(&mut self) {
+        if let Some(router) = self.router.take() {
+            use zenoh::Wait;
+            router.close().wait().expect("the router closes");
+        }
+    }
+
     /// A zenoh session joined to the team's router, when the team spans hosts.
     pub fn network_session(&self) -> Option<zenoh::Session> {
         let router = self.router.as_ref()?;
