@@ -9,6 +9,7 @@
 use crate::sensor::{Sensed, SensorError};
 use std::time::{Duration, Instant};
 use tracking::RobotId;
+use wire::DecodedObservation;
 
 /// The longest single wait, between looks at the stop and termination signals.
 pub(crate) const LIVENESS_PERIOD: Duration = Duration::from_millis(200);
@@ -28,6 +29,37 @@ pub(crate) trait WorldLink {
     fn world_alive(&mut self) -> bool;
     /// Blocks until something may have arrived, at most `timeout`.
     fn wait(&mut self, timeout: Duration) -> Result<(), SensorError>;
+}
+
+/// Makes `decoded`, received at `received`, robot `robot`'s newest observation: the one it
+/// replaces is a step the robot fell behind on and skips, and what the decoding repaired is
+/// said, both with a warning.
+pub(crate) fn keep_newest(
+    newest: &mut Option<Sensed>,
+    robot: RobotId,
+    decoded: DecodedObservation,
+    received: Instant,
+) {
+    let observation = decoded.observation;
+    for repair in decoded.repairs {
+        tracing::warn!(
+            robot,
+            step = observation.step,
+            "observation repaired: {repair}"
+        );
+    }
+    if let Some(old) = newest {
+        tracing::warn!(
+            robot,
+            step = old.observation.step,
+            "fell behind: step skipped"
+        );
+    }
+    *newest = Some(Sensed {
+        observation,
+        received,
+        weights_version: decoded.weights_version,
+    });
 }
 
 /// When world-sim was last seen, to tell a slow world from a gone one.

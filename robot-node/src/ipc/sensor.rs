@@ -6,7 +6,7 @@
 
 use super::{IpcError, port_error};
 use crate::sensor::{Sensed, Sensor, SensorError};
-use crate::world_link::{WorldLink, WorldWatch};
+use crate::world_link::{WorldLink, WorldWatch, keep_newest};
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::subscriber::Subscriber;
@@ -95,26 +95,7 @@ impl WorldLink for Link {
                     continue;
                 }
             };
-            let observation = decoded.observation;
-            for repair in decoded.repairs {
-                tracing::warn!(
-                    robot = self.robot,
-                    step = observation.step,
-                    "observation repaired: {repair}"
-                );
-            }
-            if let Some(old) = &newest {
-                tracing::warn!(
-                    robot = self.robot,
-                    step = old.observation.step,
-                    "fell behind: step skipped"
-                );
-            }
-            newest = Some(Sensed {
-                observation,
-                received,
-                weights_version: decoded.weights_version,
-            });
+            keep_newest(&mut newest, self.robot, decoded, received);
         }
         Ok(newest)
     }

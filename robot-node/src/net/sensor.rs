@@ -3,7 +3,7 @@
 //! alive while its liveliness token is on the network.
 
 use crate::sensor::{Sensed, Sensor, SensorError};
-use crate::world_link::{WorldLink, WorldWatch};
+use crate::world_link::{WorldLink, WorldWatch, keep_newest};
 use iceoryx2::node::Node;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
@@ -80,18 +80,7 @@ impl WorldLink for Link {
                     continue;
                 }
             };
-            if let Some(old) = &newest {
-                tracing::warn!(
-                    robot = self.robot,
-                    step = old.observation.step,
-                    "fell behind: step skipped"
-                );
-            }
-            newest = Some(Sensed {
-                observation: decoded.observation,
-                received,
-                weights_version: decoded.weights_version,
-            });
+            keep_newest(&mut newest, self.robot, decoded, received);
         }
         Ok(newest)
     }
