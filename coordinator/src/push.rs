@@ -64,6 +64,25 @@ struct TeamView {
 }
 
 impl TeamView {
+    /// Watches `run`'s actions on `node`'s host and, with `network`, on zenoh.
+    fn open(
+        node: &iceoryx2::node::Node<Ipc>,
+        run: &RunName,
+        network: Option<&zenoh::Session>,
+    ) -> Result<TeamView, PushError> {
+        Ok(TeamView {
+            subscriber: open_topic::<WireAction>(node, run, Topic::Action)?
+                .subscriber_builder()
+                .create()
+                .map_err(|e| port("subscribe to actions", e))?,
+            network: network
+                .map(|session| Mailbox::new(session, &action_key(run), ACTION_QUEUE))
+                .transpose()?,
+            run_id: run.id(),
+            latest: BTreeMap::new(),
+        })
+    }
+
     fn drain(&mut self) -> Result<(), PushError> {
         while let Some(sample) = self
             .subscriber
@@ -175,17 +194,7 @@ pub fn push(push: &Push<'_>) -> Result<PushOutcome, PushError> {
     }
     let len = u64::try_from(bytes.len()).map_err(|_| PushError::TooLarge(bytes.len()))?;
     let node = run.node(COORDINATOR_NODE)?;
-    let mut team = TeamView {
-        subscriber: open_topic::<WireAction>(&node, run, Topic::Action)?
-            .subscriber_builder()
-            .create()
-            .map_err(|e| port("subscribe to actions", e))?,
-        network: network
-            .map(|session| Mailbox::new(session, &action_key(run), ACTION_QUEUE))
-            .transpose()?,
-        run_id: run.id(),
-        latest: BTreeMap::new(),
-    };
+    let mut team = TeamView::open(&node, run, network)?;
     let start = Instant::now();
     while team.latest.is_empty() {
         if start.elapsed() >= timeout {

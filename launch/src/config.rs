@@ -102,6 +102,52 @@ pub enum ConfigError {
     },
 }
 
+/// The launch file's `[[robot]]` overrides, checked against a team of `robots`.
+fn overrides(
+    file: Vec<crate::launch_file::RobotOverride>,
+    robots: u32,
+) -> Result<BTreeMap<u32, RobotSettings>, ConfigError> {
+    let mut overrides = BTreeMap::new();
+    for over in file {
+        let id = over.id.into_inner();
+        if id >= robots {
+            return Err(ConfigError::OverrideOutOfTeam { id, robots });
+        }
+        if let Some(flag) = over.args.iter().find(|a| owned_flag(a)) {
+            return Err(ConfigError::ScenarioFlag {
+                id,
+                flag: flag.clone(),
+            });
+        }
+        overrides.insert(
+            id,
+            RobotSettings {
+                policy: over.policy,
+                weights: over.weights,
+                hop_deadline_us: over.hop_deadline_us,
+                args: over.args,
+            },
+        );
+    }
+    Ok(overrides)
+}
+
+/// The simulated hosts (1..=robots) and the faults between them, flags over the file.
+fn hosts_and_faults(
+    args: &LaunchArgs,
+    file: &LaunchFile,
+    robots: u32,
+) -> Result<(u32, robot_node::net::LinkFaultArgs), ConfigError> {
+    let hosts = args
+        .hosts
+        .or(file.hosts.as_ref().map(|h| *h.get_ref()))
+        .unwrap_or(1);
+    if hosts == 0 || hosts > robots {
+        return Err(ConfigError::Hosts { hosts, robots });
+    }
+    Ok((hosts, link_faults(args, file, hosts)?))
+}
+
 /// The link faults of the flags over those of the launch file; they need several hosts.
 fn link_faults(
     args: &LaunchArgs,
@@ -177,19 +223,12 @@ impl TeamConfig {
     }
 
     /// Flags win over `file`; what neither sets takes the shipped default.
-    pub fn merge(args: &LaunchArgs, file: LaunchFile) -> Result<TeamConfig, ConfigError> {
+    pub fn merge(args: &LaunchArgs, mut file: LaunchFile) -> Result<TeamConfig, ConfigError> {
         let robots = args
             .robots
             .or(file.robots.as_ref().map(|r| *r.get_ref() as u32))
             .unwrap_or(DEFAULT_ROBOTS);
-        let hosts = args
-            .hosts
-            .or(file.hosts.as_ref().map(|h| *h.get_ref()))
-            .unwrap_or(1);
-        if hosts == 0 || hosts > robots {
-            return Err(ConfigError::Hosts { hosts, robots });
-        }
-        let faults = link_faults(args, &file, hosts)?;
+        let (hosts, faults) = hosts_and_faults(args, &file, robots)?;
         let run = args
             .run
             .clone()
@@ -205,28 +244,7 @@ impl TeamConfig {
             .or(file.scenario)
             .unwrap_or_else(|| DEFAULT_SCENARIO.to_owned());
         let robot_config = world_sim::Scenario::resolve(&scenario)?.robot_config(robots as usize);
-        let mut overrides = BTreeMap::new();
-        for over in file.robot {
-            let id = over.id.into_inner();
-            if id >= robots {
-                return Err(ConfigError::OverrideOutOfTeam { id, robots });
-            }
-            if let Some(flag) = over.args.iter().find(|a| owned_flag(a)) {
-                return Err(ConfigError::ScenarioFlag {
-                    id,
-                    flag: flag.clone(),
-                });
-            }
-            overrides.insert(
-                id,
-                RobotSettings {
-                    policy: over.policy,
-                    weights: over.weights,
-                    hop_deadline_us: over.hop_deadline_us,
-                    args: over.args,
-                },
-            );
-        }
+        let overrides = overrides(std::mem::take(&mut file.robot), robots)?;
         let config = TeamConfig {
             robots,
             hosts,

@@ -22,6 +22,7 @@
 //! | `tt/R/weights` | `[u8]` + [`WireWeightsHeader`] | coordinator -> robots |
 
 mod cleanup;
+mod clock;
 mod convert;
 mod hosts;
 mod payload;
@@ -31,6 +32,7 @@ pub mod zenoh;
 pub use cleanup::{
     CleanupReport, cleanup_run, leftover_files, live_nodes, run_is_active, services, tidy_domain,
 };
+pub use clock::monotonic_ns;
 pub use convert::{
     DecodedObservation, Discarded, decode_action, decode_control, decode_coverage, decode_gnn,
     decode_observation, decode_weights, encode_action, encode_control, encode_coverage, encode_gnn,
@@ -40,6 +42,6 @@ pub use hosts::{Hosts, SIM_HOST};
 pub use payload::*;
 pub use service::{
     COORDINATOR_NODE, EventLimits, EventService, Ipc, PubSub, PubSubLimits, RunName, SIM_NODE,
-    Topic, Wake, WeightsService, WireError, iceoryx, monotonic_ns, open_existing_topic,
-    open_existing_wake, open_topic, open_wake, open_weights, quiet_iceoryx_log, robot_node_name,
+    Topic, Wake, WeightsService, WireError, iceoryx, open_existing_topic, open_existing_wake,
+    open_topic, open_wake, open_weights, quiet_iceoryx_log, robot_node_name,
 };

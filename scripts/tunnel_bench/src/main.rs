@@ -38,10 +38,13 @@ fn domain(name: &str) -> Config {
 
 fn session(listen: &str, connect: Option<&str>) -> zenoh::Session {
     let mut c = zenoh::Config::default();
-    c.insert_json5("scouting/multicast/enabled", "false").unwrap();
-    c.insert_json5("listen/endpoints", &format!("[\"{listen}\"]")).unwrap();
+    c.insert_json5("scouting/multicast/enabled", "false")
+        .unwrap();
+    c.insert_json5("listen/endpoints", &format!("[\"{listen}\"]"))
+        .unwrap();
     if let Some(e) = connect {
-        c.insert_json5("connect/endpoints", &format!("[\"{e}\"]")).unwrap();
+        c.insert_json5("connect/endpoints", &format!("[\"{e}\"]"))
+            .unwrap();
     }
     zenoh::open(c).wait().unwrap()
 }
@@ -51,9 +54,17 @@ fn locator(s: &zenoh::Session) -> String {
 }
 
 /// A tunnel of `config`'s domain over `session`, driven reactively until `stop`.
-fn tunnel(config: Config, session: zenoh::Session, stop: Arc<AtomicBool>, poll: Duration) -> std::thread::JoinHandle<()> {
+fn tunnel(
+    config: Config,
+    session: zenoh::Session,
+    stop: Arc<AtomicBool>,
+    poll: Duration,
+) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
-        let node = NodeBuilder::new().config(&config).create::<ipc::Service>().unwrap();
+        let node = NodeBuilder::new()
+            .config(&config)
+            .create::<ipc::Service>()
+            .unwrap();
         let carrier = ZenohCarrier::open(session).unwrap();
         let mut link = Link::new(node, Tunnel::new(carrier, &config));
         let listener = link.listener().unwrap();
@@ -82,7 +93,10 @@ struct Side {
 
 impl Side {
     fn new(config: &Config, out: &str, inp: &str) -> Side {
-        let node = NodeBuilder::new().config(config).create::<ipc::Service>().unwrap();
+        let node = NodeBuilder::new()
+            .config(config)
+            .create::<ipc::Service>()
+            .unwrap();
         let pubsub = |name: &str| {
             node.service_builder(&ServiceName::new(name).unwrap())
                 .publish_subscribe::<Payload>()
@@ -120,7 +134,9 @@ impl Side {
             if now >= until {
                 return None;
             }
-            let _ = self.listener.timed_wait(|_| {}, (until - now).min(Duration::from_micros(50)));
+            let _ = self
+                .listener
+                .timed_wait(|_| {}, (until - now).min(Duration::from_micros(50)));
         }
     }
 }
@@ -128,7 +144,13 @@ impl Side {
 fn percentiles(mut us: Vec<f64>) -> String {
     us.sort_by(f64::total_cmp);
     let at = |q: f64| us[((us.len() - 1) as f64 * q) as usize];
-    format!("p50 {:.0} us, p90 {:.0} us, p99 {:.0} us ({} round trips)", at(0.5), at(0.9), at(0.99), us.len())
+    format!(
+        "p50 {:.0} us, p90 {:.0} us, p99 {:.0} us ({} round trips)",
+        at(0.5),
+        at(0.9),
+        at(0.99),
+        us.len()
+    )
 }
 
 fn through_tunnels(poll: Duration) -> String {
@@ -155,7 +177,10 @@ fn through_tunnels(poll: Duration) -> String {
         if side.receive(Duration::from_millis(100)).is_some() {
             break;
         }
-        assert!(start.elapsed() < Duration::from_secs(30), "the tunnels never connected");
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "the tunnels never connected"
+        );
     }
     while side.receive(Duration::from_millis(200)).is_some() {}
     let mut us = Vec::new();
@@ -204,7 +229,9 @@ fn direct() -> String {
     for i in 0..ROUNDS + WARMUP {
         let t = Instant::now();
         publisher.put(vec![(i % 200) as u8; 161]).wait().unwrap();
-        sub.recv_timeout(Duration::from_secs(2)).unwrap().expect("a pong");
+        sub.recv_timeout(Duration::from_secs(2))
+            .unwrap()
+            .expect("a pong");
         if i >= WARMUP {
             us.push(t.elapsed().as_nanos() as f64 / 1000.0);
         }
