@@ -355,6 +355,21 @@ fn a_team_over_two_hosts_reports_its_transports() {
     }
     assert_eq!(messages["zenoh_dropped"], 0);
     s.assert_nothing_left();
+    // The router the launcher ran said where it listened; nothing listens there any more.
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let (_, rest) = stderr
+        .split_once("zenoh router listening on tcp/")
+        .expect("the launcher says where its router listens");
+    let address: String = rest
+        .chars()
+        .take_while(|c| c.is_ascii_digit() || *c == '.' || *c == ':')
+        .collect();
+    let address: std::net::SocketAddr = address.parse().expect("an address and port");
+    assert_ne!(address.port(), 0, "the router says the port it got");
+    assert!(
+        std::net::TcpStream::connect_timeout(&address, std::time::Duration::from_secs(1)).is_err(),
+        "the router's port {address} is closed"
+    );
 }
 
 /// One line of world-sim's record, as the test needs it.
