@@ -14,6 +14,7 @@ use common::{
     Setup, Team, assert_gnn_matches_batched, assert_no_files, check_against_planner, run_name,
 };
 use models::signing::TeamKey;
+use std::process::Command;
 use std::time::Duration;
 use wire::cleanup_run;
 
@@ -222,6 +223,55 @@ fn push_to_a_team(
             "the record shows the rejection of version {bad}"
         );
     }
+    cleanup_run(&run).unwrap();
+    assert_no_files(&run);
+}
+
+#[test]
+fn a_second_serve_of_a_served_run_is_refused_and_leaves_its_record_alone() {
+    let run = run_name("served-twice");
+    let record = std::env::temp_dir().join(format!("{run}.jsonl"));
+    let serve = || {
+        let mut command = Command::new(common::HOST);
+        command
+            .args([
+                "__world-sim",
+                "--run",
+                run.as_str(),
+                "--robots",
+                "2",
+                "--steps",
+                "5",
+            ])
+            .args(["--startup-timeout-ms", "60000", "--record"])
+            .arg(&record);
+        command
+    };
+    let mut first = serve().spawn().unwrap();
+    let start = std::time::Instant::now();
+    while !wire::live_nodes(&run)
+        .unwrap_or_default()
+        .iter()
+        .any(|n| n == wire::SIM_NODE)
+    {
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "the first world-sim never came up"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::fs::write(&record, "a line the first world-sim owns\n").unwrap();
+    let second = serve().output().unwrap();
+    let _ = first.kill();
+    let _ = first.wait();
+    assert_eq!(second.status.code(), Some(2), "{second:?}");
+    assert!(String::from_utf8_lossy(&second.stderr).contains("already has a live world-sim"));
+    let kept = std::fs::read_to_string(&record).unwrap();
+    let _ = std::fs::remove_file(&record);
+    assert_eq!(
+        kept, "a line the first world-sim owns\n",
+        "the record was not touched"
+    );
     cleanup_run(&run).unwrap();
     assert_no_files(&run);
 }

@@ -84,6 +84,11 @@ pub enum ServeError {
     AlreadyServed(String),
     #[error("writing the record: {0}")]
     Record(#[from] std::io::Error),
+    #[error("the record {path}: {source}")]
+    RecordFile {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error("{0}")]
     Hosts(&'static str),
 }
@@ -339,8 +344,10 @@ fn play_step(
     summary.greedy_covered += line.greedy_covered as u64;
     summary.missing += line.missing.len() as u64;
     if let Some(out) = record.as_deref_mut() {
-        serde_json::to_writer(&mut *out, &line).map_err(std::io::Error::from)?;
-        out.write_all(b"\n")?;
+        // The whole line in one write, so that a reader tailing the record never sees half.
+        let mut bytes = serde_json::to_vec(&line).map_err(std::io::Error::from)?;
+        bytes.push(b'\n');
+        out.write_all(&bytes)?;
         out.flush()?;
     }
     switch_weights(weights, step, &slots);
@@ -368,27 +375,60 @@ fn serve(args: &ServeArgs) -> Result<EpisodeSummary, ServeError> {
                 robots: args.robots,
             }
         })?;
-    let mut record = match &args.record {
-        Some(path) => Some(std::io::BufWriter::new(std::fs::File::create(path)?)),
-        None => None,
-    };
     let pace = Pace {
         deadline: Duration::from_millis(args.deadline_ms),
         period: Duration::from_millis(args.period_ms),
         first_deadline: FIRST_CONTACT.max(Duration::from_millis(args.deadline_ms)),
     };
     let startup = Duration::from_millis(args.startup_timeout_ms);
-    let record = record.as_mut().map(|w| w as &mut dyn Write);
+    // The team's ports are opened first: they refuse a run that is already served, and only
+    // a run known to be ours may have its record (re)written.
     if hosts.count() == 1 {
         let ids: Vec<u32> = (0..args.robots).collect();
         let mut team = IpcTeam::open(&args.run, &ids)?;
+        let mut record = open_record(args)?;
         warn_absent(team.wait_ready(startup));
-        return run_episode(&mut episode, args.steps, pace, &mut team, record);
+        let played = run_episode(&mut episode, args.steps, pace, &mut team, record.as_dyn());
+        return played.map_err(|e| record.name(e));
     }
     let session = open_session(&args.zenoh)?;
     let mut team = HostsTeam::open(&session, &args.run, args.robots, hosts)?;
+    let mut record = open_record(args)?;
     warn_absent(team.wait_ready(startup));
-    run_episode(&mut episode, args.steps, pace, &mut team, record)
+    let played = run_episode(&mut episode, args.steps, pace, &mut team, record.as_dyn());
+    played.map_err(|e| record.name(e))
+}
+
+/// The record file of a served run, if any.
+struct RecordFile(Option<(PathBuf, std::fs::File)>);
+
+impl RecordFile {
+    fn as_dyn(&mut self) -> Option<&mut dyn Write> {
+        self.0.as_mut().map(|(_, f)| f as &mut dyn Write)
+    }
+
+    /// `e`, naming the record if it is a failure to write it.
+    fn name(&self, e: ServeError) -> ServeError {
+        match (e, &self.0) {
+            (ServeError::Record(source), Some((path, _))) => ServeError::RecordFile {
+                path: path.clone(),
+                source,
+            },
+            (e, _) => e,
+        }
+    }
+}
+
+/// Creates (or replaces) the record of `args`.
+fn open_record(args: &ServeArgs) -> Result<RecordFile, ServeError> {
+    let Some(path) = &args.record else {
+        return Ok(RecordFile(None));
+    };
+    let file = std::fs::File::create(path).map_err(|source| ServeError::RecordFile {
+        path: path.clone(),
+        source,
+    })?;
+    Ok(RecordFile(Some((path.clone(), file))))
 }
 
 fn warn_absent(absent: Vec<u32>) {
