@@ -1,7 +1,8 @@
 //! `robot-node`: one robot of a run, as its own process.
 //!
 //! Exit codes: 0 when the episode ended (world-sim said stop, disappeared, or the replay
-//! ended), 2 for bad arguments, 1 for any other failure.
+//! ended), 2 for bad arguments or files (a replay with no valid observation of the robot
+//! included), 1 for any other failure.
 
 use clap::Parser;
 use robot_node::cli::{RobotArgs, run_robot};

@@ -207,3 +207,46 @@ fn a_custom_sensor_gets_the_same_repairs_and_step_rules() {
         "targets with empty masks are dropped"
     );
 }
+
+/// `robot-node --replay` on `text` as robot `ME`: its exit code and stdout.
+fn replay(name: &str, text: &str) -> (Option<i32>, String) {
+    let path = std::env::temp_dir().join(format!("replay-{}-{name}.jsonl", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    let run = format!("replay-{}-{name}", std::process::id());
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_robot-node"))
+        .args([
+            "--run",
+            &run,
+            "--id",
+            &ME.to_string(),
+            "--policy",
+            "myopic",
+            "--replay",
+        ])
+        .arg(&path)
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_file(&path);
+    let _ = wire::cleanup_run(&wire::RunName::new(&run).unwrap());
+    (
+        output.status.code(),
+        String::from_utf8_lossy(&output.stdout).into_owned(),
+    )
+}
+
+#[test]
+fn a_replay_without_a_valid_observation_of_the_robot_is_bad_input() {
+    let (code, out) = replay("garbage", "not json\n{\"also\": \"not an observation\"}\n");
+    assert_eq!(code, Some(2));
+    assert!(out.is_empty());
+    let other_robot = serde_json::to_string(&Observation {
+        robot: 1,
+        ..good(0)
+    })
+    .unwrap();
+    assert_eq!(replay("other", &format!("{other_robot}\n")).0, Some(2));
+    let own = serde_json::to_string(&good(0)).unwrap();
+    let (code, out) = replay("good", &format!("not json\n{own}\n"));
+    assert_eq!(code, Some(0));
+    assert_eq!(out.lines().count(), 1, "one action for the one valid line");
+}

@@ -87,6 +87,8 @@ pub enum NodeError {
     TeamKey(#[from] models::signing::SigningError),
     #[error(transparent)]
     Robot(#[from] RobotError),
+    #[error("the replay {path} holds no valid observation of robot {robot}")]
+    EmptyReplay { path: PathBuf, robot: RobotId },
     #[error("opening the replay {path}: {source}")]
     Replay {
         path: PathBuf,
@@ -117,6 +119,7 @@ impl NodeError {
         matches!(
             self,
             NodeError::Replay { .. }
+                | NodeError::EmptyReplay { .. }
                 | NodeError::Weights { .. }
                 | NodeError::DecisionLog { .. }
                 | NodeError::OtherRobots { .. }
@@ -221,14 +224,21 @@ fn play(args: &RobotArgs) -> Result<RunSummary, NodeError> {
                 source,
             })?;
             let radio = ipc::connect_radio(&args.run, args.id)?;
-            drive(
+            let summary = drive(
                 args,
                 ReplaySensor::new(args.id, std::io::BufReader::new(file)),
                 radio,
                 JsonLinesActuator(std::io::stdout().lock()),
                 policy,
                 None,
-            )
+            )?;
+            if summary.steps == 0 {
+                return Err(NodeError::EmptyReplay {
+                    path: path.clone(),
+                    robot: args.id,
+                });
+            }
+            Ok(summary)
         }
         None => {
             let IpcRobot {
