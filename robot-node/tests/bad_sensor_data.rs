@@ -80,8 +80,29 @@ fn script() -> (Vec<Observation>, Vec<u64>) {
     (observations, vec![0, 1, 2, 3, 7])
 }
 
+/// A decision log the test can read back after the robot wrote it.
+#[derive(Clone, Default)]
+struct SharedLog(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
+
+impl std::io::Write for SharedLog {
+    fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
+        self.0.lock().unwrap().extend_from_slice(bytes);
+        Ok(bytes.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
 fn run(policy: Box<dyn Policy>) -> Vec<ActionReport> {
+    run_logged(policy).0
+}
+
+/// The robot's actions on the script, and its decision log (one JSON value per decision).
+fn run_logged(policy: Box<dyn Policy>) -> (Vec<ActionReport>, Vec<serde_json::Value>) {
     let (observations, _) = script();
+    let log = SharedLog::default();
     let net = InProcessNet::new();
     let mut robot = Robot {
         id: ME,
@@ -92,11 +113,16 @@ fn run(policy: Box<dyn Policy>) -> Vec<ActionReport> {
         config: tracking::RobotConfig::PAPER,
         slow: None,
         weights: None,
-        decisions: None,
+        decisions: Some(Box::new(log.clone())),
     };
     let summary = robot.run().expect("bad readings never stop a robot");
     assert_eq!(summary.policy_errors, 0);
-    robot.actuator
+    let text = String::from_utf8(log.0.lock().unwrap().clone()).unwrap();
+    let decisions = text
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a decision line"))
+        .collect();
+    (robot.actuator, decisions)
 }
 
 fn assert_decides_on_every_admissible_step(policy: Box<dyn Policy>) {
@@ -119,8 +145,20 @@ fn decent_keeps_deciding_through_bad_readings() {
 
 #[test]
 fn gnn_keeps_deciding_through_bad_readings() {
-    let gnn = Gnn::new(&models::default_bundle(), &tracking::RobotConfig::PAPER).unwrap();
-    assert_decides_on_every_admissible_step(Box::new(gnn));
+    let gnn = || Gnn::new(&models::default_bundle(), &tracking::RobotConfig::PAPER).unwrap();
+    assert_decides_on_every_admissible_step(Box::new(gnn()));
+    // A NaN that reached the network would give NaN logits, whose argmax falls back to stay
+    // and looks like a decision: the logits themselves must be finite.
+    let (_, decisions) = run_logged(Box::new(gnn()));
+    assert_eq!(decisions.len(), script().1.len());
+    for d in &decisions {
+        let logits = d["logits"].as_array().expect("gnn logs its logits");
+        assert_eq!(logits.len(), 5);
+        for l in logits {
+            let l = l.as_f64().unwrap_or(f64::NAN);
+            assert!(l.is_finite(), "step {}: logit {l}", d["step"]);
+        }
+    }
 }
 
 /// A user's own sensor, written against the `Sensor` trait alone: it validates nothing.
