@@ -111,8 +111,13 @@ fn processes_naming(run: &str) -> Vec<(u32, String)> {
         else {
             continue;
         };
-        let Ok(raw) = std::fs::read(entry.path().join("cmdline")) else {
-            continue;
+        // A process that exited meanwhile has no command line any more; any other failure
+        // to read one must fail the test rather than hide a live process.
+        let raw = match std::fs::read(entry.path().join("cmdline")) {
+            Ok(raw) => raw,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+            Err(e) if e.raw_os_error() == Some(libc_esrch()) => continue,
+            Err(e) => panic!("cannot read {}: {e}", entry.path().display()),
         };
         let args: Vec<String> = raw
             .split(|&b| b == 0)
@@ -123,6 +128,11 @@ fn processes_naming(run: &str) -> Vec<(u32, String)> {
         }
     }
     found
+}
+
+/// ESRCH, what reading a vanished process's files returns on Linux.
+fn libc_esrch() -> i32 {
+    3
 }
 
 fn is_zombie(proc_dir: &Path) -> bool {

@@ -141,34 +141,54 @@ pub fn tidy_domain(run: &RunName) -> Result<Vec<PathBuf>, WireError> {
 }
 
 /// Every file in `/dev/shm` and under the iceoryx2 root (every host's) whose name has the
-/// run's prefix.
+/// run's prefix. A directory that cannot be read is an error, never an empty list: "nothing
+/// left" must mean that nothing was found. An iceoryx2 root that does not exist (no run has
+/// created it yet) holds nothing.
 pub fn leftover_files(run: &RunName) -> Result<Vec<PathBuf>, WireError> {
     let prefix = run.file_prefix();
     let root = run.on_host(0).root_dir();
     let mut found = Vec::new();
-    for dir in [Path::new(SHM_DIR), Path::new(&root)] {
-        collect_prefixed(dir, &prefix, &mut found);
+    collect_prefixed(Path::new(SHM_DIR), &prefix, &mut found)?;
+    match collect_prefixed(Path::new(&root), &prefix, &mut found) {
+        Err(WireError::Unreadable { source, .. })
+            if source.kind() == std::io::ErrorKind::NotFound => {}
+        other => other?,
     }
     found.sort();
     found.dedup();
     Ok(found)
 }
 
-fn collect_prefixed(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
+/// Adds the files under `dir` named with `prefix` to `found`. A directory that vanishes
+/// while it is read (another run cleaning up) is skipped; one that cannot be read fails.
+fn collect_prefixed(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) -> Result<(), WireError> {
+    let unreadable = |source: std::io::Error| WireError::Unreadable {
+        path: dir.to_path_buf(),
+        source,
     };
-    for entry in entries.flatten() {
+    for entry in std::fs::read_dir(dir).map_err(unreadable)? {
+        let entry = match entry {
+            Ok(entry) => entry,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+            Err(e) => return Err(unreadable(e)),
+        };
         let path = entry.path();
-        let Ok(kind) = entry.file_type() else {
-            continue;
+        let kind = match entry.file_type() {
+            Ok(kind) => kind,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+            Err(e) => return Err(unreadable(e)),
         };
         if kind.is_dir() {
-            collect_prefixed(&path, prefix, found);
+            match collect_prefixed(&path, prefix, found) {
+                Err(WireError::Unreadable { source, .. })
+                    if source.kind() == std::io::ErrorKind::NotFound => {}
+                other => other?,
+            }
         } else if entry.file_name().to_string_lossy().starts_with(prefix) {
             found.push(path);
         }
     }
+    Ok(())
 }
 
 /// Removes the resources of `domain`'s dead nodes through iceoryx2 (counted in `report`);
@@ -204,4 +224,24 @@ fn list_nodes(
         CallbackProgression::Continue
     })
     .map_err(|e| iceoryx("list the run's nodes", e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_directory_that_cannot_be_read_is_an_error_not_an_empty_list() {
+        let mut found = Vec::new();
+        let missing = Path::new("/nonexistent/tt-shm");
+        let e = collect_prefixed(missing, "tt.x.", &mut found).unwrap_err();
+        assert!(e.to_string().contains("/nonexistent/tt-shm"), "{e}");
+        let dir = std::env::temp_dir().join(format!("tt-collect-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("sub")).unwrap();
+        std::fs::write(dir.join("sub").join("tt.x.file"), b"").unwrap();
+        std::fs::write(dir.join("tt.y.file"), b"").unwrap();
+        collect_prefixed(&dir, "tt.x.", &mut found).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(found, [dir.join("sub").join("tt.x.file")]);
+    }
 }

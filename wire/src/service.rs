@@ -75,6 +75,11 @@ pub enum WireError {
         path: std::path::PathBuf,
         source: std::io::Error,
     },
+    #[error("cannot read {path} to look for a run's files: {source}")]
+    Unreadable {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
 }
 
 /// An iceoryx2 failure to `what`: the one error every process's ports report.
