@@ -192,6 +192,40 @@ pub enum CliError {
     Write(#[from] WriteFileError),
 }
 
+impl CliError {
+    /// Whether the arguments or the files they name are at fault (exit code 2) rather than
+    /// something that failed while running (1): one rule for every binary of the project.
+    pub fn is_bad_input(&self) -> bool {
+        use models::signing::SigningError as S;
+        match self {
+            CliError::Scenario(_)
+            | CliError::ReadDataset { .. }
+            | CliError::ReadWeights { .. }
+            | CliError::NotABundle { .. }
+            | CliError::Planner(_)
+            | CliError::NoEpochs
+            | CliError::NoBatch => true,
+            CliError::Key(e) => matches!(e, S::Read { .. } | S::NotAKey { .. }),
+            CliError::Push(e) => matches!(e, PushError::NoRun(_) | PushError::TooLarge(_)),
+            CliError::Eval(e) | CliError::Paper(PaperError::Eval(e)) => {
+                !matches!(e, EvalError::Json(_))
+            }
+            CliError::Train(e) => matches!(
+                e,
+                TrainError::NoTrainingInstances
+                    | TrainError::NoValidationInstances
+                    | TrainError::Schedule(_)
+            ),
+            CliError::Generate { .. }
+            | CliError::Rejected { .. }
+            | CliError::Paper(_)
+            | CliError::Bundle(_)
+            | CliError::Json(_)
+            | CliError::Write(_) => false,
+        }
+    }
+}
+
 fn parse_feature_set(s: &str) -> Result<models::FeatureSet, String> {
     models::FeatureSet::from_name(s)
         .ok_or_else(|| format!("unknown feature set `{s}` (expected paper or rich)"))

@@ -1,7 +1,9 @@
 //! `coordinator`: expert data, training, evaluation, the paper's figures, weights pushes.
 //!
 //! The commands are [`coordinator::cli`]; a failure ends as `error: ` and its causes on one
-//! line, with exit code 2.
+//! line, with exit code 2 when the arguments or their files are at fault and 1 when
+//! something failed while running (a team that rejected a push, a file that could not be
+//! written).
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -24,7 +26,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {}", support::error_line(&e));
-            ExitCode::from(2)
+            ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
         }
     }
 }
