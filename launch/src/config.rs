@@ -154,15 +154,13 @@ fn link_faults(
     file: &LaunchFile,
     hosts: u32,
 ) -> Result<robot_node::net::LinkFaultArgs, ConfigError> {
-    use robot_node::net::faults::loss_probability;
+    use robot_node::net::faults::checked_probability;
     let from_file = |key: &str, problem: String| {
         ConfigError::Faults(format!("launch file key `{key}`: {problem}"))
     };
     let link_loss = match (args.faults.link_loss, file.link_loss) {
         (Some(p), _) => Some(p),
-        (None, Some(p)) => {
-            Some(loss_probability(&p.to_string()).map_err(|e| from_file("link_loss", e))?)
-        }
+        (None, Some(p)) => Some(checked_probability(p).map_err(|e| from_file("link_loss", e))?),
         (None, None) => None,
     };
     let partition = if args.faults.partition.is_empty() {

@@ -116,7 +116,7 @@ fn processes_naming(run: &str) -> Vec<(u32, String)> {
         let raw = match std::fs::read(entry.path().join("cmdline")) {
             Ok(raw) => raw,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
-            Err(e) if e.raw_os_error() == Some(libc_esrch()) => continue,
+            Err(e) if e.raw_os_error() == Some(ESRCH) => continue,
             Err(e) => panic!("cannot read {}: {e}", entry.path().display()),
         };
         let args: Vec<String> = raw
@@ -131,9 +131,7 @@ fn processes_naming(run: &str) -> Vec<(u32, String)> {
 }
 
 /// ESRCH, what reading a vanished process's files returns on Linux.
-fn libc_esrch() -> i32 {
-    3
-}
+const ESRCH: i32 = 3;
 
 fn is_zombie(proc_dir: &Path) -> bool {
     std::fs::read_to_string(proc_dir.join("stat"))

@@ -46,9 +46,17 @@ impl FromStr for Partition {
 
 /// `--link-loss`: a probability in 0..=1.
 pub fn loss_probability(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(p) if (0.0..=1.0).contains(&p) => Ok(p),
-        _ => Err(format!("`{s}` is not a probability between 0 and 1")),
+    s.parse::<f64>()
+        .map_err(|_| format!("`{s}` is not a number"))
+        .and_then(checked_probability)
+}
+
+/// `p`, if it is a probability (0..=1).
+pub fn checked_probability(p: f64) -> Result<f64, String> {
+    if (0.0..=1.0).contains(&p) {
+        Ok(p)
+    } else {
+        Err(format!("{p} is not a probability between 0 and 1"))
     }
 }
 
