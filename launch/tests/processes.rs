@@ -46,7 +46,12 @@ fn decent_in_processes_equals_the_planner_and_leaves_nothing() {
 fn a_robot_killed_with_sigkill_is_missing_and_its_files_are_cleaned() {
     let run = run_name("sigkill");
     let (robots, steps, seed) = (4, 30, 5);
-    let mut team = Team::start(&run, &Setup::decent(robots, steps, seed, 300));
+    // Paced, so that the kill lands mid-episode rather than after the last step.
+    let setup = Setup {
+        period_ms: 20,
+        ..Setup::decent(robots, steps, seed, 300)
+    };
+    let mut team = Team::start(&run, &setup);
     team.wait_for_steps(5);
     team.robots[2].kill().unwrap();
     team.robots[2].wait().unwrap();
