@@ -17,7 +17,7 @@ use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 use tracking::ActionReport;
 pub use tracking::rollout::PushOutcome;
-use tracking::rollout::{holding, next_version, push_outcome};
+use tracking::rollout::{PushedWeights, holding, next_version, push_outcome};
 use wire::zenoh::{Mailbox, action_key, encode_weights, weights_key};
 use wire::{
     COORDINATOR_NODE, Ipc, RunName, Topic, WireAction, WireError, decode_action,
@@ -167,6 +167,9 @@ pub struct Push<'a> {
     /// The team key to sign the bundle with; a team given its public half rejects an
     /// unsigned bundle.
     pub key: Option<&'a TeamKey>,
+    /// The step from which the team switches, for a team on a team clock (no world-sim to
+    /// announce the switch): a future slot.
+    pub switch_at: Option<u64>,
     /// How long to wait for the outcome.
     pub timeout: Duration,
     /// The zenoh session that reaches the team's other hosts, if it spans hosts.
@@ -181,10 +184,10 @@ pub fn push(push: &Push<'_>) -> Result<PushOutcome, PushError> {
         bundle: bytes,
         version,
         key,
+        switch_at,
         timeout,
         network,
     } = *push;
-    let signature = key.map(|k| k.sign(bytes));
     let on_network = || {
         network
             .is_some_and(|session| wire::zenoh::members(session, run).is_ok_and(|m| !m.is_empty()))
@@ -192,7 +195,7 @@ pub fn push(push: &Push<'_>) -> Result<PushOutcome, PushError> {
     if !run_is_active(run)? && !on_network() {
         return Err(PushError::NoRun(run.to_string()));
     }
-    let len = u64::try_from(bytes.len()).map_err(|_| PushError::TooLarge(bytes.len()))?;
+    u64::try_from(bytes.len()).map_err(|_| PushError::TooLarge(bytes.len()))?;
     let node = run.node(COORDINATOR_NODE)?;
     let mut team = TeamView::open(&node, run, network)?;
     let start = Instant::now();
@@ -206,7 +209,14 @@ pub fn push(push: &Push<'_>) -> Result<PushOutcome, PushError> {
         std::thread::sleep(POLL);
         team.drain()?;
     }
-    let version = version.unwrap_or_else(|| next_version(team.latest.values()));
+    let mut pushed = PushedWeights {
+        version: version.unwrap_or_else(|| next_version(team.latest.values())),
+        bytes: bytes.to_vec(),
+        signature: None,
+        switch_at,
+    };
+    pushed.signature = key.map(|k| k.sign(&pushed.signed_message()));
+    let version = pushed.version;
     let publisher = open_weights(&node, run)?
         .publisher_builder()
         .initial_max_slice_len(bytes.len().max(1))
@@ -215,14 +225,14 @@ pub fn push(push: &Push<'_>) -> Result<PushOutcome, PushError> {
     let mut sample = publisher
         .loan_slice_uninit(bytes.len())
         .map_err(|e| port("loan a weights sample", e))?;
-    *sample.user_header_mut() = encode_weights_header(version, len, run.id(), signature);
+    *sample.user_header_mut() = encode_weights_header(&pushed, run.id());
     let sample = sample.write_from_slice(bytes);
     sample.send().map_err(|e| port("send the weights", e))?;
     let _network_publisher = match network {
         Some(session) => Some(put_weights(
             session,
             run,
-            encode_weights(version, bytes, signature.as_ref(), run.id()),
+            encode_weights(&pushed, run.id()),
         )?),
         None => None,
     };

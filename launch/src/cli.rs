@@ -101,7 +101,8 @@ pub struct LaunchArgs {
     /// Per-step deadline for the team's actions, in milliseconds.
     #[arg(long, value_name = "D")]
     pub deadline_ms: Option<u64>,
-    /// Control period: a step starts at most every P milliseconds (default: back to back).
+    /// Control period: a step starts at most every P milliseconds (default: back to back);
+    /// with --replay-sensors, the team clock's period.
     #[arg(long, value_name = "P")]
     pub period_ms: Option<u64>,
     /// Per-hop deadline of a robot waiting on its neighbours, in microseconds.
@@ -114,6 +115,19 @@ pub struct LaunchArgs {
     /// see docs/recording.md) if FILE ends in .mcap [default: a temporary file].
     #[arg(long, value_name = "FILE")]
     pub record: Option<PathBuf>,
+    /// Have every robot write its sensor log, DIR/robot-<id>.jsonl: its readings as
+    /// received, a line per step, with the weights it was told (see docs/sensors.md).
+    #[arg(long, value_name = "DIR", conflicts_with = "replay_sensors")]
+    pub record_sensors: Option<PathBuf>,
+    /// Run the team from the sensor logs in DIR with no world-sim: each robot replays its
+    /// own log on the team clock (period --period-ms, above 0), slot k playing recorded step
+    /// k; the team size is the number of logs. --record gets the actions the robots sent.
+    #[arg(long, value_name = "DIR")]
+    pub replay_sensors: Option<PathBuf>,
+    /// With --replay-sensors: how long after the launch step 0 of the team clock begins,
+    /// leaving the robots time to start [default: 1000 ms + 100 ms per robot].
+    #[arg(long, value_name = "MS", requires = "replay_sensors")]
+    pub clock_start_ms: Option<u64>,
     /// Restart a robot that dies while the simulator runs.
     #[arg(long, overrides_with = "no_respawn")]
     pub respawn: bool,

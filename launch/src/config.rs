@@ -45,6 +45,11 @@ pub struct TeamConfig {
     pub hop_deadline_us: Option<u64>,
     pub report: Option<PathBuf>,
     pub record: Option<PathBuf>,
+    /// Where the robots write their sensor logs, if they do.
+    pub record_sensors: Option<PathBuf>,
+    /// The sensor logs the team replays instead of running world-sim, and the team clock
+    /// they are replayed on (its epoch set when the launch starts).
+    pub replay: Option<Replay>,
     pub respawn: bool,
     pub max_respawns: u32,
     pub overrides: BTreeMap<u32, RobotSettings>,
@@ -52,6 +57,16 @@ pub struct TeamConfig {
     pub memory_sample: Option<Duration>,
     pub stop_timeout: Duration,
     pub ready_timeout: Duration,
+}
+
+/// A team replaying sensor logs on the team clock.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Replay {
+    pub logs: crate::replay::SensorLogs,
+    /// How long after the launch step 0 begins.
+    pub clock_start: Duration,
+    /// The clock every robot is given, once the launch has fixed its epoch.
+    pub clock: robot_node::team_clock::TeamClockArgs,
 }
 
 /// One robot's deviations from the team's settings.
@@ -69,9 +84,15 @@ pub enum ConfigError {
     #[error(transparent)]
     File(#[from] LaunchFileError),
     #[error(transparent)]
+    Replay(#[from] crate::replay::ReplayError),
+    #[error(transparent)]
+    Clock(#[from] robot_node::team_clock::ClockError),
+    #[error(transparent)]
     Scenario(#[from] world_sim::ScenarioError),
     #[error("invalid --run `{name}`: {problem}")]
     RunName { name: String, problem: String },
+    #[error("--robots {robots}: the wire sizes every run's services for at most {max} robots")]
+    TeamTooLarge { robots: u32, max: usize },
     #[error("--hosts {hosts} must be between 1 and the team size {robots}")]
     Hosts { hosts: u32, robots: u32 },
     #[error("{0}")]
@@ -190,6 +211,39 @@ fn link_faults(
     Ok(faults)
 }
 
+/// The sensor logs to replay, if `--replay-sensors` (or the file) names them: checked now,
+/// before any process starts.
+fn replay(
+    args: &LaunchArgs,
+    file: &LaunchFile,
+    robots: Option<u32>,
+    period_ms: Option<u64>,
+) -> Result<Option<Replay>, ConfigError> {
+    let Some(dir) = args
+        .replay_sensors
+        .as_ref()
+        .or(file.replay_sensors.as_ref())
+    else {
+        return Ok(None);
+    };
+    if args
+        .steps
+        .or(file.steps.as_ref().map(|s| *s.get_ref()))
+        .is_some()
+    {
+        return Err(crate::replay::ReplayError::Steps.into());
+    }
+    let logs = crate::replay::SensorLogs::scan(dir, robots, period_ms)?;
+    let start_ms = args
+        .clock_start_ms
+        .unwrap_or(1000 + 100 * u64::from(logs.robots()));
+    Ok(Some(Replay {
+        logs,
+        clock_start: Duration::from_millis(start_ms),
+        clock: robot_node::team_clock::TeamClockArgs::default(),
+    }))
+}
+
 /// Whether a robot argument is one of the flags the scenario sets for every robot.
 fn owned_flag(arg: &str) -> bool {
     let flag = arg.split('=').next().unwrap_or(arg);
@@ -222,11 +276,24 @@ impl TeamConfig {
 
     /// Flags win over `file`; what neither sets takes the shipped default.
     pub fn merge(args: &LaunchArgs, mut file: LaunchFile) -> Result<TeamConfig, ConfigError> {
-        let robots = args
+        let robots_asked = args
             .robots
-            .or(file.robots.as_ref().map(|r| *r.get_ref() as u32))
-            .unwrap_or(DEFAULT_ROBOTS);
+            .or(file.robots.as_ref().map(|r| *r.get_ref() as u32));
+        let period_ms = args.period_ms.or(file.period_ms);
+        let replay = replay(args, &file, robots_asked, period_ms)?;
+        let robots = replay
+            .as_ref()
+            .map_or(robots_asked.unwrap_or(DEFAULT_ROBOTS), |r| r.logs.robots());
+        if robots as usize > wire::MAX_ROBOTS {
+            return Err(ConfigError::TeamTooLarge {
+                robots,
+                max: wire::MAX_ROBOTS,
+            });
+        }
         let (hosts, faults) = hosts_and_faults(args, &file, robots)?;
+        if replay.is_some() && hosts > 1 {
+            return Err(crate::replay::ReplayError::Hosts.into());
+        }
         let run = args
             .run
             .clone()
@@ -249,10 +316,13 @@ impl TeamConfig {
             zenoh_router: None,
             team_key: args.team_key.clone().or(file.team_key.clone()),
             faults,
-            steps: args
-                .steps
-                .or(file.steps.map(|s| s.into_inner()))
-                .unwrap_or(DEFAULT_STEPS),
+            // A replay lasts as long as its logs.
+            steps: replay.as_ref().map_or(
+                args.steps
+                    .or(file.steps.map(|s| s.into_inner()))
+                    .unwrap_or(DEFAULT_STEPS),
+                |r| r.logs.steps,
+            ),
             policy: args.policy.or(file.policy).unwrap_or(DEFAULT_POLICY),
             weights: args.weights.clone().or(file.weights),
             scenario,
@@ -260,10 +330,12 @@ impl TeamConfig {
             run,
             seed: args.seed.or(file.seed),
             deadline_ms: args.deadline_ms.or(file.deadline_ms),
-            period_ms: args.period_ms.or(file.period_ms),
+            period_ms,
             hop_deadline_us: args.hop_deadline_us.or(file.hop_deadline_us),
             report: args.report.clone().or(file.report),
             record: args.record.clone().or(file.record),
+            record_sensors: args.record_sensors.clone().or(file.record_sensors),
+            replay,
             respawn: args.respawn_flag().or(file.respawn).unwrap_or(false),
             max_respawns: args
                 .max_respawns
@@ -282,6 +354,15 @@ impl TeamConfig {
         };
         if let Some(policy) = config.policies().into_iter().find(|p| !p.runs_on_a_robot()) {
             return Err(ConfigError::Centralized { policy });
+        }
+        if config.record_sensors.is_some() && config.replay.is_some() {
+            return Err(crate::replay::ReplayError::Both.into());
+        }
+        if let (Some(path), Some(_)) = (&config.record, &config.replay)
+            && world_sim::recording::is_mcap_path(path)
+        {
+            let path = path.clone();
+            return Err(crate::replay::ReplayError::McapRecord { path }.into());
         }
         Ok(config)
     }

@@ -28,6 +28,10 @@ pub struct LaunchFile {
     pub hop_deadline_us: Option<u64>,
     pub report: Option<PathBuf>,
     pub record: Option<PathBuf>,
+    /// Every robot writes its sensor log in this directory.
+    pub record_sensors: Option<PathBuf>,
+    /// The team replays the sensor logs of this directory, with no world-sim.
+    pub replay_sensors: Option<PathBuf>,
     /// Restart a robot process that dies while the simulator still runs.
     pub respawn: Option<bool>,
     /// Bound on restarts per robot, so a robot that dies on start cannot loop forever.
@@ -191,6 +195,8 @@ impl LaunchFile {
         join(&mut self.weights);
         join(&mut self.report);
         join(&mut self.record);
+        join(&mut self.record_sensors);
+        join(&mut self.replay_sensors);
         for over in &mut self.robot {
             join(&mut over.weights);
         }

@@ -14,6 +14,7 @@
 pub mod cli;
 pub mod config;
 pub mod launch_file;
+pub mod replay;
 pub mod report;
 pub mod router;
 pub mod supervise;
@@ -142,6 +143,10 @@ pub enum LaunchError {
     Runtime(#[source] std::io::Error),
     #[error(transparent)]
     Record(#[from] RecordingError),
+    #[error(transparent)]
+    Recorder(#[from] replay::RecorderError),
+    #[error("the action recorder stopped unexpectedly")]
+    RecorderPanicked,
     #[error("cannot write the report {}", .path.display())]
     WriteReport {
         path: PathBuf,
@@ -166,7 +171,16 @@ pub fn launch(args: &LaunchArgs) -> Result<ExitCode, LaunchError> {
         error,
     })?;
     let record = RecordFile::new(&config, &lock)?;
+    if let Some(dir) = &config.record_sensors {
+        replay::prepare_log_dir(dir, config.robots).map_err(config::ConfigError::from)?;
+    }
     let mut config = config;
+    if config.replay.is_some() {
+        let code = launch_replay(config, run, program, &record.path)?;
+        drop(cleanup);
+        drop(lock);
+        return Ok(code);
+    }
     let router = start_router(&mut config)?;
 
     let runtime = tokio::runtime::Builder::new_current_thread()
@@ -194,14 +208,92 @@ pub fn launch(args: &LaunchArgs) -> Result<ExitCode, LaunchError> {
     drop(router);
     drop(cleanup);
     drop(lock);
-    Ok(match outcome.end {
+    Ok(exit_code(&outcome.end))
+}
+
+/// A team replaying its sensor logs with no world-sim: the team clock's epoch is fixed now,
+/// the launcher records the actions the robots send to `record`, and prints what it saw.
+fn launch_replay(
+    mut config: TeamConfig,
+    run: RunName,
+    program: program::Program,
+    record: &std::path::Path,
+) -> Result<ExitCode, LaunchError> {
+    let replay = config.replay.as_mut().expect("a replay launch");
+    let now_ms = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis() as u64);
+    let start_ms = u64::try_from(replay.clock_start.as_millis()).unwrap_or(u64::MAX);
+    let epoch_ms = now_ms.saturating_add(start_ms);
+    replay.clock = robot_node::team_clock::TeamClockArgs {
+        epoch_ms: Some(epoch_ms),
+        period_ms: Some(replay.logs.period_ms),
+        ..Default::default()
+    };
+    tracing::info!(
+        epoch_ms,
+        period_ms = replay.logs.period_ms,
+        "team clock: step k begins at epoch_ms + k * period_ms (ms since the Unix epoch)"
+    );
+    let clock = replay
+        .clock
+        .clock()
+        .map_err(config::ConfigError::from)?
+        .expect("the clock was just set");
+    // iceoryx2 ports stay on the thread that made them: the recorder is opened on its own
+    // thread, and the robots start once it listens.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let (opened_tx, opened) = std::sync::mpsc::channel();
+    let recording = {
+        let (stop, run, record) = (std::sync::Arc::clone(&stop), run.clone(), record.to_owned());
+        let (robots, steps) = (config.robots, config.steps);
+        std::thread::spawn(move || {
+            match replay::ActionRecorder::open(&run, robots, steps, clock, &record) {
+                Ok(recorder) => {
+                    let _ = opened_tx.send(Ok(()));
+                    recorder.run(stop)
+                }
+                Err(e) => {
+                    let _ = opened_tx.send(Err(e));
+                    Ok(replay::RecorderSummary::default())
+                }
+            }
+        })
+    };
+    opened.recv().map_err(|_| LaunchError::RecorderPanicked)??;
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(LaunchError::Runtime)?;
+    let supervisor = supervise::Supervisor::new(config.clone(), run, program, record.to_path_buf());
+    let outcome = runtime.block_on(supervisor.run());
+    stop.store(true, std::sync::atomic::Ordering::Release);
+    let seen = recording
+        .join()
+        .map_err(|_| LaunchError::RecorderPanicked)??;
+    let report = replay::ReplayReport::new(&config, &seen, &outcome);
+    print!("{}", report.table());
+    if let Some(path) = &config.report {
+        support::write_atomically(path, report.json().as_bytes()).map_err(|error| {
+            LaunchError::WriteReport {
+                path: path.clone(),
+                error: error.into(),
+            }
+        })?;
+    }
+    Ok(exit_code(&outcome.end))
+}
+
+/// How a launch that ended with `end` exits.
+fn exit_code(end: &End) -> ExitCode {
+    match end {
         End::Completed => ExitCode::SUCCESS,
-        End::Interrupted { signal } => ExitCode::from(interrupted_code(signal)),
+        End::Interrupted { signal } => ExitCode::from(interrupted_code(*signal)),
         End::SimulatorFailed { reason } | End::StartFailed { reason } => {
             eprintln!("launch: {reason}");
             ExitCode::FAILURE
         }
-    })
+    }
 }
 
 /// For a team over several hosts, the zenoh router joining them, in this process; its

@@ -10,7 +10,7 @@ pub mod memory;
 pub mod summary;
 
 use crate::config::TeamConfig;
-use crate::supervise::{Death, End, Outcome};
+use crate::supervise::{Death, Outcome};
 use latencies::Quantiles;
 use log_histogram::LogHistogram;
 use memory::MemoryReport;
@@ -96,14 +96,23 @@ pub struct RobotReport {
     pub wait_p50_us: Option<f64>,
 }
 
+/// A line per robot death, as the tables print them.
+pub(crate) fn write_deaths(out: &mut String, deaths: &[Death]) {
+    for d in deaths {
+        let _ = writeln!(
+            out,
+            "robot {} died during step {}: {}{}",
+            d.id,
+            d.step,
+            d.status,
+            if d.respawned { ", respawned" } else { "" }
+        );
+    }
+}
+
 impl Report {
     pub fn new(config: &TeamConfig, summary: &Summary, outcome: &Outcome) -> Report {
-        let (end, end_reason) = match &outcome.end {
-            End::Completed => ("completed", None),
-            End::Interrupted { signal } => ("interrupted", Some(format!("got {signal}"))),
-            End::SimulatorFailed { reason } => ("simulator failed", Some(reason.clone())),
-            End::StartFailed { reason } => ("start failed", Some(reason.clone())),
-        };
+        let (end, end_reason) = outcome.end.describe();
         Report {
             run: config.run.clone(),
             robots: config.robots,
@@ -179,16 +188,7 @@ impl Report {
             m.zenoh_dropped
         );
         self.write_latencies(&mut out);
-        for d in &self.deaths {
-            let _ = writeln!(
-                out,
-                "robot {} died during step {}: {}{}",
-                d.id,
-                d.step,
-                d.status,
-                if d.respawned { ", respawned" } else { "" }
-            );
-        }
+        write_deaths(&mut out, &self.deaths);
         let _ = writeln!(out, "memory          {}", self.memory.line());
         if !self.unreaped.is_empty() {
             let _ = writeln!(out, "NOT REAPED: {}", self.unreaped.join(", "));
@@ -279,6 +279,7 @@ impl Report {
 mod tests {
     use super::*;
     use crate::launch_file::LaunchFile;
+    use crate::supervise::End;
     use clap::Parser;
     use nix::sys::signal::Signal;
 

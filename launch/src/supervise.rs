@@ -59,6 +59,18 @@ pub enum End {
     StartFailed { reason: String },
 }
 
+impl End {
+    /// How the report names the end, and why it did not complete, when it did not.
+    pub fn describe(&self) -> (&'static str, Option<String>) {
+        match self {
+            End::Completed => ("completed", None),
+            End::Interrupted { signal } => ("interrupted", Some(format!("got {signal}"))),
+            End::SimulatorFailed { reason } => ("simulator failed", Some(reason.clone())),
+            End::StartFailed { reason } => ("start failed", Some(reason.clone())),
+        }
+    }
+}
+
 /// A robot process that failed (non-zero exit or a signal) while the simulator still ran.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Death {
@@ -170,6 +182,9 @@ impl Supervisor {
     }
 
     async fn start_and_watch(&mut self, signals: &mut Signals) -> End {
+        if self.config.replay.is_some() {
+            return self.start_robots_and_watch(signals).await;
+        }
         let ready = match self.start_simulator() {
             Ok(()) => self.wait_ready(signals).await,
             Err(reason) => return End::StartFailed { reason },
@@ -195,6 +210,10 @@ impl Supervisor {
             }
         }
         tracing::info!(run = %self.config.run, "world-sim is ready; starting {} robots", self.config.robots);
+        self.start_robots_and_watch(signals).await
+    }
+
+    async fn start_robots_and_watch(&mut self, signals: &mut Signals) -> End {
         for id in 0..self.config.robots {
             if let Err(reason) = self.start_robot(id) {
                 return End::StartFailed { reason };
@@ -288,9 +307,13 @@ impl Supervisor {
                             },
                         },
                         // A robot exits 0 only once world-sim told it to stop (or vanished):
-                        // its exit may be seen before world-sim's own.
+                        // its exit may be seen before world-sim's own. Without world-sim,
+                        // the team is done when every robot has played its log.
                         Who::Robot(id) if matches!(&exit.status, Ok(s) if s.success()) => {
                             tracing::debug!("robot {id} ended its episode");
+                            if self.config.replay.is_some() && self.running.is_empty() {
+                                return End::Completed;
+                            }
                         }
                         // Exit code 2 is robot-node's "bad arguments": the launch itself is
                         // wrong (a policy this build lacks, say), and a restart cannot help.
@@ -299,7 +322,12 @@ impl Supervisor {
                                 reason: format!("robot {id} rejected its configuration (exit code {BAD_INPUT}; its message is above)"),
                             };
                         }
-                        Who::Robot(id) => self.robot_died(id, &exit.status),
+                        Who::Robot(id) => {
+                            self.robot_died(id, &exit.status);
+                            if self.config.replay.is_some() && self.running.is_empty() {
+                                return End::Completed;
+                            }
+                        }
                     }
                 }
                 signal = signals.next() => return End::Interrupted { signal },
@@ -307,8 +335,17 @@ impl Supervisor {
         }
     }
 
+    /// The step in progress: the one after the last recorded, or the team clock's slot.
     fn current_step(&self) -> u64 {
-        last_recorded_step(&self.record).map_or(0, |s| s + 1)
+        match self
+            .config
+            .replay
+            .as_ref()
+            .and_then(|r| r.clock.clock().ok().flatten())
+        {
+            Some(clock) => clock.slot_at(std::time::SystemTime::now()).unwrap_or(0),
+            None => last_recorded_step(&self.record).map_or(0, |s| s + 1),
+        }
     }
 
     fn robot_died(&mut self, id: u32, status: &std::io::Result<ExitStatus>) {

@@ -48,7 +48,7 @@ fn decent_over_three_hosts_equals_the_planner() {
             .iter()
             .all(|l| l.messages.network > 0 && l.messages.local > 0)
     );
-    cleanup_run(&run).unwrap();
+    // A clean run leaves nothing by itself: every process tidies its host's domain on exit.
     assert_no_files(&run);
 }
 

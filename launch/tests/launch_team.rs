@@ -4,6 +4,8 @@
 //! Covers a clean run, a second launch of a running run name, Ctrl-C, a robot killed with
 //! SIGKILL and respawned, and a world-sim that dies.
 
+mod common;
+
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Output, Stdio};
@@ -290,6 +292,65 @@ fn a_killed_robot_is_reported_and_respawned() {
 }
 
 #[test]
+fn a_robot_respawned_after_a_push_decides_with_the_teams_weights() {
+    let s = Scratch::new("respawnpush");
+    let file = s.path("team.toml");
+    std::fs::write(&file, "respawn = true\n").unwrap();
+    let mut command = s.launch();
+    command
+        .args(["--robots", "6", "--steps", "150", "--policy", "gnn"])
+        .args(["--period-ms", "20", "--hop-deadline-us", "200000"])
+        .args(["--deadline-ms", "5000", "--stop-timeout-ms", "5000"])
+        .arg("--file")
+        .arg(&file)
+        .arg("--report")
+        .arg(s.path("report.json"))
+        .arg("--record")
+        .arg(s.path("record.jsonl"));
+    let mut launcher = spawn(command);
+    s.wait_for_steps(5, &mut launcher);
+    let outcome = coordinator::push::push(&coordinator::push::Push {
+        run: &RunName::new(&s.run).unwrap(),
+        bundle: &common::other_bundle(),
+        version: Some(2),
+        key: None,
+        switch_at: None,
+        timeout: Duration::from_secs(30),
+        network: None,
+    })
+    .unwrap();
+    let coordinator::push::PushOutcome::Switched { version: 2, step } = outcome else {
+        panic!("the push was not taken: {outcome:?}");
+    };
+    // The pusher is gone; the robot killed now restarts on its --weights bundle (version 1).
+    s.wait_for_steps(step as usize + 3, &mut launcher);
+    signal(pid_of(&s.run, &["--id 3"]), "KILL");
+    let output = finish(launcher);
+    assert!(output.status.success(), "{}", show(&output));
+    let report = s.report();
+    let deaths = report["deaths"].as_array().unwrap();
+    assert_eq!(deaths.len(), 1, "{report}");
+    assert_eq!(deaths[0]["respawned"], true);
+    let died = deaths[0]["step"].as_u64().unwrap();
+    let back: Vec<Value> = record_lines(&s)
+        .into_iter()
+        .filter(|l| l["step"].as_u64().unwrap() > died)
+        .filter_map(|l| {
+            l["robots"]
+                .as_array()?
+                .iter()
+                .find(|r| r["id"] == 3)
+                .cloned()
+        })
+        .collect();
+    assert!(!back.is_empty(), "robot 3 came back");
+    for r in &back {
+        assert_eq!(r["weights_version"], 2, "the respawned robot: {r}");
+    }
+    s.assert_nothing_left();
+}
+
+#[test]
 fn a_dead_simulator_stops_the_team_and_fails_the_launch() {
     let s = Scratch::new("simdies");
     let mut launcher = spawn(s.team(4, 1_000_000));
@@ -526,6 +587,67 @@ fn lost_links_drop_about_the_asked_share_and_the_episode_completes() {
         sent >= 40 && (0.3..0.7).contains(&share),
         "{dropped} of {sent} dropped"
     );
+    s.assert_nothing_left();
+}
+
+#[test]
+fn the_shipped_default_beats_myopic_on_the_same_episode() {
+    let s = Scratch::new("default");
+    let ratio = |policy: Option<&str>| {
+        let mut command = s.launch();
+        command.args(["--robots", "20", "--steps", "60", "--seed", "4"]);
+        command.args(["--deadline-ms", "5000"]);
+        if let Some(policy) = policy {
+            command.args(["--policy", policy]);
+        }
+        let output = command
+            .arg("--report")
+            .arg(s.path("report.json"))
+            .output()
+            .unwrap();
+        assert!(output.status.success(), "{}", show(&output));
+        let report = s.report();
+        assert_eq!(report["missed_actions"], 0, "{report}");
+        report["coverage_ratio"].as_f64().expect("a coverage ratio")
+    };
+    // No --policy and no --weights: the README's command, gnn with the shipped bundle.
+    let (gnn, myopic) = (ratio(None), ratio(Some("myopic")));
+    assert!(gnn > myopic, "gnn {gnn:.3} against myopic {myopic:.3}");
+    s.assert_nothing_left();
+}
+
+#[test]
+fn a_team_too_large_for_the_wire_and_garbage_weights_are_refused_before_any_process_starts() {
+    let s = Scratch::new("upfront");
+    let garbage = s.path("garbage.bundle");
+    std::fs::write(&garbage, "not a bundle").unwrap();
+    let too_many = ["--robots", "200"];
+    let bad_weights = ["--robots", "6", "--weights", garbage.to_str().unwrap()];
+    for (args, names) in [
+        (&too_many[..], "--robots 200"),
+        (&bad_weights[..], "garbage.bundle"),
+    ] {
+        let output = s
+            .launch()
+            .args(args)
+            .arg("--record")
+            .arg(s.path("record.jsonl"))
+            .output()
+            .unwrap();
+        assert_eq!(code(output.status), Some(2), "{}", show(&output));
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        let errors: Vec<&str> = stderr
+            .lines()
+            .filter(|l| l.starts_with("launch:"))
+            .collect();
+        assert_eq!(errors.len(), 1, "one error line: {stderr}");
+        assert!(errors[0].contains(names), "{stderr}");
+        assert!(
+            output.stdout.is_empty(),
+            "no report of a run that never started"
+        );
+        assert!(!s.path("record.jsonl").exists(), "nothing started");
+    }
     s.assert_nothing_left();
 }
 

@@ -38,7 +38,7 @@ fn decent_in_processes_equals_the_planner_and_leaves_nothing() {
     assert_eq!(lines.len(), steps as usize);
     let linked = check_against_planner(&lines, robots as usize, seed);
     assert!(linked > 0, "some steps must exercise communication");
-    cleanup_run(&run).unwrap();
+    // Every process exited by itself; none was cleaned up after: a clean run leaves nothing.
     assert_no_files(&run);
 }
 
@@ -110,17 +110,6 @@ fn cleanup_refuses_a_live_run_and_ignores_other_runs() {
     assert_no_files(&run);
 }
 
-/// A valid bundle with other weights than the shipped one (a freshly initialized network).
-fn other_bundle() -> Vec<u8> {
-    let shipped = models::default_bundle();
-    let device = burn::prelude::Device::flex();
-    device.seed(99);
-    let gnn = models::Gnn::new(&shipped.manifest().architecture, &device).unwrap();
-    models::Bundle::from_gnn(shipped.manifest().clone(), &gnn)
-        .unwrap()
-        .to_bytes()
-}
-
 #[test]
 fn pushed_weights_switch_the_whole_team_at_one_step_and_bad_ones_are_rejected() {
     let mut tampered = models::DEFAULT_BUNDLE.to_vec();
@@ -136,7 +125,10 @@ fn a_team_with_a_key_takes_only_bundles_signed_with_it_over_two_hosts() {
     let key = TeamKey::generate().unwrap();
     key.save(&secret, &public).unwrap();
     let intruder = TeamKey::from_secret([3; 32]);
-    let rejected = [(other_bundle(), None), (other_bundle(), Some(&intruder))];
+    let rejected = [
+        (common::other_bundle(), None),
+        (common::other_bundle(), Some(&intruder)),
+    ];
     push_to_a_team("push-signed", 2, Some((&public, &key)), &rejected);
 }
 
@@ -175,6 +167,7 @@ fn push_to_a_team(
             bundle,
             version: Some(version),
             key,
+            switch_at: None,
             timeout: Duration::from_secs(30),
             network: network.as_ref(),
         })
@@ -190,7 +183,7 @@ fn push_to_a_team(
         assert!(!robots.is_empty(), "robots reject version {version}");
     }
     let good = version + 1;
-    let outcome = push(&other_bundle(), good, team_key.map(|(_, key)| key));
+    let outcome = push(&common::other_bundle(), good, team_key.map(|(_, key)| key));
     let coordinator::push::PushOutcome::Switched { version, step } = outcome else {
         panic!("a valid bundle was not taken: {outcome:?}");
     };
@@ -254,10 +247,12 @@ fn a_second_serve_of_a_served_run_is_refused_and_leaves_its_record_alone() {
     };
     let mut first = serve().spawn().unwrap();
     let start = std::time::Instant::now();
-    while !wire::live_nodes(&run)
-        .unwrap_or_default()
-        .iter()
-        .any(|n| n == wire::SIM_NODE)
+    // Up once its node is live and it has created its record (after its team's ports).
+    while !(record.exists()
+        && wire::live_nodes(&run)
+            .unwrap_or_default()
+            .iter()
+            .any(|n| n == wire::SIM_NODE))
     {
         assert!(
             start.elapsed() < Duration::from_secs(30),

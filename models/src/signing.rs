@@ -65,9 +65,9 @@ impl TeamKey {
     /// Writes the key to `path` (readable by its owner only, from the moment the file is
     /// created) and its public half to `public`.
     pub fn save(&self, path: &Path, public: &Path) -> Result<(), SigningError> {
-        let secret = hex(&self.0.to_bytes()) + "\n";
+        let secret = hex::encode(self.0.to_bytes()) + "\n";
         support::write_secret_atomically(path, secret.as_bytes())?;
-        let text = hex(self.public().0.as_bytes()) + "\n";
+        let text = hex::encode(self.public().0.as_bytes()) + "\n";
         Ok(support::write_atomically(public, text.as_bytes())?)
     }
 
@@ -101,10 +101,6 @@ impl TeamPublicKey {
     }
 }
 
-fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
-}
-
 /// The 32 bytes a key file holds as 64 hex digits.
 fn read_32(path: &Path) -> Result<[u8; 32], SigningError> {
     let text = std::fs::read_to_string(path).map_err(|source| SigningError::Read {
@@ -115,15 +111,8 @@ fn read_32(path: &Path) -> Result<[u8; 32], SigningError> {
         path: path.to_path_buf(),
         problem: problem.to_owned(),
     };
-    let text = text.trim();
-    if text.len() != 64 || !text.bytes().all(|b| b.is_ascii_hexdigit()) {
-        return Err(not_a_key("expected 64 hex digits"));
-    }
     let mut out = [0u8; 32];
-    for (i, byte) in out.iter_mut().enumerate() {
-        *byte = u8::from_str_radix(&text[2 * i..2 * i + 2], 16)
-            .map_err(|_| not_a_key("expected 64 hex digits"))?;
-    }
+    hex::decode_to_slice(text.trim(), &mut out).map_err(|_| not_a_key("expected 64 hex digits"))?;
     Ok(out)
 }
 

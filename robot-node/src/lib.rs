@@ -4,7 +4,9 @@
 //! communication range, so this crate never depends on the simulator: the simulated sensor is
 //! one [`Sensor`] among others, and the same loop runs against a real one.
 //!
-//! - [`sensor`]: where observations come from (world-sim over iceoryx2, a file replay).
+//! - [`sensor`]: where readings come from (world-sim over iceoryx2, a sensor log), and the
+//!   sensor log itself.
+//! - [`team_clock`]: the steps of a team without a simulator.
 //! - [`radio`]: neighbour messaging (iceoryx2, zenoh, in-process).
 //! - [`neighbourhood`]: tagged exchanges with per-hop deadlines on top of a radio.
 //! - [`policy`]: `gnn` (staged inference hop by hop), `decent`, `myopic`, `random`.
@@ -27,6 +29,7 @@ pub mod policy;
 pub mod radio;
 pub mod robot;
 pub mod sensor;
+pub mod team_clock;
 pub mod weights;
 mod world_link;
 
@@ -37,4 +40,5 @@ pub use policy::{Decision, Policy, PolicyError};
 pub use radio::{InProcessNet, InProcessRadio, Radio, RadioError};
 pub use robot::{Robot, RobotError, RunSummary};
 pub use sensor::{ReplaySensor, ScriptedSensor, Sensed, Sensor, SensorError};
+pub use team_clock::{ClockedSensor, TeamClock};
 pub use weights::{PushedWeights, WeightsInbox, WeightsInboxError};

@@ -33,6 +33,10 @@ pub struct StepTiming {
 pub struct Neighbourhood {
     radio: Box<dyn Radio>,
     hop_deadline: Duration,
+    /// Added to the first exchange's deadline of every step.
+    first_hop_grace: Duration,
+    /// Whether the step in progress has had its first exchange.
+    exchanged: bool,
     step: u64,
     early: Vec<NeighbourMessage>,
     inbox: Vec<NeighbourMessage>,
@@ -48,6 +52,8 @@ impl Neighbourhood {
         Neighbourhood {
             radio,
             hop_deadline,
+            first_hop_grace: Duration::ZERO,
+            exchanged: false,
             step: 0,
             early: Vec::new(),
             inbox: Vec::new(),
@@ -57,9 +63,19 @@ impl Neighbourhood {
         }
     }
 
+    /// Waits `grace` longer for the first exchange of each step: on a team clock, how far
+    /// apart the robots' clocks may be, since a neighbour may begin the step that much later.
+    pub fn with_first_hop_grace(self, grace: Duration) -> Neighbourhood {
+        Neighbourhood {
+            first_hop_grace: grace,
+            ..self
+        }
+    }
+
     /// Starts step `step`: forgets older messages and the step's drop-outs and timings.
     pub fn begin_step(&mut self, step: u64) {
         self.step = step;
+        self.exchanged = false;
         let before = self.early.len();
         self.early.retain(|m| m.tag().step >= step);
         self.timing = StepTiming {
@@ -98,7 +114,11 @@ impl Neighbourhood {
         for m in early {
             self.sort(m, tag, &expected, &mut got);
         }
-        let deadline = Instant::now() + self.hop_deadline;
+        let grace = match std::mem::replace(&mut self.exchanged, true) {
+            false => self.first_hop_grace,
+            true => Duration::ZERO,
+        };
+        let deadline = Instant::now() + self.hop_deadline + grace;
         while got.len() < expected.len() {
             let now = Instant::now();
             if now >= deadline {

@@ -3,12 +3,14 @@
 use crate::actuator::{Actuator, ActuatorError};
 use crate::neighbourhood::Neighbourhood;
 use crate::policy::{Decision, Policy, neighbours};
+use crate::sensor::log::SensorLogWriter;
 use crate::sensor::{Sensed, Sensor, SensorError};
-use crate::weights::WeightsInbox;
+use crate::weights::{PushedWeights, WeightsInbox};
 use std::io::Write;
 use std::time::Duration;
 use tracking::observation::ObservationGuard;
-use tracking::{ActionReport, Primitive, RobotConfig, RobotId};
+use tracking::rollout::NO_VERSION;
+use tracking::{ActionReport, Detections, Observation, Primitive, RobotConfig, RobotId};
 
 /// What ends a robot's loop early.
 #[derive(Debug, thiserror::Error)]
@@ -45,23 +47,48 @@ pub struct Robot<S, A> {
     /// A JSON line per decision (step, primitive, weights version, logits), for checking a
     /// policy offline.
     pub decisions: Option<Box<dyn Write>>,
+    /// The sensor log: every reading as received, with the bundles taken after it.
+    pub sensor_log: Option<SensorLogWriter>,
 }
 
 impl<S: Sensor, A: Actuator> Robot<S, A> {
-    /// Runs until the sensor's stream ends. Every observation, whatever the sensor, is
-    /// admitted first: another robot's or an old step's is skipped, defects are repaired
-    /// (both with a warning). A failed decision is reported and replaced by staying in place,
+    /// Runs until the sensor's stream ends. Every reading, whatever the sensor, is admitted
+    /// and perceived first: another robot's or an old step's is skipped, defects are
+    /// repaired (both with a warning). A failed decision is reported and replaced by staying in place,
     /// so one bad step never stops the robot.
     pub fn run(&mut self) -> Result<RunSummary, RobotError> {
         let mut summary = RunSummary::default();
-        let mut guard = ObservationGuard::new(self.id);
-        while let Some(mut sensed) = self.sensor.next()? {
-            if !admit(&mut guard, &mut sensed) {
+        let mut guard = ObservationGuard::new(self.id, self.config);
+        // A version a push said to switch to at a step, for a team without world-sim.
+        let mut scheduled: Option<(u32, u64)> = None;
+        while let Some(sensed) = self.sensor.next()? {
+            let received_as = self.sensor_log.is_some().then(|| sensed.clone());
+            let Sensed {
+                detections,
+                received,
+                weights_version,
+            } = sensed;
+            let Some(obs) = admit(&mut guard, detections) else {
+                self.log_sensors(received_as.as_ref(), None);
                 continue;
-            }
-            let obs = &sensed.observation;
+            };
+            let obs = &obs;
             self.hood.begin_step(obs.step);
-            if let Err(e) = self.policy.use_weights(sensed.weights_version) {
+            // A robot joining a running team (respawned) gets the team's current bundle as it
+            // subscribes: staged before its first decision, it decides with the team's
+            // version at once. Later pushes are taken after the decision, off its path.
+            let pushed_early = match summary.steps {
+                0 => self.take_pushed_weights(),
+                _ => None,
+            };
+            schedule(&mut scheduled, pushed_early.as_ref(), obs.step, self.id);
+            let weights_version = match weights_version {
+                NO_VERSION => scheduled
+                    .filter(|&(_, at)| obs.step >= at)
+                    .map_or(NO_VERSION, |(version, _)| version),
+                announced => announced,
+            };
+            if let Err(e) = self.policy.use_weights(weights_version) {
                 tracing::warn!(robot = self.id, step = obs.step, "{e}");
             }
             if let Some(delay) = self.slow {
@@ -77,7 +104,7 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
             };
             let timing = self.hood.timing();
             let weights = self.policy.weights();
-            let decision_time = sensed.received.elapsed();
+            let decision_time = received.elapsed();
             let report = ActionReport {
                 step: obs.step,
                 robot: self.id,
@@ -112,52 +139,106 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
                     tracing::warn!(robot = self.id, "could not prepare links: {e}");
                 }
             }
-            self.take_pushed_weights();
+            let pushed = match pushed_early {
+                Some(early) => Some(early),
+                None => {
+                    let late = self.take_pushed_weights();
+                    schedule(&mut scheduled, late.as_ref(), obs.step + 1, self.id);
+                    late
+                }
+            };
+            self.log_sensors(received_as.as_ref(), pushed.as_ref().map(|(p, _)| p));
         }
         Ok(summary)
     }
 
-    /// Hands newly pushed weights to the policy, which validates and holds them.
-    fn take_pushed_weights(&mut self) {
-        let Some(inbox) = self.weights.as_mut() else {
+    /// Hands newly pushed weights to the policy, which validates and holds them; returns
+    /// them, and whether the policy took them.
+    fn take_pushed_weights(&mut self) -> Option<(PushedWeights, bool)> {
+        let inbox = self.weights.as_mut()?;
+        match inbox.poll() {
+            // The team's bundle republished for late joiners: this robot already runs it.
+            Ok(Some(pushed)) if pushed.version == self.policy.weights().active => {
+                tracing::debug!(robot = self.id, version = pushed.version, "already active");
+                None
+            }
+            Ok(Some(pushed)) => {
+                let taken = match self.policy.offer_weights(&pushed) {
+                    Ok(()) => {
+                        tracing::info!(
+                            robot = self.id,
+                            version = pushed.version,
+                            switch_at = pushed.switch_at,
+                            "weights validated, waiting for the team's switch"
+                        );
+                        true
+                    }
+                    Err(e) => {
+                        tracing::warn!(robot = self.id, "{e}");
+                        false
+                    }
+                };
+                Some((pushed, taken))
+            }
+            Ok(None) => None,
+            Err(e) => {
+                tracing::warn!(robot = self.id, "{e}");
+                None
+            }
+        }
+    }
+
+    /// Appends a step to the sensor log, if there is one; a log that cannot be written is
+    /// given up with a warning, and the robot goes on deciding.
+    fn log_sensors(&mut self, sensed: Option<&Sensed>, pushed: Option<&PushedWeights>) {
+        let (Some(log), Some(sensed)) = (self.sensor_log.as_mut(), sensed) else {
             return;
         };
-        match inbox.poll() {
-            Ok(Some(pushed)) => match self.policy.offer_weights(&pushed) {
-                Ok(()) => tracing::info!(
-                    robot = self.id,
-                    version = pushed.version,
-                    "weights validated, waiting for the team's switch"
-                ),
-                Err(e) => tracing::warn!(robot = self.id, "{e}"),
-            },
-            Ok(None) => {}
-            Err(e) => tracing::warn!(robot = self.id, "{e}"),
+        if let Err(e) = log.write(sensed, pushed) {
+            tracing::warn!(robot = self.id, "{e}; no more sensor log");
+            self.sensor_log = None;
         }
     }
 }
 
-/// Whether `sensed` may be used; repairs it in place, with a warning per defect.
-fn admit(guard: &mut ObservationGuard, sensed: &mut Sensed) -> bool {
-    let obs = &mut sensed.observation;
-    match guard.admit(obs) {
-        Ok(repairs) => {
+/// Schedules the switch a taken push names, for a team without world-sim; `next` is the
+/// first step it can still apply to.
+fn schedule(
+    scheduled: &mut Option<(u32, u64)>,
+    pushed: Option<&(PushedWeights, bool)>,
+    next: u64,
+    robot: RobotId,
+) {
+    let Some((pushed, true)) = pushed else {
+        return;
+    };
+    let Some(at) = pushed.switch_at else {
+        return;
+    };
+    if at < next {
+        tracing::warn!(
+            robot,
+            version = pushed.version,
+            "the push's switch step {at} has passed: switching at step {next}, later than a team that took it in time"
+        );
+    }
+    *scheduled = Some((pushed.version, at));
+}
+
+/// The observation `detections` make, if they may be used, with a warning per defect
+/// repaired.
+fn admit(guard: &mut ObservationGuard, detections: Detections) -> Option<Observation> {
+    let (robot, step) = (detections.robot, detections.step);
+    match guard.admit(detections) {
+        Ok((observation, repairs)) => {
             for repair in repairs {
-                tracing::warn!(
-                    robot = obs.robot,
-                    step = obs.step,
-                    "observation repaired: {repair}"
-                );
+                tracing::warn!(robot, step, "detections repaired: {repair}");
             }
-            true
+            Some(observation)
         }
         Err(why) => {
-            tracing::warn!(
-                robot = obs.robot,
-                step = obs.step,
-                "observation skipped: {why}"
-            );
-            false
+            tracing::warn!(robot, step, "detections skipped: {why}");
+            None
         }
     }
 }

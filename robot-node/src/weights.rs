@@ -13,3 +13,16 @@ pub trait WeightsInbox {
     /// The newest bundle pushed since the last poll, if any (never blocks).
     fn poll(&mut self) -> Result<Option<PushedWeights>, WeightsInboxError>;
 }
+
+/// Two inboxes polled as one, the first before the second: a replayed log's pushes and the
+/// live ones of a coordinator.
+pub struct BothInboxes<A, B>(pub A, pub B);
+
+impl<A: WeightsInbox, B: WeightsInbox> WeightsInbox for BothInboxes<A, B> {
+    fn poll(&mut self) -> Result<Option<PushedWeights>, WeightsInboxError> {
+        match self.0.poll()? {
+            Some(pushed) => Ok(Some(pushed)),
+            None => self.1.poll(),
+        }
+    }
+}

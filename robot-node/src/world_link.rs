@@ -9,7 +9,7 @@
 use crate::sensor::{Sensed, SensorError};
 use std::time::{Duration, Instant};
 use tracking::RobotId;
-use wire::DecodedObservation;
+use wire::DecodedDetections;
 
 /// The longest single wait, between looks at the stop and termination signals.
 pub(crate) const LIVENESS_PERIOD: Duration = Duration::from_millis(200);
@@ -37,26 +37,26 @@ pub(crate) trait WorldLink {
 pub(crate) fn keep_newest(
     newest: &mut Option<Sensed>,
     robot: RobotId,
-    decoded: DecodedObservation,
+    decoded: DecodedDetections,
     received: Instant,
 ) {
-    let observation = decoded.observation;
+    let detections = decoded.detections;
     for repair in decoded.repairs {
         tracing::warn!(
             robot,
-            step = observation.step,
-            "observation repaired: {repair}"
+            step = detections.step,
+            "detections repaired: {repair}"
         );
     }
     if let Some(old) = newest {
         tracing::warn!(
             robot,
-            step = old.observation.step,
+            step = old.detections.step,
             "fell behind: step skipped"
         );
     }
     *newest = Some(Sensed {
-        observation,
+        detections,
         received,
         weights_version: decoded.weights_version,
     });

@@ -1,49 +1,49 @@
 //! Bad sensor data at the `Sensor` boundary: every policy keeps deciding, no panic.
 //!
-//! The script feeds, between good observations: non-finite robot and target offsets, far
-//! more robots and targets than the wire holds, masks naming primitives that do not exist,
-//! the observer listed as its own neighbour, and steps that repeat or go backwards. What
-//! cannot be repaired is skipped; everything else reaches the policy repaired.
+//! The script feeds, between good readings: non-finite robot and target offsets, far more
+//! robots and targets than the wire holds, a pose off the area, detections far beyond any
+//! sensor's reach, a pose that is not a number, the observer listed as its own neighbour,
+//! and steps that repeat or go backwards. What cannot be repaired is skipped; everything
+//! else reaches the policy repaired.
 
 use nalgebra::Vector2;
 use robot_node::policy::{Decent, Gnn, Myopic};
 use robot_node::{InProcessNet, Neighbourhood, Policy, Robot, ScriptedSensor};
 use std::time::Duration;
 use tracking::ActionReport;
-use tracking::{Observation, SensedRobot, SensedTarget};
+use tracking::{DetectedTarget, Detections, Observation, SensedRobot};
 use wire::{MAX_SENSED_ROBOTS, MAX_SENSED_TARGETS};
 
 const ME: u32 = 3;
 
-fn good(step: u64) -> Observation {
-    Observation {
+fn good(step: u64) -> Detections {
+    Detections {
         step,
         robot: ME,
+        pose: Vector2::new(50.0, 50.0),
         robots: vec![SensedRobot {
             id: 1,
             offset: Vector2::new(4.0, -2.0),
         }],
         targets: (0..6)
-            .map(|i| SensedTarget {
+            .map(|i| DetectedTarget {
                 id: i,
-                offset: Vector2::new(i as f32 - 3.0, 1.0),
-                primitives: 1 << (i % 5),
+                offset: Vector2::new(i as f32 * 5.0 - 15.0, 1.0),
             })
             .collect(),
     }
 }
 
 /// The script, and the steps a robot must decide on (the admissible ones).
-fn script() -> (Vec<Observation>, Vec<u64>) {
+fn script() -> (Vec<Detections>, Vec<u64>) {
     let mut non_finite = good(1);
     non_finite.robots.push(SensedRobot {
         id: 2,
         offset: Vector2::new(f32::NAN, 0.0),
     });
-    non_finite.targets.push(SensedTarget {
+    non_finite.targets.push(DetectedTarget {
         id: 50,
         offset: Vector2::new(f32::INFINITY, f32::NEG_INFINITY),
-        primitives: 3,
     });
 
     let mut crowded = good(2);
@@ -54,30 +54,38 @@ fn script() -> (Vec<Observation>, Vec<u64>) {
         })
         .collect();
     crowded.targets = (0..MAX_SENSED_TARGETS as u32 * 2)
-        .map(|id| SensedTarget {
+        .map(|id| DetectedTarget {
             id,
             offset: Vector2::new((id % 23) as f32 - 11.0, (id % 19) as f32 - 9.0),
-            primitives: 0xff,
         })
         .collect();
 
-    let mut empty_masks = good(3);
-    for t in &mut empty_masks.targets {
-        t.primitives = 0;
+    let mut off_area = good(3);
+    off_area.pose = Vector2::new(-30.0, 98.0);
+
+    let mut far = good(4);
+    far.robots[0].offset = Vector2::new(1e6, 0.0);
+    for t in &mut far.targets {
+        t.offset = Vector2::new(-1e9, 3e8);
     }
 
+    let mut lost = good(5);
+    lost.pose = Vector2::new(f32::NAN, 10.0);
+
     let backwards = good(1);
-    let repeated = good(3);
-    let observations = vec![
+    let repeated = good(4);
+    let readings = vec![
         good(0),
         non_finite,
         crowded,
-        empty_masks,
+        off_area,
+        far,
+        lost,
         backwards,
         repeated,
         good(7),
     ];
-    (observations, vec![0, 1, 2, 3, 7])
+    (readings, vec![0, 1, 2, 3, 4, 7])
 }
 
 /// A decision log the test can read back after the robot wrote it.
@@ -101,12 +109,12 @@ fn run(policy: Box<dyn Policy>) -> Vec<ActionReport> {
 
 /// The robot's actions on the script, and its decision log (one JSON value per decision).
 fn run_logged(policy: Box<dyn Policy>) -> (Vec<ActionReport>, Vec<serde_json::Value>) {
-    let (observations, _) = script();
+    let (readings, _) = script();
     let log = SharedLog::default();
     let net = InProcessNet::new();
     let mut robot = Robot {
         id: ME,
-        sensor: ScriptedSensor::new(observations.into_iter()),
+        sensor: ScriptedSensor::new(readings.into_iter()),
         actuator: Vec::new(),
         policy,
         hood: Neighbourhood::new(Box::new(net.radio(ME)), Duration::from_millis(1)),
@@ -114,6 +122,7 @@ fn run_logged(policy: Box<dyn Policy>) -> (Vec<ActionReport>, Vec<serde_json::Va
         slow: None,
         weights: None,
         decisions: Some(Box::new(log.clone())),
+        sensor_log: None,
     };
     let summary = robot.run().expect("bad readings never stop a robot");
     assert_eq!(summary.policy_errors, 0);
@@ -162,15 +171,11 @@ fn gnn_keeps_deciding_through_bad_readings() {
 }
 
 /// A user's own sensor, written against the `Sensor` trait alone: it validates nothing.
-struct RawSensor(std::vec::IntoIter<Observation>);
+struct RawSensor(std::vec::IntoIter<Detections>);
 
 impl robot_node::Sensor for RawSensor {
     fn next(&mut self) -> Result<Option<robot_node::Sensed>, robot_node::SensorError> {
-        Ok(self.0.next().map(|observation| robot_node::Sensed {
-            observation,
-            received: std::time::Instant::now(),
-            weights_version: 0,
-        }))
+        Ok(self.0.next().map(robot_node::Sensed::now))
     }
 }
 
@@ -190,22 +195,21 @@ impl Policy for Witness {
 
 #[test]
 fn a_custom_sensor_gets_the_same_repairs_and_step_rules() {
-    let (mut observations, expected) = script();
+    let (mut readings, expected) = script();
     let mut foreign = good(5);
     foreign.robot = ME + 1;
-    observations.insert(4, foreign);
+    readings.insert(4, foreign);
     let mut self_listed = good(8);
     self_listed.robots.push(SensedRobot {
         id: ME,
         offset: Vector2::new(1.0, 1.0),
     });
-    self_listed.targets[0].primitives = 0xe1;
-    observations.push(self_listed);
+    readings.push(self_listed);
     let seen = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
     let net = InProcessNet::new();
     let mut robot = Robot {
         id: ME,
-        sensor: RawSensor(observations.into_iter()),
+        sensor: RawSensor(readings.into_iter()),
         actuator: Vec::new(),
         policy: Box::new(Witness(std::rc::Rc::clone(&seen))),
         hood: Neighbourhood::new(Box::new(net.radio(ME)), Duration::from_millis(1)),
@@ -213,6 +217,7 @@ fn a_custom_sensor_gets_the_same_repairs_and_step_rules() {
         slow: None,
         weights: None,
         decisions: None,
+        sensor_log: None,
     };
     robot.run().expect("bad readings never stop a robot");
     let seen = seen.borrow();
@@ -239,11 +244,20 @@ fn a_custom_sensor_gets_the_same_repairs_and_step_rules() {
                 .all(|t| t.primitives != 0 && t.primitives < 1 << 5)
         );
     }
-    assert_eq!(seen.last().unwrap().targets[0].primitives, 0x01);
-    assert!(
-        seen[3].targets.is_empty(),
-        "targets with empty masks are dropped"
+    let at = |step| seen.iter().find(|o| o.step == step).unwrap();
+    assert_eq!(
+        at(8).robots.len(),
+        1,
+        "the observer is not its own neighbour"
     );
+    assert_eq!(at(0).targets.len(), 6);
+    assert!(
+        at(4).targets.is_empty() && at(4).robots.is_empty(),
+        "detections beyond any reach are dropped"
+    );
+    // Off the area, the robot is moved to its nearest cell, (0, 98): the targets to its left
+    // are off the area and no sweep covers them.
+    assert!(!at(3).targets.is_empty() && at(3).targets.len() < 6);
 }
 
 /// `robot-node --replay` on `text` as robot `ME`: its exit code and stdout.
@@ -273,11 +287,11 @@ fn replay(name: &str, text: &str) -> (Option<i32>, String) {
 }
 
 #[test]
-fn a_replay_without_a_valid_observation_of_the_robot_is_bad_input() {
-    let (code, out) = replay("garbage", "not json\n{\"also\": \"not an observation\"}\n");
+fn a_replay_without_a_valid_line_of_the_robot_is_bad_input() {
+    let (code, out) = replay("garbage", "not json\n{\"also\": \"not a reading\"}\n");
     assert_eq!(code, Some(2));
     assert!(out.is_empty());
-    let other_robot = serde_json::to_string(&Observation {
+    let other_robot = serde_json::to_string(&Detections {
         robot: 1,
         ..good(0)
     })

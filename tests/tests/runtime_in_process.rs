@@ -6,39 +6,37 @@ use robot_node::{InProcessNet, Neighbourhood, Policy, Robot, ScriptedSensor};
 use std::time::{Duration, Instant};
 use tracking::ActionReport;
 use tracking::planner::decent;
-use tracking::{Observation, Primitive};
+use tracking::{Detections, Primitive, RobotConfig};
 use world_sim::Scenario;
 use world_sim::serve::{Episode, Pace, Received, ServeError, StepRecord, Team, run_episode};
 
-/// The paper scenario's robots (the map's size does not enter a decision).
-const ROBOT: tracking::RobotConfig = tracking::RobotConfig::PAPER;
-
-/// Every robot decides on its observation, each in its own thread, over one in-process net.
+/// Every robot, configured as `config`, decides on its detections, each in its own thread,
+/// over one in-process net.
 fn decide_in_threads(
-    observations: &[Observation],
-    policy: impl Fn() -> Box<dyn Policy> + Sync,
+    config: RobotConfig,
+    detections: &[Detections],
+    policy: impl Fn(RobotConfig) -> Box<dyn Policy> + Sync,
 ) -> Vec<ActionReport> {
     let net = InProcessNet::new();
-    let radios: Vec<_> = (0..observations.len() as u32)
-        .map(|i| net.radio(i))
-        .collect();
+    let radios: Vec<_> = (0..detections.len() as u32).map(|i| net.radio(i)).collect();
     std::thread::scope(|scope| {
-        let handles: Vec<_> = observations
+        let handles: Vec<_> = detections
             .iter()
             .zip(radios)
-            .map(|(obs, radio)| {
+            .map(|(reading, radio)| {
                 let policy = &policy;
                 scope.spawn(move || {
                     let mut robot = Robot {
-                        id: obs.robot,
-                        sensor: ScriptedSensor::new(std::iter::once(obs.clone())),
+                        id: reading.robot,
+                        sensor: ScriptedSensor::new(std::iter::once(reading.clone())),
                         actuator: Vec::new(),
-                        policy: policy(),
+                        policy: policy(config),
                         hood: Neighbourhood::new(Box::new(radio), Duration::from_secs(10)),
-                        config: ROBOT,
+                        config,
                         slow: None,
                         weights: None,
                         decisions: None,
+                        sensor_log: None,
                     };
                     robot.run().expect("an in-process robot never fails");
                     robot.actuator
@@ -52,8 +50,8 @@ fn decide_in_threads(
     })
 }
 
-fn decent_policy() -> Box<dyn Policy> {
-    Box::new(Decent { robot: ROBOT })
+fn decent_policy(robot: RobotConfig) -> Box<dyn Policy> {
+    Box::new(Decent { robot })
 }
 
 #[test]
@@ -68,7 +66,11 @@ fn decent_over_the_in_process_radio_equals_the_planner() {
             let graph = world.graph();
             linked_steps += usize::from(graph.edge_count() > 0);
             let expected = decent(&table, &graph);
-            let reports = decide_in_threads(&world.observations(episode.step()), decent_policy);
+            let reports = decide_in_threads(
+                world.robot_config(),
+                &world.detections(episode.step()),
+                decent_policy,
+            );
             let mut actions = vec![None; robots];
             for r in &reports {
                 assert_eq!(r.step, episode.step());
@@ -85,12 +87,13 @@ fn decent_over_the_in_process_radio_equals_the_planner() {
 
 /// A team of in-process robots, as world-sim's loop sees it.
 struct ThreadTeam {
-    observations: Vec<Observation>,
+    config: RobotConfig,
+    detections: Vec<Detections>,
 }
 
 impl Team for ThreadTeam {
-    fn observe(&mut self, _: u64, _: u32, observations: &[Observation]) -> Result<(), ServeError> {
-        self.observations = observations.to_vec();
+    fn observe(&mut self, _: u64, _: u32, detections: &[Detections]) -> Result<(), ServeError> {
+        self.detections = detections.to_vec();
         Ok(())
     }
 
@@ -101,7 +104,7 @@ impl Team for ThreadTeam {
         actions: &mut [Option<Received>],
     ) -> Result<u32, ServeError> {
         // Robot 0 is "dead": its action never arrives.
-        for r in decide_in_threads(&self.observations, decent_policy) {
+        for r in decide_in_threads(self.config, &self.detections, decent_policy) {
             if r.robot != 0 {
                 actions[r.robot as usize] = Some(Received {
                     action: tracking::ActionReport {
@@ -127,7 +130,8 @@ fn the_served_episode_records_what_the_team_did_and_replays() {
     let mut episode = Episode::new(&scenario, robots, seed).unwrap();
     let mut record = Vec::new();
     let mut team = ThreadTeam {
-        observations: Vec::new(),
+        config: episode.world().robot_config(),
+        detections: Vec::new(),
     };
     let summary = run_episode(
         &mut episode,

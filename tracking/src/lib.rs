@@ -2,7 +2,8 @@
 //!
 //! Everything that both the simulated world and a real robot need lives here: the motion
 //! [`Primitive`]s, the grid [`geometry`], the [`CoverageSet`]s a primitive sweeps, the
-//! [`Observation`] a robot's sensors report and its validation, the [`ActionReport`] a robot
+//! [`Detections`] a robot's sensors report, the [`Observation`] a robot makes of them and
+//! their validation, the [`ActionReport`] a robot
 //! sends, the [`NeighbourMessage`]s neighbours exchange, the communication [`graph`], and the
 //! submodular [`planner`]s that choose one primitive per robot.
 //!
@@ -26,7 +27,7 @@ pub use action::{ActionReport, MessagesSent};
 pub use coverage::{CoverageSet, CoverageTable, CoveredTargets};
 pub use geometry::{Cell, Geometry, Grid, Rect};
 pub use message::{Control, CoverageMessage, GnnMessage, MessageKind, NeighbourMessage, Tag};
-pub use observation::{Observation, SensedRobot, SensedTarget};
+pub use observation::{DetectedTarget, Detections, Observation, SensedRobot, SensedTarget};
 pub use policy::PolicyKind;
 pub use primitive::{Action, Primitive};
 pub use robot_config::RobotConfig;

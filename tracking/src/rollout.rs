@@ -25,8 +25,28 @@ pub const NO_VERSION: u32 = 0;
 pub struct PushedWeights {
     pub version: u32,
     pub bytes: Vec<u8>,
-    /// The team key's signature of `bytes`, if the pusher signed them.
+    /// The team key's signature of [`PushedWeights::signed_message`], if the pusher signed.
     pub signature: Option<[u8; 64]>,
+    /// The step from which the team decides with this version, for a team without a
+    /// process that numbers its steps (on a team clock, a future slot); `None` when world-sim
+    /// announces the switch.
+    pub switch_at: Option<u64>,
+}
+
+impl PushedWeights {
+    /// What the team key signs: the bundle, followed by the switch step when the push names
+    /// one, so that neither can be changed on the way.
+    pub fn signed_message(&self) -> std::borrow::Cow<'_, [u8]> {
+        match self.switch_at {
+            None => std::borrow::Cow::Borrowed(&self.bytes),
+            Some(step) => {
+                let mut message = self.bytes.clone();
+                message.extend_from_slice(b"switch-at");
+                message.extend_from_slice(&step.to_le_bytes());
+                std::borrow::Cow::Owned(message)
+            }
+        }
+    }
 }
 
 /// Which weights versions a robot holds, as it reports them with every action.

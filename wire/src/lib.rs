@@ -3,7 +3,7 @@
 //!
 //! Every process of a run (world-sim, the robots, the launcher, a coordinator pushing
 //! weights) speaks through this crate, so the payload layouts, the service names, the port
-//! limits and every encode/decode exist once. The domain types (`tracking`'s observation,
+//! limits and every encode/decode exist once. The domain types (`tracking`'s detections,
 //! action report and neighbour messages) know nothing of it: they are converted here, at the
 //! boundary, and nowhere else.
 //!
@@ -11,7 +11,7 @@
 //!
 //! | service | kind | from -> to |
 //! |---|---|---|
-//! | `tt/R/robot/i/observation` | [`WireObservation`] | world-sim -> robot i |
+//! | `tt/R/robot/i/observation` | [`WireDetections`] | world-sim -> robot i |
 //! | `tt/R/robot/i/wake-sensor` | event | world-sim -> robot i, after an observation or stop |
 //! | `tt/R/robot/i/coverage` | [`WireCoverage`] | neighbours -> robot i (decent) |
 //! | `tt/R/robot/i/gnn` | [`WireGnnMessage`] | neighbours -> robot i (gnn) |
@@ -34,14 +34,14 @@ pub use cleanup::{
 };
 pub use clock::monotonic_ns;
 pub use convert::{
-    DecodedObservation, Discarded, decode_action, decode_control, decode_coverage, decode_gnn,
-    decode_observation, decode_weights, encode_action, encode_control, encode_coverage, encode_gnn,
-    encode_observation, encode_weights_header,
+    DecodedDetections, Discarded, decode_action, decode_control, decode_coverage,
+    decode_detections, decode_gnn, decode_weights, encode_action, encode_control, encode_coverage,
+    encode_detections, encode_gnn, encode_weights_header,
 };
 pub use hosts::{Hosts, SIM_HOST};
 pub use payload::*;
 pub use service::{
-    COORDINATOR_NODE, EventLimits, EventService, Ipc, PubSub, PubSubLimits, RunName, SIM_NODE,
-    Topic, Wake, WeightsService, WireError, iceoryx, open_existing_topic, open_existing_wake,
-    open_topic, open_wake, open_weights, quiet_iceoryx_log, robot_node_name,
+    COORDINATOR_NODE, EventLimits, EventService, Ipc, PubSub, PubSubLimits, RECORDER_NODE, RunName,
+    SIM_NODE, Topic, Wake, WeightsService, WireError, iceoryx, open_existing_topic,
+    open_existing_wake, open_topic, open_wake, open_weights, quiet_iceoryx_log, robot_node_name,
 };

@@ -8,9 +8,9 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Robots a run is sized for: every service's port and node limits admit this many robots.
 pub const MAX_ROBOTS: usize = 128;
-/// Sensed robots an observation carries.
+/// Sensed robots a robot's detections carry.
 pub const MAX_SENSED_ROBOTS: usize = 128;
-/// Sensed targets an observation (and a coverage message) carries.
+/// Sensed targets a robot's detections (and a coverage message) carry.
 pub const MAX_SENSED_TARGETS: usize = 512;
 /// Length of the vector a GNN message carries: the widest layer of the network.
 pub const MAX_VECTOR: usize = 128;
@@ -28,23 +28,22 @@ pub struct WireSensedRobot {
     pub dy: f32,
 }
 
-/// A target seen by the camera, with the mask of primitives that cover it.
+/// A target seen by the camera.
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("tt::WireSensedTarget/1")]
-pub struct WireSensedTarget {
+#[type_name("tt::WireDetectedTarget/1")]
+pub struct WireDetectedTarget {
     pub id: u32,
     pub dx: f32,
     pub dy: f32,
-    pub primitives: u8,
-    pub _pad: [u8; 3],
 }
 
-/// Robot `robot`'s observation at `step`, as world-sim publishes it.
+/// Robot `robot`'s sensor readings at `step` (`tracking::Detections`), as world-sim
+/// publishes them.
 #[derive(Clone, Copy, Debug, ZeroCopySend)]
 #[repr(C)]
-#[type_name("tt::WireObservation/1")]
-pub struct WireObservation {
+#[type_name("tt::WireDetections/1")]
+pub struct WireDetections {
     /// Hash of the run name ([`crate::RunName::id`]).
     pub run: u64,
     pub step: u64,
@@ -56,8 +55,11 @@ pub struct WireObservation {
     pub weights_version: u32,
     pub robot_count: u32,
     pub target_count: u32,
+    /// The robot's pose in the area, in cells.
+    pub pose_x: f32,
+    pub pose_y: f32,
     pub robots: [WireSensedRobot; MAX_SENSED_ROBOTS],
-    pub targets: [WireSensedTarget; MAX_SENSED_TARGETS],
+    pub targets: [WireDetectedTarget; MAX_SENSED_TARGETS],
 }
 
 /// One exchange of the GNN: the sender's vector at `(step, layer, hop)`.
@@ -149,7 +151,7 @@ pub struct WireControl {
 /// The user header of a weights sample, whose payload is the bundle's bytes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("tt::WireWeightsHeader/2")]
+#[type_name("tt::WireWeightsHeader/3")]
 pub struct WireWeightsHeader {
     pub run: u64,
     /// The bundle's version as its sender states it; the receiver validates the bundle.
@@ -158,6 +160,10 @@ pub struct WireWeightsHeader {
     pub signed: u32,
     pub len: u64,
     pub signature: [u8; 64],
+    /// 1 if the push names the step the team switches at (`switch_step`), else 0.
+    pub has_switch: u32,
+    pub _pad: u32,
+    pub switch_step: u64,
 }
 
 impl Default for WireWeightsHeader {
@@ -168,14 +174,17 @@ impl Default for WireWeightsHeader {
             signed: 0,
             len: 0,
             signature: [0; 64],
+            has_switch: 0,
+            _pad: 0,
+            switch_step: 0,
         }
     }
 }
 
-impl WireObservation {
-    /// An observation with nothing sensed.
-    pub fn empty(run: u64, step: u64, robot: u32) -> WireObservation {
-        WireObservation {
+impl WireDetections {
+    /// Readings with nothing sensed.
+    pub fn empty(run: u64, step: u64, robot: u32) -> WireDetections {
+        WireDetections {
             run,
             step,
             stamp_ns: 0,
@@ -183,8 +192,10 @@ impl WireObservation {
             weights_version: 0,
             robot_count: 0,
             target_count: 0,
+            pose_x: 0.0,
+            pose_y: 0.0,
             robots: [WireSensedRobot::default(); MAX_SENSED_ROBOTS],
-            targets: [WireSensedTarget::default(); MAX_SENSED_TARGETS],
+            targets: [WireDetectedTarget::default(); MAX_SENSED_TARGETS],
         }
     }
 }

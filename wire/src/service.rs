@@ -6,9 +6,9 @@
 //!
 //! A run can span hosts ([`RunName::on_host`]): each host is its own iceoryx2 domain, with
 //! its own root directory and prefix, and the hosts are joined by zenoh (`crate::zenoh`).
-//! Host 0 is world-sim's and keeps the single-host names, so a run on one host is unchanged. iceoryx2
-//! refuses an opener that asks for more ports than the creator reserved, so the limits are
-//! a function of the topic alone, decided once in [`Topic::limits`] and [`Wake::limits`].
+//! Host 0 is world-sim's and keeps the single-host names. iceoryx2 refuses an opener that
+//! asks for more ports than the creator reserved, so the limits are a function of the topic
+//! alone, decided once in [`Topic::limits`] and [`Wake::limits`].
 
 use super::payload::{MAX_ROBOTS, WireWeightsHeader};
 use iceoryx2::config::Config;
@@ -30,10 +30,9 @@ pub type EventService = event::PortFactory<Ipc>;
 /// Where every run keeps its iceoryx2 node and service files: a memory file system.
 pub const ROOT_DIR: &str = "/dev/shm/iceoryx2/";
 
-/// Sets iceoryx2's own console log to errors only, unless `IOX2_LOG_LEVEL` (trace, debug,
-/// info, warn, error, fatal) says otherwise. Its warnings are noise here: the run's config is
-/// defined in code ([`RunName::config`]), yet iceoryx2 warns that no config file was found
-/// whenever it falls back to its global config. Every binary calls this at start.
+/// Sets iceoryx2's console log to errors only, unless `IOX2_LOG_LEVEL` says otherwise: the
+/// run's config is defined in code ([`RunName::config`]), yet iceoryx2 warns of a missing
+/// config file. Every binary calls this at start.
 pub fn quiet_iceoryx_log() {
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
 }
@@ -42,6 +41,8 @@ pub fn quiet_iceoryx_log() {
 pub const SIM_NODE: &str = "world-sim";
 /// The name of a coordinator's node while it pushes weights into a run.
 pub const COORDINATOR_NODE: &str = "coordinator";
+/// The node of a launcher recording the actions of a team without world-sim.
+pub const RECORDER_NODE: &str = "recorder";
 
 /// The name of robot `id`'s node.
 pub fn robot_node_name(id: RobotId) -> String {
@@ -227,13 +228,13 @@ impl std::str::FromStr for RunName {
 /// A publish-subscribe service of a run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Topic {
-    /// world-sim -> robot `i`: its [`WireObservation`](super::WireObservation)s.
+    /// world-sim -> robot `i`: its [`WireDetections`](super::WireDetections)s.
     Observation(RobotId),
     /// Any neighbour -> robot `i`: [`WireGnnMessage`](super::WireGnnMessage)s (its inbox).
     Gnn(RobotId),
     /// Any neighbour -> robot `i`: [`WireCoverage`](super::WireCoverage)s (its inbox).
     Coverage(RobotId),
-    /// Every robot -> world-sim: [`WireAction`](super::WireAction)s.
+    /// Every robot -> world-sim (or a recorder): [`WireAction`](super::WireAction)s.
     Action,
     /// world-sim or the launcher -> every robot: [`WireControl`](super::WireControl).
     Control,

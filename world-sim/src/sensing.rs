@@ -1,18 +1,21 @@
-//! The observation model: what each robot's range sensor and camera report of the world.
+//! The observation model: what each robot's sensors report of the world.
 //!
-//! The range sensor returns every other robot within `r_s` (co-located ones included), with
-//! its id and relative position; the camera, every target that at least one primitive would
-//! sweep, with its id, relative position and the mask of primitives that cover it.
+//! Each robot is told its own cell (its pose); the range sensor returns every other robot
+//! within `r_s` (co-located ones included), with its id and relative position; the camera,
+//! every target that at least one primitive would sweep, with its id and relative position.
+//! Which primitive covers which target is the robot's to compute
+//! ([`tracking::Detections::perceive`]), as a robot with real sensors does.
 
 use crate::world::World;
 use nalgebra::Vector2;
-use tracking::{CoverageTable, Observation, Primitive, RobotId, SensedRobot, SensedTarget};
+use tracking::{CoverageTable, DetectedTarget, Detections, Observation, RobotId, SensedRobot};
 
 impl World {
-    /// Robot `robot`'s observation at `step`, given the world's coverage table.
-    pub fn observe(&self, table: &CoverageTable, robot: usize, step: u64) -> Observation {
+    /// Robot `robot`'s detections at `step`, given the world's coverage table.
+    pub fn detect(&self, table: &CoverageTable, robot: usize, step: u64) -> Detections {
         let me = self.robots[robot];
         let r2 = f64::from(self.sensing_range) * f64::from(self.sensing_range);
+        let offset = |x: i32, y: i32| Vector2::new((x - me.x) as f32, (y - me.y) as f32);
         let robots = self
             .robots
             .iter()
@@ -20,46 +23,49 @@ impl World {
             .filter(|&(j, &q)| j != robot && (me.distance_squared(q) as f64) <= r2)
             .map(|(j, &q)| SensedRobot {
                 id: j as RobotId,
-                offset: Vector2::new((q.x - me.x) as f32, (q.y - me.y) as f32),
+                offset: offset(q.x, q.y),
             })
             .collect();
-        // Every set is sorted by id; merge the five into one list with a mask per target.
-        let mut targets: Vec<SensedTarget> = Vec::new();
-        for p in Primitive::ALL {
-            for &t in table.set(robot, p).members() {
-                let bit = 1u8 << p.index();
-                match targets.binary_search_by_key(&t, |s| s.id) {
-                    Ok(i) => targets[i].primitives |= bit,
-                    Err(i) => {
-                        let cell = self.targets[t as usize];
-                        targets.insert(
-                            i,
-                            SensedTarget {
-                                id: t,
-                                offset: Vector2::new(
-                                    (cell.x - me.x) as f32,
-                                    (cell.y - me.y) as f32,
-                                ),
-                                primitives: bit,
-                            },
-                        );
-                    }
+        // The camera reaches the union of the five sweeps; every set is sorted by id.
+        let mut ids: Vec<u32> = tracking::Primitive::ALL
+            .iter()
+            .flat_map(|&p| table.set(robot, p).members().iter().copied())
+            .collect();
+        ids.sort_unstable();
+        ids.dedup();
+        let targets = ids
+            .into_iter()
+            .map(|t| {
+                let cell = self.targets[t as usize];
+                DetectedTarget {
+                    id: t,
+                    offset: offset(cell.x, cell.y),
                 }
-            }
-        }
-        Observation {
+            })
+            .collect();
+        Detections {
             step,
             robot: robot as RobotId,
+            pose: Vector2::new(me.x as f32, me.y as f32),
             robots,
             targets,
         }
     }
 
-    /// Every robot's observation at `step`.
-    pub fn observations(&self, step: u64) -> Vec<Observation> {
+    /// Every robot's detections at `step`.
+    pub fn detections(&self, step: u64) -> Vec<Detections> {
         let table = self.coverage_table();
         (0..self.robots.len())
-            .map(|r| self.observe(&table, r, step))
+            .map(|r| self.detect(&table, r, step))
+            .collect()
+    }
+
+    /// Every robot's observation at `step`: its detections as the robot perceives them.
+    pub fn observations(&self, step: u64) -> Vec<Observation> {
+        let config = self.robot_config();
+        self.detections(step)
+            .iter()
+            .map(|d| d.perceive(&config).0)
             .collect()
     }
 }
@@ -73,17 +79,24 @@ mod tests {
     use tracking::{CoverageTable, Primitive};
 
     #[test]
-    fn observed_sets_equal_the_worlds_coverage_sets() {
+    fn perceived_sets_equal_the_worlds_coverage_sets() {
         let s = Scenario::resolve("paper").unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         for _ in 0..20 {
             let w = World::generate(&s, 20, &mut rng);
             let table = w.coverage_table();
-            let observed =
-                CoverageTable::from_sets(w.observations(0).iter().map(|o| o.coverage_sets()));
-            for r in 0..20 {
+            let observations = w.observations(0);
+            let observed = CoverageTable::from_sets(observations.iter().map(|o| o.coverage_sets()));
+            for (r, o) in observations.iter().enumerate() {
+                // The robot's masks name exactly the world's sets, target by target.
                 for p in Primitive::ALL {
-                    assert_eq!(table.set(r, p).len(), observed.set(r, p).len());
+                    let ids: Vec<u32> = o
+                        .targets
+                        .iter()
+                        .filter(|t| t.covered_by(p))
+                        .map(|t| t.id)
+                        .collect();
+                    assert_eq!(table.set(r, p).members(), &ids[..], "robot {r} {p}");
                 }
             }
             // Same objective on every joint choice tried.
@@ -103,7 +116,7 @@ mod tests {
             tracking::Cell::new(22, 26),
             tracking::Cell::new(22, 27),
         ];
-        let o = w.observations(3);
+        let o = w.detections(3);
         // (12, 16) is exactly 20 away; (12, 17) is not.
         assert_eq!(o[0].robots.len(), 1);
         assert_eq!(o[0].robots[0].id, 1);

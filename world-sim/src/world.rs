@@ -10,7 +10,7 @@ use crate::scenario::{Scenario, TargetMotion};
 use rand::{Rng, RngExt};
 use tracking::coverage::TargetIndex;
 use tracking::graph::CommGraph;
-use tracking::{Cell, CoverageTable, Geometry, Primitive};
+use tracking::{Cell, CoverageTable, Geometry, Primitive, RobotConfig};
 
 /// Draws with `require_link` give up after this many graphs without an edge.
 const MAX_REDRAWS: usize = 10_000;
@@ -97,6 +97,15 @@ impl World {
             target_speed: scenario.targets.speed,
             robots,
             targets,
+        }
+    }
+
+    /// What each of its robots is configured with: the map's geometry and the ranges.
+    pub fn robot_config(&self) -> RobotConfig {
+        RobotConfig {
+            geometry: self.geometry,
+            sensing_range: self.sensing_range,
+            communication_range: self.communication_range,
         }
     }
 

@@ -24,6 +24,11 @@ pub struct PushArgs {
     /// half rejects unsigned bundles.
     #[arg(long, value_name = "FILE")]
     key: Option<PathBuf>,
+    /// The step from which the team switches to the bundle: for a team on a team clock,
+    /// with no world-sim to announce the switch (a future slot: step = floor((now - epoch) /
+    /// period)). With world-sim, it announces the switch and this is not needed.
+    #[arg(long, value_name = "STEP")]
+    switch_at_step: Option<u64>,
     /// Push the file even if it does not parse as a bundle (to exercise the robots' own
     /// validation).
     #[arg(long)]
@@ -60,6 +65,7 @@ pub(super) fn push(args: &PushArgs) -> Result<(), CliError> {
         bundle: &bytes,
         version: args.version,
         key: key.as_ref(),
+        switch_at: args.switch_at_step,
         timeout: Duration::from_millis(args.timeout_ms),
         network: session.as_ref(),
     })?;

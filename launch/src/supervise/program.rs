@@ -142,6 +142,21 @@ fn fault_args(config: &TeamConfig) -> Vec<OsString> {
     args
 }
 
+/// Robot `id`'s sensor log: the one it writes, or the one it replays on the team clock.
+fn sensor_log_args(config: &TeamConfig, id: u32) -> Vec<OsString> {
+    let mut args: Vec<OsString> = Vec::new();
+    if let Some(dir) = &config.record_sensors {
+        let log = crate::replay::log_path(dir, id);
+        args.extend(["--record-sensors".into(), log.into_os_string()]);
+    }
+    if let Some(replay) = &config.replay {
+        let log = crate::replay::log_path(&replay.logs.dir, id);
+        args.extend(["--replay".into(), log.into_os_string()]);
+        args.extend(replay.clock.args().into_iter().map(OsString::from));
+    }
+    args
+}
+
 /// A zenoh endpoint on loopback whose port the OS picks.
 pub const LOOPBACK_ANY_PORT: &str = "tcp/127.0.0.1:0";
 
@@ -177,6 +192,7 @@ pub fn robot_args(config: &TeamConfig, id: u32) -> Vec<OsString> {
     }
     args.extend(network_args(config));
     args.extend(fault_args(config));
+    args.extend(sensor_log_args(config, id));
     if let Some(own) = own {
         args.extend(own.args.iter().map(OsString::from));
     }

@@ -13,6 +13,13 @@ use wire::{RunName, cleanup_run, leftover_files};
 use world_sim::Scenario;
 use world_sim::serve::{Episode, StepRecord};
 
+/// The lines of `text` that end with a newline: a writer appending a line may be caught
+/// half-way by a reader of the file.
+pub fn complete_lines(text: &str) -> impl Iterator<Item = &str> {
+    let end = text.rfind('\n').map_or(0, |i| i + 1);
+    text[..end].lines()
+}
+
 /// The launcher's binary, which hosts `world-sim serve` (`launch __world-sim`) and
 /// `robot-node` (`launch __robot`) with exactly their arguments and exit codes.
 pub const HOST: &str = env!("CARGO_BIN_EXE_launch");
@@ -189,9 +196,8 @@ impl Team {
 
     /// Robot `i`'s logged decisions.
     pub fn decisions(&self, i: usize) -> Vec<serde_json::Value> {
-        std::fs::read_to_string(&self.decisions[i])
-            .unwrap_or_default()
-            .lines()
+        let text = std::fs::read_to_string(&self.decisions[i]).unwrap_or_default();
+        complete_lines(&text)
             .map(|l| serde_json::from_str(l).expect("a complete decision line"))
             .collect()
     }
@@ -208,10 +214,10 @@ impl Team {
         }
     }
 
+    /// The record's complete lines: a line still being written (no newline yet) is not one.
     pub fn lines(&self) -> Vec<StepRecord> {
-        std::fs::read_to_string(&self.record)
-            .unwrap_or_default()
-            .lines()
+        let text = std::fs::read_to_string(&self.record).unwrap_or_default();
+        complete_lines(&text)
             .map(|l| serde_json::from_str(l).expect("a complete record line"))
             .collect()
     }
@@ -386,4 +392,15 @@ pub fn assert_gnn_matches_batched(test: &str, robots: u32, hosts: u32, steps: u6
     assert!(linked > 0, "some steps must exercise communication");
     cleanup_run(&run).unwrap();
     assert_no_files(&run);
+}
+
+/// A valid bundle with other weights than the shipped one (a freshly initialized network).
+pub fn other_bundle() -> Vec<u8> {
+    let shipped = models::default_bundle();
+    let device = burn::prelude::Device::flex();
+    device.seed(99);
+    let gnn = models::Gnn::new(&shipped.manifest().architecture, &device).unwrap();
+    models::Bundle::from_gnn(shipped.manifest().clone(), &gnn)
+        .unwrap()
+        .to_bytes()
 }

@@ -8,6 +8,7 @@ pub use robot_config::RobotConfigArgs;
 use crate::actuator::JsonLinesActuator;
 use crate::ipc::{self, IpcError, IpcRobot};
 use crate::policy::{Decent, Gnn, Myopic, Random};
+use crate::sensor::log::SensorLogWriter;
 use crate::weights::WeightsInbox;
 use crate::{
     Actuator, Neighbourhood, Policy, Radio, ReplaySensor, Robot, RobotError, RunSummary, Sensor,
@@ -51,10 +52,18 @@ pub struct RobotArgs {
     /// Seed of the random policy (each robot draws its own stream from it).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Read observations from this JSON-lines file instead of world-sim, and print actions
-    /// as JSON lines.
-    #[arg(long)]
+    /// Read this robot's readings from a sensor log (`--record-sensors`) instead of
+    /// world-sim. Back to back, actions printed as JSON lines; on the team clock
+    /// (--clock-epoch-ms, --clock-period-ms), step k at slot k, talking to the team and
+    /// sending actions to the run's action service.
+    #[arg(long, value_name = "FILE")]
     pub replay: Option<PathBuf>,
+    /// Write this robot's sensor log: every reading as received, a JSON line per step, with
+    /// the weights versions announced and the bundles pushed (see docs/sensors.md).
+    #[arg(long, value_name = "FILE")]
+    pub record_sensors: Option<PathBuf>,
+    #[command(flatten)]
+    pub clock: crate::team_clock::TeamClockArgs,
     /// Append a JSON line per decision (step, primitive, weights version, logits) here.
     #[arg(long)]
     pub decisions: Option<PathBuf>,
@@ -82,14 +91,22 @@ pub enum NodeError {
     #[error(transparent)]
     Zenoh(#[from] wire::WireError),
     #[error("{0}")]
-    Hosts(&'static str),
+    Arguments(&'static str),
     #[error(transparent)]
     TeamKey(#[from] models::signing::SigningError),
     #[error(transparent)]
     Robot(#[from] RobotError),
-    #[error("the replay {path} holds no valid observation of robot {robot}")]
+    #[error("the sensor log {path} holds no valid line of robot {robot}")]
     EmptyReplay { path: PathBuf, robot: RobotId },
-    #[error("opening the replay {path}: {source}")]
+    #[error(transparent)]
+    Clock(#[from] crate::team_clock::ClockError),
+    #[error(
+        "the team clock numbers the steps of a robot without world-sim: it needs --replay (or a sensor of your own, see examples/custom_sensor.rs)"
+    )]
+    ClockWithWorld,
+    #[error(transparent)]
+    SensorLog(#[from] crate::sensor::log::SensorLogError),
+    #[error("reading the sensor log {path}: {source}")]
     Replay {
         path: PathBuf,
         source: std::io::Error,
@@ -124,8 +141,11 @@ impl NodeError {
                 | NodeError::DecisionLog { .. }
                 | NodeError::OtherRobots { .. }
                 | NodeError::Centralized(_)
-                | NodeError::Hosts(_)
+                | NodeError::Arguments(_)
                 | NodeError::TeamKey(_)
+                | NodeError::Clock(_)
+                | NodeError::ClockWithWorld
+                | NodeError::SensorLog(_)
         )
     }
 }
@@ -176,22 +196,23 @@ fn links(args: &RobotArgs, policy: &dyn Policy) -> Option<ipc::Links> {
 /// was the last of it.
 pub fn run_robot(args: &RobotArgs) -> Result<RunSummary, NodeError> {
     let summary = play(args);
-    if args.replay.is_none() {
-        let hosts = Hosts::new(args.hosts).unwrap_or(Hosts::ONE);
-        if let Err(e) = wire::tidy_domain(&hosts.domain_of(&args.run, args.id)) {
-            tracing::debug!("could not tidy the host's iceoryx2 domain: {e}");
-        }
+    let hosts = Hosts::new(args.hosts).unwrap_or(Hosts::ONE);
+    if let Err(e) = wire::tidy_domain(&hosts.domain_of(&args.run, args.id)) {
+        tracing::debug!("could not tidy the host's iceoryx2 domain: {e}");
     }
     summary
 }
 
 fn play(args: &RobotArgs) -> Result<RunSummary, NodeError> {
     let policy = policy(args)?;
-    let hosts = Hosts::joined_by(args.hosts, &args.zenoh).map_err(NodeError::Hosts)?;
+    let hosts = Hosts::joined_by(args.hosts, &args.zenoh).map_err(NodeError::Arguments)?;
     if hosts.count() == 1 && !args.faults.faults().is_none() {
-        return Err(NodeError::Hosts(
+        return Err(NodeError::Arguments(
             "the link faults (--link-loss, --link-delay-ms, --partition) act between hosts: they need --hosts above 1",
         ));
+    }
+    if args.clock.epoch_ms.is_some() && args.replay.is_none() {
+        return Err(NodeError::ClockWithWorld);
     }
     if hosts.count() > 1 && args.replay.is_none() {
         let session = open_session(&args.zenoh)?;
@@ -218,28 +239,7 @@ fn play(args: &RobotArgs) -> Result<RunSummary, NodeError> {
         );
     }
     match &args.replay {
-        Some(path) => {
-            let file = std::fs::File::open(path).map_err(|source| NodeError::Replay {
-                path: path.clone(),
-                source,
-            })?;
-            let radio = ipc::connect_radio(&args.run, args.id)?;
-            let summary = drive(
-                args,
-                ReplaySensor::new(args.id, std::io::BufReader::new(file)),
-                radio,
-                JsonLinesActuator(std::io::stdout().lock()),
-                policy,
-                None,
-            )?;
-            if summary.steps == 0 {
-                return Err(NodeError::EmptyReplay {
-                    path: path.clone(),
-                    robot: args.id,
-                });
-            }
-            Ok(summary)
-        }
+        Some(path) => replay(args, path, policy),
         None => {
             let IpcRobot {
                 sensor,
@@ -259,6 +259,67 @@ fn play(args: &RobotArgs) -> Result<RunSummary, NodeError> {
                 actuator,
                 policy,
                 Some(Box::new(weights)),
+            )
+        }
+    }
+}
+
+/// Plays robot `args.id`'s sensor log `path`: on the team clock if one is given, else back
+/// to back with the actions on stdout. A log without a valid line of this robot is refused
+/// before anything starts.
+fn replay(
+    args: &RobotArgs,
+    path: &std::path::Path,
+    policy: Box<dyn Policy>,
+) -> Result<RunSummary, NodeError> {
+    let unreadable = |source| NodeError::Replay {
+        path: path.to_owned(),
+        source,
+    };
+    if args.record_sensors.as_deref() == Some(path) {
+        return Err(NodeError::Arguments(
+            "--record-sensors would overwrite the --replay log it reads",
+        ));
+    }
+    if args.hosts > 1 {
+        return Err(NodeError::Arguments(
+            "--replay runs on one host's iceoryx2: --hosts must be 1",
+        ));
+    }
+    if crate::sensor::log::valid_lines(path, args.id).map_err(unreadable)? == 0 {
+        return Err(NodeError::EmptyReplay {
+            path: path.to_owned(),
+            robot: args.id,
+        });
+    }
+    let file = std::fs::File::open(path).map_err(unreadable)?;
+    let sensor = ReplaySensor::new(args.id, path, std::io::BufReader::new(file));
+    let replayed = sensor.pushed_weights();
+    match args.clock.clock()? {
+        Some(clock) => {
+            // Link to the teammates while waiting for step 0, not beyond it.
+            let until_epoch = clock
+                .slot_start(0)
+                .and_then(|start| start.duration_since(std::time::SystemTime::now()).ok())
+                .unwrap_or_default();
+            let links = links(args, policy.as_ref());
+            let (radio, actuator, live) =
+                ipc::connect_without_world(&args.run, args.id, links.as_ref(), until_epoch)?;
+            let sensor = crate::team_clock::ClockedSensor::new(args.id, sensor, clock);
+            // On the team clock the robot also takes live pushes, which name their switch step.
+            let weights = Box::new(crate::weights::BothInboxes(replayed, live));
+            drive(args, sensor, radio, actuator, policy, Some(weights))
+        }
+        None => {
+            let radio = ipc::connect_radio(&args.run, args.id, None)?;
+            let actuator = JsonLinesActuator(std::io::stdout().lock());
+            drive(
+                args,
+                sensor,
+                radio,
+                actuator,
+                policy,
+                Some(Box::new(replayed)),
             )
         }
     }
@@ -286,16 +347,24 @@ fn drive(
         }
         None => None,
     };
+    let sensor_log = match &args.record_sensors {
+        Some(path) => Some(SensorLogWriter::create(path)?),
+        None => None,
+    };
+    let hop_grace = args.clock.clock()?.map_or(Duration::ZERO, |c| c.skew());
+    let hood = Neighbourhood::new(Box::new(radio), Duration::from_micros(args.hop_deadline_us))
+        .with_first_hop_grace(hop_grace);
     let mut robot = Robot {
         id: args.id,
         sensor,
         actuator,
         policy,
-        hood: Neighbourhood::new(Box::new(radio), Duration::from_micros(args.hop_deadline_us)),
+        hood,
         config: args.robot.config(),
         slow: args.slow_us.map(Duration::from_micros),
         weights,
         decisions,
+        sensor_log,
     };
     let summary = robot.run()?;
     tracing::info!(

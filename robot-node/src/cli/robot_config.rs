@@ -20,10 +20,10 @@ pub struct RobotConfigArgs {
     #[arg(long, default_value_t = RobotConfig::PAPER.geometry.half_width)]
     pub half_width: u32,
     /// The area's width in cells.
-    #[arg(long, default_value_t = RobotConfig::PAPER.geometry.grid.width)]
+    #[arg(long, default_value_t = RobotConfig::PAPER.geometry.grid.width, value_parser = clap::value_parser!(u32).range(1..))]
     pub area_width: u32,
     /// The area's height in cells.
-    #[arg(long, default_value_t = RobotConfig::PAPER.geometry.grid.height)]
+    #[arg(long, default_value_t = RobotConfig::PAPER.geometry.grid.height, value_parser = clap::value_parser!(u32).range(1..))]
     pub area_height: u32,
 }
 

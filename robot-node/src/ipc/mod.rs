@@ -63,24 +63,7 @@ pub fn connect(
     startup_grace: Duration,
 ) -> Result<IpcRobot, IpcError> {
     let node: Rc<iceoryx2::node::Node<Ipc>> = Rc::new(run.node(&robot_node_name(id))?);
-    let mut radio = IpcRadio::new(Rc::clone(&node), run, id)?;
-    if let Some(links) = links {
-        let start = Instant::now();
-        let absent = radio.open_links(
-            &links.peers,
-            links.kind,
-            start + LINK_WAIT.min(startup_grace),
-        );
-        if absent.is_empty() {
-            tracing::debug!(robot = id, peers = links.peers.len(), elapsed = ?start.elapsed(), "links open");
-        } else {
-            tracing::warn!(
-                robot = id,
-                ?absent,
-                "robots absent at start-up: linking when in range"
-            );
-        }
-    }
+    let radio = linked_radio(&node, run, id, links, LINK_WAIT.min(startup_grace))?;
     let actuator = IpcActuator::new(&node, run)?;
     let weights = IpcWeights::new(&node, run)?;
     let sensor = IpcSensor::new(Rc::clone(&node), run, id, startup_grace)?;
@@ -92,9 +75,56 @@ pub fn connect(
     })
 }
 
-/// Only robot `id`'s radio, for a robot whose sensor and actuator are not world-sim's (a
-/// replay, real hardware).
-pub fn connect_radio(run: &RunName, id: RobotId) -> Result<IpcRadio, IpcError> {
+/// Robot `id`'s radio, linked as `links` says, an actuator sending its actions to the run's
+/// action service for whoever records them, and its inbox of pushed weights: a robot whose
+/// readings are not world-sim's (a sensor log on the team clock, real hardware). It waits
+/// at most `link_wait` for its teammates' inboxes (the time left before its first step).
+pub fn connect_without_world(
+    run: &RunName,
+    id: RobotId,
+    links: Option<&Links>,
+    link_wait: Duration,
+) -> Result<(IpcRadio, IpcActuator, IpcWeights), IpcError> {
     let node = Rc::new(run.node(&robot_node_name(id))?);
-    IpcRadio::new(node, run, id)
+    let radio = linked_radio(&node, run, id, links, link_wait.min(LINK_WAIT))?;
+    let actuator = IpcActuator::new(&node, run)?;
+    let weights = IpcWeights::new(&node, run)?;
+    Ok((radio, actuator, weights))
+}
+
+/// Only robot `id`'s radio, linked as `links` says, for a robot whose sensor and actuator
+/// are its own (a replay printing its actions, hardware driving motors).
+pub fn connect_radio(
+    run: &RunName,
+    id: RobotId,
+    links: Option<&Links>,
+) -> Result<IpcRadio, IpcError> {
+    let node = Rc::new(run.node(&robot_node_name(id))?);
+    linked_radio(&node, run, id, links, LINK_WAIT)
+}
+
+/// Robot `id`'s radio on `node`, with the links of `links` opened (waiting at most
+/// `link_wait` for the teammates' inboxes).
+fn linked_radio(
+    node: &Rc<iceoryx2::node::Node<Ipc>>,
+    run: &RunName,
+    id: RobotId,
+    links: Option<&Links>,
+    link_wait: Duration,
+) -> Result<IpcRadio, IpcError> {
+    let mut radio = IpcRadio::new(Rc::clone(node), run, id)?;
+    if let Some(links) = links {
+        let start = Instant::now();
+        let absent = radio.open_links(&links.peers, links.kind, start + link_wait);
+        if absent.is_empty() {
+            tracing::debug!(robot = id, peers = links.peers.len(), elapsed = ?start.elapsed(), "links open");
+        } else {
+            tracing::warn!(
+                robot = id,
+                ?absent,
+                "robots absent at start-up: linking when in range"
+            );
+        }
+    }
+    Ok(radio)
 }

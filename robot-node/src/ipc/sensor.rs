@@ -1,4 +1,4 @@
-//! Observations from world-sim: the robot's observation service, its wake-up event, and the
+//! Detections from world-sim: the robot's observation service, its wake-up event, and the
 //! run's control service (stop).
 //!
 //! The stream ends as `crate::world_link` says; world-sim is alive while its node is in the
@@ -14,8 +14,8 @@ use std::rc::Rc;
 use std::time::{Duration, Instant};
 use tracking::{Control, RobotId};
 use wire::{
-    Ipc, RunName, SIM_NODE, Topic, Wake, WireControl, WireObservation, decode_control,
-    decode_observation, live_nodes, open_topic, open_wake,
+    Ipc, RunName, SIM_NODE, Topic, Wake, WireControl, WireDetections, decode_control,
+    decode_detections, live_nodes, open_topic, open_wake,
 };
 
 /// world-sim's observations and commands over iceoryx2, and when it was last seen.
@@ -29,7 +29,7 @@ struct Link {
     node: Rc<Node<Ipc>>,
     run: RunName,
     robot: RobotId,
-    observations: Subscriber<Ipc, WireObservation, ()>,
+    observations: Subscriber<Ipc, WireDetections, ()>,
     control: Subscriber<Ipc, WireControl, ()>,
     wake: Listener<Ipc>,
 }
@@ -45,7 +45,7 @@ impl IpcSensor {
             .subscriber_builder()
             .create()
             .map_err(|e| port_error("subscribe to control", e))?;
-        let observations = open_topic::<WireObservation>(&node, run, Topic::Observation(robot))?
+        let observations = open_topic::<WireDetections>(&node, run, Topic::Observation(robot))?
             .subscriber_builder()
             .create()
             .map_err(|e| port_error("subscribe to observations", e))?;
@@ -88,10 +88,10 @@ impl WorldLink for Link {
         let mut newest: Option<Sensed> = None;
         while let Some(sample) = self.observations.receive().map_err(transport)? {
             let received = Instant::now();
-            let decoded = match decode_observation(&sample, self.run.id()) {
+            let decoded = match decode_detections(&sample, self.run.id()) {
                 Ok(decoded) => decoded,
                 Err(why) => {
-                    tracing::warn!(robot = self.robot, "observation dropped: {why}");
+                    tracing::warn!(robot = self.robot, "detections dropped: {why}");
                     continue;
                 }
             };

@@ -1,4 +1,4 @@
-//! Observations from world-sim on another host, over zenoh: the robot's observation key and
+//! Detections from world-sim on another host, over zenoh: the robot's observation key and
 //! the run's control key (stop). The stream ends as `crate::world_link` says; world-sim is
 //! alive while its liveliness token is on the network.
 
@@ -9,7 +9,7 @@ use std::rc::Rc;
 use std::time::{Duration, Instant};
 use tracking::{Control, RobotId};
 use wire::zenoh::{
-    Mailbox, control_key, decode_control, decode_observation, members, observation_key,
+    Mailbox, control_key, decode_control, decode_detections, members, observation_key,
 };
 use wire::{Ipc, RunName, SIM_NODE};
 use zenoh::bytes::ZBytes;
@@ -73,10 +73,10 @@ impl WorldLink for Link {
         let received = Instant::now();
         let mut newest: Option<Sensed> = None;
         for bytes in &self.arrived {
-            let decoded = match decode_observation(&bytes.to_bytes(), self.run.id()) {
+            let decoded = match decode_detections(&bytes.to_bytes(), self.run.id()) {
                 Ok(decoded) => decoded,
                 Err(why) => {
-                    tracing::warn!(robot = self.robot, "observation dropped: {why}");
+                    tracing::warn!(robot = self.robot, "detections dropped: {why}");
                     continue;
                 }
             };

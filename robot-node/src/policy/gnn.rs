@@ -98,7 +98,7 @@ impl Policy for Gnn {
         self.weights
             .offer(version, || {
                 if let Some(key) = &self.team_key {
-                    key.verify(bytes, pushed.signature.as_ref())
+                    key.verify(&pushed.signed_message(), pushed.signature.as_ref())
                         .map_err(|e| e.to_string())?;
                 }
                 let bundle = Bundle::from_bytes(bytes).map_err(|e| e.to_string())?;

@@ -1,15 +1,17 @@
-//! What one robot's sensors report: the only input a robot's policy has.
+//! What one robot knows of the world at a step: the only input a robot's policy has.
 //!
-//! A range sensor gives the ids and relative positions of the robots within sensing range
-//! `r_s`; the down-facing camera, for each primitive, the targets it would cover. A target
-//! is reported once, with the set of primitives that cover it as a bit mask, so a report
-//! stays small and per-primitive sets are recovered exactly.
+//! Sensors report [`Detections`]: the robot's pose, the ids and relative positions of the
+//! robots within sensing range `r_s` and of the targets within the camera's reach. The robot
+//! turns them into an [`Observation`]: each target once, with the set of primitives that
+//! would cover it as a bit mask, so per-primitive sets are recovered exactly.
 //!
-//! Whatever the source, a robot admits an observation through [`validate`] before its policy
+//! Whatever the source, a robot admits a reading through [`validate`] before its policy
 //! sees it.
 
+pub mod detections;
 pub mod validate;
 
+pub use detections::{DetectedTarget, Detections};
 pub use validate::{ObservationGuard, Rejected, Repair};
 
 use crate::graph::in_range;
@@ -22,6 +24,7 @@ use serde::{Deserialize, Serialize};
 pub struct SensedRobot {
     pub id: RobotId,
     /// Its position relative to the observer, `(dx, dy)` in cells.
+    #[serde(with = "position_serde")]
     pub offset: Vector2<f32>,
 }
 
@@ -42,7 +45,7 @@ impl SensedTarget {
     }
 }
 
-/// Robot `robot`'s sensor report at step `step`.
+/// What robot `robot` knows at step `step`, its policy's input.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Observation {
     pub step: u64,
@@ -79,4 +82,50 @@ pub fn sets_of_masks(
             .map(|(id, _)| id)
             .collect()
     })
+}
+
+/// Serde for an `[x, y]` offset or pose whose components may not be finite (a faulty
+/// sensor's): JSON has no NaN or infinity, so those are written as the strings `"NaN"`,
+/// `"inf"` and `"-inf"` (and `null` reads as NaN), so that a sensor log keeps what the
+/// sensor said and its replay repairs it the same way.
+pub mod position_serde {
+    use nalgebra::Vector2;
+    use serde::ser::SerializeTuple;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &Vector2<f32>, s: S) -> Result<S::Ok, S::Error> {
+        let mut tuple = s.serialize_tuple(2)?;
+        for c in [v.x, v.y] {
+            match c {
+                c if c.is_finite() => tuple.serialize_element(&c)?,
+                c if c.is_nan() => tuple.serialize_element("NaN")?,
+                c if c > 0.0 => tuple.serialize_element("inf")?,
+                _ => tuple.serialize_element("-inf")?,
+            }
+        }
+        tuple.end()
+    }
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Component {
+        Number(Option<f32>),
+        Text(String),
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vector2<f32>, D::Error> {
+        let [x, y]: [Component; 2] = Deserialize::deserialize(d)?;
+        let value = |c: Component| match c {
+            Component::Number(n) => Ok(n.unwrap_or(f32::NAN)),
+            Component::Text(t) => match t.as_str() {
+                "NaN" => Ok(f32::NAN),
+                "inf" => Ok(f32::INFINITY),
+                "-inf" => Ok(f32::NEG_INFINITY),
+                other => Err(serde::de::Error::custom(format!(
+                    "`{other}` is not a number"
+                ))),
+            },
+        };
+        Ok(Vector2::new(value(x)?, value(y)?))
+    }
 }

@@ -9,14 +9,14 @@
 
 mod action;
 mod control;
+mod detections;
 mod message;
-mod observation;
 mod weights;
 
 pub use action::{decode_action, encode_action};
 pub use control::{decode_control, encode_control};
+pub use detections::{DecodedDetections, decode_detections, encode_detections};
 pub use message::{decode_coverage, decode_gnn, encode_coverage, encode_gnn};
-pub use observation::{DecodedObservation, decode_observation, encode_observation};
 pub use weights::{decode_weights, encode_weights_header};
 
 use tracking::RobotId;

@@ -4,20 +4,17 @@ use super::{Discarded, same_run};
 use crate::payload::WireWeightsHeader;
 use tracking::rollout::PushedWeights;
 
-/// The header of a bundle of `len` bytes pushed as `version` to run `run`, signed with the
-/// team key's `signature` if given.
-pub fn encode_weights_header(
-    version: u32,
-    len: u64,
-    run: u64,
-    signature: Option<[u8; 64]>,
-) -> WireWeightsHeader {
+/// The header of `pushed` in run `run` (its bytes are the sample's payload).
+pub fn encode_weights_header(pushed: &PushedWeights, run: u64) -> WireWeightsHeader {
     WireWeightsHeader {
         run,
-        version,
-        signed: u32::from(signature.is_some()),
-        len,
-        signature: signature.unwrap_or([0; 64]),
+        version: pushed.version,
+        signed: u32::from(pushed.signature.is_some()),
+        len: pushed.bytes.len() as u64,
+        signature: pushed.signature.unwrap_or([0; 64]),
+        has_switch: u32::from(pushed.switch_at.is_some()),
+        _pad: 0,
+        switch_step: pushed.switch_at.unwrap_or(0),
     }
 }
 
@@ -40,6 +37,7 @@ pub fn decode_weights(
         version: header.version,
         bytes: bytes.to_vec(),
         signature: (header.signed == 1).then_some(header.signature),
+        switch_at: (header.has_switch == 1).then_some(header.switch_step),
     })
 }
 
@@ -49,12 +47,14 @@ mod tests {
 
     #[test]
     fn weights_round_trip_and_bad_lengths_are_discarded() {
-        let header = encode_weights_header(3, 4, 9, None);
-        let pushed = decode_weights(&header, &[1, 2, 3, 4], 9).unwrap();
-        assert_eq!(
-            (pushed.version, pushed.bytes.as_slice()),
-            (3, &[1, 2, 3, 4][..])
-        );
+        let sent = PushedWeights {
+            version: 3,
+            bytes: vec![1, 2, 3, 4],
+            signature: Some([7; 64]),
+            switch_at: Some(40),
+        };
+        let header = encode_weights_header(&sent, 9);
+        assert_eq!(decode_weights(&header, &[1, 2, 3, 4], 9).unwrap(), sent);
         assert!(matches!(
             decode_weights(&header, &[1, 2, 3], 9),
             Err(Discarded::WrongLength {

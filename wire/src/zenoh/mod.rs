@@ -8,12 +8,12 @@
 //!
 //! | key | bytes | from -> to |
 //! |---|---|---|
-//! | `tt/R/v1/robot/i/inbox` | [`encode_message`] | neighbours on other hosts -> robot i |
-//! | `tt/R/v1/robot/i/observation` | [`encode_observation`] | world-sim -> robot i |
-//! | `tt/R/v1/action` | [`encode_action`] | robots on other hosts -> world-sim |
-//! | `tt/R/v1/control` | [`encode_control`] | world-sim -> robots on other hosts |
-//! | `tt/R/v1/weights` | [`encode_weights`] | a coordinator -> robots on other hosts |
-//! | `tt/R/alive/<node>/v1` | liveliness token | every process, while it lives |
+//! | `tt/R/v2/robot/i/inbox` | [`encode_message`] | neighbours on other hosts -> robot i |
+//! | `tt/R/v2/robot/i/observation` | [`encode_detections`] | world-sim -> robot i |
+//! | `tt/R/v2/action` | [`encode_action`] | robots on other hosts -> world-sim |
+//! | `tt/R/v2/control` | [`encode_control`] | world-sim -> robots on other hosts |
+//! | `tt/R/v2/weights` | [`encode_weights`] | a coordinator -> robots on other hosts |
+//! | `tt/R/alive/<node>/v2` | liveliness token | every process, while it lives |
 
 mod bytes;
 mod mailbox;
@@ -21,8 +21,8 @@ mod presence;
 mod session;
 
 pub use bytes::{
-    decode_action, decode_control, decode_message, decode_observation, decode_weights,
-    encode_action, encode_control, encode_message, encode_observation, encode_weights,
+    decode_action, decode_control, decode_detections, decode_message, decode_weights,
+    encode_action, encode_control, encode_detections, encode_message, encode_weights,
 };
 pub use mailbox::Mailbox;
 pub use presence::{Presence, announce, members};
@@ -32,7 +32,7 @@ use crate::RunName;
 use tracking::RobotId;
 
 /// The version of the bytes on zenoh; part of every key.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// The key prefix of run `run`.
 pub fn run_prefix(run: &RunName) -> String {
@@ -72,8 +72,8 @@ mod tests {
     fn keys_are_isolated_per_run_and_format() {
         let a = RunName::new("a").unwrap();
         let ab = RunName::new("a_b").unwrap();
-        assert_eq!(inbox_key(&a, 3), "tt/a/v1/robot/3/inbox");
-        assert_eq!(observation_key(&a, 3), "tt/a/v1/robot/3/observation");
+        assert_eq!(inbox_key(&a, 3), "tt/a/v2/robot/3/inbox");
+        assert_eq!(observation_key(&a, 3), "tt/a/v2/robot/3/observation");
         for key in [
             inbox_key(&ab, 3),
             observation_key(&ab, 3),

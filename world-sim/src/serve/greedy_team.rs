@@ -1,18 +1,32 @@
-//! A team inside world-sim's process that plays the centralized greedy on the robots'
-//! observations: an episode record without robot processes, to draw or to benchmark.
+//! A team inside world-sim's process that plays the centralized greedy on what the robots
+//! perceive: an episode record without robot processes, to draw or to benchmark.
 
 use super::{Received, ServeError, Team};
 use std::time::{Duration, Instant};
 use tracking::planner::greedy;
-use tracking::{ActionReport, CoverageTable, Observation, Primitive};
+use tracking::{ActionReport, CoverageTable, Detections, Primitive, RobotConfig};
 
 /// Every robot takes the centralized greedy's choice over all observations. Its decision
 /// and compute times are the greedy's time; it has no neighbours to wait for.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct GreedyTeam {
+    /// How the robots perceive their detections.
+    config: RobotConfig,
     step: u64,
     actions: Vec<Primitive>,
     compute: Duration,
+}
+
+impl GreedyTeam {
+    /// A team of robots configured as `config`.
+    pub fn new(config: RobotConfig) -> GreedyTeam {
+        GreedyTeam {
+            config,
+            step: 0,
+            actions: Vec::new(),
+            compute: Duration::ZERO,
+        }
+    }
 }
 
 impl Team for GreedyTeam {
@@ -20,10 +34,11 @@ impl Team for GreedyTeam {
         &mut self,
         step: u64,
         _weights_version: u32,
-        observations: &[Observation],
+        detections: &[Detections],
     ) -> Result<(), ServeError> {
         let start = Instant::now();
-        let table = CoverageTable::from_sets(observations.iter().map(Observation::coverage_sets));
+        let observations = detections.iter().map(|d| d.perceive(&self.config).0);
+        let table = CoverageTable::from_sets(observations.map(|o| o.coverage_sets()));
         self.actions = greedy(&table);
         self.compute = start.elapsed();
         self.step = step;
@@ -62,18 +77,13 @@ pub fn greedy_record(
     steps: u64,
 ) -> Result<Vec<super::StepRecord>, ServeError> {
     let mut lines = Vec::new();
+    let mut team = GreedyTeam::new(episode.world().robot_config());
     let pace = super::Pace {
         deadline: Duration::from_secs(1),
         period: Duration::ZERO,
         first_deadline: Duration::from_secs(1),
     };
-    super::run_episode(
-        episode,
-        steps,
-        pace,
-        &mut GreedyTeam::default(),
-        Some(&mut lines),
-    )?;
+    super::run_episode(episode, steps, pace, &mut team, Some(&mut lines))?;
     let text = String::from_utf8(lines).expect("the record is JSON");
     Ok(
         crate::recording::parse_json_lines(&text, "<greedy episode>")

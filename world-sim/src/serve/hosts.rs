@@ -5,7 +5,7 @@
 use super::{ActionInbox, IpcTeam, Received, ServeError, Team, ZenohTeam, collect_until};
 use std::thread::sleep;
 use std::time::{Duration, Instant};
-use tracking::{MessagesSent, Observation, RobotId};
+use tracking::{Detections, MessagesSent, RobotId};
 use wire::{Hosts, RunName, SIM_HOST};
 
 /// Poll period while waiting for robots to connect (start-up only).
@@ -69,10 +69,10 @@ impl Team for HostsTeam {
         &mut self,
         step: u64,
         weights_version: u32,
-        observations: &[Observation],
+        detections: &[Detections],
     ) -> Result<(), ServeError> {
-        self.remote.observe(weights_version, observations)?;
-        self.local.observe(step, weights_version, observations)
+        self.remote.observe(weights_version, detections)?;
+        self.local.observe(step, weights_version, detections)
     }
 
     fn collect(

@@ -2,6 +2,7 @@
 //! publisher and a notifier on its sensor's wake-up event; one action subscriber woken by the
 //! robots; one control publisher for stop.
 
+use super::team_bundle::TeamBundle;
 use super::{ActionInbox, Received, ServeError, Team, collect_until, port_error};
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
@@ -10,10 +11,10 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::PortFactory;
 use std::time::{Duration, Instant};
-use tracking::{Control, MessagesSent, Observation, RobotId};
+use tracking::{Control, Detections, MessagesSent, RobotId};
 use wire::{
     EventService, Ipc, PubSub, RunName, SIM_NODE, Topic, Wake, WireAction, WireControl,
-    WireObservation, decode_action, encode_control, encode_observation, live_nodes, monotonic_ns,
+    WireDetections, decode_action, encode_control, encode_detections, live_nodes, monotonic_ns,
     open_topic, open_wake,
 };
 
@@ -22,9 +23,9 @@ const READY_POLL: Duration = Duration::from_millis(10);
 
 struct RobotPorts {
     id: RobotId,
-    observation_service: PubSub<WireObservation>,
+    observation_service: PubSub<WireDetections>,
     wake_service: EventService,
-    observations: Publisher<Ipc, WireObservation, ()>,
+    observations: Publisher<Ipc, WireDetections, ()>,
     wake: Notifier<Ipc>,
 }
 
@@ -35,8 +36,9 @@ pub struct IpcTeam {
     actions: Subscriber<Ipc, WireAction, ()>,
     wake: Listener<Ipc>,
     control: Publisher<Ipc, WireControl, ()>,
-    scratch: Box<WireObservation>,
+    scratch: Box<WireDetections>,
     sent: MessagesSent,
+    bundle: TeamBundle,
 }
 
 impl IpcTeam {
@@ -63,7 +65,7 @@ impl IpcTeam {
             .iter()
             .map(|&i| {
                 let observation_service =
-                    open_topic::<WireObservation>(&node, run, Topic::Observation(i))?;
+                    open_topic::<WireDetections>(&node, run, Topic::Observation(i))?;
                 let observations = observation_service
                     .publisher_builder()
                     .create()
@@ -82,14 +84,16 @@ impl IpcTeam {
                 })
             })
             .collect::<Result<Vec<_>, ServeError>>()?;
+        let bundle = TeamBundle::open(&node, run)?;
         Ok(IpcTeam {
             run_id: run.id(),
+            bundle,
             _node: node,
             robots,
             actions,
             wake,
             control,
-            scratch: Box::new(WireObservation::empty(run.id(), 0, 0)),
+            scratch: Box::new(WireDetections::empty(run.id(), 0, 0)),
             sent: MessagesSent::default(),
         })
     }
@@ -190,13 +194,14 @@ impl Team for IpcTeam {
         &mut self,
         _step: u64,
         weights_version: u32,
-        observations: &[Observation],
+        detections: &[Detections],
     ) -> Result<(), ServeError> {
+        self.bundle.step(weights_version)?;
         for ports in &self.robots {
-            let Some(obs) = observations.get(ports.id as usize) else {
+            let Some(obs) = detections.get(ports.id as usize) else {
                 continue;
             };
-            let repairs = encode_observation(
+            let repairs = encode_detections(
                 obs,
                 self.run_id,
                 monotonic_ns(),
@@ -207,7 +212,7 @@ impl Team for IpcTeam {
                 tracing::warn!(
                     robot = obs.robot,
                     step = obs.step,
-                    "observation clipped: {repair}"
+                    "detections clipped: {repair}"
                 );
             }
             ports

@@ -13,6 +13,7 @@ mod hosts;
 mod ipc;
 mod net;
 mod record;
+mod team_bundle;
 
 pub use episode::Episode;
 pub use greedy_team::{GreedyTeam, greedy_record};
@@ -28,7 +29,7 @@ use std::time::{Duration, Instant};
 use tracking::action::micros;
 use tracking::planner::greedy;
 use tracking::rollout::TeamSwitch;
-use tracking::{ActionReport, MessagesSent, Observation, Primitive};
+use tracking::{ActionReport, Detections, MessagesSent, Primitive};
 use wire::zenoh::{ZenohEndpoints, open_session};
 use wire::{Hosts, MAX_ROBOTS, RunName, WireError};
 
@@ -120,13 +121,13 @@ pub struct Received {
 /// The robots, as world-sim sees them: something to hand observations to and collect
 /// actions from.
 pub trait Team {
-    /// Hands robot `i` its observation `observations[i]` of `step`, at which the team decides
-    /// with weights `weights_version`.
+    /// Hands robot `i` its sensor readings `detections[i]` of `step`, at which the team
+    /// decides with weights `weights_version`.
     fn observe(
         &mut self,
         step: u64,
         weights_version: u32,
-        observations: &[Observation],
+        detections: &[Detections],
     ) -> Result<(), ServeError>;
 
     /// Fills `actions[i]` with robot `i`'s action of `step` until all are in or `deadline`;
@@ -286,14 +287,14 @@ fn play_step(
     let step = episode.step();
     let world = episode.world();
     let table = world.coverage_table();
-    let observations: Vec<Observation> = (0..n).map(|i| world.observe(&table, i, step)).collect();
+    let detections: Vec<Detections> = (0..n).map(|i| world.detect(&table, i, step)).collect();
     let mut slots: Vec<Option<Received>> = vec![None; n];
     let time_unix_ns = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64);
     let messages_before = team.messages();
     let published = Instant::now();
-    team.observe(step, weights.version(), &observations)?;
+    team.observe(step, weights.version(), &detections)?;
     let late = team.collect(step, published + deadline, &mut slots)?;
     let messages = team.messages().since(messages_before);
     let actions: Vec<Primitive> = slots

@@ -5,10 +5,10 @@
 use super::ipc::file_action;
 use super::{Received, ServeError};
 use std::time::Instant;
-use tracking::{Control, MessagesSent, Observation, RobotId};
+use tracking::{Control, Detections, MessagesSent, RobotId};
 use wire::zenoh::{
     Mailbox, Presence, action_key, announce, control_key, decode_action, encode_control,
-    encode_observation, observation_key,
+    encode_detections, observation_key,
 };
 use wire::{RunName, SIM_NODE, WireError};
 use zenoh::Wait;
@@ -85,14 +85,14 @@ impl ZenohTeam {
     pub(crate) fn observe(
         &mut self,
         weights_version: u32,
-        observations: &[Observation],
+        detections: &[Detections],
     ) -> Result<(), ServeError> {
         for (i, publisher) in &self.robots {
-            let Some(obs) = observations.get(*i as usize) else {
+            let Some(obs) = detections.get(*i as usize) else {
                 continue;
             };
             self.sent.network += 1;
-            let bytes = encode_observation(obs, self.run_id, weights_version);
+            let bytes = encode_detections(obs, self.run_id, weights_version);
             self.sent.network_bytes += bytes.len() as u32;
             if let Err(e) = publisher.put(bytes).wait() {
                 tracing::warn!(robot = i, "observation lost: {e}");

@@ -8,8 +8,8 @@ mod team;
 
 pub use message::{decode_message, encode_message};
 pub use team::{
-    decode_action, decode_control, decode_observation, decode_weights, encode_action,
-    encode_control, encode_observation, encode_weights,
+    decode_action, decode_control, decode_detections, decode_weights, encode_action,
+    encode_control, encode_detections, encode_weights,
 };
 
 use crate::convert::Discarded;

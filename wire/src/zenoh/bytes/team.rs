@@ -1,49 +1,52 @@
-//! What world-sim and a robot on another host exchange: observations (with the weights
+//! What world-sim and a robot on another host exchange: detections (with the weights
 //! version the team decides with), actions, the stop command and pushed weights bundles.
 //!
 //! Layouts (all little-endian, each starting with the run's id `u64`):
-//! - observation: step `u64`, robot `u32`, weights version `u32`, a count `u32` of sensed
-//!   robots (id `u32`, dx `f32`, dy `f32`), a count `u32` of sensed targets (id `u32`,
-//!   dx `f32`, dy `f32`, primitive mask `u8`);
+//! - detections: step `u64`, robot `u32`, weights version `u32`, pose x and y `f32`, a count
+//!   `u32` of sensed robots (id `u32`, dx `f32`, dy `f32`), a count `u32` of detected targets
+//!   (id `u32`, dx `f32`, dy `f32`);
 //! - action: step `u64`, robot `u32`, primitive `u8`, decision, compute and wait ns `u64`,
 //!   then `u32`s: weights, staged and rejected versions, neighbours, missed, and messages sent
 //!   locally, over the network and lost, and the bytes sent over the network;
 //! - control: kind `u32` (1 stop), step `u64`;
 //! - weights: version `u32`, signed `u8` (1: the 64 bytes of the team key's signature
-//!   follow), then the bundle's bytes.
+//!   follow), switch `u8` (1: the step `u64` the team switches at follows), then the
+//!   bundle's bytes.
 
 use super::{Reader, Writer};
-use crate::DecodedObservation;
+use crate::DecodedDetections;
 use crate::convert::Discarded;
 use crate::payload::CONTROL_STOP;
 use nalgebra::Vector2;
 use std::time::Duration;
 use tracking::rollout::PushedWeights;
 use tracking::{
-    ActionReport, Control, MessagesSent, Observation, Primitive, SensedRobot, SensedTarget,
+    ActionReport, Control, DetectedTarget, Detections, MessagesSent, Primitive, SensedRobot,
 };
 
 /// The bytes of `obs` in run `run`, decided with weights `weights_version`.
-pub fn encode_observation(obs: &Observation, run: u64, weights_version: u32) -> Vec<u8> {
+pub fn encode_detections(obs: &Detections, run: u64, weights_version: u32) -> Vec<u8> {
     let mut w = Writer::default();
     w.u64(run).u64(obs.step).u32(obs.robot).u32(weights_version);
+    w.f32(obs.pose.x).f32(obs.pose.y);
     w.u32(obs.robots.len() as u32);
     for r in &obs.robots {
         w.u32(r.id).f32(r.offset.x).f32(r.offset.y);
     }
     w.u32(obs.targets.len() as u32);
     for t in &obs.targets {
-        w.u32(t.id).f32(t.offset.x).f32(t.offset.y).u8(t.primitives);
+        w.u32(t.id).f32(t.offset.x).f32(t.offset.y);
     }
     w.0
 }
 
-/// Reads an observation of run `run`. Nothing is clipped (the bytes have no fixed
+/// Reads the detections of run `run`. Nothing is clipped (the bytes have no fixed
 /// capacity); the robot validates what it holds, as for every sensor.
-pub fn decode_observation(bytes: &[u8], run: u64) -> Result<DecodedObservation, Discarded> {
+pub fn decode_detections(bytes: &[u8], run: u64) -> Result<DecodedDetections, Discarded> {
     let mut r = Reader(bytes);
     r.run(run)?;
     let (step, robot, weights_version) = (r.u64()?, r.u32()?, r.u32()?);
+    let pose = Vector2::new(r.f32()?, r.f32()?);
     let count = r.u32()? as usize;
     let mut robots = Vec::with_capacity(r.capacity(count, 12));
     for _ in 0..count {
@@ -54,20 +57,20 @@ pub fn decode_observation(bytes: &[u8], run: u64) -> Result<DecodedObservation, 
         });
     }
     let count = r.u32()? as usize;
-    let mut targets = Vec::with_capacity(r.capacity(count, 13));
+    let mut targets = Vec::with_capacity(r.capacity(count, 12));
     for _ in 0..count {
-        let (id, dx, dy, primitives) = (r.u32()?, r.f32()?, r.f32()?, r.u8()?);
-        targets.push(SensedTarget {
+        let (id, dx, dy) = (r.u32()?, r.f32()?, r.f32()?);
+        targets.push(DetectedTarget {
             id,
             offset: Vector2::new(dx, dy),
-            primitives,
         });
     }
     r.end()?;
-    Ok(DecodedObservation {
-        observation: Observation {
+    Ok(DecodedDetections {
+        detections: Detections {
             step,
             robot,
+            pose,
             robots,
             targets,
         },
@@ -146,18 +149,17 @@ pub fn decode_control(bytes: &[u8], run: u64) -> Result<Option<Control>, Discard
     Ok((kind == CONTROL_STOP).then_some(Control::Stop { last_step: step }))
 }
 
-/// The bytes of a bundle pushed as `version` to run `run`, signed with the team key's
-/// `signature` if given.
-pub fn encode_weights(
-    version: u32,
-    bundle: &[u8],
-    signature: Option<&[u8; 64]>,
-    run: u64,
-) -> Vec<u8> {
+/// The bytes of `pushed` in run `run`.
+pub fn encode_weights(pushed: &PushedWeights, run: u64) -> Vec<u8> {
     let mut w = Writer::default();
-    w.u64(run).u32(version).u8(u8::from(signature.is_some()));
-    w.0.extend_from_slice(signature.map_or(&[][..], |s| &s[..]));
-    w.0.extend_from_slice(bundle);
+    w.u64(run).u32(pushed.version);
+    w.u8(u8::from(pushed.signature.is_some()));
+    w.0.extend_from_slice(pushed.signature.as_ref().map_or(&[][..], |s| &s[..]));
+    w.u8(u8::from(pushed.switch_at.is_some()));
+    if let Some(step) = pushed.switch_at {
+        w.u64(step);
+    }
+    w.0.extend_from_slice(&pushed.bytes);
     w.0
 }
 
@@ -171,10 +173,16 @@ pub fn decode_weights(bytes: &[u8], run: u64) -> Result<PushedWeights, Discarded
         1 => Some(r.take::<64>()?),
         other => return Err(Discarded::Malformed(format!("signed flag {other}"))),
     };
+    let switch_at = match r.u8()? {
+        0 => None,
+        1 => Some(r.u64()?),
+        other => return Err(Discarded::Malformed(format!("switch flag {other}"))),
+    };
     Ok(PushedWeights {
         version,
         bytes: r.rest().to_vec(),
         signature,
+        switch_at,
     })
 }
 
@@ -182,18 +190,18 @@ pub fn decode_weights(bytes: &[u8], run: u64) -> Result<PushedWeights, Discarded
 mod tests {
     use super::*;
 
-    fn observation() -> Observation {
-        Observation {
+    fn detections() -> Detections {
+        Detections {
             step: 4,
             robot: 2,
+            pose: Vector2::new(40.25, 3.0),
             robots: vec![SensedRobot {
                 id: 7,
                 offset: Vector2::new(1.5, -2.0),
             }],
-            targets: vec![SensedTarget {
+            targets: vec![DetectedTarget {
                 id: 30,
                 offset: Vector2::new(0.5, 0.25),
-                primitives: 0b1_0010,
             }],
         }
     }
@@ -212,18 +220,18 @@ mod tests {
     }
 
     #[test]
-    fn observations_round_trip_and_bad_bytes_are_discarded() {
-        let bytes = encode_observation(&observation(), 9, 3);
-        let decoded = decode_observation(&bytes, 9).unwrap();
+    fn detections_round_trip_and_bad_bytes_are_discarded() {
+        let bytes = encode_detections(&detections(), 9, 3);
+        let decoded = decode_detections(&bytes, 9).unwrap();
         assert_eq!(
-            (decoded.observation, decoded.weights_version),
-            (observation(), 3)
+            (decoded.detections, decoded.weights_version),
+            (detections(), 3)
         );
         assert!(matches!(
-            decode_observation(&bytes, 8),
+            decode_detections(&bytes, 8),
             Err(Discarded::ForeignRun { .. })
         ));
-        never_misread(&bytes, |b| decode_observation(b, 9));
+        never_misread(&bytes, |b| decode_detections(b, 9));
     }
 
     #[test]
@@ -264,15 +272,23 @@ mod tests {
         assert_eq!(decode_control(&bytes, 5), Ok(Some(stop)));
         assert!(decode_control(&bytes, 6).is_err());
         never_misread(&bytes, |b| decode_control(b, 5));
-        let bytes = encode_weights(3, &[1, 2, 3], None, 5);
-        let pushed = decode_weights(&bytes, 5).unwrap();
-        assert_eq!(
-            (pushed.version, pushed.bytes, pushed.signature),
-            (3, vec![1, 2, 3], None)
-        );
+        let plain = PushedWeights {
+            version: 3,
+            bytes: vec![1, 2, 3],
+            signature: None,
+            switch_at: None,
+        };
+        let bytes = encode_weights(&plain, 5);
+        assert_eq!(decode_weights(&bytes, 5).unwrap(), plain);
         assert!(decode_weights(&bytes, 6).is_err());
-        let signed = decode_weights(&encode_weights(3, &[1], Some(&[9; 64]), 5), 5).unwrap();
-        assert_eq!((signed.bytes, signed.signature), (vec![1], Some([9; 64])));
-        assert!(decode_weights(&encode_weights(3, &[], Some(&[9; 64]), 5)[..40], 5).is_err());
+        let scheduled = PushedWeights {
+            version: 4,
+            bytes: vec![1],
+            signature: Some([9; 64]),
+            switch_at: Some(77),
+        };
+        let bytes = encode_weights(&scheduled, 5);
+        assert_eq!(decode_weights(&bytes, 5).unwrap(), scheduled);
+        assert!(decode_weights(&bytes[..40], 5).is_err());
     }
 }

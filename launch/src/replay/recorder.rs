@@ -1,0 +1,232 @@
+//! The actions of a team without world-sim, as the launcher records them: a line per step
+//! with `step`, `actions` (a robot whose action did not arrive is `null`, never a stand-in)
+//! and `missing`, plus each robot's decision time. Fields that need a world (coverage,
+//! positions) are absent: there is none.
+//!
+//! A step's line is written once every robot's action of it is in, or once the slot after
+//! it has ended (a robot that late has skipped it); actions that arrive after their step's
+//! line are counted as late.
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::subscriber::Subscriber;
+use robot_node::TeamClock;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, SystemTime};
+use tracking::ActionReport;
+use wire::{Ipc, RECORDER_NODE, RunName, Topic, Wake, WireAction, WireError, decode_action};
+
+/// The longest wait for actions between looks at the clock and the stop flag.
+const POLL: Duration = Duration::from_millis(5);
+
+/// One line of the record of a replayed team.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ReplayStep {
+    pub step: u64,
+    /// Robot `i`'s primitive index, `null` when its action did not arrive.
+    pub actions: Vec<Option<u8>>,
+    pub missing: u32,
+    /// Robot `i`'s decision time in microseconds, `null` when missing.
+    pub decision_us: Vec<Option<u64>>,
+    /// Robot `i`'s weights version, `null` when missing.
+    pub weights_versions: Vec<Option<u32>>,
+}
+
+/// What the recorder saw.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RecorderSummary {
+    pub steps: u64,
+    /// Actions missing from steps after the first.
+    pub missing_after_first: u64,
+    /// Actions that arrived after their step's line was written.
+    pub late: u64,
+    /// Every decision time recorded, in microseconds.
+    pub decisions_us: Vec<f64>,
+}
+
+/// Records the actions a team without world-sim sends, over the run's iceoryx2 action
+/// service.
+pub struct ActionRecorder {
+    run_id: u64,
+    robots: usize,
+    steps: u64,
+    clock: TeamClock,
+    path: PathBuf,
+    out: std::fs::File,
+    _node: iceoryx2::node::Node<Ipc>,
+    actions: Subscriber<Ipc, WireAction, ()>,
+    wake: Listener<Ipc>,
+    pending: BTreeMap<u64, Vec<Option<ActionReport>>>,
+    next_step: u64,
+    summary: RecorderSummary,
+}
+
+/// Why the recorder could not record.
+#[derive(Debug, thiserror::Error)]
+pub enum RecorderError {
+    #[error(transparent)]
+    Wire(#[from] WireError),
+    #[error("writing the record {}: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+impl ActionRecorder {
+    /// Subscribes to run `run`'s actions of `robots` robots over `steps` slots of `clock`,
+    /// to be recorded at `path` (replaced). Created before the robots start, so that no
+    /// action is sent before anyone listens.
+    pub fn open(
+        run: &RunName,
+        robots: u32,
+        steps: u64,
+        clock: TeamClock,
+        path: &Path,
+    ) -> Result<ActionRecorder, RecorderError> {
+        let node = run.node(RECORDER_NODE)?;
+        let actions = wire::open_topic::<WireAction>(&node, run, Topic::Action)?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| wire::iceoryx("subscribe to actions", e))?;
+        let wake = wire::open_wake(&node, run, Wake::Sim)?
+            .listener_builder()
+            .create()
+            .map_err(|e| wire::iceoryx("listen for actions", e))?;
+        let out = std::fs::File::create(path).map_err(|source| RecorderError::Write {
+            path: path.to_owned(),
+            source,
+        })?;
+        Ok(ActionRecorder {
+            run_id: run.id(),
+            robots: robots as usize,
+            steps,
+            clock,
+            path: path.to_owned(),
+            out,
+            _node: node,
+            actions,
+            wake,
+            pending: BTreeMap::new(),
+            next_step: 0,
+            summary: RecorderSummary::default(),
+        })
+    }
+
+    /// Records until every step is written or `stop` is set (the robots have all exited),
+    /// then writes what is left.
+    pub fn run(mut self, stop: Arc<AtomicBool>) -> Result<RecorderSummary, RecorderError> {
+        while self.next_step < self.steps {
+            let stopping = stop.load(Ordering::Acquire);
+            self.wake
+                .timed_wait(|_| {}, POLL)
+                .map_err(|e| wire::iceoryx("wait for actions", e))?;
+            self.take_actions()?;
+            self.write_closed_steps(stopping)?;
+        }
+        Ok(self.summary)
+    }
+
+    fn take_actions(&mut self) -> Result<(), RecorderError> {
+        while let Some(sample) = self
+            .actions
+            .receive()
+            .map_err(|e| wire::iceoryx("receive actions", e))?
+        {
+            let action = match decode_action(&sample, self.run_id) {
+                Ok(action) => action,
+                Err(why) => {
+                    tracing::warn!("action dropped: {why}");
+                    continue;
+                }
+            };
+            let robot = action.robot as usize;
+            if robot >= self.robots {
+                tracing::warn!(robot, "an action of a robot outside the team: dropped");
+                continue;
+            }
+            if action.step < self.next_step {
+                self.summary.late += 1;
+                continue;
+            }
+            let slots = self
+                .pending
+                .entry(action.step)
+                .or_insert_with(|| vec![None; self.robots]);
+            slots[robot].get_or_insert(action);
+        }
+        Ok(())
+    }
+
+    /// Writes the lines of the steps that are complete or over; all of them when `all`.
+    fn write_closed_steps(&mut self, all: bool) -> Result<(), RecorderError> {
+        while self.next_step < self.steps {
+            let step = self.next_step;
+            let complete = self
+                .pending
+                .get(&step)
+                .is_some_and(|slots| slots.iter().all(Option::is_some));
+            let now = SystemTime::now();
+            let reached = |slot| self.clock.slot_start(slot).is_some_and(|t| now >= t);
+            let over = reached(step.saturating_add(2));
+            // Stopping, the steps whose slot never began are not the team's: not written.
+            let begun = reached(step) || self.pending.contains_key(&step);
+            if !(complete || over || (all && begun)) {
+                if all {
+                    self.next_step = self.steps;
+                }
+                return Ok(());
+            }
+            let slots = self
+                .pending
+                .remove(&step)
+                .unwrap_or_else(|| vec![None; self.robots]);
+            self.write_step(step, &slots)?;
+            self.next_step += 1;
+        }
+        Ok(())
+    }
+
+    fn write_step(
+        &mut self,
+        step: u64,
+        slots: &[Option<ActionReport>],
+    ) -> Result<(), RecorderError> {
+        let missing = slots.iter().filter(|s| s.is_none()).count() as u32;
+        if step > 0 {
+            self.summary.missing_after_first += u64::from(missing);
+        }
+        let line = ReplayStep {
+            step,
+            actions: slots
+                .iter()
+                .map(|s| s.map(|a| a.primitive.index() as u8))
+                .collect(),
+            missing,
+            decision_us: slots
+                .iter()
+                .map(|s| s.map(|a| a.decision.as_micros() as u64))
+                .collect(),
+            weights_versions: slots.iter().map(|s| s.map(|a| a.weights_version)).collect(),
+        };
+        self.summary.decisions_us.extend(
+            slots
+                .iter()
+                .flatten()
+                .map(|a| a.decision.as_secs_f64() * 1e6),
+        );
+        self.summary.steps += 1;
+        let mut text = serde_json::to_string(&line).expect("a record line serializes");
+        text.push('\n');
+        self.out
+            .write_all(text.as_bytes())
+            .map_err(|source| RecorderError::Write {
+                path: self.path.clone(),
+                source,
+            })
+    }
+}

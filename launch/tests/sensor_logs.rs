@@ -1,0 +1,249 @@
+//! A team without world-sim: the sensor logs a served episode wrote
+//! (`launch --record-sensors`), replayed on the team clock by `launch --replay-sensors`
+//! with no simulator process, give the recorded episode's actions, step by step, for gnn
+//! and decent, and a weights switch pushed while recording is replayed with them.
+
+mod common;
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use wire::{RunName, leftover_files};
+
+const ROBOTS: u32 = 8;
+const STEPS: u64 = 20;
+
+/// A scratch folder and run names no other test uses.
+struct Scratch {
+    name: String,
+    dir: PathBuf,
+}
+
+impl Scratch {
+    fn new(test: &str) -> Scratch {
+        let name = format!("sl-{test}-{}", std::process::id());
+        let dir = std::env::temp_dir().join(&name);
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        Scratch { name, dir }
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.dir.join(name)
+    }
+
+    fn run(&self, what: &str) -> String {
+        format!("{}-{what}", self.name)
+    }
+
+    fn launch(&self, what: &str) -> Command {
+        let mut command = Command::new(env!("CARGO_BIN_EXE_launch"));
+        command
+            .args(["--run", &self.run(what)])
+            .env("RUST_LOG", "warn");
+        command
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+fn succeeded(output: &Output) -> &Output {
+    assert!(
+        output.status.success(),
+        "launch failed: {}\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output
+}
+
+fn lines(path: &Path) -> Vec<Value> {
+    std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a JSON line"))
+        .collect()
+}
+
+/// Records a served episode of `policy` with every robot's sensor log (pushing `push`, a
+/// bundle, once a few steps are recorded), then replays the logs with no world-sim; returns
+/// the served record and the replayed one.
+fn record_and_replay(s: &Scratch, policy: &str, push: Option<&[u8]>) -> (Vec<Value>, Vec<Value>) {
+    let logs = s.path("logs");
+    let served = s.path("served.jsonl");
+    let launcher = s
+        .launch("served")
+        .args([
+            "--robots",
+            &ROBOTS.to_string(),
+            "--steps",
+            &STEPS.to_string(),
+        ])
+        .args(["--policy", policy, "--seed", "5", "--period-ms", "60"])
+        .args(["--hop-deadline-us", "200000", "--deadline-ms", "5000"])
+        .arg("--record")
+        .arg(&served)
+        .arg("--record-sensors")
+        .arg(&logs)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    if let Some(bundle) = push {
+        while std::fs::read_to_string(&served).map_or(0, |t| t.lines().count()) < 3 {
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let outcome = coordinator::push::push(&coordinator::push::Push {
+            run: &RunName::new(&s.run("served")).unwrap(),
+            bundle,
+            version: Some(2),
+            key: None,
+            switch_at: None,
+            timeout: std::time::Duration::from_secs(30),
+            network: None,
+        })
+        .unwrap();
+        assert!(
+            matches!(
+                outcome,
+                coordinator::push::PushOutcome::Switched { version: 2, .. }
+            ),
+            "{outcome:?}"
+        );
+    }
+    succeeded(&launcher.wait_with_output().unwrap());
+    for id in 0..ROBOTS {
+        let log = lines(&logs.join(format!("robot-{id}.jsonl")));
+        assert_eq!(
+            log.len() as u64,
+            STEPS,
+            "robot {id} logs every step it received"
+        );
+        assert!(log.iter().all(|l| l["robot"] == id && l["pose"].is_array()));
+    }
+    let replayed = succeeded(
+        &s.launch("replayed")
+            .args(["--policy", policy, "--period-ms", "200"])
+            .args(["--hop-deadline-us", "60000"])
+            .arg("--replay-sensors")
+            .arg(&logs)
+            .arg("--record")
+            .arg(s.path("replayed.jsonl"))
+            .arg("--report")
+            .arg(s.path("replayed.json"))
+            .output()
+            .unwrap(),
+    )
+    .stdout
+    .clone();
+    let table = String::from_utf8_lossy(&replayed);
+    assert!(table.contains("replaying"), "{table}");
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(s.path("replayed.json")).unwrap()).unwrap();
+    assert_eq!(report["mode"], "replay");
+    assert_eq!(report["robots"], ROBOTS);
+    for what in ["served", "replayed"] {
+        let left = leftover_files(&RunName::new(&s.run(what)).unwrap()).unwrap();
+        assert!(left.is_empty(), "{what}: iceoryx2 files left: {left:?}");
+    }
+    (
+        lines(&s.path("served.jsonl")),
+        lines(&s.path("replayed.jsonl")),
+    )
+}
+
+/// Step by step, the replayed team sent the actions the served team executed.
+fn assert_same_actions(served: &[Value], replayed: &[Value]) {
+    assert_eq!(replayed.len(), served.len(), "a line per recorded step");
+    for (s, r) in served.iter().zip(replayed) {
+        assert_eq!(s["step"], r["step"]);
+        assert_eq!(s["missing"], Value::Array(vec![]), "the served step {s}");
+        assert_eq!(r["missing"], 0, "replayed step {}: {r}", r["step"]);
+        assert_eq!(s["actions"], r["actions"], "step {}", r["step"]);
+        assert!(r.get("covered").is_none() && r.get("world").is_none());
+    }
+}
+
+#[test]
+fn a_replayed_decent_team_repeats_the_recorded_episode() {
+    let s = Scratch::new("decent");
+    let (served, replayed) = record_and_replay(&s, "decent", None);
+    assert_same_actions(&served, &replayed);
+}
+
+#[test]
+fn a_replayed_gnn_team_repeats_the_recorded_episode_and_its_weights_switch() {
+    let s = Scratch::new("gnn");
+    let (served, replayed) = record_and_replay(&s, "gnn", Some(&common::other_bundle()));
+    assert_same_actions(&served, &replayed);
+    // Every robot switches to the pushed version at the step the served team did.
+    for (s, r) in served.iter().zip(&replayed) {
+        let told = &s["weights_version"];
+        let versions = r["weights_versions"].as_array().unwrap();
+        assert!(
+            versions.iter().all(|v| v == told),
+            "step {}: {r}",
+            r["step"]
+        );
+    }
+    assert_eq!(
+        served.last().unwrap()["weights_version"],
+        2,
+        "the push switched the team"
+    );
+    let pushed = s.path("logs").join("robot-0.weights-2.bundle");
+    assert_eq!(std::fs::read(pushed).unwrap(), common::other_bundle());
+}
+
+#[test]
+fn bad_replays_are_refused_before_anything_starts() {
+    let s = Scratch::new("bad");
+    let logs = s.path("logs");
+    std::fs::create_dir_all(&logs).unwrap();
+    let line = |robot: u32| {
+        format!(r#"{{"step":0,"robot":{robot},"pose":[5.0,5.0],"robots":[],"targets":[]}}"#) + "\n"
+    };
+    std::fs::write(logs.join("robot-0.jsonl"), line(0)).unwrap();
+    std::fs::write(logs.join("robot-1.jsonl"), line(1)).unwrap();
+    let replay = |extra: &[&str]| {
+        let output = s
+            .launch("bad")
+            .arg("--replay-sensors")
+            .arg(&logs)
+            .args(extra)
+            .output()
+            .unwrap();
+        (
+            output.status.code(),
+            String::from_utf8_lossy(&output.stderr).into_owned(),
+        )
+    };
+    let (code, err) = replay(&["--period-ms", "50", "--robots", "3"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("--robots 3 disagrees with the 2 sensor logs"),
+        "{err}"
+    );
+    let (code, err) = replay(&["--period-ms", "0"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--period-ms above 0"), "{err}");
+    std::fs::write(logs.join("robot-1.jsonl"), "not json\n").unwrap();
+    let (code, err) = replay(&["--period-ms", "50"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("robot-1.jsonl holds no valid line of robot 1"),
+        "{err}"
+    );
+    std::fs::remove_file(logs.join("robot-1.jsonl")).unwrap();
+    std::fs::write(logs.join("robot-2.jsonl"), line(2)).unwrap();
+    let (code, err) = replay(&["--period-ms", "50"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("robot 1's log is missing"), "{err}");
+    // Nothing was started: no iceoryx2 file of the run, and no record.
+    let left = leftover_files(&RunName::new(&s.run("bad")).unwrap()).unwrap();
+    assert!(left.is_empty(), "{left:?}");
+}

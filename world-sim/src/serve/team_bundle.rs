@@ -1,0 +1,107 @@
+//! The team's current weights bundle, held by world-sim for robots that join late.
+//!
+//! A coordinator's push reaches the robots running when it is sent; the weights service
+//! keeps it only while the pushing coordinator lives. world-sim lives as long as the run, so
+//! it keeps every bundle pushed (as opaque bytes: it knows nothing of learning), and once the
+//! team has switched to a version it publishes that bundle itself, with the service's
+//! history: a robot respawned later receives it as it subscribes and stages it before its
+//! first decision, so it decides with the team's version from its first step.
+
+use super::{ServeError, port_error};
+use iceoryx2::node::Node;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::update_connections::UpdateConnections;
+use std::collections::BTreeMap;
+use tracking::rollout::INITIAL_VERSION;
+use wire::{Ipc, RunName, WeightsService, WireWeightsHeader, open_weights};
+
+/// Bundles kept at most while waiting for a switch: the newest pushes.
+const KEPT: usize = 4;
+
+type WeightsPublisher = Publisher<Ipc, [u8], WireWeightsHeader>;
+
+/// The bundles pushed into a run, and the team's one republished for late joiners.
+pub(crate) struct TeamBundle {
+    service: WeightsService,
+    pushed: Subscriber<Ipc, [u8], WireWeightsHeader>,
+    /// Pushed bundles by version: their header and bytes.
+    held: BTreeMap<u32, (WireWeightsHeader, Vec<u8>)>,
+    /// The publisher of the version the team uses, and that version.
+    team: Option<(u32, WeightsPublisher)>,
+}
+
+impl TeamBundle {
+    pub(crate) fn open(node: &Node<Ipc>, run: &RunName) -> Result<TeamBundle, ServeError> {
+        let service = open_weights(node, run)?;
+        let pushed = service
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port_error("subscribe to pushed weights", e))?;
+        Ok(TeamBundle {
+            service,
+            pushed,
+            held: BTreeMap::new(),
+            team: None,
+        })
+    }
+
+    /// Takes what was pushed since the last step and, once the team decides with `version`,
+    /// publishes that version's bundle for late joiners (and connects any new one).
+    pub(crate) fn step(&mut self, version: u32) -> Result<(), ServeError> {
+        while let Some(sample) = self
+            .pushed
+            .receive()
+            .map_err(|e| port_error("receive pushed weights", e))?
+        {
+            let header = *sample.user_header();
+            if self.team.as_ref().is_none_or(|(v, _)| *v != header.version) {
+                self.held
+                    .insert(header.version, (header, sample.payload().to_vec()));
+            }
+        }
+        while self.held.len() > KEPT {
+            self.held.pop_first();
+        }
+        let republished = self.team.as_ref().map(|(v, _)| *v);
+        if version > INITIAL_VERSION
+            && republished != Some(version)
+            && let Some((header, bytes)) = self.held.remove(&version)
+        {
+            self.held.retain(|&v, _| v > version);
+            self.team = Some((version, self.publish(header, &bytes)?));
+            tracing::info!(
+                version,
+                "holding the team's weights for robots that join late"
+            );
+        }
+        if let Some((_, publisher)) = &self.team
+            && let Err(e) = publisher.update_connections()
+        {
+            tracing::debug!("team weights connections: {e:?}");
+        }
+        Ok(())
+    }
+
+    fn publish(
+        &self,
+        header: WireWeightsHeader,
+        bytes: &[u8],
+    ) -> Result<WeightsPublisher, ServeError> {
+        let publisher = self
+            .service
+            .publisher_builder()
+            .initial_max_slice_len(bytes.len().max(1))
+            .create()
+            .map_err(|e| port_error("publish the team's weights", e))?;
+        let mut sample = publisher
+            .loan_slice_uninit(bytes.len())
+            .map_err(|e| port_error("loan a weights sample", e))?;
+        *sample.user_header_mut() = header;
+        sample
+            .write_from_slice(bytes)
+            .send()
+            .map_err(|e| port_error("send the team's weights", e))?;
+        Ok(publisher)
+    }
+}
