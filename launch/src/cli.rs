@@ -128,6 +128,10 @@ pub struct LaunchArgs {
     /// leaving the robots time to start [default: 1000 ms + 100 ms per robot].
     #[arg(long, value_name = "MS", requires = "replay_sensors")]
     pub clock_start_ms: Option<u64>,
+    /// With --replay-sensors: how far apart the robots' clocks may be, as a fraction of the
+    /// period in (0, 0.5) [default: 0.1].
+    #[arg(long, value_name = "FRACTION", requires = "replay_sensors")]
+    pub clock_skew: Option<f64>,
     /// Restart a robot that dies while the simulator runs.
     #[arg(long, overrides_with = "no_respawn")]
     pub respawn: bool,

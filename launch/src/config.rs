@@ -237,10 +237,18 @@ fn replay(
     let start_ms = args
         .clock_start_ms
         .unwrap_or(1000 + 100 * u64::from(logs.robots()));
+    let clock = robot_node::team_clock::TeamClockArgs {
+        skew: args
+            .clock_skew
+            .unwrap_or(robot_node::team_clock::DEFAULT_SKEW),
+        ..Default::default()
+    };
+    // Checked now, with a stand-in epoch and the logs' period: a bad skew is bad input.
+    robot_node::team_clock::TeamClock::new(0, Duration::from_millis(logs.period_ms), clock.skew)?;
     Ok(Some(Replay {
         logs,
         clock_start: Duration::from_millis(start_ms),
-        clock: robot_node::team_clock::TeamClockArgs::default(),
+        clock,
     }))
 }
 

@@ -225,11 +225,8 @@ fn launch_replay(
         .map_or(0, |d| d.as_millis() as u64);
     let start_ms = u64::try_from(replay.clock_start.as_millis()).unwrap_or(u64::MAX);
     let epoch_ms = now_ms.saturating_add(start_ms);
-    replay.clock = robot_node::team_clock::TeamClockArgs {
-        epoch_ms: Some(epoch_ms),
-        period_ms: Some(replay.logs.period_ms),
-        ..Default::default()
-    };
+    replay.clock.epoch_ms = Some(epoch_ms);
+    replay.clock.period_ms = Some(replay.logs.period_ms);
     tracing::info!(
         epoch_ms,
         period_ms = replay.logs.period_ms,

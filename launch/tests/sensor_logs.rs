@@ -127,8 +127,8 @@ fn record_and_replay(s: &Scratch, policy: &str, push: Option<&[u8]>) -> (Vec<Val
     }
     let replayed = succeeded(
         &s.launch("replayed")
-            .args(["--policy", policy, "--period-ms", "200"])
-            .args(["--hop-deadline-us", "60000"])
+            .args(["--policy", policy, "--period-ms", "500"])
+            .args(["--hop-deadline-us", "200000"])
             .arg("--replay-sensors")
             .arg(&logs)
             .arg("--record")
@@ -163,7 +163,25 @@ fn assert_same_actions(served: &[Value], replayed: &[Value]) {
         assert_eq!(s["step"], r["step"]);
         assert_eq!(s["missing"], Value::Array(vec![]), "the served step {s}");
         assert_eq!(r["missing"], 0, "replayed step {}: {r}", r["step"]);
-        assert_eq!(s["actions"], r["actions"], "step {}", r["step"]);
+        // A neighbour message past its deadline changes a decision: on a loaded machine the
+        // hop deadlines (200 ms) are what this comparison leans on.
+        let missed = |l: &Value, key: &str| {
+            let all = l[key].as_array().cloned().unwrap_or_default();
+            all.iter().map(|m| m.as_u64().unwrap_or(0)).sum::<u64>()
+        };
+        let served_missed: u64 = s["robots"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r["missed"].as_u64().unwrap())
+            .sum();
+        assert_eq!(
+            (served_missed, missed(r, "missed")),
+            (0, 0),
+            "step {}",
+            r["step"]
+        );
+        assert_eq!(s["actions"], r["actions"], "served {s}\nreplayed {r}");
         assert!(r.get("covered").is_none() && r.get("world").is_none());
     }
 }
@@ -228,6 +246,9 @@ fn bad_replays_are_refused_before_anything_starts() {
         err.contains("--robots 3 disagrees with the 2 sensor logs"),
         "{err}"
     );
+    let (code, err) = replay(&["--period-ms", "50", "--clock-skew", "0.7"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("skew bound 0.7"), "{err}");
     let (code, err) = replay(&["--period-ms", "0"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("--period-ms above 0"), "{err}");

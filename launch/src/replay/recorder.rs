@@ -1,6 +1,7 @@
 //! The actions of a team without world-sim, as the launcher records them: a line per step
 //! with `step`, `actions` (a robot whose action did not arrive is `null`, never a stand-in)
-//! and `missing`, plus each robot's decision time. Fields that need a world (coverage,
+//! and `missing`, plus each robot's decision time, weights version and missed neighbour
+//! messages. Fields that need a world (coverage,
 //! positions) are absent: there is none.
 //!
 //! A step's line is written once every robot's action of it is in, or once the slot after
@@ -34,6 +35,8 @@ pub struct ReplayStep {
     pub decision_us: Vec<Option<u64>>,
     /// Robot `i`'s weights version, `null` when missing.
     pub weights_versions: Vec<Option<u32>>,
+    /// Robot `i`'s neighbour messages that missed their hop deadline, `null` when missing.
+    pub missed: Vec<Option<u32>>,
 }
 
 /// What the recorder saw.
@@ -212,6 +215,7 @@ impl ActionRecorder {
                 .map(|s| s.map(|a| a.decision.as_micros() as u64))
                 .collect(),
             weights_versions: slots.iter().map(|s| s.map(|a| a.weights_version)).collect(),
+            missed: slots.iter().map(|s| s.map(|a| a.missed)).collect(),
         };
         self.summary.decisions_us.extend(
             slots
