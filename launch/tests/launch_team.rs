@@ -6,8 +6,9 @@
 
 mod common;
 
+use common::{pid_of, processes_naming, signal};
 use serde_json::Value;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Child, Command, ExitStatus, Output, Stdio};
 use std::time::{Duration, Instant};
 use wire::{RunName, leftover_files};
@@ -100,80 +101,6 @@ impl Drop for Scratch {
         }
         let _ = std::fs::remove_dir_all(&self.dir);
     }
-}
-
-/// Live processes whose command line holds `run` as one argument: `(pid, command line)`.
-fn processes_naming(run: &str) -> Vec<(u32, String)> {
-    let mut found = Vec::new();
-    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
-        let Some(pid) = entry
-            .file_name()
-            .to_str()
-            .and_then(|s| s.parse::<u32>().ok())
-        else {
-            continue;
-        };
-        // A process that exited meanwhile has no command line any more; any other failure
-        // to read one must fail the test rather than hide a live process.
-        let raw = match std::fs::read(entry.path().join("cmdline")) {
-            Ok(raw) => raw,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
-            Err(e) if e.raw_os_error() == Some(ESRCH) => continue,
-            Err(e) => panic!("cannot read {}: {e}", entry.path().display()),
-        };
-        let args: Vec<String> = raw
-            .split(|&b| b == 0)
-            .map(|a| String::from_utf8_lossy(a).into_owned())
-            .collect();
-        if args.iter().any(|a| a == run) && !is_zombie(&entry.path()) {
-            found.push((pid, args.join(" ")));
-        }
-    }
-    found
-}
-
-/// ESRCH, what reading a vanished process's files returns on Linux.
-const ESRCH: i32 = 3;
-
-fn is_zombie(proc_dir: &Path) -> bool {
-    std::fs::read_to_string(proc_dir.join("stat"))
-        .ok()
-        .and_then(|s| {
-            s.rsplit_once(')')
-                .map(|(_, rest)| rest.trim_start().starts_with('Z'))
-        })
-        .unwrap_or(false)
-}
-
-/// The pid of the one process of `run` whose command line also holds all of `marks`.
-fn pid_of(run: &str, marks: &[&str]) -> u32 {
-    let start = Instant::now();
-    loop {
-        let hits: Vec<u32> = processes_naming(run)
-            .into_iter()
-            .filter(|(_, line)| {
-                let line = format!(" {line} ");
-                marks.iter().all(|m| line.contains(&format!(" {m} ")))
-            })
-            .map(|(pid, _)| pid)
-            .collect();
-        if hits.len() == 1 {
-            return hits[0];
-        }
-        assert!(
-            start.elapsed() < HANG,
-            "no single process with {marks:?}: {hits:?}"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-fn signal(pid: u32, name: &str) {
-    let status = Command::new("kill")
-        .args([&format!("-{name}"), &pid.to_string()])
-        .status()
-        .unwrap();
-    assert!(status.success(), "kill -{name} {pid}");
 }
 
 /// Waits for `child` within [`HANG`], killing it (and failing) if it hangs.

@@ -27,6 +27,7 @@ mod convert;
 mod hosts;
 mod payload;
 mod service;
+mod wake;
 pub mod zenoh;
 
 pub use cleanup::{
@@ -45,3 +46,4 @@ pub use service::{
     SIM_NODE, Topic, Wake, WeightsService, WireError, iceoryx, open_existing_topic,
     open_existing_wake, open_topic, open_wake, open_weights, quiet_iceoryx_log, robot_node_name,
 };
+pub use wake::wait_for_wake;

@@ -125,9 +125,7 @@ impl ActionRecorder {
     pub fn run(mut self, stop: Arc<AtomicBool>) -> Result<RecorderSummary, RecorderError> {
         while self.next_step < self.steps {
             let stopping = stop.load(Ordering::Acquire);
-            self.wake
-                .timed_wait(|_| {}, POLL)
-                .map_err(|e| wire::iceoryx("wait for actions", e))?;
+            wire::wait_for_wake(&self.wake, POLL, "wait for actions")?;
             self.take_actions()?;
             self.write_closed_steps(stopping)?;
         }

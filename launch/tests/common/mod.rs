@@ -4,7 +4,7 @@
 
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 use tracking::Primitive;
@@ -403,4 +403,78 @@ pub fn other_bundle() -> Vec<u8> {
     models::Bundle::from_gnn(shipped.manifest().clone(), &gnn)
         .unwrap()
         .to_bytes()
+}
+
+/// Live processes whose command line holds `run` as one argument: `(pid, command line)`.
+pub fn processes_naming(run: &str) -> Vec<(u32, String)> {
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Some(pid) = entry
+            .file_name()
+            .to_str()
+            .and_then(|s| s.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        // A process that exited meanwhile has no command line any more; any other failure
+        // to read one must fail the test rather than hide a live process.
+        let raw = match std::fs::read(entry.path().join("cmdline")) {
+            Ok(raw) => raw,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+            Err(e) if e.raw_os_error() == Some(ESRCH) => continue,
+            Err(e) => panic!("cannot read {}: {e}", entry.path().display()),
+        };
+        let args: Vec<String> = raw
+            .split(|&b| b == 0)
+            .map(|a| String::from_utf8_lossy(a).into_owned())
+            .collect();
+        if args.iter().any(|a| a == run) && !is_zombie(&entry.path()) {
+            found.push((pid, args.join(" ")));
+        }
+    }
+    found
+}
+
+/// ESRCH, what reading a vanished process's files returns on Linux.
+const ESRCH: i32 = 3;
+
+fn is_zombie(proc_dir: &Path) -> bool {
+    std::fs::read_to_string(proc_dir.join("stat"))
+        .ok()
+        .and_then(|s| {
+            s.rsplit_once(')')
+                .map(|(_, rest)| rest.trim_start().starts_with('Z'))
+        })
+        .unwrap_or(false)
+}
+
+/// The pid of the one process of `run` whose command line also holds all of `marks`.
+pub fn pid_of(run: &str, marks: &[&str]) -> u32 {
+    let start = Instant::now();
+    loop {
+        let hits: Vec<u32> = processes_naming(run)
+            .into_iter()
+            .filter(|(_, line)| {
+                let line = format!(" {line} ");
+                marks.iter().all(|m| line.contains(&format!(" {m} ")))
+            })
+            .map(|(pid, _)| pid)
+            .collect();
+        if hits.len() == 1 {
+            return hits[0];
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(180),
+            "no single process with {marks:?}: {hits:?}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+pub fn signal(pid: u32, name: &str) {
+    let status = Command::new("kill")
+        .args([&format!("-{name}"), &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success(), "kill -{name} {pid}");
 }

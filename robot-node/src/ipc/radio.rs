@@ -242,10 +242,7 @@ impl Inbox for IpcRadio {
 
     fn wait(&mut self, deadline: Instant) -> Result<(), RadioError> {
         let left = deadline.saturating_duration_since(Instant::now());
-        self.wake
-            .timed_wait(|_| {}, left)
-            .map(drop)
-            .map_err(radio_error)
+        wire::wait_for_wake(&self.wake, left, "wait for neighbours").map_err(radio_error)
     }
 }
 

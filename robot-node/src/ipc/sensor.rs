@@ -111,10 +111,7 @@ impl WorldLink for Link {
     }
 
     fn wait(&mut self, timeout: Duration) -> Result<(), SensorError> {
-        self.wake
-            .timed_wait(|_| {}, timeout)
-            .map(drop)
-            .map_err(transport)
+        wire::wait_for_wake(&self.wake, timeout, "wait for detections").map_err(transport)
     }
 }
 

@@ -182,10 +182,7 @@ impl ActionInbox for IpcTeam {
 
     fn wait(&mut self, deadline: Instant) -> Result<(), ServeError> {
         let left = deadline.saturating_duration_since(Instant::now());
-        self.wake
-            .timed_wait(|_| {}, left)
-            .map(drop)
-            .map_err(|e| port_error("wait for actions", e))
+        wire::wait_for_wake(&self.wake, left, "wait for actions").map_err(ServeError::Wire)
     }
 }
 
