@@ -217,17 +217,11 @@ pub fn push(push: &Push<'_>) -> Result<PushOutcome, PushError> {
     };
     pushed.signature = key.map(|k| k.sign(&pushed.signed_message()));
     let version = pushed.version;
-    let publisher = open_weights(&node, run)?
-        .publisher_builder()
-        .initial_max_slice_len(bytes.len().max(1))
-        .create()
-        .map_err(|e| port("create the weights publisher", e))?;
-    let mut sample = publisher
-        .loan_slice_uninit(bytes.len())
-        .map_err(|e| port("loan a weights sample", e))?;
-    *sample.user_header_mut() = encode_weights_header(&pushed, run.id());
-    let sample = sample.write_from_slice(bytes);
-    sample.send().map_err(|e| port("send the weights", e))?;
+    let publisher = wire::publish_weights(
+        &open_weights(&node, run)?,
+        encode_weights_header(&pushed, run.id()),
+        bytes,
+    )?;
     let _network_publisher = match network {
         Some(session) => Some(put_weights(
             session,

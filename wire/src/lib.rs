@@ -28,6 +28,7 @@ mod hosts;
 mod payload;
 mod service;
 mod wake;
+mod weights_port;
 pub mod zenoh;
 
 pub use cleanup::{
@@ -47,3 +48,4 @@ pub use service::{
     open_existing_wake, open_topic, open_wake, open_weights, quiet_iceoryx_log, robot_node_name,
 };
 pub use wake::wait_for_wake;
+pub use weights_port::{WeightsPublisher, publish_weights};

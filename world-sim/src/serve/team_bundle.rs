@@ -9,17 +9,17 @@
 
 use super::{ServeError, port_error};
 use iceoryx2::node::Node;
-use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use std::collections::BTreeMap;
 use tracking::rollout::INITIAL_VERSION;
-use wire::{Ipc, RunName, WeightsService, WireWeightsHeader, open_weights};
+use wire::{
+    Ipc, RunName, WeightsPublisher, WeightsService, WireWeightsHeader, open_weights,
+    publish_weights,
+};
 
 /// Bundles kept at most while waiting for a switch: the newest pushes.
 const KEPT: usize = 4;
-
-type WeightsPublisher = Publisher<Ipc, [u8], WireWeightsHeader>;
 
 /// The bundles pushed into a run, and the team's one republished for late joiners.
 pub(crate) struct TeamBundle {
@@ -69,7 +69,7 @@ impl TeamBundle {
             && let Some((header, bytes)) = self.held.remove(&version)
         {
             self.held.retain(|&v, _| v > version);
-            self.team = Some((version, self.publish(header, &bytes)?));
+            self.team = Some((version, publish_weights(&self.service, header, &bytes)?));
             tracing::info!(
                 version,
                 "holding the team's weights for robots that join late"
@@ -81,27 +81,5 @@ impl TeamBundle {
             tracing::debug!("team weights connections: {e:?}");
         }
         Ok(())
-    }
-
-    fn publish(
-        &self,
-        header: WireWeightsHeader,
-        bytes: &[u8],
-    ) -> Result<WeightsPublisher, ServeError> {
-        let publisher = self
-            .service
-            .publisher_builder()
-            .initial_max_slice_len(bytes.len().max(1))
-            .create()
-            .map_err(|e| port_error("publish the team's weights", e))?;
-        let mut sample = publisher
-            .loan_slice_uninit(bytes.len())
-            .map_err(|e| port_error("loan a weights sample", e))?;
-        *sample.user_header_mut() = header;
-        sample
-            .write_from_slice(bytes)
-            .send()
-            .map_err(|e| port_error("send the team's weights", e))?;
-        Ok(publisher)
     }
 }

@@ -1,0 +1,31 @@
+//! Publishing a weights bundle on a run's weights service: what a coordinator's push and
+//! world-sim's copy for late joiners both do.
+
+use crate::{Ipc, WeightsService, WireError, WireWeightsHeader, iceoryx};
+use iceoryx2::port::publisher::Publisher;
+
+/// A publisher of weights bundles.
+pub type WeightsPublisher = Publisher<Ipc, [u8], WireWeightsHeader>;
+
+/// Sends `bytes` under `header` on `service` from a new publisher, which is returned: while
+/// it lives, subscribers that connect later receive the bundle from its history.
+pub fn publish_weights(
+    service: &WeightsService,
+    header: WireWeightsHeader,
+    bytes: &[u8],
+) -> Result<WeightsPublisher, WireError> {
+    let publisher = service
+        .publisher_builder()
+        .initial_max_slice_len(bytes.len().max(1))
+        .create()
+        .map_err(|e| iceoryx("create a weights publisher", e))?;
+    let mut sample = publisher
+        .loan_slice_uninit(bytes.len())
+        .map_err(|e| iceoryx("loan a weights sample", e))?;
+    *sample.user_header_mut() = header;
+    sample
+        .write_from_slice(bytes)
+        .send()
+        .map_err(|e| iceoryx("send the weights", e))?;
+    Ok(publisher)
+}
