@@ -1,5 +1,6 @@
-//! The coordinator's exit codes follow the project's rule: 2 when the arguments or the files
-//! they name are at fault, 1 when something fails while running.
+//! The coordinator's exit codes follow the project's rule (README): 0 on success, 2 when the
+//! arguments or the files they name are at fault, 1 when something fails while running, and
+//! a command stopped by signal n ends by it (the shell's 128 + n).
 
 use std::process::Command;
 
@@ -28,4 +29,31 @@ fn bad_input_exits_2_and_a_failure_while_running_exits_1() {
     assert!(stderr.contains("/nonexistent.bundle"), "{stderr}");
     let (code, stderr) = coordinator(&["keygen", "--out", "/proc/no-such-dir/team"]);
     assert_eq!(code, Some(1), "a key that cannot be written: {stderr}");
+}
+
+#[test]
+fn success_exits_0_and_sigterm_ends_a_long_command_by_that_signal() {
+    use std::os::unix::process::ExitStatusExt;
+    let dir = std::env::temp_dir().join(format!("coordinator-exit-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let key = dir.join("team");
+    let (code, stderr) = coordinator(&["keygen", "--out", key.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert!(dir.join("team.key").is_file() && dir.join("team.pub").is_file());
+    let _ = std::fs::remove_dir_all(&dir);
+
+    // An evaluation of this size takes minutes: stopped, it ends by the signal.
+    let mut eval = Command::new(env!("CARGO_BIN_EXE_coordinator"))
+        .args(["eval", "--robots", "100", "--trials", "100000"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let kill = Command::new("kill")
+        .args(["-TERM", &eval.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    assert_eq!(eval.wait().unwrap().signal(), Some(15));
 }

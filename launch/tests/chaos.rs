@@ -3,7 +3,8 @@
 //! SIGCONT), a valid bundle pushed, a corrupt bundle pushed. Afterwards: every step played
 //! and recorded, each killed robot back within 2 steps of its death, every valid push
 //! adopted by the whole team (respawned robots included), every corrupt push rejected, no
-//! process or iceoryx2 file left.
+//! process or iceoryx2 file left, and memory flat (no process that lived through the run
+//! gained more private memory than a bound a per-step leak would cross).
 //!
 //! CI runs the short version. The documented one (`docs/reliability.md`):
 //! `CHAOS_ROBOTS=20 CHAOS_STEPS=2000 cargo test --release --workspace --test chaos -- --nocapture`.
@@ -16,6 +17,10 @@ use serde_json::Value;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 use wire::{RunName, leftover_files};
+
+/// Private memory a process that lives through the run may gain: the bound of the short
+/// soak (`memory_soak.rs`) doubled, for the bundles staged and switched to on each push.
+const GROWTH_BOUND_KB: i64 = 2048;
 
 fn setting(name: &str, default: u64) -> u64 {
     std::env::var(name)
@@ -232,6 +237,34 @@ fn a_team_under_chaos_plays_every_step_and_recovers() {
         memory["team_first"],
         memory["team_last"]
     );
+    // Memory flat: no process that lived through the whole run (world-sim, the launcher,
+    // every robot never killed) gained private memory a per-step leak would show. A
+    // respawned robot's samples span two processes and are not a growth.
+    let mut lived: Vec<(String, &Value)> = vec![
+        ("launcher".into(), &memory["launcher"]),
+        ("world-sim".into(), &memory["world_sim"]),
+    ];
+    let sampled_robots = memory["robots"].as_array().unwrap();
+    assert_eq!(sampled_robots.len(), robots as usize, "{memory}");
+    lived.extend(
+        sampled_robots
+            .iter()
+            .filter(|r| r["pids"].as_array().is_some_and(|p| p.len() == 1))
+            .map(|r| (format!("robot {}", r["id"]), r)),
+    );
+    for (name, track) in &lived {
+        let anon = |sample: &str| track[sample]["anon_kb"].as_i64().unwrap();
+        let growth = anon("last") - anon("first");
+        eprintln!(
+            "{name}: private memory {} -> {} kB",
+            anon("first"),
+            anon("last")
+        );
+        assert!(
+            growth < GROWTH_BOUND_KB,
+            "{name} gained {growth} kB of private memory: {track}"
+        );
+    }
     assert!(processes_naming(&run).is_empty(), "no process left");
     assert!(
         leftover_files(&run_name).unwrap().is_empty(),

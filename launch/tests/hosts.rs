@@ -148,3 +148,59 @@ fn the_team_goes_on_when_the_router_or_a_robot_of_another_host_dies() {
     cleanup_run(&run).unwrap();
     assert_no_files(&run);
 }
+
+#[test]
+fn a_robot_of_another_host_restarted_after_a_push_is_handed_the_teams_weights() {
+    let run = run_name("handover");
+    let robots = 6;
+    let setup = Setup {
+        robots,
+        steps: 200,
+        seed: 5,
+        deadline_ms: 5_000,
+        period_ms: 20,
+        policy: &["--policy", "gnn"],
+        decisions: false,
+        hosts: 2,
+    };
+    let mut team = Team::start(&run, &setup);
+    team.wait_for_steps(10);
+    let network = team.network_session();
+    let outcome = coordinator::push::push(&coordinator::push::Push {
+        run: &run,
+        bundle: &common::other_bundle(),
+        version: Some(2),
+        key: None,
+        switch_at: None,
+        timeout: Duration::from_secs(30),
+        network: network.as_ref(),
+    })
+    .unwrap();
+    let coordinator::push::PushOutcome::Switched { version: 2, step } = outcome else {
+        panic!("the push was not taken: {outcome:?}");
+    };
+    // The pusher is gone: nothing but the team itself holds version 2 for robots on host 1.
+    drop(network);
+    team.wait_for_steps(step as usize + 3);
+    let placement = Hosts::new(2).unwrap();
+    let far = (0..robots)
+        .find(|&i| placement.host_of(i) != wire::SIM_HOST)
+        .expect("a robot off world-sim's host");
+    let restarted = team.lines().len() as u64;
+    team.restart(far as usize);
+    team.wait(Duration::from_secs(120));
+    let back: Vec<u32> = team
+        .lines()
+        .iter()
+        .filter(|l| l.step > restarted)
+        .filter_map(|l| l.robots.iter().find(|r| r.id == far))
+        .map(|r| r.weights_version)
+        .collect();
+    assert!(!back.is_empty(), "robot {far} came back");
+    assert!(
+        back.iter().all(|&v| v == 2),
+        "robot {far} after its restart: versions {back:?}"
+    );
+    cleanup_run(&run).unwrap();
+    assert_no_files(&run);
+}

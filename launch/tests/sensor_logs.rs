@@ -73,58 +73,7 @@ fn lines(path: &Path) -> Vec<Value> {
 /// bundle, once a few steps are recorded), then replays the logs with no world-sim; returns
 /// the served record and the replayed one.
 fn record_and_replay(s: &Scratch, policy: &str, push: Option<&[u8]>) -> (Vec<Value>, Vec<Value>) {
-    let logs = s.path("logs");
-    let served = s.path("served.jsonl");
-    let launcher = s
-        .launch("served")
-        .args([
-            "--robots",
-            &ROBOTS.to_string(),
-            "--steps",
-            &STEPS.to_string(),
-        ])
-        .args(["--policy", policy, "--seed", "5", "--period-ms", "60"])
-        .args(["--hop-deadline-us", "200000", "--deadline-ms", "5000"])
-        .arg("--record")
-        .arg(&served)
-        .arg("--record-sensors")
-        .arg(&logs)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    if let Some(bundle) = push {
-        while std::fs::read_to_string(&served).map_or(0, |t| t.lines().count()) < 3 {
-            std::thread::sleep(std::time::Duration::from_millis(20));
-        }
-        let outcome = coordinator::push::push(&coordinator::push::Push {
-            run: &RunName::new(&s.run("served")).unwrap(),
-            bundle,
-            version: Some(2),
-            key: None,
-            switch_at: None,
-            timeout: std::time::Duration::from_secs(30),
-            network: None,
-        })
-        .unwrap();
-        assert!(
-            matches!(
-                outcome,
-                coordinator::push::PushOutcome::Switched { version: 2, .. }
-            ),
-            "{outcome:?}"
-        );
-    }
-    succeeded(&launcher.wait_with_output().unwrap());
-    for id in 0..ROBOTS {
-        let log = lines(&logs.join(format!("robot-{id}.jsonl")));
-        assert_eq!(
-            log.len() as u64,
-            STEPS,
-            "robot {id} logs every step it received"
-        );
-        assert!(log.iter().all(|l| l["robot"] == id && l["pose"].is_array()));
-    }
+    let logs = record(s, policy, push);
     let replayed = succeeded(
         &s.launch("replayed")
             .args(["--policy", policy, "--period-ms", "500"])
@@ -154,6 +103,70 @@ fn record_and_replay(s: &Scratch, policy: &str, push: Option<&[u8]>) -> (Vec<Val
         lines(&s.path("served.jsonl")),
         lines(&s.path("replayed.jsonl")),
     )
+}
+
+/// Records a served episode of `policy` with every robot's sensor log, pushing `push` once
+/// a few steps are recorded; returns the logs' folder.
+fn record(s: &Scratch, policy: &str, push: Option<&[u8]>) -> PathBuf {
+    let logs = s.path("logs");
+    let served = s.path("served.jsonl");
+    let launcher = s
+        .launch("served")
+        .args([
+            "--robots",
+            &ROBOTS.to_string(),
+            "--steps",
+            &STEPS.to_string(),
+        ])
+        .args(["--policy", policy, "--seed", "5", "--period-ms", "60"])
+        .args(["--hop-deadline-us", "200000", "--deadline-ms", "5000"])
+        .arg("--record")
+        .arg(&served)
+        .arg("--record-sensors")
+        .arg(&logs)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    if let Some(bundle) = push {
+        while std::fs::read_to_string(&served).map_or(0, |t| t.lines().count()) < 3 {
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        push_version_2(&s.run("served"), bundle, None);
+    }
+    succeeded(&launcher.wait_with_output().unwrap());
+    for id in 0..ROBOTS {
+        let log = lines(&logs.join(format!("robot-{id}.jsonl")));
+        assert_eq!(
+            log.len() as u64,
+            STEPS,
+            "robot {id} logs every step it received"
+        );
+        assert!(log.iter().all(|l| l["robot"] == id && l["pose"].is_array()));
+    }
+    logs
+}
+
+/// Pushes `bundle` as version 2 into run `run`, switching at `switch_at` if given, and
+/// waits until the whole team uses it.
+fn push_version_2(run: &str, bundle: &[u8], switch_at: Option<u64>) {
+    let outcome = coordinator::push::push(&coordinator::push::Push {
+        run: &RunName::new(run).unwrap(),
+        bundle,
+        version: Some(2),
+        key: None,
+        switch_at,
+        timeout: std::time::Duration::from_secs(30),
+        network: None,
+    })
+    .unwrap();
+    assert!(
+        matches!(
+            outcome,
+            coordinator::push::PushOutcome::Switched { version: 2, .. }
+        ),
+        "{outcome:?}"
+    );
 }
 
 /// Step by step, the replayed team sent the actions the served team executed.
@@ -267,4 +280,57 @@ fn bad_replays_are_refused_before_anything_starts() {
     // Nothing was started: no iceoryx2 file of the run, and no record.
     let left = leftover_files(&RunName::new(&s.run("bad")).unwrap()).unwrap();
     assert!(left.is_empty(), "{left:?}");
+}
+
+#[test]
+fn a_robot_respawned_in_a_replay_after_a_live_push_decides_with_the_teams_weights() {
+    let s = Scratch::new("handover");
+    let logs = record(&s, "gnn", None);
+    let file = s.path("team.toml");
+    std::fs::write(&file, "respawn = true\n").unwrap();
+    let replayed = s.path("replayed.jsonl");
+    let launcher = s
+        .launch("replayed")
+        .args(["--policy", "gnn", "--period-ms", "500"])
+        .args(["--hop-deadline-us", "200000"])
+        .arg("--file")
+        .arg(&file)
+        .arg("--replay-sensors")
+        .arg(&logs)
+        .arg("--record")
+        .arg(&replayed)
+        .arg("--report")
+        .arg(s.path("report.json"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let written =
+        || std::fs::read_to_string(&replayed).map_or(0, |t| common::complete_lines(&t).count());
+    while written() < 3 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let switch_at = written() as u64 + 3;
+    push_version_2(&s.run("replayed"), &common::other_bundle(), Some(switch_at));
+    // The pusher is gone, and robot 3's log holds no push: only the launcher holds version 2.
+    common::signal(common::pid_of(&s.run("replayed"), &["--id 3"]), "KILL");
+    succeeded(&launcher.wait_with_output().unwrap());
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(s.path("report.json")).unwrap()).unwrap();
+    let deaths = report["deaths"].as_array().unwrap();
+    assert_eq!(deaths.len(), 1, "{report}");
+    assert_eq!(deaths[0]["respawned"], true, "{report}");
+    let died = deaths[0]["step"].as_u64().unwrap();
+    // From the step after its death on, robot 3 is the respawned process.
+    let back: Vec<Value> = lines(&replayed)
+        .into_iter()
+        .filter(|l| l["step"].as_u64().unwrap() > died)
+        .map(|l| l["weights_versions"][3].clone())
+        .filter(|v| !v.is_null())
+        .collect();
+    assert!(!back.is_empty(), "robot 3 came back after step {died}");
+    assert!(
+        back.iter().all(|v| *v == 2),
+        "robot 3 after its respawn: {back:?}"
+    );
 }

@@ -2,7 +2,7 @@
 //!
 //! Exit codes: 0 when the episode ended (world-sim said stop, disappeared, or the replay
 //! ended), 2 for bad arguments or files (a replay with no valid observation of the robot
-//! included), 1 for any other failure.
+//! included), 128 + n when signal n (SIGINT, SIGTERM) stopped it, 1 for any other failure.
 
 use clap::Parser;
 use robot_node::cli::{RobotArgs, run_robot};
@@ -29,7 +29,7 @@ fn main() -> ExitCode {
         Ok(_) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("robot-node: {e}");
-            ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
+            ExitCode::from(e.exit_code())
         }
     }
 }

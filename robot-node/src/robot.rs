@@ -61,6 +61,8 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
         let mut guard = ObservationGuard::new(self.id, self.config);
         // A version a push said to switch to at a step, for a team without world-sim.
         let mut scheduled: Option<(u32, u64)> = None;
+        // The bundle taken last, until the robot decides with it and hands it to its inbox.
+        let mut taken: Option<PushedWeights> = None;
         while let Some(sensed) = self.sensor.next()? {
             let received_as = self.sensor_log.is_some().then(|| sensed.clone());
             let Sensed {
@@ -81,15 +83,30 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
                 0 => self.take_pushed_weights(),
                 _ => None,
             };
-            schedule(&mut scheduled, pushed_early.as_ref(), obs.step, self.id);
-            let weights_version = match weights_version {
-                NO_VERSION => scheduled
-                    .filter(|&(_, at)| obs.step >= at)
-                    .map_or(NO_VERSION, |(version, _)| version),
-                announced => announced,
-            };
+            schedule(
+                &mut scheduled,
+                pushed_early.as_ref(),
+                obs.step,
+                self.id,
+                Joining::Yes,
+            );
+            hold(&mut taken, pushed_early.as_ref());
+            // The version world-sim (or a replayed log) announces, unless a push scheduled a
+            // newer one from this step on: versions only grow, so a live push into a replay
+            // switches the team although the log announces the old one.
+            let due = scheduled
+                .filter(|&(_, at)| obs.step >= at)
+                .map_or(NO_VERSION, |(version, _)| version);
+            let weights_version = weights_version.max(due);
             if let Err(e) = self.policy.use_weights(weights_version) {
                 tracing::warn!(robot = self.id, step = obs.step, "{e}");
+            }
+            let active = self.policy.weights().active;
+            if let (Some(team), Some(inbox)) = (
+                taken.take_if(|t| t.version == active),
+                self.weights.as_mut(),
+            ) {
+                inbox.adopted(&team);
             }
             if let Some(delay) = self.slow {
                 std::thread::sleep(delay);
@@ -143,7 +160,14 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
                 Some(early) => Some(early),
                 None => {
                     let late = self.take_pushed_weights();
-                    schedule(&mut scheduled, late.as_ref(), obs.step + 1, self.id);
+                    schedule(
+                        &mut scheduled,
+                        late.as_ref(),
+                        obs.step + 1,
+                        self.id,
+                        Joining::No,
+                    );
+                    hold(&mut taken, late.as_ref());
                     late
                 }
             };
@@ -201,6 +225,14 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
     }
 }
 
+/// Whether a push is taken before the robot's first decision: a robot joining a running
+/// team is given the team's bundle, whose switch step has passed by design.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Joining {
+    Yes,
+    No,
+}
+
 /// Schedules the switch a taken push names, for a team without world-sim; `next` is the
 /// first step it can still apply to.
 fn schedule(
@@ -208,6 +240,7 @@ fn schedule(
     pushed: Option<&(PushedWeights, bool)>,
     next: u64,
     robot: RobotId,
+    joining: Joining,
 ) {
     let Some((pushed, true)) = pushed else {
         return;
@@ -215,7 +248,7 @@ fn schedule(
     let Some(at) = pushed.switch_at else {
         return;
     };
-    if at < next {
+    if at < next && joining == Joining::No {
         tracing::warn!(
             robot,
             version = pushed.version,
@@ -223,6 +256,13 @@ fn schedule(
         );
     }
     *scheduled = Some((pushed.version, at));
+}
+
+/// Keeps a bundle the policy took, to hand over once the robot decides with it.
+fn hold(taken: &mut Option<PushedWeights>, pushed: Option<&(PushedWeights, bool)>) {
+    if let Some((pushed, true)) = pushed {
+        *taken = Some(pushed.clone());
+    }
 }
 
 /// The observation `detections` make, if they may be used, with a warning per defect

@@ -12,6 +12,11 @@ pub struct WeightsInboxError(pub String);
 pub trait WeightsInbox {
     /// The newest bundle pushed since the last poll, if any (never blocks).
     fn poll(&mut self) -> Result<Option<PushedWeights>, WeightsInboxError>;
+
+    /// The bundle the robot now decides with, after the team switched to it: an inbox that
+    /// hands the team's bundle over to robots joining late keeps it (see
+    /// [`crate::net::HandOver`]); others ignore it.
+    fn adopted(&mut self, _team: &PushedWeights) {}
 }
 
 /// Two inboxes polled as one, the first before the second: a replayed log's pushes and the
@@ -24,5 +29,10 @@ impl<A: WeightsInbox, B: WeightsInbox> WeightsInbox for BothInboxes<A, B> {
             Some(pushed) => Ok(Some(pushed)),
             None => self.1.poll(),
         }
+    }
+
+    fn adopted(&mut self, team: &PushedWeights) {
+        self.0.adopted(team);
+        self.1.adopted(team);
     }
 }

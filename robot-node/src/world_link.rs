@@ -23,8 +23,8 @@ pub(crate) trait WorldLink {
     fn newest(&mut self) -> Result<Option<Sensed>, SensorError>;
     /// Whether world-sim has said stop.
     fn stop_requested(&mut self) -> Result<bool, SensorError>;
-    /// Whether this process was asked to terminate.
-    fn terminated(&self) -> bool;
+    /// The signal that asked this process to terminate, if one did.
+    fn terminated(&self) -> Option<i32>;
     /// Whether world-sim is alive (`true` when the question cannot be answered).
     fn world_alive(&mut self) -> bool;
     /// Blocks until something may have arrived, at most `timeout`.
@@ -100,9 +100,9 @@ impl WorldWatch {
                 tracing::info!(robot = self.robot, "world-sim said stop");
                 return Ok(None);
             }
-            if link.terminated() {
-                tracing::info!(robot = self.robot, "termination requested");
-                return Ok(None);
+            if let Some(signal) = link.terminated() {
+                tracing::info!(robot = self.robot, signal, "termination requested");
+                return Err(SensorError::Stopped { signal });
             }
             if self.world_gone(link) {
                 tracing::warn!(robot = self.robot, "world-sim is gone");

@@ -19,7 +19,7 @@
 //! | `tt/R/action` | [`WireAction`] | robots -> world-sim |
 //! | `tt/R/wake-sim` | event | robots -> world-sim, after an action |
 //! | `tt/R/control` | [`WireControl`] | world-sim -> robots (stop) |
-//! | `tt/R/weights` | `[u8]` + [`WireWeightsHeader`] | coordinator -> robots |
+//! | `tt/R/weights` | `[u8]` + [`WireWeightsHeader`] | coordinator -> robots; the team's bundle for late joiners ([`TeamBundle`]) |
 
 mod cleanup;
 mod clock;
@@ -27,6 +27,7 @@ mod convert;
 mod hosts;
 mod payload;
 mod service;
+mod team_bundle;
 mod wake;
 mod weights_port;
 pub mod zenoh;
@@ -47,5 +48,6 @@ pub use service::{
     SIM_NODE, Topic, Wake, WeightsService, WireError, iceoryx, open_existing_topic,
     open_existing_wake, open_topic, open_wake, open_weights, quiet_iceoryx_log, robot_node_name,
 };
-pub use wake::wait_for_wake;
+pub use team_bundle::TeamBundle;
+pub use wake::{termination_signal, wait_for_wake};
 pub use weights_port::{WeightsPublisher, publish_weights};

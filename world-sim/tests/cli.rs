@@ -380,3 +380,41 @@ fn a_bad_record_line_is_bad_input_naming_file_and_line() {
     assert_bad_input(&out, &["none.jsonl"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The rest of the project's exit-code rule (README): 1 for a failure while running, and a
+/// process stopped by signal n ends by it (the shell's 128 + n); 0 and 2 are above.
+#[test]
+fn a_failure_while_running_exits_1_and_sigterm_ends_a_serve() {
+    // The output's folder does not exist: the instance is drawn, then cannot be written.
+    let out = world_sim(&[
+        "instance",
+        "--robots",
+        "4",
+        "--out",
+        "/proc/no-such-folder/instance.json",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("/proc/no-such-folder/instance.json"),
+        "{stderr}"
+    );
+
+    use std::os::unix::process::ExitStatusExt;
+    let run = format!("ws-cli-term-{}", std::process::id());
+    // No robot comes: world-sim waits for its team until it is told to stop.
+    let mut serve = Command::new(env!("CARGO_BIN_EXE_world-sim"))
+        .args(["serve", "--run", &run, "--robots", "2", "--steps", "5"])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let kill = Command::new("kill")
+        .args(["-TERM", &serve.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = serve.wait().unwrap();
+    let _ = wire::cleanup_run(&wire::RunName::new(&run).unwrap());
+    assert_eq!(status.signal(), Some(15), "{status:?}");
+}

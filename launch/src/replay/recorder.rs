@@ -7,6 +7,10 @@
 //! A step's line is written once every robot's action of it is in, or once the slot after
 //! it has ended (a robot that late has skipped it); actions that arrive after their step's
 //! line are counted as late.
+//!
+//! With no world-sim, the recorder is also the process that lives as long as the run: it
+//! holds the team's weights bundle for robots that join late ([`wire::TeamBundle`]), the
+//! version being the newest any robot decided with.
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::subscriber::Subscriber;
@@ -19,7 +23,10 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, SystemTime};
 use tracking::ActionReport;
-use wire::{Ipc, RECORDER_NODE, RunName, Topic, Wake, WireAction, WireError, decode_action};
+use tracking::rollout::INITIAL_VERSION;
+use wire::{
+    Ipc, RECORDER_NODE, RunName, TeamBundle, Topic, Wake, WireAction, WireError, decode_action,
+};
 
 /// The longest wait for actions between looks at the clock and the stop flag.
 const POLL: Duration = Duration::from_millis(5);
@@ -66,6 +73,9 @@ pub struct ActionRecorder {
     pending: BTreeMap<u64, Vec<Option<ActionReport>>>,
     next_step: u64,
     summary: RecorderSummary,
+    bundle: TeamBundle,
+    /// The newest weights version a robot decided with in a written step.
+    team_version: u32,
 }
 
 /// Why the recorder could not record.
@@ -100,6 +110,7 @@ impl ActionRecorder {
             .listener_builder()
             .create()
             .map_err(|e| wire::iceoryx("listen for actions", e))?;
+        let bundle = TeamBundle::open(&node, run)?;
         let out = std::fs::File::create(path).map_err(|source| RecorderError::Write {
             path: path.to_owned(),
             source,
@@ -117,6 +128,8 @@ impl ActionRecorder {
             pending: BTreeMap::new(),
             next_step: 0,
             summary: RecorderSummary::default(),
+            bundle,
+            team_version: INITIAL_VERSION,
         })
     }
 
@@ -128,6 +141,7 @@ impl ActionRecorder {
             wire::wait_for_wake(&self.wake, POLL, "wait for actions")?;
             self.take_actions()?;
             self.write_closed_steps(stopping)?;
+            self.bundle.step(self.team_version)?;
         }
         Ok(self.summary)
     }
@@ -222,6 +236,8 @@ impl ActionRecorder {
                 .map(|a| a.decision.as_secs_f64() * 1e6),
         );
         self.summary.steps += 1;
+        let newest = slots.iter().flatten().map(|a| a.weights_version).max();
+        self.team_version = self.team_version.max(newest.unwrap_or(INITIAL_VERSION));
         let mut text = serde_json::to_string(&line).expect("a record line serializes");
         text.push('\n');
         self.out

@@ -34,7 +34,7 @@ impl Hosted {
                 Ok(_) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("robot-node: {e}");
-                    ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
+                    ExitCode::from(e.exit_code())
                 }
             },
         }

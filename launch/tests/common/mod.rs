@@ -194,6 +194,17 @@ impl Team {
         &self.robot_args[i]
     }
 
+    /// Kills robot `i` and starts it again with the same arguments, as a respawn does.
+    pub fn restart(&mut self, i: usize) {
+        let robot = &mut self.robots[i];
+        robot.kill().expect("the robot is killed");
+        robot.wait().expect("the killed robot is reaped");
+        *robot = Command::new(HOST)
+            .args(&self.robot_args[i])
+            .spawn()
+            .expect("robot-node starts again");
+    }
+
     /// Robot `i`'s logged decisions.
     pub fn decisions(&self, i: usize) -> Vec<serde_json::Value> {
         let text = std::fs::read_to_string(&self.decisions[i]).unwrap_or_default();

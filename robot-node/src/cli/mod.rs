@@ -12,6 +12,7 @@ use crate::sensor::log::SensorLogWriter;
 use crate::weights::WeightsInbox;
 use crate::{
     Actuator, Neighbourhood, Policy, Radio, ReplaySensor, Robot, RobotError, RunSummary, Sensor,
+    SensorError,
 };
 use std::path::PathBuf;
 use std::time::Duration;
@@ -116,6 +117,11 @@ pub enum NodeError {
         path: PathBuf,
         source: std::io::Error,
     },
+    #[error("writing the decision log {path}: {source}")]
+    WriteDecisions {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error("loading the weights {path}: {source}")]
     Weights {
         path: PathBuf,
@@ -131,6 +137,18 @@ pub enum NodeError {
 }
 
 impl NodeError {
+    /// The process's exit code for this error (the README's rule): 2 when the arguments or
+    /// their files are at fault, 128 + n when signal n stopped the robot, 1 otherwise.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            e if e.is_bad_input() => 2,
+            NodeError::Robot(RobotError::Sensor(SensorError::Stopped { signal })) => {
+                u8::try_from(128 + signal).unwrap_or(1)
+            }
+            _ => 1,
+        }
+    }
+
     /// Whether the arguments, not the run, are at fault.
     pub fn is_bad_input(&self) -> bool {
         matches!(
@@ -366,7 +384,13 @@ fn drive(
         decisions,
         sensor_log,
     };
-    let summary = robot.run()?;
+    let summary = robot.run().map_err(|e| match (e, &args.decisions) {
+        (RobotError::Decisions(source), Some(path)) => NodeError::WriteDecisions {
+            path: path.clone(),
+            source,
+        },
+        (e, _) => NodeError::Robot(e),
+    })?;
     tracing::info!(
         robot = args.id,
         steps = summary.steps,

@@ -100,8 +100,8 @@ impl WorldLink for Link {
         Ok(newest)
     }
 
-    fn terminated(&self) -> bool {
-        self.node.wait(Duration::ZERO).is_err()
+    fn terminated(&self) -> Option<i32> {
+        wire::termination_signal(&self.node)
     }
 
     fn world_alive(&mut self) -> bool {

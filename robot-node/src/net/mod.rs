@@ -5,16 +5,20 @@
 //! sensor, actuator and weights inbox are iceoryx2's ([`crate::ipc`]), elsewhere zenoh's
 //! ([`ZenohSensor`], [`ZenohActuator`], [`ZenohWeights`]); its radio is always a
 //! [`HostRadio`] over both. The sensor is created last: world-sim takes a subscriber on the
-//! observations as the sign that the robot is ready.
+//! observations as the sign that the robot is ready. Every robot's weights inbox is wrapped
+//! in a [`HandOver`]: once it decides with a pushed bundle it hands it to robots of any host
+//! that join later.
 
 mod actuator;
 pub mod faults;
+mod hand_over;
 mod radio;
 mod sensor;
 mod weights;
 
 pub use actuator::ZenohActuator;
 pub use faults::{FaultyLinks, LinkFaultArgs, LinkFaults};
+pub use hand_over::HandOver;
 pub use radio::ZenohRadio;
 pub use sensor::ZenohSensor;
 pub use weights::ZenohWeights;
@@ -112,11 +116,12 @@ pub fn connect(
             sensor: Box::new(sensor),
             radio,
             actuator: Box::new(actuator),
-            weights: Box::new(weights),
+            weights: Box::new(HandOver::new(Box::new(weights), session, run, id)),
         });
     }
     let actuator = ZenohActuator::new(&session, run)?;
     let weights = ZenohWeights::new(&session, run)?;
+    let weights = HandOver::new(Box::new(weights), session.clone(), run, id);
     let sensor = ZenohSensor::new(node, session, run, id, startup_grace)?;
     Ok(HostedRobot {
         sensor: Box::new(sensor),

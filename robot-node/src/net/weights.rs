@@ -1,6 +1,8 @@
 //! Pushed weights from the run's weights key, for a robot on another host than the
-//! coordinator's.
+//! coordinator's; a robot joining a running team first asks its teammates for the team's
+//! bundle ([`super::hand_over`]).
 
+use super::hand_over::ask_team;
 use crate::weights::{PushedWeights, WeightsInbox, WeightsInboxError};
 use wire::RunName;
 use wire::zenoh::{Mailbox, decode_weights, weights_key};
@@ -11,6 +13,8 @@ const QUEUE: usize = 2;
 pub struct ZenohWeights {
     run_id: u64,
     mailbox: Mailbox,
+    /// The team's bundle a teammate handed over at start, offered by the first poll.
+    joined_on: Option<PushedWeights>,
 }
 
 impl ZenohWeights {
@@ -20,9 +24,14 @@ impl ZenohWeights {
     ) -> Result<ZenohWeights, WeightsInboxError> {
         let mailbox = Mailbox::new(session, &weights_key(run), QUEUE)
             .map_err(|e| WeightsInboxError(e.to_string()))?;
+        let joined_on = ask_team(session, run);
+        if let Some(team) = &joined_on {
+            tracing::info!(version = team.version, "the team's weights handed over");
+        }
         Ok(ZenohWeights {
             run_id: run.id(),
             mailbox,
+            joined_on,
         })
     }
 }
@@ -31,7 +40,7 @@ impl WeightsInbox for ZenohWeights {
     fn poll(&mut self) -> Result<Option<PushedWeights>, WeightsInboxError> {
         let mut arrived = Vec::new();
         self.mailbox.take(&mut arrived);
-        let mut newest = None;
+        let mut newest = self.joined_on.take();
         for bytes in arrived {
             match decode_weights(&bytes.to_bytes(), self.run_id) {
                 Ok(pushed) => newest = Some(pushed),

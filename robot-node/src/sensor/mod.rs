@@ -53,6 +53,10 @@ pub enum SensorError {
     },
     #[error("sensor transport: {0}")]
     Transport(String),
+    /// The process was asked to stop (SIGINT, SIGTERM): the robot ends, and the process
+    /// exits 128 + `signal`, as the project's exit-code rule says.
+    #[error("stopped by signal {signal}")]
+    Stopped { signal: i32 },
 }
 
 /// A source of readings for one robot.

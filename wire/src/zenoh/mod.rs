@@ -13,6 +13,7 @@
 //! | `tt/R/v2/action` | [`encode_action`] | robots on other hosts -> world-sim |
 //! | `tt/R/v2/control` | [`encode_control`] | world-sim -> robots on other hosts |
 //! | `tt/R/v2/weights` | [`encode_weights`] | a coordinator -> robots on other hosts |
+//! | `tt/R/v2/robot/i/team-weights` | [`encode_weights`], queried | robot i -> a robot joining late |
 //! | `tt/R/alive/<node>/v2` | liveliness token | every process, while it lives |
 
 mod bytes;
@@ -64,6 +65,17 @@ pub fn weights_key(run: &RunName) -> String {
     format!("{}/weights", run_prefix(run))
 }
 
+/// Where robot `robot` answers a robot joining late with the bundle the team decides with:
+/// a queryable, declared once the robot has switched to a pushed bundle.
+pub fn team_weights_key(run: &RunName, robot: RobotId) -> String {
+    format!("{}/robot/{robot}/team-weights", run_prefix(run))
+}
+
+/// What a robot joining late asks: every teammate's [`team_weights_key`].
+pub fn team_weights_query(run: &RunName) -> String {
+    format!("{}/robot/*/team-weights", run_prefix(run))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -80,6 +92,8 @@ mod tests {
             action_key(&ab),
             control_key(&ab),
             weights_key(&ab),
+            team_weights_key(&ab, 3),
+            team_weights_query(&ab),
         ] {
             assert!(!key.starts_with(&run_prefix(&a)), "{key}");
         }

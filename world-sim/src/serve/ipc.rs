@@ -2,7 +2,6 @@
 //! publisher and a notifier on its sensor's wake-up event; one action subscriber woken by the
 //! robots; one control publisher for stop.
 
-use super::team_bundle::TeamBundle;
 use super::{ActionInbox, Received, ServeError, Team, collect_until, port_error};
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
@@ -13,7 +12,7 @@ use iceoryx2::prelude::PortFactory;
 use std::time::{Duration, Instant};
 use tracking::{Control, Detections, MessagesSent, RobotId};
 use wire::{
-    EventService, Ipc, PubSub, RunName, SIM_NODE, Topic, Wake, WireAction, WireControl,
+    EventService, Ipc, PubSub, RunName, SIM_NODE, TeamBundle, Topic, Wake, WireAction, WireControl,
     WireDetections, decode_action, encode_control, encode_detections, live_nodes, monotonic_ns,
     open_topic, open_wake,
 };

@@ -13,7 +13,6 @@ mod hosts;
 mod ipc;
 mod net;
 mod record;
-mod team_bundle;
 
 pub use episode::Episode;
 pub use greedy_team::{GreedyTeam, greedy_record};
