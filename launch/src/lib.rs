@@ -220,9 +220,7 @@ fn launch_replay(
     record: &std::path::Path,
 ) -> Result<ExitCode, LaunchError> {
     let replay = config.replay.as_mut().expect("a replay launch");
-    let now_ms = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_millis() as u64);
+    let now_ms = support::unix_time_ns() / 1_000_000;
     let start_ms = u64::try_from(replay.clock_start.as_millis()).unwrap_or(u64::MAX);
     let epoch_ms = now_ms.saturating_add(start_ms);
     replay.clock.epoch_ms = Some(epoch_ms);

@@ -49,9 +49,18 @@ pub struct Report {
     pub covered: u64,
     pub greedy_covered: u64,
     pub missed_actions: u64,
-    /// Neighbour messages that missed their hop deadline, over every robot and step.
+    /// Neighbour messages that missed their hop deadline, over every robot and step, first
+    /// contacts apart.
     #[serde(default)]
     pub missed_neighbour_messages: u64,
+    /// A pair's first message that missed its hop deadline: the sender may have opened its
+    /// link on the spot (at most one per pair).
+    #[serde(default)]
+    pub first_contact_misses: u64,
+    /// Start-up: from the launcher starting the first process to step 0's observations
+    /// published (every process started, every robot connected to world-sim).
+    #[serde(default)]
+    pub startup_ms: Option<f64>,
     /// The deadlines missed from the step after first contact on.
     #[serde(default)]
     pub clean_part: CleanPart,
@@ -134,6 +143,11 @@ impl Report {
             greedy_covered: summary.greedy_covered,
             missed_actions: summary.missed_actions,
             missed_neighbour_messages: summary.missed_neighbour_messages,
+            first_contact_misses: summary.first_contact_misses,
+            startup_ms: summary
+                .first_step_unix_ns
+                .filter(|_| outcome.started_unix_ns > 0)
+                .map(|t| t.saturating_sub(outcome.started_unix_ns) as f64 / 1e6),
             clean_part: summary.clean,
             decision_latency_us: summary.decision_us,
             compute_us: summary.compute_us,
@@ -187,6 +201,12 @@ impl Report {
             m.zenoh_bytes as f64 / 1000.0,
             m.zenoh_dropped
         );
+        if let Some(ms) = self.startup_ms {
+            let _ = writeln!(
+                out,
+                "start-up        {ms:.0} ms (first process started -> step 0's observations)"
+            );
+        }
         self.write_latencies(&mut out);
         write_deaths(&mut out, &self.deaths);
         let _ = writeln!(out, "memory          {}", self.memory.line());
@@ -223,11 +243,12 @@ impl Report {
         let _ = writeln!(out, "coverage        {coverage}");
         let _ = writeln!(
             out,
-            "missed actions  {} ({} from step {} on; {} neighbour messages late)",
+            "missed actions  {} ({} from step {} on; {} neighbour messages late, {} first contacts)",
             self.missed_actions,
             self.clean_part.missed_actions,
             self.clean_part.from_step,
-            self.missed_neighbour_messages
+            self.missed_neighbour_messages,
+            self.first_contact_misses
         );
         let versions: Vec<String> = self
             .weights_versions
@@ -316,6 +337,7 @@ mod tests {
                 deaths,
                 unreaped: vec![],
                 memory: memory(),
+                started_unix_ns: 0,
             },
         )
     }
@@ -401,7 +423,9 @@ mod tests {
             "{table}"
         );
         assert!(
-            table.contains("missed actions  1 (1 from step 1 on; 0 neighbour messages late)"),
+            table.contains(
+                "missed actions  1 (1 from step 1 on; 0 neighbour messages late, 0 first contacts)"
+            ),
             "{table}"
         );
         assert!(

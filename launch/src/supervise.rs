@@ -91,6 +91,8 @@ pub struct Outcome {
     pub unreaped: Vec<String>,
     /// The processes' memory while the team ran.
     pub memory: MemoryReport,
+    /// When the first process was started, in nanoseconds since the Unix epoch.
+    pub started_unix_ns: u64,
 }
 
 /// Supervises one run of `config`, the simulator writing its record to `record`.
@@ -105,6 +107,7 @@ pub struct Supervisor {
     respawns: BTreeMap<u32, u32>,
     deaths: Vec<Death>,
     memory: Sampler,
+    started_unix_ns: u64,
 }
 
 /// Signals the launcher reacts to.
@@ -151,6 +154,7 @@ impl Supervisor {
             respawns: BTreeMap::new(),
             deaths: Vec::new(),
             memory,
+            started_unix_ns: 0,
         }
     }
 
@@ -164,6 +168,7 @@ impl Supervisor {
                 });
             }
         };
+        self.started_unix_ns = support::unix_time_ns();
         let end = self.start_and_watch(&mut signals).await;
         let unreaped = self.stop_all(&mut signals).await;
         Outcome {
@@ -178,6 +183,7 @@ impl Supervisor {
             deaths: std::mem::take(&mut self.deaths),
             unreaped: Vec::new(),
             memory: self.memory.finish(),
+            started_unix_ns: self.started_unix_ns,
         }
     }
 

@@ -548,10 +548,10 @@ fn a_team_too_large_for_the_wire_and_garbage_weights_are_refused_before_any_proc
     let s = Scratch::new("upfront");
     let garbage = s.path("garbage.bundle");
     std::fs::write(&garbage, "not a bundle").unwrap();
-    let too_many = ["--robots", "200"];
+    let too_many = ["--robots", "600"];
     let bad_weights = ["--robots", "6", "--weights", garbage.to_str().unwrap()];
     for (args, names) in [
-        (&too_many[..], "--robots 200"),
+        (&too_many[..], "--robots 600"),
         (&bad_weights[..], "garbage.bundle"),
     ] {
         let output = s

@@ -5,8 +5,14 @@
 //! kept until its exchange comes. A neighbour that misses one deadline is not waited for
 //! again in the same step: a dead or stalled robot costs one deadline per step, not one per
 //! hop.
+//!
+//! A neighbour's first message may come late for a reason of its own: a link opened on the
+//! spot, for a robot it had not sensed the step before. Such a miss is counted apart
+//! ([`StepTiming::first_contacts_missed`]), once per neighbour and episode; every other miss
+//! is a deadline missed.
 
 use crate::radio::{Radio, RadioError};
+use std::collections::HashSet;
 use std::time::{Duration, Instant};
 use tracking::RobotId;
 use tracking::{MessageKind, MessagesSent, NeighbourMessage, Tag};
@@ -21,8 +27,10 @@ pub struct StepTiming {
     pub wait: Duration,
     /// Spent handing messages to the radio.
     pub send: Duration,
-    /// Neighbour messages that missed their deadline.
+    /// Neighbour messages that missed their deadline, first contacts apart.
     pub missed: u32,
+    /// Neighbours never heard from whose first expected message missed its deadline.
+    pub first_contacts_missed: u32,
     /// Messages dropped because their exchange was over.
     pub late: u32,
     /// Messages handed to the radio.
@@ -44,6 +52,10 @@ pub struct Neighbourhood {
     dropped: Vec<RobotId>,
     /// The radio's counts when the step began.
     sent_before: MessagesSent,
+    /// Neighbours a message has come from, this episode.
+    heard: HashSet<RobotId>,
+    /// Neighbours never heard from whose first contact has missed once already.
+    first_missed: HashSet<RobotId>,
 }
 
 impl Neighbourhood {
@@ -60,6 +72,8 @@ impl Neighbourhood {
             timing: StepTiming::default(),
             dropped: Vec::new(),
             sent_before: MessagesSent::default(),
+            heard: HashSet::new(),
+            first_missed: HashSet::new(),
         }
     }
 
@@ -134,9 +148,15 @@ impl Neighbourhood {
             self.inbox = inbox;
         }
         for id in expected {
-            if !got.iter().any(|m| m.sender() == id) {
-                tracing::debug!(neighbour = id, ?tag, "missed the hop deadline");
-                self.dropped.push(id);
+            if got.iter().any(|m| m.sender() == id) {
+                self.heard.insert(id);
+                continue;
+            }
+            tracing::debug!(neighbour = id, ?tag, "missed the hop deadline");
+            self.dropped.push(id);
+            if !self.heard.contains(&id) && self.first_missed.insert(id) {
+                self.timing.first_contacts_missed += 1;
+            } else {
                 self.timing.missed += 1;
             }
         }
@@ -222,8 +242,18 @@ mod tests {
         assert_eq!(first, vec![gnn(0, 1, 2, 1.0)]);
         let second = hood.exchange(&[1, 2], gnn(0, 2, 0, 0.0)).unwrap();
         assert_eq!(second, vec![gnn(0, 2, 2, 2.0)]);
-        assert_eq!(hood.timing().missed, 1);
+        // Robot 1 was never heard from: its miss is a first contact, counted apart.
+        assert_eq!(
+            (hood.timing().missed, hood.timing().first_contacts_missed),
+            (0, 1)
+        );
         hood.begin_step(1);
         assert_eq!(hood.timing().missed, 0);
+        // Both silent now: robot 2 was heard before, robot 1's first contact missed already.
+        hood.exchange(&[1, 2], gnn(1, 1, 0, 0.0)).unwrap();
+        assert_eq!(
+            (hood.timing().missed, hood.timing().first_contacts_missed),
+            (2, 0)
+        );
     }
 }

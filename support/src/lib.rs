@@ -1,7 +1,7 @@
 //! What every crate of the workspace needs once: the logging set-up of a binary
 //! ([`logging::init`]) and how it shows an error ([`error_line`]), writing a file atomically
 //! ([`write_atomically`]), and the content hash stored in bundles and data sets
-//! ([`content_hash`]).
+//! ([`content_hash`]), and the wall-clock time records store ([`unix_time_ns`]).
 //!
 //! It depends on no workspace crate, no transport and no learning library, so that any crate
 //! can use it.
@@ -10,7 +10,9 @@ mod error;
 mod fs;
 mod hash;
 pub mod logging;
+mod time;
 
 pub use error::error_line;
 pub use fs::{WriteError, write_atomically, write_secret_atomically};
 pub use hash::content_hash;
+pub use time::unix_time_ns;

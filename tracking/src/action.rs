@@ -25,8 +25,12 @@ pub struct ActionReport {
     pub rejected_version: u32,
     /// Neighbours within communication range.
     pub neighbours: u32,
-    /// Neighbour messages that missed their deadline.
+    /// Neighbour messages that missed their deadline, first contacts apart.
     pub missed: u32,
+    /// First contacts that missed their deadline: a neighbour's first message to this robot,
+    /// which the neighbour may have sent on a link it opened on the spot (at most one per
+    /// pair and episode).
+    pub first_contacts_missed: u32,
     /// Neighbour messages this robot sent in the step.
     pub sent: MessagesSent,
 }
@@ -81,6 +85,7 @@ impl ActionReport {
             rejected_version: NO_VERSION,
             neighbours: 0,
             missed: 0,
+            first_contacts_missed: 0,
             sent: MessagesSent::default(),
         }
     }

@@ -7,7 +7,9 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Robots a run is sized for: every service's port and node limits admit this many robots.
-pub const MAX_ROBOTS: usize = 128;
+/// What it costs is per service actually used (a port slot is a few hundred bytes of
+/// shared memory), not per robot of this bound; see `docs/results.md`, "Scale".
+pub const MAX_ROBOTS: usize = 512;
 /// Sensed robots a robot's detections carry.
 pub const MAX_SENSED_ROBOTS: usize = 128;
 /// Sensed targets a robot's detections (and a coverage message) carry.
@@ -103,7 +105,7 @@ pub struct WireCoverage {
 /// A robot's decision at `step` and what it cost.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("tt::WireAction/4")]
+#[type_name("tt::WireAction/5")]
 pub struct WireAction {
     pub run: u64,
     pub step: u64,
@@ -133,6 +135,8 @@ pub struct WireAction {
     pub dropped_network: u32,
     /// Bytes of the messages sent over the network this step.
     pub bytes_network: u32,
+    /// First contacts that missed their deadline this step (see `tracking::ActionReport`).
+    pub first_contacts_missed: u32,
 }
 
 /// A command from world-sim (or the launcher) to every robot of the run.

@@ -28,7 +28,7 @@ pub struct CleanPart {
     pub steps: u64,
     /// Actions that missed the step deadline there.
     pub missed_actions: u64,
-    /// Neighbour messages that missed their hop deadline there.
+    /// Neighbour messages that missed their hop deadline there, first contacts apart.
     pub missed_neighbour_messages: u64,
 }
 
@@ -43,8 +43,13 @@ pub struct Summary {
     /// `covered / greedy_covered` summed over steps; `None` if greedy covered nothing.
     pub coverage_ratio: Option<f64>,
     pub missed_actions: u64,
-    /// Neighbour messages that missed their hop deadline, over every robot and step.
+    /// Neighbour messages that missed their hop deadline, over every robot and step, first
+    /// contacts apart.
     pub missed_neighbour_messages: u64,
+    /// First contacts that missed their hop deadline (at most one per pair).
+    pub first_contact_misses: u64,
+    /// When step 0's observations were published, in nanoseconds since the Unix epoch.
+    pub first_step_unix_ns: Option<u64>,
     /// What the clean part of the run missed.
     pub clean: CleanPart,
     pub decision_us: Option<Quantiles>,
@@ -183,6 +188,9 @@ impl Accumulator {
         let s = &mut self.summary;
         s.steps += 1;
         s.last_step = s.last_step.max(Some(r.step));
+        if r.step == 0 && r.time_unix_ns > 0 {
+            s.first_step_unix_ns = Some(r.time_unix_ns);
+        }
         let coverage = StepCoverage {
             step: r.step,
             covered: r.covered as u64,
@@ -195,6 +203,11 @@ impl Accumulator {
         let missed_messages: u64 = r.robots.iter().map(|robot| u64::from(robot.missed)).sum();
         s.missed_actions += missed_actions;
         s.missed_neighbour_messages += missed_messages;
+        s.first_contact_misses += r
+            .robots
+            .iter()
+            .map(|robot| u64::from(robot.first_contacts_missed))
+            .sum::<u64>();
         if r.step >= CLEAN_FROM_STEP {
             s.clean.steps += 1;
             s.clean.missed_actions += missed_actions;

@@ -170,9 +170,13 @@ pub fn robot_args(config: &TeamConfig, id: u32) -> Vec<OsString> {
         id.to_string().into(),
         "--policy".into(),
         config.policy_of(id).name().into(),
-        "--team".into(),
-        config.robots.to_string().into(),
     ];
+    // A team without world-sim has no start-up barrier: its robots link to the whole team
+    // before the first slot. Served robots link to the robots they sense, as they sense
+    // them: start-up stays linear in the team's size.
+    if config.replay.is_some() {
+        args.extend(["--team".into(), config.robots.to_string().into()]);
+    }
     args.extend(
         robot_node::cli::RobotConfigArgs::args_of(&config.robot_config)
             .into_iter()
@@ -252,8 +256,6 @@ mod tests {
                 "2",
                 "--policy",
                 "decent",
-                "--team",
-                "20",
                 "--communication-range",
                 "10",
                 "--sensing-range",
@@ -292,7 +294,7 @@ mod tests {
         let own = strings(robot_args(&c, 1));
         assert_eq!(own[5], "random");
         assert_eq!(
-            own[20..],
+            own[18..],
             [
                 "--weights",
                 "own.bin",
@@ -305,7 +307,7 @@ mod tests {
         let other = strings(robot_args(&c, 0));
         assert_eq!(other[5], "gnn");
         assert_eq!(
-            other[20..],
+            other[18..],
             ["--weights", "team.bin", "--hop-deadline-us", "80"]
         );
     }

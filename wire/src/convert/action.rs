@@ -20,6 +20,7 @@ pub fn encode_action(r: &ActionReport, run: u64) -> WireAction {
         rejected_version: r.rejected_version,
         neighbours: r.neighbours,
         missed: r.missed,
+        first_contacts_missed: r.first_contacts_missed,
         sent_local: r.sent.local,
         sent_network: r.sent.network,
         dropped_network: r.sent.network_dropped,
@@ -53,6 +54,7 @@ pub fn decode_action(wire: &WireAction, run: u64) -> Result<ActionReport, Discar
         rejected_version: wire.rejected_version,
         neighbours: wire.neighbours,
         missed: wire.missed,
+        first_contacts_missed: wire.first_contacts_missed,
         sent: MessagesSent {
             local: wire.sent_local,
             network: wire.sent_network,
@@ -80,6 +82,7 @@ mod tests {
             staged_version: 3,
             neighbours: 4,
             missed: 1,
+            first_contacts_missed: 2,
             sent: MessagesSent {
                 local: 3,
                 network: 2,

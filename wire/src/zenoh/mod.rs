@@ -8,13 +8,13 @@
 //!
 //! | key | bytes | from -> to |
 //! |---|---|---|
-//! | `tt/R/v2/robot/i/inbox` | [`encode_message`] | neighbours on other hosts -> robot i |
-//! | `tt/R/v2/robot/i/observation` | [`encode_detections`] | world-sim -> robot i |
-//! | `tt/R/v2/action` | [`encode_action`] | robots on other hosts -> world-sim |
-//! | `tt/R/v2/control` | [`encode_control`] | world-sim -> robots on other hosts |
-//! | `tt/R/v2/weights` | [`encode_weights`] | a coordinator -> robots on other hosts |
-//! | `tt/R/v2/robot/i/team-weights` | [`encode_weights`], queried | robot i -> a robot joining late |
-//! | `tt/R/alive/<node>/v2` | liveliness token | every process, while it lives |
+//! | `tt/R/v3/robot/i/inbox` | [`encode_message`] | neighbours on other hosts -> robot i |
+//! | `tt/R/v3/robot/i/observation` | [`encode_detections`] | world-sim -> robot i |
+//! | `tt/R/v3/action` | [`encode_action`] | robots on other hosts -> world-sim |
+//! | `tt/R/v3/control` | [`encode_control`] | world-sim -> robots on other hosts |
+//! | `tt/R/v3/weights` | [`encode_weights`] | a coordinator -> robots on other hosts |
+//! | `tt/R/v3/robot/i/team-weights` | [`encode_weights`], queried | robot i -> a robot joining late |
+//! | `tt/R/alive/<node>/v3` | liveliness token | every process, while it lives |
 
 mod bytes;
 mod mailbox;
@@ -33,7 +33,7 @@ use crate::RunName;
 use tracking::RobotId;
 
 /// The version of the bytes on zenoh; part of every key.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// The key prefix of run `run`.
 pub fn run_prefix(run: &RunName) -> String {
@@ -84,8 +84,8 @@ mod tests {
     fn keys_are_isolated_per_run_and_format() {
         let a = RunName::new("a").unwrap();
         let ab = RunName::new("a_b").unwrap();
-        assert_eq!(inbox_key(&a, 3), "tt/a/v2/robot/3/inbox");
-        assert_eq!(observation_key(&a, 3), "tt/a/v2/robot/3/observation");
+        assert_eq!(inbox_key(&a, 3), "tt/a/v3/robot/3/inbox");
+        assert_eq!(observation_key(&a, 3), "tt/a/v3/robot/3/observation");
         for key in [
             inbox_key(&ab, 3),
             observation_key(&ab, 3),

@@ -288,9 +288,7 @@ fn play_step(
     let table = world.coverage_table();
     let detections: Vec<Detections> = (0..n).map(|i| world.detect(&table, i, step)).collect();
     let mut slots: Vec<Option<Received>> = vec![None; n];
-    let time_unix_ns = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos() as u64);
+    let time_unix_ns = support::unix_time_ns();
     let messages_before = team.messages();
     let published = Instant::now();
     team.observe(step, weights.version(), &detections)?;
@@ -327,6 +325,7 @@ fn play_step(
                 weights_version: r.action.weights_version,
                 neighbours: r.action.neighbours,
                 missed: r.action.missed,
+                first_contacts_missed: r.action.first_contacts_missed,
                 staged_version: r.action.staged_version,
                 rejected_version: r.action.rejected_version,
                 sent: r.action.sent,

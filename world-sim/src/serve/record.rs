@@ -3,7 +3,8 @@
 //!
 //! `{"step", "covered", "greedy_covered", "missing": [ids], "late", "team_latency_us",
 //!   "weights_version", "robots": [{"id", "decision_us", "compute_us", "wait_us",
-//!   "weights_version", "neighbours", "missed", "staged_version"?, "rejected_version"?}],
+//!   "weights_version", "neighbours", "missed", "first_contacts_missed"?, "staged_version"?,
+//!   "rejected_version"?}],
 //!   "actions": [primitive index per robot, missing ones 0]}`
 //!
 //! The step's `weights_version` is the one world-sim told the team to use (from 1, the
@@ -32,8 +33,11 @@ pub struct RobotRecord {
     pub weights_version: u32,
     /// Neighbours within communication range.
     pub neighbours: u32,
-    /// Neighbour messages that missed their hop deadline.
+    /// Neighbour messages that missed their hop deadline, first contacts apart.
     pub missed: u32,
+    /// First contacts that missed their hop deadline (once per pair at most).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub first_contacts_missed: u32,
     /// A pushed weights version the robot validated and holds for the switch.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub staged_version: u32,

@@ -6,7 +6,7 @@
 //!   `u32` of sensed robots (id `u32`, dx `f32`, dy `f32`), a count `u32` of detected targets
 //!   (id `u32`, dx `f32`, dy `f32`);
 //! - action: step `u64`, robot `u32`, primitive `u8`, decision, compute and wait ns `u64`,
-//!   then `u32`s: weights, staged and rejected versions, neighbours, missed, and messages sent
+//!   then `u32`s: weights, staged and rejected versions, neighbours, missed, first contacts missed, and messages sent
 //!   locally, over the network and lost, and the bytes sent over the network;
 //! - control: kind `u32` (1 stop), step `u64`;
 //! - weights: version `u32`, signed `u8` (1: the 64 bytes of the team key's signature
@@ -90,7 +90,9 @@ pub fn encode_action(a: &ActionReport, run: u64) -> Vec<u8> {
     w.u32(a.weights_version)
         .u32(a.staged_version)
         .u32(a.rejected_version);
-    w.u32(a.neighbours).u32(a.missed);
+    w.u32(a.neighbours)
+        .u32(a.missed)
+        .u32(a.first_contacts_missed);
     w.u32(a.sent.local)
         .u32(a.sent.network)
         .u32(a.sent.network_dropped)
@@ -120,6 +122,7 @@ pub fn decode_action(bytes: &[u8], run: u64) -> Result<ActionReport, Discarded> 
         rejected_version: r.u32()?,
         neighbours: r.u32()?,
         missed: r.u32()?,
+        first_contacts_missed: r.u32()?,
         sent: MessagesSent {
             local: r.u32()?,
             network: r.u32()?,
@@ -245,6 +248,7 @@ mod tests {
             rejected_version: 1,
             neighbours: 4,
             missed: 1,
+            first_contacts_missed: 2,
             sent: MessagesSent {
                 local: 5,
                 network: 6,
