@@ -3,6 +3,7 @@
 
     scripts/scaling.py [--bin target/release] [--sizes 16,32,64,128,256] [--steps 200]
                        [--repeats 3] [--out docs/scaling.json] [--plot docs/img]
+                       [--link-all]
 
 Runs `launch` (gnn, the shipped bundle, seed 1, memory sampling off) at every size, the sizes
 of one repeat in turn so that all see the same machine load, and takes per size the medians
@@ -23,13 +24,15 @@ FIGURES = (("startup_ms", "start-up (ms)"), ("team_p50", "team step p50 (us)"),
            ("decision_p99", "decision p99 (us)"))
 
 
-def launch(bin_dir, tmp, robots, steps):
+def launch(bin_dir, tmp, robots, steps, extra):
     report = os.path.join(tmp, "report.json")
     cmd = [os.path.join(bin_dir, "launch"), "--robots", str(robots), "--steps", str(steps),
-           "--seed", str(SEED), "--memory-sample-ms", "0", "--report", report]
+           "--seed", str(SEED), "--memory-sample-ms", "0", "--report", report, *extra]
     out = subprocess.run(cmd, capture_output=True, text=True)
     if out.returncode != 0:
-        sys.exit(f"{' '.join(cmd)} failed ({out.returncode}):\n{out.stderr[-3000:]}")
+        errors = [l for l in out.stderr.splitlines() if l.split(":")[0] in
+                  ("launch", "world-sim", "robot-node")]
+        sys.exit(f"{' '.join(cmd)} failed ({out.returncode}):\n" + "\n".join(errors[:20]))
     r = json.load(open(report))
     return {
         "startup_ms": r["startup_ms"],
@@ -82,6 +85,8 @@ def main():
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--out", default="docs/scaling.json")
     parser.add_argument("--plot", metavar="FOLDER")
+    parser.add_argument("--link-all", action="store_true",
+                        help="every robot links to every teammate before step 0")
     args = parser.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")]
     runs = {n: [] for n in sizes}
@@ -89,7 +94,8 @@ def main():
         for repeat in range(args.repeats):
             for n in sizes:
                 print(f"repeat {repeat + 1}/{args.repeats}: N = {n}", file=sys.stderr)
-                runs[n].append(launch(args.bin, tmp, n, args.steps))
+                extra = ["--link-all"] if args.link_all else []
+                runs[n].append(launch(args.bin, tmp, n, args.steps, extra))
     rows = []
     for n, rs in runs.items():
         row = {"robots": n, "runs": rs}
@@ -110,7 +116,8 @@ def main():
         for key in ("team_p50", "team_p99", "startup_ms"):
             print(f"{key}: N = 256 / N = 64 = {by_n[256][key] / by_n[64][key]:.2f} (linear: 4)")
     with open(args.out, "w") as f:
-        json.dump({"steps": args.steps, "seed": SEED, "repeats": args.repeats, "rows": rows},
+        json.dump({"steps": args.steps, "seed": SEED, "repeats": args.repeats,
+                   "link_all": args.link_all, "rows": rows},
                   f, indent=1)
     if args.plot:
         plot(rows, args.plot)

@@ -145,6 +145,11 @@ pub struct LaunchArgs {
     /// this binary.
     #[arg(long, value_name = "DIR")]
     pub bin_dir: Option<PathBuf>,
+    /// Every robot links to every teammate before step 0: start-up grows with N^2, and no
+    /// step opens a link. Without it a robot links to the robots it senses, one step ahead
+    /// of need: start-up grows with N, and the episode opens links as robots meet.
+    #[arg(long)]
+    pub link_all: bool,
     /// Sample every process's resident memory this often, in milliseconds, for the report's
     /// `memory` (0: off) [default: 1000].
     #[arg(long, value_name = "MS")]

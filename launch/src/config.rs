@@ -52,6 +52,8 @@ pub struct TeamConfig {
     pub replay: Option<Replay>,
     pub respawn: bool,
     pub max_respawns: u32,
+    /// Every robot links to every teammate before step 0 (`--link-all`).
+    pub link_all: bool,
     pub overrides: BTreeMap<u32, RobotSettings>,
     /// How often every process's memory is sampled (`None`: not sampled).
     pub memory_sample: Option<Duration>,
@@ -349,6 +351,7 @@ impl TeamConfig {
                 .max_respawns
                 .or(file.max_respawns)
                 .unwrap_or(DEFAULT_MAX_RESPAWNS),
+            link_all: args.link_all || file.link_all.unwrap_or(false),
             overrides,
             memory_sample: Some(
                 args.memory_sample_ms

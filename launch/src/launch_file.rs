@@ -38,6 +38,8 @@ pub struct LaunchFile {
     pub max_respawns: Option<u32>,
     /// How often every process's memory is sampled, in milliseconds (0: off).
     pub memory_sample_ms: Option<u64>,
+    /// Every robot links to every teammate before step 0 (`--link-all`).
+    pub link_all: Option<bool>,
     /// Faults between hosts: a loss probability, a delay, partitions `HOST:FROM..TO`.
     pub link_loss: Option<f64>,
     pub link_delay_ms: Option<u64>,

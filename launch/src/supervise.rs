@@ -20,6 +20,7 @@ pub mod lock;
 pub mod memory_usage;
 pub mod program;
 mod sampling;
+mod signals;
 
 pub use child::describe;
 
@@ -31,11 +32,11 @@ use nix::sys::signal::Signal;
 use program::Program;
 use sampling::Sampler;
 use serde::{Deserialize, Serialize};
+use signals::Signals;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::{ExitStatus, Stdio};
 use std::time::Duration;
-use tokio::signal::unix::{SignalKind, signal};
 use tokio::sync::mpsc;
 use tokio::time::{Instant, sleep, sleep_until};
 use wire::{RunName, SIM_NODE, live_nodes};
@@ -108,28 +109,6 @@ pub struct Supervisor {
     deaths: Vec<Death>,
     memory: Sampler,
     started_unix_ns: u64,
-}
-
-/// Signals the launcher reacts to.
-struct Signals {
-    interrupt: tokio::signal::unix::Signal,
-    terminate: tokio::signal::unix::Signal,
-}
-
-impl Signals {
-    fn install() -> std::io::Result<Signals> {
-        Ok(Signals {
-            interrupt: signal(SignalKind::interrupt())?,
-            terminate: signal(SignalKind::terminate())?,
-        })
-    }
-
-    async fn next(&mut self) -> Signal {
-        tokio::select! {
-            _ = self.interrupt.recv() => Signal::SIGINT,
-            _ = self.terminate.recv() => Signal::SIGTERM,
-        }
-    }
 }
 
 enum Ready {

@@ -14,8 +14,11 @@ use wire::DecodedDetections;
 /// The longest single wait, between looks at the stop and termination signals.
 pub(crate) const LIVENESS_PERIOD: Duration = Duration::from_millis(200);
 /// How long a robot goes without an observation before it asks whether world-sim is alive,
-/// and how often it asks again: well above a step of a large team on a busy machine.
-const SILENCE_BEFORE_CHECK: Duration = Duration::from_secs(1);
+/// and how often it asks again: well above a step of a large team on a busy machine. Every
+/// ask reads every node of the host (N robots asking: N^2 reads), so a slow step must not
+/// set the whole team asking: at N = 256 on 2 cores, a 1 s threshold turned slow steps into
+/// seconds-long storms of asks.
+const SILENCE_BEFORE_CHECK: Duration = Duration::from_secs(3);
 
 /// A transport's side of a robot's link to world-sim.
 pub(crate) trait WorldLink {
@@ -114,6 +117,11 @@ impl WorldWatch {
 
     fn world_gone(&mut self, link: &mut impl WorldLink) -> bool {
         if self.last_sign_of_life.elapsed() < SILENCE_BEFORE_CHECK {
+            return false;
+        }
+        // Before world-sim's first observation only the start-up grace can end the wait:
+        // asking would change nothing but the machine's load while a large team starts.
+        if !self.seen && self.started.elapsed() <= self.startup_grace {
             return false;
         }
         let alive = link.world_alive();

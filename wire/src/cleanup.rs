@@ -191,6 +191,14 @@ fn collect_prefixed(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) -> Resul
     Ok(())
 }
 
+/// Removes the resources of `domain`'s dead nodes (a robot's dead predecessor's ports, which
+/// hold slots of its services) while the run goes on; returns how many were removed.
+pub fn remove_dead_nodes_of(domain: &RunName) -> Result<usize, WireError> {
+    let mut report = CleanupReport::default();
+    remove_dead_nodes(domain, &mut report)?;
+    Ok(report.dead_nodes)
+}
+
 /// Removes the resources of `domain`'s dead nodes through iceoryx2 (counted in `report`);
 /// returns how many of its nodes are alive.
 fn remove_dead_nodes(domain: &RunName, report: &mut CleanupReport) -> Result<usize, WireError> {

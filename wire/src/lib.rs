@@ -33,7 +33,8 @@ mod weights_port;
 pub mod zenoh;
 
 pub use cleanup::{
-    CleanupReport, cleanup_run, leftover_files, live_nodes, run_is_active, services, tidy_domain,
+    CleanupReport, cleanup_run, leftover_files, live_nodes, remove_dead_nodes_of, run_is_active,
+    services, tidy_domain,
 };
 pub use clock::monotonic_ns;
 pub use convert::{

@@ -167,15 +167,14 @@ impl RunName {
     /// The iceoryx2 config of the run: iceoryx2's defaults with the run's prefix. Defined in
     /// code rather than read from an `iceoryx2.toml`, so every process of a run agrees.
     ///
-    /// Dead nodes are not looked for when a service is opened: iceoryx2 would read and parse
-    /// the details file of every node attached to the service on every open, and robots open
-    /// a neighbour's inbox whenever a new robot comes into range. In a team of 100 that scan
-    /// was the machine's main load (see `docs/results.md`). Dead robots are cleaned when a
-    /// node is created (a respawn) and by the launcher ([`cleanup_run`](super::cleanup_run)).
+    /// Dead nodes are not looked for when a service is opened or a node created: iceoryx2
+    /// would parse the details file of every node of the service on each open, and of the
+    /// domain on each node creation (N^2 over a start-up: most of 21 s at N = 256, see
+    /// `docs/results.md`). A restarted robot cleans them
+    /// ([`remove_dead_nodes_of`](super::remove_dead_nodes_of)), the launcher at the end.
     ///
     /// The node and service files live under [`ROOT_DIR`], in memory: iceoryx2's default
-    /// (`/tmp/iceoryx2`) is on disk here, and every port a robot opens creates, writes and
-    /// syncs files there.
+    /// (`/tmp/iceoryx2`) is on disk here, and every port opened syncs files there.
     pub fn config(&self) -> Result<Config, WireError> {
         let mut config = Config::default();
         config.global.prefix = FileName::new(self.host_file_prefix().as_bytes())
@@ -185,6 +184,7 @@ impl RunName {
                 .map_err(|e| iceoryx("use the root directory", e))?,
         );
         config.global.service.cleanup_dead_nodes_on_open = false;
+        config.global.node.cleanup_dead_nodes_on_creation = false;
         Ok(config)
     }
 

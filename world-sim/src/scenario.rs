@@ -75,6 +75,13 @@ pub struct RobotSpec {
     pub require_link: bool,
 }
 
+/// A robot's average detections in a scenario ([`Scenario::expected_detections`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExpectedDetections {
+    pub robots: f64,
+    pub targets: f64,
+}
+
 /// A scenario that could not be read or is not valid.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
@@ -253,6 +260,25 @@ impl Scenario {
             geometry: self.geometry(robots),
             sensing_range: self.robots.sensing_range,
             communication_range: self.robots.communication_range,
+        }
+    }
+
+    /// What a robot of a team of `robots` detects on average, robots placed uniformly: the
+    /// teammates within `r_s` and the targets within the union of its five sweeps (a plus
+    /// of arms `d_m + h` long, `2h + 1` wide). A team that clusters detects more; the
+    /// wire's capacities are checked against a margin over this (`serve`).
+    pub fn expected_detections(&self, robots: usize) -> ExpectedDetections {
+        let grid = self.grid(robots);
+        let area = f64::from(grid.width) * f64::from(grid.height);
+        let (d, h) = (
+            f64::from(self.robots.move_length),
+            f64::from(self.robots.half_width),
+        );
+        let plus = 2.0 * (2.0 * h + 1.0) * (2.0 * (d + h) + 1.0) - (2.0 * h + 1.0).powi(2);
+        let r_s = f64::from(self.robots.sensing_range);
+        ExpectedDetections {
+            robots: robots.saturating_sub(1) as f64 / area * std::f64::consts::PI * r_s * r_s,
+            targets: self.targets.density * plus.min(area),
         }
     }
 

@@ -172,9 +172,9 @@ pub fn robot_args(config: &TeamConfig, id: u32) -> Vec<OsString> {
         config.policy_of(id).name().into(),
     ];
     // A team without world-sim has no start-up barrier: its robots link to the whole team
-    // before the first slot. Served robots link to the robots they sense, as they sense
-    // them: start-up stays linear in the team's size.
-    if config.replay.is_some() {
+    // before the first slot, as do served robots with `--link-all`. Otherwise a served
+    // robot links to the robots it senses, as it senses them: start-up stays linear in N.
+    if config.replay.is_some() || config.link_all {
         args.extend(["--team".into(), config.robots.to_string().into()]);
     }
     args.extend(

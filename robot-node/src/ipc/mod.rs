@@ -15,12 +15,13 @@ pub use radio::IpcRadio;
 pub use sensor::IpcSensor;
 pub use weights::IpcWeights;
 
+use iceoryx2::node::Node;
 use std::fmt::Debug;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 use tracking::MessageKind;
 use tracking::RobotId;
-use wire::{Ipc, RunName, WireError, robot_node_name};
+use wire::{Ipc, RunName, Topic, WireError, WireGnnMessage, open_existing_topic, robot_node_name};
 
 /// Failure to set up or use the robot's iceoryx2 ports.
 #[derive(Debug, thiserror::Error)]
@@ -62,7 +63,7 @@ pub fn connect(
     links: Option<&Links>,
     startup_grace: Duration,
 ) -> Result<IpcRobot, IpcError> {
-    let node: Rc<iceoryx2::node::Node<Ipc>> = Rc::new(run.node(&robot_node_name(id))?);
+    let node = Rc::new(robot_node(run, id)?);
     let radio = linked_radio(&node, run, id, links, LINK_WAIT.min(startup_grace))?;
     let actuator = IpcActuator::new(&node, run)?;
     let weights = IpcWeights::new(&node, run)?;
@@ -85,7 +86,7 @@ pub fn connect_without_world(
     links: Option<&Links>,
     link_wait: Duration,
 ) -> Result<(IpcRadio, IpcActuator, IpcWeights), IpcError> {
-    let node = Rc::new(run.node(&robot_node_name(id))?);
+    let node = Rc::new(robot_node(run, id)?);
     let radio = linked_radio(&node, run, id, links, link_wait.min(LINK_WAIT))?;
     let actuator = IpcActuator::new(&node, run)?;
     let weights = IpcWeights::new(&node, run)?;
@@ -99,8 +100,23 @@ pub fn connect_radio(
     id: RobotId,
     links: Option<&Links>,
 ) -> Result<IpcRadio, IpcError> {
-    let node = Rc::new(run.node(&robot_node_name(id))?);
+    let node = Rc::new(robot_node(run, id)?);
     linked_radio(&node, run, id, links, LINK_WAIT)
+}
+
+/// Robot `id`'s node on `domain` (its host's iceoryx2 domain). A robot restarted after a
+/// death finds the inbox its predecessor left: then, and only then, it removes the domain's
+/// dead nodes, whose stale ports hold slots of its services. Every robot scanning every node
+/// at start-up would cost N^2 reads of node files over a team's start.
+pub fn robot_node(domain: &RunName, id: RobotId) -> Result<Node<Ipc>, IpcError> {
+    let node = domain.node(&robot_node_name(id))?;
+    if open_existing_topic::<WireGnnMessage>(&node, domain, Topic::Gnn(id))?.is_some() {
+        match wire::remove_dead_nodes_of(domain) {
+            Ok(removed) => tracing::info!(robot = id, removed, "restarted: dead nodes removed"),
+            Err(e) => tracing::warn!(robot = id, "restarted: dead nodes not removed: {e}"),
+        }
+    }
+    Ok(node)
 }
 
 /// Robot `id`'s radio on `node`, with the links of `links` opened (waiting at most

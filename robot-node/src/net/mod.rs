@@ -31,7 +31,7 @@ use crate::{
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 use tracking::RobotId;
-use wire::{Hosts, RunName, SIM_HOST, robot_node_name};
+use wire::{Hosts, RunName, SIM_HOST};
 
 /// How long a starting robot waits for its teammates' inboxes to appear.
 const LINK_WAIT: Duration = Duration::from_secs(10);
@@ -81,7 +81,7 @@ pub fn connect(
 ) -> Result<HostedRobot, NetError> {
     let hosts = placement.hosts;
     let domain = hosts.domain_of(run, id);
-    let node = Rc::new(domain.node(&robot_node_name(id))?);
+    let node = Rc::new(crate::ipc::robot_node(&domain, id)?);
     let local = IpcRadio::new(Rc::clone(&node), &domain, id)?;
     let mut remote = ZenohRadio::new(session.clone(), run, id)?;
     if !placement.faults.is_none() {

@@ -7,6 +7,7 @@
 //! without processes; [`IpcTeam`] is the team of robot processes over iceoryx2 on one host,
 //! [`HostsTeam`] a team spread over hosts (iceoryx2 on world-sim's, zenoh to the others).
 
+mod capacity;
 mod episode;
 mod greedy_team;
 mod hosts;
@@ -374,6 +375,7 @@ fn serve(args: &ServeArgs) -> Result<EpisodeSummary, ServeError> {
                 robots: args.robots,
             }
         })?;
+    capacity::warn_if_tight(&scenario, args.robots as usize);
     let pace = Pace {
         deadline: Duration::from_millis(args.deadline_ms),
         period: Duration::from_millis(args.period_ms),
