@@ -297,6 +297,21 @@ mod tests {
     use super::*;
 
     #[test]
+    fn expected_detections_follow_density_not_team_size() {
+        let paper = Scenario::resolve("paper").unwrap();
+        for robots in [16, 256] {
+            let e = paper.expected_detections(robots);
+            // 1 robot per 500 cells within a disc of radius 20; 2/99 of the 1,209 cells of
+            // the plus of arms 26 and width 13.
+            assert!((e.robots - 2.5).abs() < 0.2, "{robots}: {e:?}");
+            assert!(
+                (e.targets - 1209.0 * 2.0 / 99.0).abs() < 0.01,
+                "{robots}: {e:?}"
+            );
+        }
+    }
+
+    #[test]
     fn presets_parse() {
         for (name, _) in PRESETS {
             let s = Scenario::resolve(name).unwrap();

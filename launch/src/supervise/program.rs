@@ -245,6 +245,18 @@ mod tests {
     }
 
     #[test]
+    fn link_all_links_every_teammate_before_step_0() {
+        let team = |args: Vec<OsString>| {
+            let args = strings(args);
+            let at = args.iter().position(|a| a == "--team")?;
+            args.get(at + 1).cloned()
+        };
+        assert_eq!(team(robot_args(&config(&["--run", "r"]), 2)), None);
+        let all = config(&["--run", "r", "--robots", "6", "--link-all"]);
+        assert_eq!(team(robot_args(&all, 2)).as_deref(), Some("6"));
+    }
+
+    #[test]
     fn robot_gets_its_policy_and_range() {
         let c = config(&["--run", "r", "--policy", "decent", "--deadline-ms", "5"]);
         assert_eq!(
