@@ -154,6 +154,12 @@ pub struct LaunchArgs {
     /// `memory` (0: off) [default: 1000].
     #[arg(long, value_name = "MS")]
     pub memory_sample_ms: Option<u64>,
+    /// Serve the team live to Foxglove on ADDR (port 0: any free port) while the episode
+    /// runs: world-sim hosts the WebSocket server and prints the address it bound; the report
+    /// has it as `foxglove_address` (see docs/recording.md) [ADDR default: 127.0.0.1:8765].
+    #[arg(long, value_name = "ADDR", num_args = 0..=1,
+          default_missing_value = world_sim::view::DEFAULT_ADDRESS)]
+    pub foxglove: Option<std::net::SocketAddr>,
     /// Faults on the links between hosts (need --hosts above 1).
     #[command(flatten)]
     pub faults: robot_node::net::LinkFaultArgs,

@@ -4,6 +4,7 @@
 use crate::cli::LaunchArgs;
 use crate::launch_file::{LaunchFile, LaunchFileError};
 use std::collections::BTreeMap;
+use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
 use tracking::PolicyKind;
@@ -54,6 +55,8 @@ pub struct TeamConfig {
     pub max_respawns: u32,
     /// Every robot links to every teammate before step 0 (`--link-all`).
     pub link_all: bool,
+    /// Where world-sim serves the team live to Foxglove (`--foxglove`).
+    pub foxglove: Option<SocketAddr>,
     pub overrides: BTreeMap<u32, RobotSettings>,
     /// How often every process's memory is sampled (`None`: not sampled).
     pub memory_sample: Option<Duration>,
@@ -99,6 +102,11 @@ pub enum ConfigError {
     Hosts { hosts: u32, robots: u32 },
     #[error("{0}")]
     Faults(String),
+    #[error("--foxglove {address}: cannot listen there: {source}")]
+    Foxglove {
+        address: SocketAddr,
+        source: std::io::Error,
+    },
     #[error("--team-key: {0}")]
     TeamKey(#[from] models::signing::SigningError),
     #[error("robot {id} is overridden in the launch file but the team has {robots} robots")]
@@ -278,6 +286,7 @@ impl TeamConfig {
         };
         let config = TeamConfig::merge(args, file)?;
         config.check_bundles()?;
+        config.check_foxglove_address()?;
         if let Some(path) = &config.team_key {
             models::signing::TeamPublicKey::load(path)?;
         }
@@ -352,6 +361,7 @@ impl TeamConfig {
                 .or(file.max_respawns)
                 .unwrap_or(DEFAULT_MAX_RESPAWNS),
             link_all: args.link_all || file.link_all.unwrap_or(false),
+            foxglove: args.foxglove.or(file.foxglove),
             overrides,
             memory_sample: Some(
                 args.memory_sample_ms
@@ -365,6 +375,9 @@ impl TeamConfig {
         };
         if let Some(policy) = config.policies().into_iter().find(|p| !p.runs_on_a_robot()) {
             return Err(ConfigError::Centralized { policy });
+        }
+        if config.foxglove.is_some() && config.replay.is_some() {
+            return Err(crate::replay::ReplayError::Foxglove.into());
         }
         if config.record_sensors.is_some() && config.replay.is_some() {
             return Err(crate::replay::ReplayError::Both.into());
@@ -409,6 +422,17 @@ impl TeamConfig {
                 })?;
         }
         Ok(())
+    }
+
+    /// Checks that the live view's address can be listened on, before any process starts (a
+    /// port the system picks always can).
+    fn check_foxglove_address(&self) -> Result<(), ConfigError> {
+        match self.foxglove {
+            Some(address) if address.port() != 0 => std::net::TcpListener::bind(address)
+                .map(drop)
+                .map_err(|source| ConfigError::Foxglove { address, source }),
+            _ => Ok(()),
+        }
     }
 
     /// The weights bundle robot `id` runs (`None`: the shipped one).

@@ -40,6 +40,8 @@ pub struct LaunchFile {
     pub memory_sample_ms: Option<u64>,
     /// Every robot links to every teammate before step 0 (`--link-all`).
     pub link_all: Option<bool>,
+    /// Serve the team live to Foxglove on this address (`--foxglove`).
+    pub foxglove: Option<std::net::SocketAddr>,
     /// Faults between hosts: a loss probability, a delay, partitions `HOST:FROM..TO`.
     pub link_loss: Option<f64>,
     pub link_delay_ms: Option<u64>,

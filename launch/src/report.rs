@@ -61,6 +61,9 @@ pub struct Report {
     /// published (every process started, every robot connected to world-sim).
     #[serde(default)]
     pub startup_ms: Option<f64>,
+    /// Where world-sim served the team live to Foxglove (`--foxglove`), as `host:port`.
+    #[serde(default)]
+    pub foxglove_address: Option<String>,
     /// The deadlines missed from the step after first contact on.
     #[serde(default)]
     pub clean_part: CleanPart,
@@ -148,6 +151,7 @@ impl Report {
                 .first_step_unix_ns
                 .filter(|_| outcome.started_unix_ns > 0)
                 .map(|t| t.saturating_sub(outcome.started_unix_ns) as f64 / 1e6),
+            foxglove_address: outcome.foxglove_address.clone(),
             clean_part: summary.clean,
             decision_latency_us: summary.decision_us,
             compute_us: summary.compute_us,
@@ -206,6 +210,9 @@ impl Report {
                 out,
                 "start-up        {ms:.0} ms (first process started -> step 0's observations)"
             );
+        }
+        if let Some(address) = &self.foxglove_address {
+            let _ = writeln!(out, "live view       ws://{address} (Foxglove)");
         }
         self.write_latencies(&mut out);
         write_deaths(&mut out, &self.deaths);
@@ -338,6 +345,7 @@ mod tests {
                 unreaped: vec![],
                 memory: memory(),
                 started_unix_ns: 0,
+                foxglove_address: None,
             },
         )
     }

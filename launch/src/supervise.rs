@@ -36,6 +36,7 @@ use signals::Signals;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::{ExitStatus, Stdio};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use tokio::sync::mpsc;
 use tokio::time::{Instant, sleep, sleep_until};
@@ -94,6 +95,8 @@ pub struct Outcome {
     pub memory: MemoryReport,
     /// When the first process was started, in nanoseconds since the Unix epoch.
     pub started_unix_ns: u64,
+    /// Where world-sim served the team live to Foxglove, as it said.
+    pub foxglove_address: Option<String>,
 }
 
 /// Supervises one run of `config`, the simulator writing its record to `record`.
@@ -109,6 +112,7 @@ pub struct Supervisor {
     deaths: Vec<Death>,
     memory: Sampler,
     started_unix_ns: u64,
+    foxglove_address: Arc<Mutex<Option<String>>>,
 }
 
 enum Ready {
@@ -134,6 +138,7 @@ impl Supervisor {
             deaths: Vec::new(),
             memory,
             started_unix_ns: 0,
+            foxglove_address: Arc::default(),
         }
     }
 
@@ -163,6 +168,7 @@ impl Supervisor {
             unreaped: Vec::new(),
             memory: self.memory.finish(),
             started_unix_ns: self.started_unix_ns,
+            foxglove_address: self.foxglove_address.lock().ok().and_then(|a| a.clone()),
         }
     }
 
@@ -212,7 +218,8 @@ impl Supervisor {
         command.stdout(Stdio::piped());
         let mut child = child::spawn(Who::Simulator, command)?;
         if let Some(stdout) = child.stdout.take() {
-            tokio::spawn(child::forward_simulator_stdout(stdout));
+            let address = Arc::clone(&self.foxglove_address);
+            tokio::spawn(child::forward_simulator_stdout(stdout, address));
         }
         self.adopt(Who::Simulator, child);
         Ok(())

@@ -70,7 +70,10 @@ fn an_mcap_record_has_the_runs_steps_and_its_report_draws() {
     assert_eq!(
         counts,
         BTreeMap::from([
+            ("/coverage".to_owned(), 5),
+            ("/latency".to_owned(), 5),
             ("/robot".to_owned(), decisions),
+            ("/scene".to_owned(), 5),
             ("/step".to_owned(), 5),
             ("/world".to_owned(), 5),
         ])

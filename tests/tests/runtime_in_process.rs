@@ -8,7 +8,9 @@ use tracking::ActionReport;
 use tracking::planner::decent;
 use tracking::{Detections, Primitive, RobotConfig};
 use world_sim::Scenario;
-use world_sim::serve::{Episode, Pace, Received, ServeError, StepRecord, Team, run_episode};
+use world_sim::serve::{
+    Episode, JsonLines, Pace, Received, ServeError, StepRecord, Team, run_episode,
+};
 
 /// Every robot, configured as `config`, decides on its detections, each in its own thread,
 /// over one in-process net.
@@ -128,7 +130,7 @@ fn the_served_episode_records_what_the_team_did_and_replays() {
     let scenario = Scenario::resolve("paper").unwrap();
     let (robots, seed, steps) = (10, 4, 6);
     let mut episode = Episode::new(&scenario, robots, seed).unwrap();
-    let mut record = Vec::new();
+    let mut record = JsonLines(Vec::new());
     let mut team = ThreadTeam {
         config: episode.world().robot_config(),
         detections: Vec::new(),
@@ -142,12 +144,12 @@ fn the_served_episode_records_what_the_team_did_and_replays() {
             first_deadline: Duration::from_secs(1),
         },
         &mut team,
-        Some(&mut record),
+        &mut [&mut record],
     )
     .unwrap();
     assert_eq!(summary.steps, steps);
     assert_eq!(summary.missing, steps);
-    let lines: Vec<StepRecord> = String::from_utf8(record)
+    let lines: Vec<StepRecord> = String::from_utf8(record.0)
         .unwrap()
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())

@@ -13,6 +13,7 @@ pub mod render;
 pub mod scenario;
 mod sensing;
 pub mod serve;
+pub mod view;
 pub mod world;
 
 pub use instance::{Instance, InstanceError};

@@ -1,16 +1,11 @@
 //! The `world-sim` binary: output shapes, and bad input ending in one line and exit code 2.
 
+mod common;
+
+use common::world_sim;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-
-fn world_sim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_world-sim"))
-        .args(args)
-        .env_remove("RUST_LOG")
-        .output()
-        .expect("the binary runs")
-}
 
 /// A fresh scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {

@@ -186,33 +186,54 @@ fn mcap_has_one_channel_per_kind_with_the_record_counts_and_reads_back() {
                 .unwrap_or(0);
             (c.topic.clone(), count)
         })
+        .filter(|(_, count)| *count > 0)
         .collect();
     let robots: usize = records.iter().map(|r| r.robots.len()).sum();
     assert_eq!(robots, 5 * 7);
+    let logs = by_topic.get("/log").copied().unwrap_or(0);
+    let mut counted = by_topic.clone();
+    counted.remove("/log");
     assert_eq!(
-        by_topic,
+        counted,
         BTreeMap::from([
+            ("/coverage".to_owned(), 7),
+            ("/latency".to_owned(), 7),
             ("/robot".to_owned(), robots as u64),
+            ("/scene".to_owned(), 7),
             ("/step".to_owned(), 7),
             ("/world".to_owned(), 7),
         ])
     );
-    assert_eq!(stats.message_count, (7 + 7 + robots) as u64);
+    assert_eq!(stats.message_count, 7 * 5 + logs + robots as u64);
 
-    // Every message is JSON with the keys its channel's JSON Schema names.
+    // Every JSON message has the keys its channel's JSON Schema names; the Foxglove ones are
+    // protobuf (read by tests/python/foxglove_check.py).
+    let view = world_sim::view::channels();
     let mut seen = BTreeMap::<String, u64>::new();
     for message in mcap::MessageStream::new(&bytes).unwrap() {
         let message = message.unwrap();
         let channel = &message.channel;
-        assert_eq!(channel.message_encoding, "json");
+        *seen.entry(channel.topic.clone()).or_default() += 1;
         let schema = channel.schema.as_ref().unwrap();
+        if channel.message_encoding == "protobuf" {
+            assert_eq!(schema.encoding, "protobuf");
+            assert!(schema.name.starts_with("foxglove."), "{}", schema.name);
+            continue;
+        }
+        assert_eq!(channel.message_encoding, "json");
         assert_eq!(schema.encoding, "jsonschema");
         let schema: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
-        let spec = recording::CHANNELS
+        let schema_name = recording::CHANNELS
             .iter()
             .find(|c| c.topic == channel.topic)
+            .map(|c| c.schema_name)
+            .or_else(|| {
+                view.iter()
+                    .find(|c| c.topic == channel.topic)
+                    .map(|c| c.schema.name.as_str())
+            })
             .unwrap();
-        assert_eq!(schema["title"], spec.schema_name);
+        assert_eq!(schema["title"], schema_name);
         let properties = schema["properties"].as_object().unwrap();
         let value: serde_json::Value = serde_json::from_slice(&message.data).unwrap();
         let object = value.as_object().unwrap();
@@ -230,7 +251,6 @@ fn mcap_has_one_channel_per_kind_with_the_record_counts_and_reads_back() {
                 channel.topic
             );
         }
-        *seen.entry(channel.topic.clone()).or_default() += 1;
     }
     assert_eq!(seen, by_topic);
 

@@ -46,6 +46,8 @@ pub enum ReplayError {
     Both,
     #[error("--replay-sensors runs on one host: --hosts must be 1")]
     Hosts,
+    #[error("--foxglove needs world-sim, which hosts the live view: a replay has none")]
+    Foxglove,
     #[error("a replayed team's record is JSON lines: --record {} cannot be MCAP", path.display())]
     McapRecord { path: PathBuf },
     #[error("--steps: a replay lasts as long as its sensor logs")]

@@ -7,6 +7,7 @@ use crate::supervise::memory_usage::MemoryUsage;
 use nix::sys::signal::Signal;
 use nix::unistd::Pid;
 use std::process::{ExitStatus, Stdio};
+use std::sync::{Arc, Mutex};
 use tokio::io::{AsyncBufReadExt, BufReader};
 use tokio::process::{Child, ChildStdout, Command};
 use tokio::sync::mpsc;
@@ -136,10 +137,24 @@ pub(super) fn adopt(
 
 /// Forwards world-sim's stdout to the log; reads to the end so the pipe never fills and
 /// blocks the simulator.
-pub(super) async fn forward_simulator_stdout(stdout: ChildStdout) {
+/// Forwards world-sim's stdout to the log, keeping the address its live view bound
+/// (`{"foxglove_address": ...}`) in `foxglove_address`.
+pub(super) async fn forward_simulator_stdout(
+    stdout: ChildStdout,
+    foxglove_address: Arc<Mutex<Option<String>>>,
+) {
     let mut lines = BufReader::new(stdout).lines();
     while let Ok(Some(line)) = lines.next_line().await {
-        tracing::info!(target: "world-sim", "{line}");
+        let said = serde_json::from_str::<serde_json::Value>(&line).ok();
+        match said.as_ref().and_then(|v| v["foxglove_address"].as_str()) {
+            Some(address) => {
+                tracing::info!("world-sim serves the team live to Foxglove on ws://{address}");
+                if let Ok(mut held) = foxglove_address.lock() {
+                    *held = Some(address.to_owned());
+                }
+            }
+            None => tracing::info!(target: "world-sim", "{line}"),
+        }
     }
 }
 

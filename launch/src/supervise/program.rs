@@ -101,6 +101,9 @@ pub fn simulator_args(config: &TeamConfig, record: &Path) -> Vec<OsString> {
         args.extend(["--period-ms".into(), period.to_string().into()]);
     }
     args.extend(["--record".into(), record.as_os_str().to_owned()]);
+    if let Some(address) = config.foxglove {
+        args.extend(["--foxglove".into(), address.to_string().into()]);
+    }
     args.extend(network_args(config));
     args
 }

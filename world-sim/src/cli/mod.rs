@@ -94,7 +94,7 @@ pub enum Command {
     ///
     /// Each frame shows the map, the targets (covered this step or not), every robot with the
     /// sweep of its executed primitive, the links within r_c, and the step's coverage against
-    /// greedy. The record is `world-sim serve`'s JSON lines or `launch --record FILE.mcap`.
+    /// greedy. The record is `world-sim serve`'s, JSON lines or MCAP, or `launch --record`'s.
     Render {
         /// The episode record: JSON lines or MCAP.
         #[arg(long, value_name = "FILE")]

@@ -7,15 +7,19 @@
 //! | `/robot` | `tracking.RobotDecision` | robot that answered in a step: its timings and versions |
 //! | `/world` | `tracking.World` | step that recorded its world: geometry, robot and target cells |
 //!
+//! Beside them are the viewer's channels in Foxglove's standard schemas (`/scene`,
+//! `/coverage`, `/latency`, `/log`; see [`crate::view`]), so that Foxglove draws the episode.
+//!
 //! The schemas are in `world-sim/schemas/` (and `docs/recording.md`). A message's log and
-//! publish time is the step's `time_unix_ns`, or `step x 100 ms` for a record without times.
-//! Reading gives back exactly the JSON-lines steps the file was written from.
+//! publish time is [`StepRecord::log_time_ns`]. Reading gives back exactly the JSON-lines
+//! steps the file was written from; the viewer's channels are not read back.
 
 use super::RecordingError;
 use crate::serve::{RobotRecord, StepRecord, WorldSnapshot};
+use crate::view::{self, StepView};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::io::Write;
+use std::io::{Seek, Write};
 use std::path::Path;
 
 /// One channel of the file.
@@ -50,9 +54,6 @@ pub const CHANNELS: [ChannelSpec; 3] = [
 const STEP_TOPIC: &str = "/step";
 const ROBOT_TOPIC: &str = "/robot";
 const WORLD_TOPIC: &str = "/world";
-
-/// Nominal time between steps of a record without times, in nanoseconds.
-const NOMINAL_STEP_NS: u64 = 100_000_000;
 
 /// A `/step` message.
 #[derive(Serialize, Deserialize)]
@@ -94,52 +95,74 @@ struct WorldMessage {
 /// Writes `steps` as an MCAP file at `path`, through a temporary file and a rename so that a
 /// failure never leaves half a file over an existing one.
 pub fn write_mcap(steps: &[StepRecord], path: &Path) -> Result<(), RecordingError> {
-    let fail = |message: String| RecordingError::Write {
+    let fail = |e: &dyn std::fmt::Display| RecordingError::Write {
         path: path.display().to_string(),
-        message,
+        message: e.to_string(),
     };
-    let mut bytes = std::io::Cursor::new(Vec::new());
-    write_to(steps, &mut bytes).map_err(|e| fail(e.to_string()))?;
-    support::write_atomically(path, bytes.get_ref()).map_err(|e| fail(e.to_string()))
+    let mut record = McapRecord::new(std::io::Cursor::new(Vec::new())).map_err(|e| fail(&e))?;
+    for s in steps {
+        record.write_step(s).map_err(|e| fail(&e))?;
+    }
+    let bytes = record.finish().map_err(|e| fail(&e))?.into_inner();
+    support::write_atomically(path, &bytes).map_err(|e| fail(&e))
 }
 
+/// Why a step could not be written.
 #[derive(Debug, thiserror::Error)]
-enum WriteError {
+pub enum McapWriteError {
     #[error(transparent)]
     Mcap(#[from] mcap::McapError),
     #[error(transparent)]
     Json(#[from] serde_json::Error),
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
 }
 
-fn write_to<W: Write + std::io::Seek>(steps: &[StepRecord], out: W) -> Result<(), WriteError> {
-    let mut writer = mcap::WriteOptions::new()
-        .profile("")
-        .compression(None)
-        .create(out)?;
-    let mut channel = [0u16; CHANNELS.len()];
-    for (id, spec) in channel.iter_mut().zip(&CHANNELS) {
-        let schema = writer.add_schema(spec.schema_name, "jsonschema", spec.schema.as_bytes())?;
-        *id = writer.add_channel(schema, spec.topic, "json", &BTreeMap::new())?;
+/// An MCAP record written step by step: the record's channels ([`CHANNELS`]) and the
+/// viewer's ([`crate::view`]). Each step ends a chunk and is flushed to `W`, so a crash loses
+/// the step in progress and the summary at the end (`mcap recover` rebuilds it), never the
+/// steps before.
+pub struct McapRecord<W: Write + Seek> {
+    writer: mcap::Writer<W>,
+    /// The record's channels, then the view's, as MCAP ids.
+    channels: Vec<u16>,
+    sequence: Vec<u32>,
+    view: StepView,
+}
+
+impl<W: Write + Seek> McapRecord<W> {
+    /// Starts a record on `out`: its header, schemas and channels.
+    pub fn new(out: W) -> Result<McapRecord<W>, McapWriteError> {
+        let mut writer = mcap::WriteOptions::new()
+            .profile("")
+            .compression(None)
+            .create(out)?;
+        let mut channels = Vec::new();
+        for spec in &CHANNELS {
+            let schema =
+                writer.add_schema(spec.schema_name, "jsonschema", spec.schema.as_bytes())?;
+            channels.push(writer.add_channel(schema, spec.topic, "json", &BTreeMap::new())?);
+        }
+        for c in view::channels() {
+            let schema = writer.add_schema(&c.schema.name, &c.schema.encoding, &c.schema.data)?;
+            channels.push(writer.add_channel(
+                schema,
+                c.topic,
+                c.message_encoding,
+                &BTreeMap::new(),
+            )?);
+        }
+        Ok(McapRecord {
+            writer,
+            sequence: vec![0; channels.len()],
+            channels,
+            view: StepView::default(),
+        })
     }
-    let mut sequence = [0u32; CHANNELS.len()];
-    let mut put = |writer: &mut mcap::Writer<W>, kind: usize, time: u64, data: &[u8]| {
-        sequence[kind] += 1;
-        writer.write_to_known_channel(
-            &mcap::records::MessageHeader {
-                channel_id: channel[kind],
-                sequence: sequence[kind],
-                log_time: time,
-                publish_time: time,
-            },
-            data,
-        )
-    };
-    for s in steps {
-        let time = if s.time_unix_ns > 0 {
-            s.time_unix_ns
-        } else {
-            s.step * NOMINAL_STEP_NS
-        };
+
+    /// Writes the messages of `s`, the episode's next step, and flushes them.
+    pub fn write_step(&mut self, s: &StepRecord) -> Result<(), McapWriteError> {
+        let time = s.log_time_ns();
         let message = StepMessage {
             step: s.step,
             time_unix_ns: s.time_unix_ns,
@@ -154,24 +177,47 @@ fn write_to<W: Write + std::io::Seek>(steps: &[StepRecord], out: W) -> Result<()
             messages: s.messages,
             actions: s.actions.clone(),
         };
-        put(&mut writer, 0, time, &serde_json::to_vec(&message)?)?;
+        self.put(0, time, &serde_json::to_vec(&message)?)?;
         for robot in &s.robots {
             let message = RobotMessage {
                 step: s.step,
                 robot: robot.clone(),
             };
-            put(&mut writer, 1, time, &serde_json::to_vec(&message)?)?;
+            self.put(1, time, &serde_json::to_vec(&message)?)?;
         }
         if let Some(world) = &s.world {
             let message = WorldMessage {
                 step: s.step,
                 world: world.clone(),
             };
-            put(&mut writer, 2, time, &serde_json::to_vec(&message)?)?;
+            self.put(2, time, &serde_json::to_vec(&message)?)?;
         }
+        for m in self.view.messages(s, |_| true) {
+            self.put(CHANNELS.len() + m.topic as usize, m.log_time, &m.data)?;
+        }
+        self.writer.flush()?;
+        Ok(())
     }
-    writer.finish()?;
-    Ok(())
+
+    /// Writes the summary and hands back the output.
+    pub fn finish(mut self) -> Result<W, McapWriteError> {
+        self.writer.finish()?;
+        Ok(self.writer.into_inner())
+    }
+
+    fn put(&mut self, channel: usize, time: u64, data: &[u8]) -> Result<(), McapWriteError> {
+        self.sequence[channel] += 1;
+        self.writer.write_to_known_channel(
+            &mcap::records::MessageHeader {
+                channel_id: self.channels[channel],
+                sequence: self.sequence[channel],
+                log_time: time,
+                publish_time: time,
+            },
+            data,
+        )?;
+        Ok(())
+    }
 }
 
 /// The messages of one step, as they are read.

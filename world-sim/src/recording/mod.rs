@@ -10,7 +10,7 @@ mod json_lines;
 pub mod mcap_file;
 
 pub use json_lines::{Leniency, RecordLines, parse_json_lines};
-pub use mcap_file::{CHANNELS, write_mcap};
+pub use mcap_file::{CHANNELS, McapRecord, McapWriteError, write_mcap};
 
 use crate::serve::StepRecord;
 use std::path::Path;

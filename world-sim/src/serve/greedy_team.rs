@@ -76,15 +76,15 @@ pub fn greedy_record(
     episode: &mut super::Episode,
     steps: u64,
 ) -> Result<Vec<super::StepRecord>, ServeError> {
-    let mut lines = Vec::new();
+    let mut lines = super::JsonLines(Vec::new());
     let mut team = GreedyTeam::new(episode.world().robot_config());
     let pace = super::Pace {
         deadline: Duration::from_secs(1),
         period: Duration::ZERO,
         first_deadline: Duration::from_secs(1),
     };
-    super::run_episode(episode, steps, pace, &mut team, Some(&mut lines))?;
-    let text = String::from_utf8(lines).expect("the record is JSON");
+    super::run_episode(episode, steps, pace, &mut team, &mut [&mut lines])?;
+    let text = String::from_utf8(lines.0).expect("the record is JSON");
     Ok(
         crate::recording::parse_json_lines(&text, "<greedy episode>")
             .expect("the record just written reads back"),

@@ -13,6 +13,7 @@ mod greedy_team;
 mod hosts;
 mod ipc;
 mod net;
+mod outputs;
 mod record;
 
 pub use episode::Episode;
@@ -20,10 +21,13 @@ pub use greedy_team::{GreedyTeam, greedy_record};
 pub use hosts::HostsTeam;
 pub use ipc::IpcTeam;
 pub use net::ZenohTeam;
+pub use outputs::{JsonLines, StepSink};
 pub use record::{RobotRecord, StepRecord, WorldSnapshot};
 
+use crate::view::{DEFAULT_ADDRESS, LiveView, LiveViewError};
 use crate::{Scenario, ScenarioError};
-use std::io::Write;
+use outputs::RecordFile;
+use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use tracking::action::micros;
@@ -58,9 +62,14 @@ pub struct ServeArgs {
     /// weights into a running episode.
     #[arg(long, default_value_t = 0)]
     pub period_ms: u64,
-    /// Append one JSON line per step to this file.
+    /// Record every step in this file: JSON lines, or MCAP if it ends in .mcap (the record's
+    /// channels and Foxglove's scene, plots and log; see docs/recording.md).
     #[arg(long)]
     pub record: Option<PathBuf>,
+    /// Serve the team live to Foxglove on this address (port 0: any free port); the bound
+    /// address is printed on stderr, and on stdout as {"foxglove_address": ...}.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = DEFAULT_ADDRESS)]
+    pub foxglove: Option<SocketAddr>,
     /// How long to wait for every robot to connect before the first step.
     #[arg(long, default_value_t = 30_000)]
     pub startup_timeout_ms: u64,
@@ -92,6 +101,8 @@ pub enum ServeError {
     },
     #[error("{0}")]
     Hosts(&'static str),
+    #[error(transparent)]
+    LiveView(#[from] LiveViewError),
 }
 
 impl ServeError {
@@ -103,6 +114,7 @@ impl ServeError {
                 | ServeError::NoInstance { .. }
                 | ServeError::AlreadyServed(_)
                 | ServeError::Hosts(_)
+                | ServeError::LiveView(_)
         )
     }
 }
@@ -213,14 +225,15 @@ pub struct Pace {
     pub first_deadline: Duration,
 }
 
-/// Plays `steps` steps of `episode` with `team`, writing a [`StepRecord`] line per step to
-/// `record`. The team is told to stop at the end, also when a step fails.
+/// Plays `steps` steps of `episode` with `team`, handing each step's [`StepRecord`] to every
+/// one of `outputs`. The team is told to stop at the end and the outputs are finished, also
+/// when a step fails.
 pub fn run_episode(
     episode: &mut Episode,
     steps: u64,
     pace: Pace,
     team: &mut impl Team,
-    mut record: Option<&mut dyn Write>,
+    outputs: &mut [&mut dyn StepSink],
 ) -> Result<EpisodeSummary, ServeError> {
     let mut summary = EpisodeSummary::default();
     let mut weights = TeamSwitch::default();
@@ -236,21 +249,16 @@ pub fn run_episode(
         } else {
             pace.deadline
         };
-        played = play_step(
-            episode,
-            deadline,
-            team,
-            &mut weights,
-            &mut record,
-            &mut summary,
-        );
+        played = play_step(episode, deadline, team, &mut weights, outputs, &mut summary);
         if played.is_err() {
             break;
         }
     }
     let stopped = team.stop(episode.step().saturating_sub(1));
+    let finished: Result<(), ServeError> = outputs.iter_mut().try_for_each(|o| o.finish());
     played?;
     stopped?;
+    finished?;
     Ok(summary)
 }
 
@@ -280,7 +288,7 @@ fn play_step(
     deadline: Duration,
     team: &mut impl Team,
     weights: &mut TeamSwitch,
-    record: &mut Option<&mut dyn Write>,
+    outputs: &mut [&mut dyn StepSink],
     summary: &mut EpisodeSummary,
 ) -> Result<(), ServeError> {
     let n = episode.world().robots.len();
@@ -343,12 +351,8 @@ fn play_step(
     summary.covered += line.covered as u64;
     summary.greedy_covered += line.greedy_covered as u64;
     summary.missing += line.missing.len() as u64;
-    if let Some(out) = record.as_deref_mut() {
-        // The whole line in one write, so that a reader tailing the record never sees half.
-        let mut bytes = serde_json::to_vec(&line).map_err(std::io::Error::from)?;
-        bytes.push(b'\n');
-        out.write_all(&bytes)?;
-        out.flush()?;
+    for out in outputs.iter_mut() {
+        out.step(&line)?;
     }
     switch_weights(weights, step, &slots);
     episode.advance(&actions);
@@ -387,49 +391,52 @@ fn serve(args: &ServeArgs) -> Result<EpisodeSummary, ServeError> {
     if hosts.count() == 1 {
         let ids: Vec<u32> = (0..args.robots).collect();
         let mut team = IpcTeam::open(&args.run, &ids)?;
-        let mut record = open_record(args)?;
+        let mut outputs = Outputs::open(args)?;
         warn_absent(team.wait_ready(startup));
-        let played = run_episode(&mut episode, args.steps, pace, &mut team, record.as_dyn());
-        return played.map_err(|e| record.name(e));
+        return outputs.play(&mut episode, args.steps, pace, &mut team);
     }
     let session = open_session(&args.zenoh)?;
     let mut team = HostsTeam::open(&session, &args.run, args.robots, hosts)?;
-    let mut record = open_record(args)?;
+    let mut outputs = Outputs::open(args)?;
     warn_absent(team.wait_ready(startup));
-    let played = run_episode(&mut episode, args.steps, pace, &mut team, record.as_dyn());
-    played.map_err(|e| record.name(e))
+    outputs.play(&mut episode, args.steps, pace, &mut team)
 }
 
-/// The record file of a served run, if any.
-struct RecordFile(Option<(PathBuf, std::fs::File)>);
+/// What `world-sim serve` hands its steps to: the record file and the live view, if asked for.
+struct Outputs {
+    record: Option<RecordFile>,
+    live: Option<LiveView>,
+}
 
-impl RecordFile {
-    fn as_dyn(&mut self) -> Option<&mut dyn Write> {
-        self.0.as_mut().map(|(_, f)| f as &mut dyn Write)
-    }
-
-    /// `e`, naming the record if it is a failure to write it.
-    fn name(&self, e: ServeError) -> ServeError {
-        match (e, &self.0) {
-            (ServeError::Record(source), Some((path, _))) => ServeError::RecordFile {
-                path: path.clone(),
-                source,
-            },
-            (e, _) => e,
+impl Outputs {
+    /// Creates (or replaces) the record and starts the live view, saying where it listens.
+    fn open(args: &ServeArgs) -> Result<Outputs, ServeError> {
+        let record = args.record.as_deref().map(RecordFile::create).transpose()?;
+        let live = args.foxglove.map(LiveView::start).transpose()?;
+        if let Some(live) = &live {
+            let address = live.address();
+            eprintln!("world-sim: Foxglove live view on ws://{address}");
+            println!("{}", serde_json::json!({ "foxglove_address": address }));
         }
+        Ok(Outputs { record, live })
     }
-}
 
-/// Creates (or replaces) the record of `args`.
-fn open_record(args: &ServeArgs) -> Result<RecordFile, ServeError> {
-    let Some(path) = &args.record else {
-        return Ok(RecordFile(None));
-    };
-    let file = std::fs::File::create(path).map_err(|source| ServeError::RecordFile {
-        path: path.clone(),
-        source,
-    })?;
-    Ok(RecordFile(Some((path.clone(), file))))
+    fn play(
+        &mut self,
+        episode: &mut Episode,
+        steps: u64,
+        pace: Pace,
+        team: &mut impl Team,
+    ) -> Result<EpisodeSummary, ServeError> {
+        let mut outputs: Vec<&mut dyn StepSink> = Vec::new();
+        if let Some(record) = &mut self.record {
+            outputs.push(record);
+        }
+        if let Some(live) = &mut self.live {
+            outputs.push(live);
+        }
+        run_episode(episode, steps, pace, team, &mut outputs)
+    }
 }
 
 fn warn_absent(absent: Vec<u32>) {

@@ -90,7 +90,20 @@ fn is_zero_u64(v: &u64) -> bool {
     *v == 0
 }
 
+/// Nominal time between steps of a record without times, in nanoseconds.
+const NOMINAL_STEP_NS: u64 = 100_000_000;
+
 impl StepRecord {
+    /// When the step happened, as tools that order messages by time want it: nanoseconds
+    /// since the Unix epoch, or `step x 100 ms` for a record without times.
+    pub fn log_time_ns(&self) -> u64 {
+        if self.time_unix_ns > 0 {
+            self.time_unix_ns
+        } else {
+            self.step * NOMINAL_STEP_NS
+        }
+    }
+
     /// The executed primitives, or why an index is not one.
     pub fn primitives(&self) -> Result<Vec<Primitive>, String> {
         self.actions

@@ -1,0 +1,101 @@
+//! Independent readers in Python, for tests that check an output with a tool that is not the
+//! writer's own: `python/foxglove_check.py` reads MCAP files with the `mcap` package and the
+//! live view as a Foxglove WebSocket client.
+//!
+//! They run in a virtual environment the first test that needs it makes under the target
+//! directory's `tmp/` (pip from PyPI, pinned versions), reused by later runs.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::Mutex;
+
+/// The packages the readers import, pinned.
+const PACKAGES: &[&str] = &["mcap==1.6.0", "protobuf==7.37.0", "websockets==17.4"];
+
+/// The reader script.
+pub const FOXGLOVE_CHECK: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/python/foxglove_check.py");
+
+/// Serializes the making of the environment between the tests of one binary.
+static MAKING: Mutex<()> = Mutex::new(());
+
+/// The Python interpreter of the readers' virtual environment under `target_tmp` (the test's
+/// `CARGO_TARGET_TMPDIR`), made on first use.
+///
+/// # Panics
+/// If `python3 -m venv` or pip fails: the test cannot run without its reader.
+pub fn interpreter(target_tmp: &Path) -> PathBuf {
+    let _making = MAKING.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = target_tmp.join("python-readers");
+    let python = dir.join("bin").join("python");
+    let ready = dir.join(format!("ready-{}", PACKAGES.join("-")));
+    if ready.exists() {
+        return python;
+    }
+    run(Command::new("python3")
+        .arg("-m")
+        .arg("venv")
+        .arg("--clear")
+        .arg(&dir));
+    run(Command::new(&python)
+        .args([
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--disable-pip-version-check",
+        ])
+        .args(PACKAGES));
+    std::fs::write(&ready, b"").expect("mark the environment ready");
+    python
+}
+
+/// `foxglove_check.py mcap FILE`: what the `mcap` package reads in `file`.
+pub fn read_mcap(target_tmp: &Path, file: &Path) -> serde_json::Value {
+    let out = Command::new(interpreter(target_tmp))
+        .arg(FOXGLOVE_CHECK)
+        .arg("mcap")
+        .arg(file)
+        .output()
+        .expect("python runs");
+    assert!(
+        out.status.success(),
+        "the MCAP reader failed on {}: {}",
+        file.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("the reader prints JSON")
+}
+
+/// `foxglove_check.py live ADDR`, started: a Foxglove WebSocket client of `address` that
+/// subscribes to `/scene` and `/coverage` and, once the server closes, prints what it got
+/// (see [`finish`]).
+pub fn watch_live(target_tmp: &Path, address: &str) -> Child {
+    Command::new(interpreter(target_tmp))
+        .arg(FOXGLOVE_CHECK)
+        .arg("live")
+        .arg(address)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("python runs")
+}
+
+/// What a client of [`watch_live`] printed.
+pub fn finish(client: Child) -> serde_json::Value {
+    let out = client.wait_with_output().expect("the client ends");
+    assert!(
+        out.status.success(),
+        "the Foxglove client failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("the client prints JSON")
+}
+
+fn run(command: &mut Command) {
+    let out = command.output().expect("the command runs");
+    assert!(
+        out.status.success(),
+        "{command:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -1,0 +1,129 @@
+//! What world-sim writes for Foxglove, read back by the `mcap` Python package and decoded
+//! with the descriptors the file carries (`tests/python/foxglove_check.py`), not by the
+//! writer's code.
+
+mod common;
+
+use common::world_sim;
+use serde_json::Value;
+use std::path::Path;
+
+/// Runs `world-sim` with `args`, which write the MCAP file `path`, and reads it: it must have
+/// its summary and every channel.
+fn written_mcap(args: &[&str], path: &Path) -> Value {
+    let out = world_sim(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let file = tests::python::read_mcap(Path::new(env!("CARGO_TARGET_TMPDIR")), path);
+    assert_eq!(file["has_summary"], true);
+    assert_channels(&file);
+    file
+}
+
+/// Asserts that `file` has the record's channels and the view's, each with its schema.
+fn assert_channels(file: &Value) {
+    for (topic, schema, schema_encoding, encoding) in [
+        ("/step", "tracking.Step", "jsonschema", "json"),
+        ("/world", "tracking.World", "jsonschema", "json"),
+        ("/scene", "foxglove.SceneUpdate", "protobuf", "protobuf"),
+        ("/coverage", "tracking.Coverage", "jsonschema", "json"),
+        ("/latency", "tracking.Latency", "jsonschema", "json"),
+    ] {
+        let c = &file["channels"][topic];
+        assert_eq!(c["schema"], schema, "{topic}: {c}");
+        assert_eq!(c["schema_encoding"], schema_encoding, "{topic}: {c}");
+        assert_eq!(c["message_encoding"], encoding, "{topic}: {c}");
+    }
+}
+
+#[test]
+fn a_played_episode_in_mcap_has_a_scene_per_step_that_colours_what_was_covered() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("greedy.mcap");
+    let file = written_mcap(
+        &[
+            "play",
+            "--robots",
+            "6",
+            "--steps",
+            "8",
+            "--seed",
+            "3",
+            "--record",
+            path.to_str().unwrap(),
+        ],
+        &path,
+    );
+    let steps: Vec<u64> = (0..8).collect();
+    assert_eq!(file["scene_steps"], serde_json::json!(steps));
+    for topic in ["/step", "/world", "/scene", "/coverage", "/latency"] {
+        assert_eq!(file["counts"][topic], 8, "{topic}");
+    }
+    let coverage = file["coverage"].as_array().unwrap();
+    let scenes = file["scene_covered"].as_array().unwrap();
+    for (c, covered) in coverage.iter().zip(scenes) {
+        // The team is the greedy: every step covers what greedy covers.
+        assert_eq!(c["ratio_to_greedy"], 1.0, "{c}");
+        assert_eq!(&c["covered"], covered, "the scene's green targets: {c}");
+    }
+    let scene = &file["last_scene"];
+    assert_eq!(scene["robots"]["spheres"], 6, "{scene}");
+    assert_eq!(scene["robots"]["texts"], 6, "{scene}");
+    assert_eq!(scene["sweeps"]["cubes"], 6, "{scene}");
+    assert_eq!(scene["area"]["line_points"], 4, "{scene}");
+    assert!(scene["targets"]["cubes"].as_u64().unwrap() > 0, "{scene}");
+    for entity in ["area", "targets", "sweeps", "links", "robots"] {
+        assert_eq!(scene[entity]["frame_id"], "world", "{entity}");
+    }
+}
+
+#[test]
+fn a_served_episode_is_written_as_mcap_directly_and_logs_the_robots_that_missed() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("served.mcap");
+    let run = format!("fox-serve-{}", std::process::id());
+    // No robot ever connects: every step misses every action, which the log says.
+    let file = written_mcap(
+        &[
+            "serve",
+            "--run",
+            &run,
+            "--robots",
+            "3",
+            "--steps",
+            "4",
+            "--deadline-ms",
+            "10",
+            "--startup-timeout-ms",
+            "0",
+            "--record",
+            path.to_str().unwrap(),
+        ],
+        &path,
+    );
+    assert_eq!(file["scene_steps"], serde_json::json!([0, 1, 2, 3]));
+    assert_eq!(file["channels"]["/log"]["schema"], "foxglove.Log");
+    let logs = file["logs"].as_array().unwrap();
+    assert_eq!(logs.len(), 4, "{logs:?}");
+    for (step, log) in logs.iter().enumerate() {
+        let message = log["message"].as_str().unwrap();
+        assert!(
+            message.starts_with(&format!("step {step}: robots [0, 1, 2] missed")),
+            "{message}"
+        );
+        assert_eq!(log["level"], 3, "WARNING: {log}");
+    }
+    // world-sim's own reader takes the file it wrote as a record.
+    let out = world_sim(&[
+        "render",
+        "--record",
+        path.to_str().unwrap(),
+        "--png",
+        dir.path().join("png").to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
