@@ -1,4 +1,5 @@
-//! The evaluation: the GNN against the classical planners on shared random instances.
+//! The evaluation: the GNN against the classical planners on shared random instances, or
+//! over shared seeded episodes where each policy meets the states its own moves lead to.
 //!
 //! Evaluation runs the per-robot staged inference, the code each robot process runs, over
 //! every robot's own features; `world_sim::compare` supplies the instances, the planners and
@@ -14,7 +15,8 @@ use tracking::PolicyKind;
 use tracking::graph::CommGraph;
 use tracking::planner::PLANNERS;
 use world_sim::compare::{
-    Case, Classical, CompareError, CompareSpec, Decision, Policy, Report, compare,
+    Case, Classical, CompareError, CompareSpec, Decision, EpisodeSpec, Policy, Report, compare,
+    compare_episodes,
 };
 use world_sim::{Scenario, ScenarioError};
 
@@ -87,6 +89,8 @@ pub enum EvalError {
     },
     #[error("--trials must be at least 1")]
     NoTrials,
+    #[error("--episodes and --steps must be at least 1")]
+    NoEpisodes,
     #[error("--robots needs team sizes of at least 1")]
     NoTeamSizes,
     #[error(transparent)]
@@ -114,11 +118,21 @@ pub struct EvalSpec {
     pub weights: Option<PathBuf>,
     pub scenario: String,
     pub robots: Vec<usize>,
-    pub trials: usize,
+    pub trials: Trials,
     pub seed: u64,
     pub planners: Vec<PolicyKind>,
     pub messages: Messages,
     pub json: Option<PathBuf>,
+}
+
+/// What every policy is played on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Trials {
+    /// This many random instances per team size, one decision each.
+    Instances(usize),
+    /// This many seeded episodes of `steps` steps per team size (episode `e` seeded
+    /// `seed + e`, as `launch --seed` seeds its one episode).
+    Episodes { episodes: usize, steps: u64 },
 }
 
 /// The planners compared by default: the optimum joins when every team is small enough for
@@ -153,8 +167,27 @@ pub fn compare_with_gnn(
     gnn: &[(&str, &Bundle)],
     messages: Messages,
 ) -> Result<Report, EvalError> {
-    if trials == 0 {
-        return Err(EvalError::NoTrials);
+    let trials = Trials::Instances(trials);
+    compare_policies(scenario, robots, trials, seed, planners, gnn, messages)
+}
+
+/// `planners` and the GNN bundles `gnn` (named) played on `trials` of each team size of
+/// `scenario`; the GNN rows come right after greedy's.
+pub fn compare_policies(
+    scenario: &str,
+    robots: &[usize],
+    trials: Trials,
+    seed: u64,
+    planners: &[PolicyKind],
+    gnn: &[(&str, &Bundle)],
+    messages: Messages,
+) -> Result<Report, EvalError> {
+    match trials {
+        Trials::Instances(0) => return Err(EvalError::NoTrials),
+        Trials::Episodes { episodes, steps } if episodes == 0 || steps == 0 => {
+            return Err(EvalError::NoEpisodes);
+        }
+        _ => {}
     }
     if robots.is_empty() || robots.contains(&0) {
         return Err(EvalError::NoTeamSizes);
@@ -171,13 +204,6 @@ pub fn compare_with_gnn(
                 source,
             })?;
     }
-    let spec = CompareSpec {
-        scenario: resolved,
-        scenario_name: scenario.to_owned(),
-        robots: robots.to_vec(),
-        trials,
-        seed,
-    };
     let mut classical = planners
         .iter()
         .map(|&p| Classical::new(p))
@@ -200,17 +226,41 @@ pub fn compare_with_gnn(
     for l in learned_iter {
         policies.push(l);
     }
-    let total = robots.len() * trials;
+    let (total, unit) = match trials {
+        Trials::Instances(n) => (robots.len() * n, "instances"),
+        Trials::Episodes { episodes, .. } => (robots.len() * episodes * policies.len(), "episodes"),
+    };
     let progress = indicatif::ProgressBar::new(total as u64).with_style(
-        indicatif::ProgressStyle::with_template(
-            "comparing [{bar:40}] {pos}/{len} instances, eta {eta}",
-        )
+        indicatif::ProgressStyle::with_template(&format!(
+            "comparing [{{bar:40}}] {{pos}}/{{len}} {unit}, eta {{eta}}"
+        ))
         .expect("a valid template")
         .progress_chars("=> "),
     );
-    let report = compare(&spec, &mut policies, |done, _| {
-        progress.set_position(done as u64)
-    })?;
+    let on_progress = |done: usize, _| progress.set_position(done as u64);
+    let report = match trials {
+        Trials::Instances(trials) => {
+            let spec = CompareSpec {
+                scenario: resolved,
+                scenario_name: scenario.to_owned(),
+                robots: robots.to_vec(),
+                trials,
+                seed,
+            };
+            compare(&spec, &mut policies, on_progress)?
+        }
+        Trials::Episodes { episodes, steps } => {
+            let spec = EpisodeSpec {
+                scenario: resolved,
+                scenario_name: scenario.to_owned(),
+                robots: robots.to_vec(),
+                episodes,
+                steps,
+                seed,
+            };
+            compare_episodes(&spec, &mut policies, on_progress)?
+        }
+    };
     progress.finish_and_clear();
     Ok(report)
 }
@@ -219,7 +269,7 @@ pub fn compare_with_gnn(
 /// `spec.json`.
 pub fn eval(spec: &EvalSpec) -> Result<Report, EvalError> {
     let bundle = load_bundle(spec.weights.as_deref())?;
-    let report = compare_with_gnn(
+    let report = compare_policies(
         &spec.scenario,
         &spec.robots,
         spec.trials,

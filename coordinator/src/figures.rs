@@ -38,12 +38,14 @@ const COLORS: [RGBColor; 6] = [
 /// Draws the mesh, each series as a line with its points, and the legend on `$chart`; a macro
 /// because the time panel's chart (log scale) and the coverage panel's have different types.
 macro_rules! draw_chart {
-    ($chart:expr, $y_label:expr, $series:expr, $fail:expr) => {{
+    ($chart:expr, $y_label:expr, $y_format:expr, $series:expr, $fail:expr) => {{
         let mut chart = $chart;
         chart
             .configure_mesh()
             .x_desc("robots")
+            .x_label_formatter(&|n: &f64| format!("{}", n.round() as i64))
             .y_desc($y_label)
+            .y_label_formatter($y_format)
             .draw()
             .map_err(|e| $fail(&e))?;
         for (i, (planner, points)) in $series.iter().enumerate() {
@@ -95,7 +97,7 @@ pub fn draw_panel(
     let x_range = (x0 - 0.05 * (x1 - x0).max(1.0))..(x1 + 0.05 * (x1 - x0).max(1.0));
     let series = series(report, value);
     let y_label = match measure {
-        Measure::Time => "time per decision (s)",
+        Measure::Time => "time per decision",
         Measure::Covered => "targets covered",
     };
     let mut builder = ChartBuilder::on(&root);
@@ -110,6 +112,7 @@ pub fn draw_panel(
                 .build_cartesian_2d(x_range, ((y0 / 2.0)..(y1 * 2.0)).log_scale())
                 .map_err(|e| fail(&e))?,
             y_label,
+            &|s: &f64| time_label(*s),
             series,
             fail
         ),
@@ -120,6 +123,7 @@ pub fn draw_panel(
                     .build_cartesian_2d(x_range, (y0 - pad).max(0.0)..(y1 + pad))
                     .map_err(|e| fail(&e))?,
                 y_label,
+                &|n: &f64| format!("{n:.0}"),
                 series,
                 fail
             )
@@ -127,6 +131,31 @@ pub fn draw_panel(
     }
     root.present().map_err(|e| fail(&e))?;
     Ok(())
+}
+
+/// A time in seconds as a tick label: in the unit that makes it at least 1 (ns, us, ms, s),
+/// to three significant digits, so that log-scale ticks read `10 us`, not `9.999999e-6`.
+fn time_label(seconds: f64) -> String {
+    let (value, unit) = match seconds.abs() {
+        s if s >= 1.0 => (seconds, "s"),
+        s if s >= 1e-3 => (seconds * 1e3, "ms"),
+        s if s >= 1e-6 => (seconds * 1e6, "us"),
+        _ => (seconds * 1e9, "ns"),
+    };
+    let digits = if value.abs() >= 100.0 {
+        0
+    } else if value.abs() >= 10.0 {
+        1
+    } else {
+        2
+    };
+    let text = format!("{value:.digits$}");
+    let text = if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        &text
+    };
+    format!("{text} {unit}")
 }
 
 /// One series per planner, in the order of the rows: its (team size, value) points.
@@ -218,6 +247,17 @@ pub fn table_one(sizes: &[usize], cells: &[Vec<f64>]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn time_ticks_read_in_units_not_floats() {
+        assert_eq!(time_label(9.999999999e-6), "10 us");
+        assert_eq!(time_label(1e-5), "10 us");
+        assert_eq!(time_label(2.5e-4), "250 us");
+        assert_eq!(time_label(1e-3), "1 ms");
+        assert_eq!(time_label(0.0315), "31.5 ms");
+        assert_eq!(time_label(2.0), "2 s");
+        assert_eq!(time_label(5e-8), "50 ns");
+    }
 
     #[test]
     fn table_one_has_a_row_and_column_per_size() {

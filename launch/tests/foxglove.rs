@@ -75,6 +75,7 @@ fn a_foxglove_client_of_the_live_view_gets_a_scene_for_every_step_it_watched() {
     assert_eq!(scenes, (first..steps).collect::<Vec<_>>(), "{seen}");
     assert!(scenes.len() >= 10, "watched only {} steps", scenes.len());
     assert_eq!(seen["coverage_steps"], seen["scene_steps"], "{seen}");
+    assert_eq!(seen["counts"]["/latency"], scenes.len(), "{seen}");
 }
 
 /// Asserts a launch refused with exit code 2 and an error naming all of `words`.

@@ -1,7 +1,8 @@
 """Reads what the team wrote for Foxglove with tools that are not the writer's own.
 
     foxglove_check.py mcap FILE      the MCAP file, with the `mcap` package
-    foxglove_check.py live ADDR      the live view, as a Foxglove WebSocket client
+    foxglove_check.py live ADDR      the live view, as a Foxglove WebSocket client that
+                                     subscribes to every channel until the server closes
 
 Both decode the protobuf messages with the descriptors the file or the server carries, and
 print one JSON object on stdout for the Rust test that runs them to check.
@@ -120,6 +121,7 @@ async def watch_live(address, seconds):
     subscribed = {}
     scene_steps = []
     coverage_steps = []
+    counts = {}
     async with websockets.connect(uri, subprotocols=[SUBPROTOCOL], max_size=None) as ws:
         try:
             async with asyncio.timeout(seconds):
@@ -132,10 +134,9 @@ async def watch_live(address, seconds):
                             wanted = []
                             for c in op["channels"]:
                                 advertised[c["topic"]] = c
-                                if c["topic"] in ("/scene", "/coverage"):
-                                    sid = len(subscribed) + 1
-                                    subscribed[sid] = c
-                                    wanted.append({"id": sid, "channelId": c["id"]})
+                                sid = len(subscribed) + 1
+                                subscribed[sid] = c
+                                wanted.append({"id": sid, "channelId": c["id"]})
                             if wanted:
                                 await ws.send(json.dumps({"op": "subscribe", "subscriptions": wanted}))
                         continue
@@ -144,12 +145,13 @@ async def watch_live(address, seconds):
                     sid, _time = struct.unpack_from("<IQ", frame, 1)
                     payload = frame[13:]
                     c = subscribed[sid]
+                    counts[c["topic"]] = counts.get(c["topic"], 0) + 1
                     if c["topic"] == "/scene":
                         if "class" not in c:
                             c["class"] = message_class(c["schemaName"], base64.b64decode(c["schema"]))
                         step, _, _ = scene_summary(c["class"].FromString(payload))
                         scene_steps.append(step)
-                    else:
+                    elif c["topic"] == "/coverage":
                         coverage_steps.append(json.loads(payload)["step"])
         except (TimeoutError, websockets.ConnectionClosed):
             pass
@@ -162,6 +164,7 @@ async def watch_live(address, seconds):
             {
                 "server": server_name,
                 "channels": channels,
+                "counts": counts,
                 "scene_steps": scene_steps,
                 "coverage_steps": coverage_steps,
             }

@@ -3,14 +3,15 @@
 //! live view as a Foxglove WebSocket client.
 //!
 //! They run in a virtual environment the first test that needs it makes under the target
-//! directory's `tmp/` (pip from PyPI, pinned versions), reused by later runs.
+//! directory's `tmp/` (pip from PyPI, the pinned `python/requirements.txt`), reused by later
+//! runs and by `scripts/live_view_cost.py`.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::Mutex;
 
 /// The packages the readers import, pinned.
-const PACKAGES: &[&str] = &["mcap==1.6.0", "protobuf==7.37.0", "websockets==17.4"];
+const REQUIREMENTS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/python/requirements.txt");
 
 /// The reader script.
 pub const FOXGLOVE_CHECK: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/python/foxglove_check.py");
@@ -27,14 +28,14 @@ pub fn interpreter(target_tmp: &Path) -> PathBuf {
     let _making = MAKING.lock().unwrap_or_else(|e| e.into_inner());
     let dir = target_tmp.join("python-readers");
     let python = dir.join("bin").join("python");
-    let ready = dir.join(format!("ready-{}", PACKAGES.join("-")));
-    if ready.exists() {
+    let wanted = std::fs::read_to_string(REQUIREMENTS).expect("the requirements are readable");
+    // Holds the requirements it was made with: a change of pins makes it again.
+    let ready = dir.join("installed.txt");
+    if std::fs::read_to_string(&ready).is_ok_and(|installed| installed == wanted) {
         return python;
     }
     run(Command::new("python3")
-        .arg("-m")
-        .arg("venv")
-        .arg("--clear")
+        .args(["-m", "venv", "--clear"])
         .arg(&dir));
     run(Command::new(&python)
         .args([
@@ -43,9 +44,10 @@ pub fn interpreter(target_tmp: &Path) -> PathBuf {
             "install",
             "--quiet",
             "--disable-pip-version-check",
+            "-r",
         ])
-        .args(PACKAGES));
-    std::fs::write(&ready, b"").expect("mark the environment ready");
+        .arg(REQUIREMENTS));
+    std::fs::write(&ready, wanted).expect("mark the environment ready");
     python
 }
 
@@ -67,7 +69,7 @@ pub fn read_mcap(target_tmp: &Path, file: &Path) -> serde_json::Value {
 }
 
 /// `foxglove_check.py live ADDR`, started: a Foxglove WebSocket client of `address` that
-/// subscribes to `/scene` and `/coverage` and, once the server closes, prints what it got
+/// subscribes to every channel and, once the server closes, prints what it got
 /// (see [`finish`]).
 pub fn watch_live(target_tmp: &Path, address: &str) -> Child {
     Command::new(interpreter(target_tmp))

@@ -127,3 +127,50 @@ fn a_served_episode_is_written_as_mcap_directly_and_logs_the_robots_that_missed(
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn the_shipped_layout_draws_topics_and_fields_the_view_has() {
+    let layout: Value = serde_json::from_str(include_str!("../../docs/foxglove-layout.json"))
+        .expect("the layout is JSON");
+    let channels = world_sim::view::channels();
+    let schema_of = |topic: &str| {
+        let c = channels
+            .iter()
+            .find(|c| c.topic == topic)
+            .unwrap_or_else(|| panic!("the layout draws {topic}, which the view lacks"));
+        c.schema.clone()
+    };
+    let panels = layout["configById"].as_object().unwrap();
+    let mut drawn = Vec::new();
+    for (id, config) in panels {
+        if id.starts_with("3D!") {
+            drawn.extend(config["topics"].as_object().unwrap().keys().cloned());
+        } else if id.starts_with("Plot!") {
+            for path in config["paths"].as_array().unwrap() {
+                let value = path["value"].as_str().unwrap();
+                let (topic, fields) = value.split_once('.').unwrap();
+                let schema: Value = serde_json::from_slice(&schema_of(topic).data).unwrap();
+                // The first field of the path, before any slice or filter.
+                let field = fields.split(['[', '{', '.']).next().unwrap();
+                assert!(
+                    schema["properties"].get(field).is_some(),
+                    "{value}: {topic} has no field {field}"
+                );
+                drawn.push(topic.to_owned());
+            }
+        } else if id.starts_with("RosOut!") {
+            drawn.push(config["topicToRender"].as_str().unwrap().to_owned());
+        }
+    }
+    for topic in &drawn {
+        schema_of(topic);
+    }
+    drawn.sort();
+    drawn.dedup();
+    assert_eq!(drawn, ["/coverage", "/latency", "/log", "/scene"]);
+    // Every panel is placed in the layout.
+    let placed = layout["layout"].to_string();
+    for id in panels.keys() {
+        assert!(placed.contains(id.as_str()), "{id} is not placed");
+    }
+}

@@ -2,7 +2,7 @@
 //! and call.
 
 use crate::dataset::DatasetError;
-use crate::eval::{EvalError, EvalSpec, Messages, default_planners};
+use crate::eval::{EvalError, EvalSpec, Messages, Trials, default_planners};
 use crate::paper::PaperError;
 use crate::push::PushError;
 use crate::train::{TrainError, TrainOptions};
@@ -116,10 +116,19 @@ pub struct EvalArgs {
     /// Team sizes, comma separated.
     #[arg(long, value_delimiter = ',', default_value = "20,30,40,50,100")]
     robots: Vec<usize>,
+    /// Random instances per team size (static mode; ignored with --episodes).
     #[arg(long, default_value_t = 1000)]
     trials: usize,
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Play every policy over this many seeded episodes per team size instead (episode e
+    /// seeded `seed + e`, as `launch --seed` seeds its one): each meets the states its own
+    /// moves lead to, scored against greedy on those states.
+    #[arg(long, value_name = "E", requires = "steps")]
+    episodes: Option<usize>,
+    /// Steps per episode (with --episodes).
+    #[arg(long, value_name = "T", requires = "episodes")]
+    steps: Option<u64>,
     /// Classical planners to compare with (default: greedy, decent, myopic, random, and optimum
     /// when every team has at most 10 robots).
     #[arg(long, value_delimiter = ',')]
@@ -256,7 +265,10 @@ impl EvalArgs {
             } else {
                 Messages::Exchanged
             },
-            trials: self.trials,
+            trials: match (self.episodes, self.steps) {
+                (Some(episodes), Some(steps)) => Trials::Episodes { episodes, steps },
+                _ => Trials::Instances(self.trials),
+            },
             seed: self.seed,
             planners,
             json: self.json,

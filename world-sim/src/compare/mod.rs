@@ -13,13 +13,15 @@
 //! the policy reports: for the decentralized policies the largest time of any one robot's
 //! local decision, since robots decide in parallel (as in the paper).
 
+mod episodes;
 mod instances;
 mod policy;
 mod report;
 
+pub use episodes::{EpisodeSpec, compare_episodes};
 pub use instances::{Purpose, draw_instance, instance_rng, policy_rng_key, rng_for};
 pub use policy::{Case, Classical, Decision, FnPolicy, Policy, with_case};
-pub use report::{AverageRow, Report, Row};
+pub use report::{AverageRow, Mode, Report, Row};
 
 use crate::scenario::Scenario;
 use report::{Tally, average_rows};
@@ -47,6 +49,8 @@ pub enum CompareError {
     EmptyTeam,
     #[error("trials must be at least 1")]
     NoTrials,
+    #[error("an episode needs at least 1 step")]
+    NoSteps,
     #[error("no policies to compare")]
     NoPolicies,
     #[error("policy `{0}` appears twice")]
@@ -72,7 +76,7 @@ pub fn compare(
     policies: &mut [&mut dyn Policy],
     mut progress: impl FnMut(usize, usize),
 ) -> Result<Report, CompareError> {
-    check(spec, policies)?;
+    check_policies(&spec.robots, spec.trials, policies)?;
     let total = spec.robots.len() * spec.trials;
     let mut done = 0;
     let mut rows = Vec::new();
@@ -96,20 +100,25 @@ pub fn compare(
         scenario: spec.scenario_name.clone(),
         trials: spec.trials,
         seed: spec.seed,
+        steps: None,
         rows,
         average,
     })
 }
 
-/// Whether `spec` and `policies` make a comparison.
-fn check(spec: &CompareSpec, policies: &[&mut dyn Policy]) -> Result<(), CompareError> {
-    if spec.robots.is_empty() {
+/// Whether team sizes `robots`, `trials` per size and `policies` make a comparison.
+fn check_policies(
+    robots: &[usize],
+    trials: usize,
+    policies: &[&mut dyn Policy],
+) -> Result<(), CompareError> {
+    if robots.is_empty() {
         return Err(CompareError::NoTeamSizes);
     }
-    if spec.robots.contains(&0) {
+    if robots.contains(&0) {
         return Err(CompareError::EmptyTeam);
     }
-    if spec.trials == 0 {
+    if trials == 0 {
         return Err(CompareError::NoTrials);
     }
     if policies.is_empty() {
@@ -137,14 +146,7 @@ fn play_trial(
         let table = case.table;
         let greedy_covered = table.objective(&greedy(table));
         for (policy, tally) in policies.iter_mut().zip(tallies.iter_mut()) {
-            let decision = policy.decide(case);
-            if decision.actions.len() != n {
-                return Err(CompareError::WrongActionCount {
-                    policy: policy.name().to_owned(),
-                    robots: n,
-                    got: decision.actions.len(),
-                });
-            }
+            let decision = decide(&mut **policy, case, n)?;
             tally
                 .covered
                 .push(table.objective(&decision.actions) as f64);
@@ -152,6 +154,23 @@ fn play_trial(
         }
         Ok(greedy_covered)
     })
+}
+
+/// `policy`'s decision on `case`, which must be one action for each of the `robots`.
+fn decide(
+    policy: &mut dyn Policy,
+    case: &Case<'_>,
+    robots: usize,
+) -> Result<Decision, CompareError> {
+    let decision = policy.decide(case);
+    if decision.actions.len() != robots {
+        return Err(CompareError::WrongActionCount {
+            policy: policy.name().to_owned(),
+            robots,
+            got: decision.actions.len(),
+        });
+    }
+    Ok(decision)
 }
 
 #[cfg(test)]

@@ -4,19 +4,38 @@
 use super::policy::Policy;
 use serde::{Deserialize, Serialize};
 
+/// What a comparison's rows were measured on.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Independent random instances, one decision each (reports without `mode` are these).
+    #[default]
+    Static,
+    /// Whole episodes, each policy on the states its own moves lead to.
+    Episode,
+}
+
 /// One (team size, policy) row of a comparison.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Row {
+    #[serde(default)]
+    pub mode: Mode,
     pub robots: usize,
     pub planner: String,
+    /// Instances, or episodes in [`Mode::Episode`].
     pub trials: usize,
     pub mean_covered: f64,
     /// Sample standard deviation of the targets covered.
     pub std_covered: f64,
     /// Half-width of the 95 % confidence interval of `mean_covered`.
     pub ci95_covered: f64,
-    /// `mean_covered` over greedy's mean on the same instances.
+    /// `mean_covered` over greedy's mean on the same instances (in [`Mode::Episode`], the
+    /// ratio of sums over the states the policy visited: `mean_covered` is per step).
     pub ratio_to_greedy: f64,
+    /// In [`Mode::Episode`], the 95 % half-width of the per-episode ratios' mean.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ratio_ci95: Option<f64>,
+    /// Per decision (per step in [`Mode::Episode`]).
     pub mean_seconds: f64,
     pub median_seconds: f64,
     pub max_seconds: f64,
@@ -25,6 +44,8 @@ pub struct Row {
 /// A policy's rows averaged over the team sizes, the paper's small-scale figures.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AverageRow {
+    #[serde(default)]
+    pub mode: Mode,
     pub planner: String,
     /// The team sizes averaged over.
     pub robots: Vec<usize>,
@@ -44,6 +65,9 @@ pub struct Report {
     pub scenario: String,
     pub trials: usize,
     pub seed: u64,
+    /// Steps per episode in [`Mode::Episode`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steps: Option<u64>,
     /// One row per (team size, policy), sizes in the order asked, policies in the order given.
     pub rows: Vec<Row>,
     /// One row per policy, over all team sizes.
@@ -76,6 +100,7 @@ impl Tally {
         let (mean, std) = (self.mean(), self.std());
         self.seconds.sort_by(f64::total_cmp);
         Row {
+            mode: Mode::Static,
             robots,
             planner: planner.to_owned(),
             trials,
@@ -83,14 +108,15 @@ impl Tally {
             std_covered: std,
             ci95_covered: 1.96 * std / (trials as f64).sqrt(),
             ratio_to_greedy: ratio(mean, greedy_mean),
-            mean_seconds: self.seconds.iter().sum::<f64>() / trials as f64,
+            ratio_ci95: None,
+            mean_seconds: self.seconds.iter().sum::<f64>() / self.seconds.len().max(1) as f64,
             median_seconds: median(&self.seconds),
             max_seconds: self.seconds.last().copied().unwrap_or(0.0),
         }
     }
 }
 
-fn ratio(x: f64, reference: f64) -> f64 {
+pub(super) fn ratio(x: f64, reference: f64) -> f64 {
     if reference == 0.0 {
         if x == 0.0 { 1.0 } else { f64::INFINITY }
     } else {
@@ -126,6 +152,7 @@ pub(super) fn average_rows(
                 .sum::<f64>()
                 / (k * k);
             AverageRow {
+                mode: Mode::Static,
                 planner: p.name().to_owned(),
                 robots: sizes.to_vec(),
                 mean_covered: mean,
@@ -153,11 +180,11 @@ impl Report {
             }
         }
         for n in &sizes {
-            let _ = writeln!(
-                out,
-                "N = {n}, {} instances ({})",
-                self.trials, self.scenario
-            );
+            let what = match self.steps {
+                Some(steps) => format!("{} episodes of {steps} steps", self.trials),
+                None => format!("{} instances", self.trials),
+            };
+            let _ = writeln!(out, "N = {n}, {what} ({})", self.scenario);
             out.push_str(&header);
             for r in self.rows.iter().filter(|r| r.robots == *n) {
                 let _ = writeln!(

@@ -1,0 +1,60 @@
+//! `coordinator eval --episodes` plays the policies in one process; for a deterministic
+//! policy its episode must be the one the robot processes play under `launch`.
+
+use coordinator::eval::{Messages, Trials, compare_policies};
+use std::process::Command;
+use tracking::PolicyKind;
+
+#[test]
+fn decent_played_in_process_covers_what_its_robot_processes_cover() {
+    let (robots, steps, seed) = (8, 30, 5);
+    let dir = tempfile::tempdir().unwrap();
+    let report_path = dir.path().join("report.json");
+    let run = format!("episode-eval-{}", std::process::id());
+    let out = Command::new(env!("CARGO_BIN_EXE_launch"))
+        .args(["--policy", "decent", "--run", &run])
+        .args([
+            "--robots",
+            &robots.to_string(),
+            "--steps",
+            &steps.to_string(),
+        ])
+        .args(["--seed", &seed.to_string(), "--report"])
+        .arg(&report_path)
+        .env_remove("RUST_LOG")
+        .output()
+        .expect("the launcher runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let launched: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report_path).unwrap()).unwrap();
+    assert_eq!(
+        launched["missed_actions"], 0,
+        "a missed action stays in place"
+    );
+
+    let trials = Trials::Episodes { episodes: 1, steps };
+    let report = compare_policies(
+        "paper",
+        &[robots],
+        trials,
+        seed,
+        &[PolicyKind::Decent],
+        &[],
+        Messages::Exchanged,
+    )
+    .unwrap();
+    let row = &report.rows[0];
+    assert_eq!(serde_json::to_value(row.mode).unwrap(), "episode");
+    let covered = (row.mean_covered * steps as f64).round() as u64;
+    assert_eq!(covered, launched["covered"].as_u64().unwrap());
+    let ratio = launched["coverage_ratio"].as_f64().unwrap();
+    assert!(
+        (row.ratio_to_greedy - ratio).abs() < 1e-12,
+        "{} vs {ratio}",
+        row.ratio_to_greedy
+    );
+}
