@@ -35,6 +35,17 @@ pub enum PaperError {
         #[source]
         source: std::num::ParseIntError,
     },
+    #[error("reading {}", path.display())]
+    ReadReport {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{} is not a comparison report: {source}", path.display())]
+    BadReport {
+        path: PathBuf,
+        source: serde_json::Error,
+    },
     #[error("--table entry `{entry}`")]
     TableBundle {
         entry: String,
@@ -59,6 +70,24 @@ pub fn figures(
     fig4(out, &bundle, trials, seed)?;
     if !table.is_empty() {
         table_one(out, trials, seed, table)?;
+    }
+    Ok(())
+}
+
+/// Redraws Fig. 4 from the reports a run of [`figures`] left in `out`, without computing
+/// them again: for a change of how the figure looks.
+pub fn redraw_fig4(out: &Path) -> Result<(), PaperError> {
+    let read = |name: &str| {
+        let path = out.join(name);
+        let text = std::fs::read_to_string(&path).map_err(|source| PaperError::ReadReport {
+            path: path.clone(),
+            source,
+        })?;
+        serde_json::from_str(&text).map_err(|source| PaperError::BadReport { path, source })
+    };
+    let (small, large) = (read("fig4-small.json")?, read("fig4-large.json")?);
+    for path in figures::draw_fig4(&small, &large, out)? {
+        println!("wrote {}", path.display());
     }
     Ok(())
 }

@@ -102,6 +102,9 @@ pub enum Command {
         /// (e.g. `20=n20.bundle,30=n30.bundle`).
         #[arg(long, value_delimiter = ',')]
         table: Vec<String>,
+        /// Only redraw Fig. 4 from the fig4-small.json and fig4-large.json in --out.
+        #[arg(long, conflicts_with_all = ["weights", "table"])]
+        redraw: bool,
     },
 }
 
@@ -218,6 +221,7 @@ impl CliError {
             | CliError::NoBatch => true,
             CliError::Key(e) => matches!(e, S::Read { .. } | S::NotAKey { .. }),
             CliError::Push(e) => matches!(e, PushError::NoRun(_) | PushError::TooLarge(_)),
+            CliError::Paper(PaperError::ReadReport { .. } | PaperError::BadReport { .. }) => true,
             CliError::Eval(e) | CliError::Paper(PaperError::Eval(e)) => {
                 !matches!(e, EvalError::Json(_))
             }
@@ -294,12 +298,14 @@ pub fn run(command: Command) -> Result<(), CliError> {
             print!("{}", report.table());
             Ok(())
         }
+        Command::Figures { out, redraw, .. } if redraw => Ok(crate::paper::redraw_fig4(&out)?),
         Command::Figures {
             out,
             weights,
             trials,
             seed,
             table,
+            ..
         } => Ok(crate::paper::figures(
             &out,
             weights.as_deref(),
