@@ -192,6 +192,8 @@ pub struct Dataset {
     pub manifest: Manifest,
     pub examples: Vec<Example>,
     pub dir: PathBuf,
+    /// Labelled states added to the training split in memory (DAgger's), not on disk.
+    pub extra_training: Vec<Example>,
 }
 
 impl Dataset {
@@ -255,6 +257,7 @@ impl Dataset {
             manifest,
             examples,
             dir: dir.to_owned(),
+            extra_training: Vec::new(),
         })
     }
 

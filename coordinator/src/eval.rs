@@ -203,6 +203,14 @@ pub fn compare_policies(
                 scenario: scenario.to_owned(),
                 source,
             })?;
+        let training = &bundle.manifest().training;
+        if !training.trained_on(&resolved.name) {
+            tracing::warn!(
+                "`{name}` was trained on scenario `{}`, not `{}`",
+                training.scenario,
+                resolved.name
+            );
+        }
     }
     let mut classical = planners
         .iter()

@@ -2,6 +2,7 @@
 //! team.
 
 pub mod cli;
+pub mod dagger;
 pub mod dataset;
 pub mod eval;
 pub mod figures;

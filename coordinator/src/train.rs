@@ -326,6 +326,17 @@ fn splits(
 ) -> Result<(Split, Split, usize), TrainError> {
     let (train_set, validation_set, _) = data.splits();
     let train_set = &train_set[..options.max_train.unwrap_or(usize::MAX).min(train_set.len())];
+    let with_extra: Vec<Example>;
+    let train_set = if data.extra_training.is_empty() {
+        train_set
+    } else {
+        with_extra = train_set
+            .iter()
+            .chain(&data.extra_training)
+            .cloned()
+            .collect();
+        &with_extra
+    };
     let validation_set = &validation_set[..options.max_validation.min(validation_set.len())];
     if train_set.is_empty() {
         return Err(TrainError::NoTrainingInstances);

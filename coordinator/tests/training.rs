@@ -10,15 +10,10 @@ use tracking::PolicyKind;
 use world_sim::Scenario;
 use world_sim::compare::{Classical, CompareSpec, Policy, compare};
 
-#[test]
-fn a_few_seconds_of_training_beat_random_on_held_out_instances() {
-    let dir = std::env::temp_dir().join(format!("coordinator-train-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let scenario = Scenario::resolve("paper").unwrap();
-    generate(&scenario, 10, 5000, 7, &dir, 2).unwrap();
-    let data = Dataset::load(&dir).unwrap();
-    let options = TrainOptions {
-        epochs: 4,
+/// A short schedule: `epochs` epochs, `max_validation` instances scored per epoch.
+fn tiny(epochs: usize, max_validation: usize) -> TrainOptions {
+    TrainOptions {
+        epochs,
         batch: 32,
         learning_rate: 5e-3,
         min_learning_rate: 1e-5,
@@ -27,8 +22,18 @@ fn a_few_seconds_of_training_beat_random_on_held_out_instances() {
         gso: GsoRule::Symmetric,
         taps: 2,
         max_train: None,
-        max_validation: 200,
-    };
+        max_validation,
+    }
+}
+
+#[test]
+fn a_few_seconds_of_training_beat_random_on_held_out_instances() {
+    let dir = std::env::temp_dir().join(format!("coordinator-train-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let scenario = Scenario::resolve("paper").unwrap();
+    generate(&scenario, 10, 5000, 7, &dir, 2).unwrap();
+    let data = Dataset::load(&dir).unwrap();
+    let options = tiny(4, 200);
     let (bundle, reports) = train(&data, &options).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
     assert_eq!(reports.len(), 4);
@@ -65,5 +70,40 @@ fn a_few_seconds_of_training_beat_random_on_held_out_instances() {
         mean("gnn"),
         mean("random"),
         mean("greedy")
+    );
+}
+
+#[test]
+fn a_dagger_round_adds_the_states_the_network_visited_and_records_them() {
+    use coordinator::dagger::{DaggerOptions, dagger};
+    let dir = std::env::temp_dir().join(format!("coordinator-dagger-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let scenario = Scenario::resolve("paper").unwrap();
+    generate(&scenario, 6, 600, 3, &dir, 2).unwrap();
+    let data = Dataset::load(&dir).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    let options = tiny(1, 100);
+    let rounds = DaggerOptions {
+        rounds: 2,
+        episodes: 3,
+        steps: 10,
+        seed: 9,
+    };
+    let (bundle, reports) = dagger(&data, &options, &rounds).unwrap();
+    let base = data.splits().0.len();
+    assert_eq!(reports.len(), 2);
+    for (i, r) in reports.iter().enumerate() {
+        assert_eq!(r.added, 30);
+        assert_eq!(r.training_instances, base + 30 * (i + 1));
+        assert!(r.episode_ratio > 0.0 && r.episode_ratio <= 1.0, "{r:?}");
+        assert!(r.validation_ratio.is_finite());
+    }
+    let record = &bundle.manifest().training.notes["dagger"];
+    assert_eq!(record["options"]["rounds"], 2);
+    assert_eq!(record["rounds"].as_array().unwrap().len(), 2);
+    assert_eq!(
+        bundle.manifest().training.notes["train_instances"],
+        base + 60,
+        "the last training saw every added state"
     );
 }

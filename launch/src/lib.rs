@@ -354,6 +354,11 @@ impl RecordFile {
             true => world_sim::recording::read(&self.path)?,
             false => Vec::new(),
         };
+        if steps.is_empty() {
+            // Nothing to keep, and an earlier record at that path stays.
+            tracing::warn!("no step was recorded: {} not written", mcap.display());
+            return Ok(());
+        }
         world_sim::recording::write_mcap(&steps, mcap)?;
         tracing::info!(
             steps = steps.len(),

@@ -17,7 +17,8 @@ fn a_foxglove_client_of_the_live_view_gets_a_scene_for_every_step_it_watched() {
     let dir = tempfile::tempdir().unwrap();
     let report_path = dir.path().join("report.json");
     let run = format!("fox-live-{}", std::process::id());
-    let steps = 40;
+    // Long enough (6 s) for the client to start and subscribe on a busy machine.
+    let steps = 60;
     let mut launch = Command::new(env!("CARGO_BIN_EXE_launch"))
         .args(["--robots", "4", "--policy", "decent", "--period-ms", "100"])
         .args(["--steps", &steps.to_string(), "--run", &run])

@@ -106,6 +106,14 @@ pub struct Training {
     pub notes: BTreeMap<String, serde_json::Value>,
 }
 
+impl Training {
+    /// Whether the network was trained on the scenario named `scenario`. A bundle whose
+    /// features fit another scenario still runs there, but outside what it was measured on.
+    pub fn trained_on(&self, scenario: &str) -> bool {
+        self.scenario == scenario
+    }
+}
+
 /// What a bundle's tensors are: enough to rebuild the network and feed it correctly.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -183,6 +191,11 @@ impl Bundle {
     /// because [`Bundle::to_bytes`] writes the architecture the weights were checked against.
     pub fn metrics_mut(&mut self) -> &mut BTreeMap<String, serde_json::Value> {
         &mut self.manifest.metrics
+    }
+
+    /// The training notes, for recording how the data was gathered (DAgger's rounds).
+    pub fn training_notes_mut(&mut self) -> &mut BTreeMap<String, serde_json::Value> {
+        &mut self.manifest.training.notes
     }
 
     pub fn weights(&self) -> &Weights {

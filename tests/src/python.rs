@@ -16,7 +16,8 @@ const REQUIREMENTS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/python/requirem
 /// The reader script.
 pub const FOXGLOVE_CHECK: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/python/foxglove_check.py");
 
-/// Serializes the making of the environment between the tests of one binary.
+/// Serializes the making of the environment between the tests of one binary (a file lock
+/// serializes it between processes).
 static MAKING: Mutex<()> = Mutex::new(());
 
 /// The Python interpreter of the readers' virtual environment under `target_tmp` (the test's
@@ -26,12 +27,17 @@ static MAKING: Mutex<()> = Mutex::new(());
 /// If `python3 -m venv` or pip fails: the test cannot run without its reader.
 pub fn interpreter(target_tmp: &Path) -> PathBuf {
     let _making = MAKING.lock().unwrap_or_else(|e| e.into_inner());
+    std::fs::create_dir_all(target_tmp).expect("the target's tmp directory");
+    let lock = std::fs::File::create(target_tmp.join("python-readers.lock"))
+        .expect("the environment's lock file");
+    lock.lock().expect("lock the environment");
     let dir = target_tmp.join("python-readers");
     let python = dir.join("bin").join("python");
     let wanted = std::fs::read_to_string(REQUIREMENTS).expect("the requirements are readable");
     // Holds the requirements it was made with: a change of pins makes it again.
     let ready = dir.join("installed.txt");
-    if std::fs::read_to_string(&ready).is_ok_and(|installed| installed == wanted) {
+    if python.exists() && std::fs::read_to_string(&ready).is_ok_and(|installed| installed == wanted)
+    {
         return python;
     }
     run(Command::new("python3")

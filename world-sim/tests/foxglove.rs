@@ -174,3 +174,36 @@ fn the_shipped_layout_draws_topics_and_fields_the_view_has() {
         assert!(placed.contains(id.as_str()), "{id} is not placed");
     }
 }
+
+#[test]
+fn serving_on_a_taken_address_is_bad_input_and_leaves_an_earlier_record_alone() {
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let address = taken.local_addr().unwrap().to_string();
+    let dir = tempfile::tempdir().unwrap();
+    let record = dir.path().join("earlier.jsonl");
+    std::fs::write(&record, "an earlier run's record\n").unwrap();
+    let run = format!("fox-taken-{}", std::process::id());
+    let out = world_sim(&[
+        "serve",
+        "--run",
+        &run,
+        "--robots",
+        "2",
+        "--steps",
+        "2",
+        "--foxglove",
+        &address,
+        "--record",
+        record.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("Foxglove live view") && stderr.contains(&address),
+        "{stderr}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(&record).unwrap(),
+        "an earlier run's record\n"
+    );
+}

@@ -2,14 +2,17 @@
 //! and call.
 
 use crate::dataset::DatasetError;
-use crate::eval::{EvalError, EvalSpec, Messages, Trials, default_planners};
+use crate::eval::EvalError;
 use crate::paper::PaperError;
 use crate::push::PushError;
 use crate::train::{TrainError, TrainOptions};
 use crate::{WriteFileError, write_file};
 use clap::Subcommand;
 
+mod eval;
 mod push;
+
+pub use eval::EvalArgs;
 
 use models::BundleError;
 pub use push::PushArgs;
@@ -72,9 +75,19 @@ pub enum Command {
         /// Score at most this many validation instances per epoch.
         #[arg(long, default_value_t = 4000)]
         max_validation: usize,
-        /// Also write the per-epoch reports as JSON.
+        /// Also write the per-epoch reports as JSON (with --dagger, the rounds' reports).
         #[arg(long)]
         history: Option<PathBuf>,
+        /// Then this many DAgger rounds: play episodes with the network, label the visited
+        /// states with the expert, add them to the training split and train again.
+        #[arg(long, value_name = "ROUNDS", default_value_t = 0)]
+        dagger: usize,
+        /// Episodes per DAgger round, at the data set's team size.
+        #[arg(long, value_name = "E", default_value_t = 20)]
+        dagger_episodes: usize,
+        /// Steps per DAgger episode.
+        #[arg(long, value_name = "T", default_value_t = 200)]
+        dagger_steps: u64,
     },
     /// Compare the GNN with the classical planners on random instances.
     Eval(EvalArgs),
@@ -106,43 +119,6 @@ pub enum Command {
         #[arg(long, conflicts_with_all = ["weights", "table"])]
         redraw: bool,
     },
-}
-
-#[derive(clap::Args)]
-pub struct EvalArgs {
-    /// A weights bundle written by `coordinator train` (default: the shipped bundle).
-    #[arg(long)]
-    weights: Option<PathBuf>,
-    /// A preset name (paper, paper-text) or a scenario TOML file.
-    #[arg(long, default_value = "paper")]
-    scenario: String,
-    /// Team sizes, comma separated.
-    #[arg(long, value_delimiter = ',', default_value = "20,30,40,50,100")]
-    robots: Vec<usize>,
-    /// Random instances per team size (static mode; ignored with --episodes).
-    #[arg(long, default_value_t = 1000)]
-    trials: usize,
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Play every policy over this many seeded episodes per team size instead (episode e
-    /// seeded `seed + e`, as `launch --seed` seeds its one): each meets the states its own
-    /// moves lead to, scored against greedy on those states.
-    #[arg(long, value_name = "E", requires = "steps")]
-    episodes: Option<usize>,
-    /// Steps per episode (with --episodes).
-    #[arg(long, value_name = "T", requires = "episodes")]
-    steps: Option<u64>,
-    /// Classical planners to compare with (default: greedy, decent, myopic, random, and optimum
-    /// when every team has at most 10 robots).
-    #[arg(long, value_delimiter = ',')]
-    planners: Option<Vec<String>>,
-    /// Cut every GNN message: each robot decides from its own features alone, which
-    /// measures what talking is worth (the classical planners are unchanged).
-    #[arg(long)]
-    cut_messages: bool,
-    /// Also write the report as JSON (the schema of `world-sim compare --json`).
-    #[arg(long)]
-    json: Option<PathBuf>,
 }
 
 /// A command that failed; it shows as its context, then each cause.
@@ -199,6 +175,8 @@ pub enum CliError {
     #[error(transparent)]
     Train(#[from] TrainError),
     #[error(transparent)]
+    Dagger(#[from] crate::dagger::DaggerError),
+    #[error(transparent)]
     Bundle(#[from] BundleError),
     #[error(transparent)]
     Json(#[from] serde_json::Error),
@@ -225,13 +203,16 @@ impl CliError {
             CliError::Eval(e) | CliError::Paper(PaperError::Eval(e)) => {
                 !matches!(e, EvalError::Json(_))
             }
-            CliError::Train(e) => matches!(
-                e,
-                TrainError::NoTrainingInstances
-                    | TrainError::NoValidationInstances
-                    | TrainError::Schedule(_)
-            ),
-            CliError::Generate { .. }
+            CliError::Train(e) | CliError::Dagger(crate::dagger::DaggerError::Train(e)) => {
+                matches!(
+                    e,
+                    TrainError::NoTrainingInstances
+                        | TrainError::NoValidationInstances
+                        | TrainError::Schedule(_)
+                )
+            }
+            CliError::Dagger(_)
+            | CliError::Generate { .. }
             | CliError::Rejected { .. }
             | CliError::Paper(_)
             | CliError::Bundle(_)
@@ -249,35 +230,6 @@ fn parse_feature_set(s: &str) -> Result<models::FeatureSet, String> {
 fn parse_gso(s: &str) -> Result<models::GsoRule, String> {
     models::GsoRule::from_name(s)
         .ok_or_else(|| format!("unknown shift operator `{s}` (expected binary, mean or symmetric)"))
-}
-
-impl EvalArgs {
-    fn into_spec(self) -> Result<EvalSpec, CliError> {
-        let planners = match self.planners {
-            Some(names) => names
-                .iter()
-                .map(|n| tracking::planner::parse_planner(n))
-                .collect::<Result<Vec<_>, _>>()?,
-            None => default_planners(&self.robots),
-        };
-        Ok(EvalSpec {
-            weights: self.weights,
-            scenario: self.scenario,
-            robots: self.robots,
-            messages: if self.cut_messages {
-                Messages::Cut
-            } else {
-                Messages::Exchanged
-            },
-            trials: match (self.episodes, self.steps) {
-                (Some(episodes), Some(steps)) => Trials::Episodes { episodes, steps },
-                _ => Trials::Instances(self.trials),
-            },
-            seed: self.seed,
-            planners,
-            json: self.json,
-        })
-    }
 }
 
 /// Runs one command; what it prints goes to stdout, progress to stderr.
@@ -327,6 +279,9 @@ pub fn run(command: Command) -> Result<(), CliError> {
             max_train,
             max_validation,
             history,
+            dagger,
+            dagger_episodes,
+            dagger_steps,
         } => {
             let options = TrainOptions {
                 epochs,
@@ -340,7 +295,13 @@ pub fn run(command: Command) -> Result<(), CliError> {
                 max_train,
                 max_validation,
             };
-            train(&data, &out, &options, history.as_deref())
+            let dagger = (dagger > 0).then_some(crate::dagger::DaggerOptions {
+                rounds: dagger,
+                episodes: dagger_episodes,
+                steps: dagger_steps,
+                seed,
+            });
+            train(&data, &out, &options, dagger.as_ref(), history.as_deref())
         }
     }
 }
@@ -388,6 +349,7 @@ fn train(
     data: &Path,
     out: &Path,
     options: &TrainOptions,
+    dagger: Option<&crate::dagger::DaggerOptions>,
     history: Option<&Path>,
 ) -> Result<(), CliError> {
     if options.epochs < 1 {
@@ -401,7 +363,16 @@ fn train(
         source,
     })?;
     let start = Instant::now();
-    let (mut bundle, reports) = crate::train::train(&dataset, options)?;
+    let (mut bundle, reports) = match dagger {
+        None => {
+            let (bundle, reports) = crate::train::train(&dataset, options)?;
+            (bundle, serde_json::to_value(reports)?)
+        }
+        Some(dagger) => {
+            let (bundle, rounds) = crate::dagger::dagger(&dataset, options, dagger)?;
+            (bundle, serde_json::to_value(rounds)?)
+        }
+    };
     bundle
         .metrics_mut()
         .insert("train_seconds".into(), start.elapsed().as_secs_f64().into());

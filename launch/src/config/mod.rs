@@ -40,6 +40,8 @@ pub struct TeamConfig {
     pub policy: PolicyKind,
     pub weights: Option<PathBuf>,
     pub scenario: String,
+    /// The scenario's own name (a preset's, or the `name` in a scenario file).
+    pub scenario_name: String,
     /// What every robot is told of itself and the area, read from the scenario so that the
     /// simulator, the robots and their bundles agree.
     pub robot_config: RobotConfig,
@@ -273,7 +275,8 @@ impl TeamConfig {
             .clone()
             .or(file.scenario)
             .unwrap_or_else(|| DEFAULT_SCENARIO.to_owned());
-        let robot_config = world_sim::Scenario::resolve(&scenario)?.robot_config(robots as usize);
+        let resolved = world_sim::Scenario::resolve(&scenario)?;
+        let robot_config = resolved.robot_config(robots as usize);
         let overrides = overrides(std::mem::take(&mut file.robot), robots)?;
         let config = TeamConfig {
             robots,
@@ -291,6 +294,7 @@ impl TeamConfig {
             policy: args.policy.or(file.policy).unwrap_or(DEFAULT_POLICY),
             weights: args.weights.clone().or(file.weights),
             scenario,
+            scenario_name: resolved.name.clone(),
             robot_config,
             run,
             seed: args.seed.or(file.seed),
@@ -366,18 +370,31 @@ impl TeamConfig {
                     scenario: self.scenario.clone(),
                     source,
                 })?;
+            let training = &bundle.manifest().training;
+            if !training.trained_on(&self.scenario_name) {
+                tracing::warn!(
+                    "the weights {} were trained on scenario `{}`, not `{}`: expect less \
+                     coverage than measured on theirs",
+                    path.map_or_else(
+                        || "shipped with this build".to_owned(),
+                        |p| p.display().to_string()
+                    ),
+                    training.scenario,
+                    self.scenario_name
+                );
+            }
         }
         Ok(())
     }
 
-    /// Checks that the live view's address can be listened on, before any process starts (a
-    /// port the system picks always can).
+    /// Checks that the live view's address can be listened on (port 0 too: the address may
+    /// not be this machine's), before any process starts.
     fn check_foxglove_address(&self) -> Result<(), ConfigError> {
         match self.foxglove {
-            Some(address) if address.port() != 0 => std::net::TcpListener::bind(address)
+            Some(address) => std::net::TcpListener::bind(address)
                 .map(drop)
                 .map_err(|source| ConfigError::Foxglove { address, source }),
-            _ => Ok(()),
+            None => Ok(()),
         }
     }
 

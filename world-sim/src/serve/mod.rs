@@ -409,13 +409,17 @@ struct Outputs {
 }
 
 impl Outputs {
-    /// Creates (or replaces) the record and starts the live view, saying where it listens.
+    /// Starts the live view and creates (or replaces) the record, in that order so that an
+    /// address already taken leaves an earlier record alone; then says where the view is.
     fn open(args: &ServeArgs) -> Result<Outputs, ServeError> {
-        let record = args.record.as_deref().map(RecordFile::create).transpose()?;
         let live = args.foxglove.map(LiveView::start).transpose()?;
+        let record = args.record.as_deref().map(RecordFile::create).transpose()?;
         if let Some(live) = &live {
             let address = live.address();
-            eprintln!("world-sim: Foxglove live view on ws://{address}");
+            // One write, so that the line never interleaves with the robots' on a shared
+            // stderr (the launcher's tests read it).
+            let line = format!("world-sim: Foxglove live view on ws://{address}\n");
+            let _ = std::io::Write::write_all(&mut std::io::stderr(), line.as_bytes());
             println!("{}", serde_json::json!({ "foxglove_address": address }));
         }
         Ok(Outputs { record, live })

@@ -100,7 +100,7 @@ impl StepRecord {
         if self.time_unix_ns > 0 {
             self.time_unix_ns
         } else {
-            self.step * NOMINAL_STEP_NS
+            self.step.saturating_mul(NOMINAL_STEP_NS)
         }
     }
 

@@ -3,8 +3,10 @@
 //!
 //! The episode only hands each step over a bounded queue ([`LiveView::publish`] never
 //! blocks and never waits for a client); the server's thread builds the messages
-//! ([`StepView`]), only those some client subscribed to, and sends them. A viewer more than
-//! [`BACKLOG`] steps behind loses steps, never the team's time.
+//! ([`StepView`]), only those some client subscribed to, and sends them. If that thread is
+//! [`BACKLOG`] steps behind, steps are left out of the view; a client that reads too slowly
+//! loses messages in the server's per-client backlog. Either way the view loses steps, never
+//! the team its time.
 
 use super::{StepView, Topic, channels};
 use crate::serve::StepRecord;
@@ -21,6 +23,9 @@ pub const BACKLOG: usize = 64;
 /// How long the server stays up after the last step, so that connected viewers receive it.
 const LINGER: Duration = Duration::from_millis(200);
 
+/// How long the server's shutdown may wait for its clients before it drops them.
+const SHUTDOWN: Duration = Duration::from_secs(1);
+
 /// Why the live view could not start.
 #[derive(Debug, thiserror::Error)]
 pub enum LiveViewError {
@@ -33,11 +38,20 @@ pub enum LiveViewError {
 
 /// A running live view.
 pub struct LiveView {
-    steps: Option<mpsc::Sender<StepRecord>>,
+    steps: Option<mpsc::Sender<Queued>>,
     thread: Option<JoinHandle<()>>,
     address: SocketAddr,
     /// Steps not queued because the server's thread was [`BACKLOG`] steps behind.
     dropped: u64,
+    /// Targets covered and greedy's, summed over the steps published so far.
+    totals: (u64, u64),
+}
+
+/// A step for the server's thread, with the episode's totals before it: a step left out of
+/// the queue still counts in the episode's ratio.
+struct Queued {
+    step: StepRecord,
+    totals_before: (u64, u64),
 }
 
 impl LiveView {
@@ -57,6 +71,7 @@ impl LiveView {
                 thread: Some(thread),
                 address: bound,
                 dropped: 0,
+                totals: (0, 0),
             }),
             Ok(Err(message)) => {
                 let _ = thread.join();
@@ -79,7 +94,14 @@ impl LiveView {
     /// Queues `step` for the viewers; drops it if the server is [`BACKLOG`] steps behind.
     pub fn publish(&mut self, step: &StepRecord) {
         let Some(steps) = &self.steps else { return };
-        if steps.try_send(step.clone()).is_err() {
+        let totals_before = self.totals;
+        self.totals.0 += step.covered as u64;
+        self.totals.1 += step.greedy_covered as u64;
+        let queued = Queued {
+            step: step.clone(),
+            totals_before,
+        };
+        if steps.try_send(queued).is_err() {
             self.dropped += 1;
             tracing::debug!(step = step.step, "the live view is behind: step dropped");
         }
@@ -91,11 +113,9 @@ impl LiveView {
         if let Some(thread) = self.thread.take() {
             let _ = thread.join();
         }
-        if self.dropped > 0 {
-            tracing::warn!(
-                dropped = self.dropped,
-                "the live view fell behind and left steps out"
-            );
+        let dropped = std::mem::take(&mut self.dropped);
+        if dropped > 0 {
+            tracing::warn!(dropped, "the live view fell behind and left steps out");
         }
     }
 }
@@ -110,7 +130,7 @@ impl Drop for LiveView {
 /// step from `queue` until it closes.
 fn serve(
     address: SocketAddr,
-    mut queue: mpsc::Receiver<StepRecord>,
+    mut queue: mpsc::Receiver<Queued>,
     bound: std::sync::mpsc::Sender<Result<SocketAddr, String>>,
 ) {
     let runtime = match tokio::runtime::Builder::new_current_thread()
@@ -148,7 +168,12 @@ fn serve(
         };
         let _ = bound.send(Ok(SocketAddr::new(address.ip(), server.port())));
         let mut view = StepView::default();
-        while let Some(step) = queue.recv().await {
+        while let Some(Queued {
+            step,
+            totals_before,
+        }) = queue.recv().await
+        {
+            view.set_totals(totals_before);
             for m in view.messages(&step, |t: Topic| topics[t as usize].has_sinks()) {
                 let meta = PartialMetadata {
                     log_time: Some(m.log_time),
@@ -156,8 +181,11 @@ fn serve(
                 topics[m.topic as usize].log_with_meta(&m.data, meta);
             }
         }
-        tokio::time::sleep(LINGER).await;
-        server.stop().wait().await;
+        if server.client_count() > 0 {
+            tokio::time::sleep(LINGER).await;
+        }
+        // A client that stopped reading must not hold world-sim's exit.
+        let _ = tokio::time::timeout(SHUTDOWN, server.stop().wait()).await;
     });
 }
 

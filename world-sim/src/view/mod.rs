@@ -132,6 +132,13 @@ struct RobotLatency {
 }
 
 impl StepView {
+    /// Sets the episode's totals before the next step (targets covered, greedy's), for a
+    /// view that does not see every step.
+    pub fn set_totals(&mut self, (covered, greedy_covered): (u64, u64)) {
+        self.covered = covered;
+        self.greedy_covered = greedy_covered;
+    }
+
     /// The messages of `step` on the topics `wanted` asks for, `/log` last. A step without
     /// its world (records from before it was recorded) has no scene.
     pub fn messages(
