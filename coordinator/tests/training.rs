@@ -1,6 +1,6 @@
-//! A tiny training run end to end: data set -> train -> the bundle beats random on held-out
-//! instances, evaluated through the same comparison as every planner. A few seconds; the
-//! full training is a documented command, never part of the tests.
+//! A tiny training run end to end: data set -> train -> the bundle beats myopic and random on
+//! held-out instances, evaluated through the same comparison as every planner. A few seconds;
+//! the full training is a documented command, never part of the tests.
 
 use coordinator::dataset::{Dataset, generate};
 use coordinator::eval::GnnPolicy;
@@ -27,16 +27,16 @@ fn tiny(epochs: usize, max_validation: usize) -> TrainOptions {
 }
 
 #[test]
-fn a_few_seconds_of_training_beat_random_on_held_out_instances() {
+fn a_few_seconds_of_training_beat_myopic_and_random_on_held_out_instances() {
     let dir = std::env::temp_dir().join(format!("coordinator-train-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let scenario = Scenario::resolve("paper").unwrap();
     generate(&scenario, 10, 5000, 7, &dir, 2).unwrap();
     let data = Dataset::load(&dir).unwrap();
-    let options = tiny(4, 200);
+    let options = tiny(10, 200);
     let (bundle, reports) = train(&data, &options).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
-    assert_eq!(reports.len(), 4);
+    assert_eq!(reports.len(), 10);
     assert!(reports.iter().all(|r| r.loss.is_finite()));
     assert!(reports.last().unwrap().loss < reports[0].loss * 1.05);
     let manifest = bundle.manifest();
@@ -53,8 +53,9 @@ fn a_few_seconds_of_training_beat_random_on_held_out_instances() {
     };
     let mut gnn = GnnPolicy::new("gnn", &bundle, coordinator::eval::Messages::Exchanged);
     let mut random = Classical::new(PolicyKind::Random).unwrap();
+    let mut myopic = Classical::new(PolicyKind::Myopic).unwrap();
     let mut greedy = Classical::new(PolicyKind::Greedy).unwrap();
-    let mut policies: Vec<&mut dyn Policy> = vec![&mut greedy, &mut gnn, &mut random];
+    let mut policies: Vec<&mut dyn Policy> = vec![&mut greedy, &mut gnn, &mut myopic, &mut random];
     let report = compare(&spec, &mut policies, |_, _| {}).unwrap();
     let mean = |name: &str| {
         report
@@ -64,10 +65,12 @@ fn a_few_seconds_of_training_beat_random_on_held_out_instances() {
             .unwrap()
             .mean_covered
     };
+    // Measured: gnn 62.5, myopic 59.2, random 50.0, greedy 67.9.
     assert!(
-        mean("gnn") > mean("random") * 1.1,
-        "gnn {} vs random {} (greedy {})",
+        mean("gnn") > mean("myopic") * 1.02 && mean("gnn") > mean("random") * 1.1,
+        "gnn {} vs myopic {} and random {} (greedy {})",
         mean("gnn"),
+        mean("myopic"),
         mean("random"),
         mean("greedy")
     );
