@@ -15,9 +15,7 @@ use crate::eval::{GnnPolicy, Messages};
 use crate::train::{TrainError, TrainOptions, train};
 use models::Bundle;
 use serde::Serialize;
-use tracking::planner::greedy;
-use world_sim::compare::{Policy, policy_rng_key, with_case};
-use world_sim::serve::Episode;
+use world_sim::compare::{CompareError, play_episode};
 
 /// How DAgger gathers states.
 #[derive(Clone, Debug, Serialize)]
@@ -48,8 +46,8 @@ pub struct RoundReport {
 pub enum DaggerError {
     #[error(transparent)]
     Train(#[from] TrainError),
-    #[error("scenario `{scenario}` gives no linked episode of {robots} robots")]
-    Unlinkable { scenario: String, robots: usize },
+    #[error(transparent)]
+    Episode(#[from] CompareError),
     #[error(transparent)]
     Json(#[from] serde_json::Error),
 }
@@ -104,26 +102,14 @@ fn visit(
     let (mut covered, mut greedy_covered) = (0u64, 0u64);
     for e in 0..options.episodes {
         let seed = options.seed + (round * options.episodes + e) as u64;
-        let mut episode =
-            Episode::new(scenario, robots, seed).ok_or_else(|| DaggerError::Unlinkable {
-                scenario: scenario.name.clone(),
-                robots,
-            })?;
-        for step in 0..options.steps {
-            let key = policy_rng_key(seed, robots, step as usize);
-            let (actions, labels) = with_case(episode.world(), key, |case| {
-                let labels = greedy(case.table);
-                let actions = policy.decide(case).actions;
-                covered += case.table.objective(&actions) as u64;
-                greedy_covered += case.table.objective(&labels) as u64;
-                (actions, labels)
-            });
+        let (c, g) = play_episode(scenario, robots, seed, options.steps, &mut policy, |v| {
             visited.push(Example {
-                world: episode.world().clone(),
-                labels,
-            });
-            episode.advance(&actions);
-        }
+                world: v.case.world.clone(),
+                labels: v.greedy.to_vec(),
+            })
+        })?;
+        covered += c;
+        greedy_covered += g;
     }
     let ratio = if greedy_covered == 0 {
         1.0

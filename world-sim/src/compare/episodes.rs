@@ -7,11 +7,12 @@
 //! processes play. A row's `ratio_to_greedy` is the ratio of sums over all visited states;
 //! `ratio_ci95` is the 95 % half-width of the per-episode ratios' mean.
 
-use super::policy::{Policy, with_case};
+use super::policy::{Case, Decision, Policy, with_case};
 use super::report::{Mode, Report, Tally, average_rows, ratio};
 use super::{CompareError, policy_rng_key};
 use crate::Scenario;
 use crate::serve::Episode;
+use tracking::Primitive;
 use tracking::planner::greedy;
 
 /// What to compare over episodes.
@@ -53,8 +54,11 @@ pub fn compare_episodes(
             let mut ratios = Vec::new();
             let mut greedy_sum = 0u64;
             for e in 0..spec.episodes {
+                let seed = spec.seed + e as u64;
                 let (covered, greedy_covered) =
-                    play_episode(spec, n, e, &mut **policy, &mut tally)?;
+                    play_episode(&spec.scenario, n, seed, spec.steps, &mut **policy, |v| {
+                        tally.seconds.push(v.decision.time.as_secs_f64())
+                    })?;
                 tally.covered.push(covered as f64 / spec.steps as f64);
                 ratios.push(ratio(covered as f64, greedy_covered as f64));
                 greedy_sum += greedy_covered;
@@ -87,30 +91,43 @@ pub fn compare_episodes(
     })
 }
 
-/// Plays episode `e` of a team of `n` with `policy`; returns the targets it covered and what
-/// greedy covers on the same states, summed over the steps. Every decision's time goes into
-/// `tally`.
-fn play_episode(
-    spec: &EpisodeSpec,
-    n: usize,
-    e: usize,
+/// One state of an episode as it was played: the case the policy decided on, its decision,
+/// and greedy's actions on the same state.
+pub struct Visited<'a, 'c> {
+    pub case: &'a Case<'c>,
+    pub decision: &'a Decision,
+    pub greedy: &'a [Primitive],
+}
+
+/// Plays `steps` steps of the episode of `robots` robots seeded `seed` on `scenario` with
+/// `policy`, handing every visited state to `visit`; returns the targets the policy covered
+/// and what greedy covers on the same states, summed over the steps.
+pub fn play_episode(
+    scenario: &Scenario,
+    robots: usize,
+    seed: u64,
+    steps: u64,
     policy: &mut dyn Policy,
-    tally: &mut Tally,
+    mut visit: impl FnMut(Visited<'_, '_>),
 ) -> Result<(u64, u64), CompareError> {
-    let seed = spec.seed + e as u64;
     let mut episode =
-        Episode::new(&spec.scenario, n, seed).ok_or_else(|| CompareError::Unlinkable {
-            robots: n,
-            scenario: spec.scenario_name.clone(),
+        Episode::new(scenario, robots, seed).ok_or_else(|| CompareError::Unlinkable {
+            robots,
+            scenario: scenario.name.clone(),
         })?;
     let (mut covered, mut greedy_covered) = (0u64, 0u64);
-    for step in 0..spec.steps {
-        let key = policy_rng_key(seed, n, step as usize);
+    for step in 0..steps {
+        let key = policy_rng_key(seed, robots, step as usize);
         let actions = with_case(episode.world(), key, |case| {
-            let decision = super::decide(policy, case, n)?;
+            let decision = super::decide(policy, case, robots)?;
+            let greedy = greedy(case.table);
             covered += case.table.objective(&decision.actions) as u64;
-            greedy_covered += case.table.objective(&greedy(case.table)) as u64;
-            tally.seconds.push(decision.time.as_secs_f64());
+            greedy_covered += case.table.objective(&greedy) as u64;
+            visit(Visited {
+                case,
+                decision: &decision,
+                greedy: &greedy,
+            });
             Ok(decision.actions)
         })?;
         episode.advance(&actions);

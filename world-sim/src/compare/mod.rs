@@ -18,7 +18,7 @@ mod instances;
 mod policy;
 mod report;
 
-pub use episodes::{EpisodeSpec, compare_episodes};
+pub use episodes::{EpisodeSpec, Visited, compare_episodes, play_episode};
 pub use instances::{Purpose, draw_instance, instance_rng, policy_rng_key, rng_for};
 pub use policy::{Case, Classical, Decision, FnPolicy, Policy, with_case};
 pub use report::{AverageRow, Mode, Report, Row};
