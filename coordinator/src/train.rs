@@ -34,6 +34,10 @@ pub struct TrainOptions {
     pub features: FeatureSet,
     pub gso: GsoRule,
     pub taps: usize,
+    /// Widths of the per-robot MLP's layers (the paper's 32-16-8 when `None`).
+    pub mlp: Option<Vec<usize>>,
+    /// Output widths of the graph filters (the paper's 32 and 128 when `None`).
+    pub filters: Option<Vec<usize>>,
     /// Use at most this many training instances (all when `None`).
     pub max_train: Option<usize>,
     /// Score at most this many validation instances per epoch.
@@ -201,10 +205,13 @@ pub fn train(
     options: &TrainOptions,
 ) -> Result<(Bundle, Vec<EpochReport>), TrainError> {
     let features = feature_config(&data.manifest.scenario, options.features);
+    let paper = GnnConfig::for_features(options.features);
     let architecture = GnnConfig {
         taps: options.taps,
         gso: options.gso,
-        ..GnnConfig::for_features(options.features)
+        mlp: options.mlp.clone().unwrap_or(paper.mlp),
+        filters: options.filters.clone().unwrap_or(paper.filters),
+        ..paper
     };
     let (train_split, validation_split, train_instances) = splits(data, options, &features)?;
 

@@ -21,6 +21,8 @@ fn tiny(epochs: usize, max_validation: usize) -> TrainOptions {
         features: FeatureSet::Rich,
         gso: GsoRule::Symmetric,
         taps: 2,
+        mlp: None,
+        filters: None,
         max_train: None,
         max_validation,
     }

@@ -70,6 +70,18 @@ impl GnnConfig {
             .sum()
     }
 
+    /// Length of the longest vector a robot sends its neighbours: the input of a filter
+    /// (0 with `K = 1`, when nothing is exchanged).
+    pub fn widest_message(&self) -> usize {
+        if self.taps < 2 {
+            return 0;
+        }
+        (0..self.filters.len())
+            .map(|l| self.filter_input(l))
+            .max()
+            .unwrap_or(0)
+    }
+
     /// Width of the vector entering filter `l`.
     pub fn filter_input(&self, l: usize) -> usize {
         match l {

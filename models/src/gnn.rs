@@ -11,22 +11,63 @@
 
 use crate::ACTIONS;
 use crate::architecture::GnnConfig;
-use crate::gso::GsoRule;
-use crate::weights::{Dense, GraphFilterWeights, Weights, WeightsError};
+use crate::gso::{ATTENTION_SLOPE, GsoRule};
+use crate::weights::{AttentionWeights, Dense, GraphFilterWeights, Weights, WeightsError};
 use burn::module::Param;
 use burn::nn::{Linear, LinearConfig};
 use burn::prelude::*;
-use burn::tensor::activation::relu;
+use burn::tensor::activation::{leaky_relu, relu};
 
 /// One graph filter: tap `k` is a bias-free linear map `H_k`, except tap 0 which carries `b`.
 #[derive(Module, Debug)]
 pub struct GraphFilter {
     taps: Vec<Linear>,
+    attention: Option<EdgeAttention>,
+}
+
+/// The learned shift operator of [`GsoRule::Attention`]: two bias-free maps to one score.
+#[derive(Module, Debug)]
+pub struct EdgeAttention {
+    own: Linear,
+    neighbour: Linear,
+}
+
+impl EdgeAttention {
+    fn new(width: usize, device: &Device) -> EdgeAttention {
+        let score = || LinearConfig::new(width, 1).with_bias(false).init(device);
+        EdgeAttention {
+            own: score(),
+            neighbour: score(),
+        }
+    }
+
+    /// `s_ij = softmax_j(leaky_relu(a . x_i + c . x_j))` over the neighbours `mask_ij = 1`;
+    /// rows without neighbours stay zero.
+    fn operator(&self, x: &Tensor<3>, mask: &Tensor<3>) -> Tensor<3> {
+        let own = self.own.forward(x.clone());
+        let neighbour = self.neighbour.forward(x.clone()).swap_dims(1, 2);
+        let scores = leaky_relu(own + neighbour, f64::from(ATTENTION_SLOPE));
+        // Non-neighbours sink far below any score before the row's maximum is taken.
+        let scores = scores + (mask.clone() - 1.0) * 1e9;
+        let max = scores.clone().max_dim(2);
+        let weights = (scores - max).exp() * mask.clone();
+        let total = weights.clone().sum_dim(2).clamp_min(1e-30);
+        weights / total
+    }
 }
 
 impl GraphFilter {
-    /// `relu(b + sum_k S^k x H_k)` for `x: [B, N, F]`, `s: [B, N, N]`.
+    /// `relu(b + sum_k S^k x H_k)` for `x: [B, N, F]`, `s: [B, N, N]` (the mask of
+    /// neighbours, with a learned operator).
     fn forward(&self, x: Tensor<3>, s: &Tensor<3>) -> Tensor<3> {
+        let learned;
+        let s = match &self.attention {
+            Some(attention) => {
+                learned = attention.operator(&x, s);
+                &learned
+            }
+            None => s,
+        };
         let mut z = x;
         let mut y = self.taps[0].forward(z.clone());
         for tap in &self.taps[1..] {
@@ -61,7 +102,11 @@ impl Gnn {
             let taps = (0..config.taps)
                 .map(|k| LinearConfig::new(width, out).with_bias(k == 0).init(device))
                 .collect();
-            filters.push(GraphFilter { taps });
+            let attention = config
+                .gso
+                .is_learned()
+                .then(|| EdgeAttention::new(width, device));
+            filters.push(GraphFilter { taps, attention });
             width = out;
         }
         let head = LinearConfig::new(width, ACTIONS).init(device);
@@ -93,6 +138,16 @@ impl Gnn {
                         bias: (k == 0).then(|| vector(&f.bias)),
                     })
                     .collect(),
+                attention: f.attention.as_ref().map(|a| EdgeAttention {
+                    own: Linear {
+                        weight: matrix(&a.own, f.input, 1),
+                        bias: None,
+                    },
+                    neighbour: Linear {
+                        weight: matrix(&a.neighbour, f.input, 1),
+                        bias: None,
+                    },
+                }),
             })
             .collect();
         Gnn {
@@ -137,6 +192,10 @@ impl Gnn {
                         .as_ref()
                         .map(values)
                         .unwrap_or_else(|| vec![0.0; output]),
+                    attention: f.attention.as_ref().map(|a| AttentionWeights {
+                        own: values(&a.own.weight),
+                        neighbour: values(&a.neighbour.weight),
+                    }),
                 }
             })
             .collect();
@@ -170,7 +229,8 @@ impl Gnn {
 }
 
 /// The team's shift operator `[N, N]` on `device`, by `rule` from its neighbour lists: the
-/// same weights each robot computes in the staged path.
+/// same weights each robot computes in the staged path (for a learned rule, the mask the
+/// network computes them on).
 pub fn gso_tensor(rule: GsoRule, graph: &tracking::graph::CommGraph, device: &Device) -> Tensor<2> {
     let n = graph.len();
     Tensor::from_data(TensorData::new(rule.dense(graph), [n, n]), device)

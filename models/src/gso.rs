@@ -1,8 +1,8 @@
 //! The graph shift operator `S`: how much robot `i` weighs neighbour `j`'s vector.
 //!
 //! A rule is usable at run time only if robot `i` can compute `s_ij` from what it knows: its
-//! own degree (it counts its neighbours) and what `j` puts in its message (`j`'s degree). The
-//! public code's scaling by the adjacency's largest eigenvalue needs the whole team's graph,
+//! own degree (it counts its neighbours) and what `j` puts in its message (`j`'s degree, and
+//! its vector, from which [`GsoRule::Attention`] computes a learned weight). The public code's scaling by the adjacency's largest eigenvalue needs the whole team's graph,
 //! so it is not offered. The diagonal is zero: the filter's tap `S^0 = I` carries the robot's
 //! own vector.
 
@@ -20,18 +20,33 @@ pub enum GsoRule {
     /// `s_ij = 1 / sqrt(d_i d_j)`: the symmetric normalization, spectral radius at most 1.
     /// Needs the neighbour's degree, which it sends with its vector.
     Symmetric,
+    /// Learned attention over the neighbours: per filter,
+    /// `s_ij = softmax_j(leaky_relu(a . x_i + c . x_j))` over `i`'s neighbours, with `a` and
+    /// `c` learned and `x` the filter's input, which is what every neighbour sends at the
+    /// filter's first hop. The weights depend on what the robots know, not only on the
+    /// graph; [`GsoRule::dense`] and [`GsoRule::weight`] give the mask (1 for a neighbour)
+    /// the network computes them on.
+    Attention,
 }
+
+/// Slope of the leaky ReLU of [`GsoRule::Attention`]'s scores for negative values.
+pub const ATTENTION_SLOPE: f32 = 0.2;
 
 impl GsoRule {
     /// Every rule, for command lines and tests.
-    pub const ALL: [GsoRule; 3] = [GsoRule::Binary, GsoRule::Mean, GsoRule::Symmetric];
+    pub const ALL: [GsoRule; 4] = [
+        GsoRule::Binary,
+        GsoRule::Mean,
+        GsoRule::Symmetric,
+        GsoRule::Attention,
+    ];
 
     /// Weight robot `i` (degree `own_degree`) gives neighbour `j` (degree
     /// `neighbour_degree`). Degrees of linked robots are at least 1; a zero is treated as 1
     /// so that a malformed message cannot produce an infinity.
     pub fn weight(self, own_degree: u32, neighbour_degree: u32) -> f32 {
         match self {
-            GsoRule::Binary => 1.0,
+            GsoRule::Binary | GsoRule::Attention => 1.0,
             GsoRule::Mean => 1.0 / own_degree.max(1) as f32,
             GsoRule::Symmetric => {
                 1.0 / ((own_degree.max(1) as f32) * (neighbour_degree.max(1) as f32)).sqrt()
@@ -54,12 +69,18 @@ impl GsoRule {
         s
     }
 
+    /// Whether the network learns the weights (per filter, from the vectors exchanged).
+    pub fn is_learned(self) -> bool {
+        self == GsoRule::Attention
+    }
+
     /// Lower-case name, as in manifests and on command lines.
     pub fn name(self) -> &'static str {
         match self {
             GsoRule::Binary => "binary",
             GsoRule::Mean => "mean",
             GsoRule::Symmetric => "symmetric",
+            GsoRule::Attention => "attention",
         }
     }
 

@@ -33,7 +33,7 @@ pub use features::{FeatureConfig, FeatureSet};
 pub use gnn::{Gnn, feature_tensor, gso_tensor};
 pub use gso::GsoRule;
 pub use staged::{RobotInference, StagedError, StagedModel, Step, simulate_team};
-pub use weights::{Dense, GraphFilterWeights, Weights, WeightsError};
+pub use weights::{AttentionWeights, Dense, GraphFilterWeights, Weights, WeightsError};
 
 /// Number of network outputs: one logit per motion primitive.
 pub const ACTIONS: usize = tracking::Primitive::COUNT;

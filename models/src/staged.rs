@@ -6,8 +6,10 @@
 //! 1. [`RobotInference::start`]: the local MLP, then tap 0 of filter 0. Returns the first
 //!    [`GnnMessage`] to broadcast, tagged `(step, layer 0, hop 1)`.
 //! 2. [`RobotInference::absorb`] with the neighbours' messages of that tag: combines them with
-//!    the shift-operator weights (own degree, and the degree each neighbour sends), applies
-//!    that hop's tap, and returns the next message, until the last filter is done.
+//!    the shift-operator weights (own degree, and the degree each neighbour sends; or, with
+//!    [`Attention`](crate::GsoRule::Attention), weights scored from the vectors of the
+//!    filter's first hop and kept for its later hops), applies that hop's tap, and returns
+//!    the next message, until the last filter is done.
 //! 3. The last `absorb` applies the head and returns [`Step::Done`] with the logits and the
 //!    action (argmax, ties to the lowest index).
 //!
@@ -18,7 +20,8 @@
 use crate::architecture::GnnConfig;
 use crate::bundle::Bundle;
 use crate::features::FeatureConfig;
-use crate::weights::{Weights, accumulate};
+use crate::gso::{ATTENTION_SLOPE, GsoRule};
+use crate::weights::{Weights, accumulate, dot};
 use crate::{ACTIONS, argmax};
 use std::sync::Arc;
 use thiserror::Error;
@@ -135,6 +138,8 @@ pub struct RobotInference {
     /// `b + sum_k (S^k x) H_k` so far.
     acc: Vec<f32>,
     order: Vec<usize>,
+    /// The current filter's learned weight of each neighbour, ascending by id (attention).
+    edges: Vec<(RobotId, f32)>,
     logits: [f32; ACTIONS],
 }
 
@@ -152,6 +157,7 @@ impl RobotInference {
             mixed: vec![0.0; w],
             acc: vec![0.0; w],
             order: Vec::new(),
+            edges: Vec::new(),
             logits: [0.0; ACTIONS],
         }
     }
@@ -219,11 +225,21 @@ impl RobotInference {
                 id: neighbours[w[0]].sender,
             });
         }
+        if hop == 1 {
+            self.score_edges(&model, layer, neighbours);
+        }
         let mixed = &mut self.mixed[..width];
         mixed.fill(0.0);
         for &i in &self.order {
             let n = &neighbours[i];
-            let s = model.config.gso.weight(self.degree, n.degree);
+            let s = match model.config.gso {
+                GsoRule::Attention => match self.edges.binary_search_by_key(&n.sender, |e| e.0) {
+                    Ok(k) => self.edges[k].1,
+                    // Absent at the filter's first hop: no weight to give it.
+                    Err(_) => continue,
+                },
+                rule => rule.weight(self.degree, n.degree),
+            };
             for (m, v) in mixed.iter_mut().zip(&n.vector) {
                 *m += s * v;
             }
@@ -244,6 +260,38 @@ impl RobotInference {
         }
         relu_into(&self.acc[..filter.output], &mut self.x[..filter.output]);
         Ok(self.begin_layer(&model, layer + 1))
+    }
+
+    /// With a learned operator, weighs the neighbours of filter `layer` from the vectors of
+    /// its first hop (each neighbour's filter input, and `self.z`, the robot's own):
+    /// a softmax of the scores over the neighbours present, in ascending id order.
+    fn score_edges(&mut self, model: &StagedModel, layer: usize, neighbours: &[GnnMessage]) {
+        self.edges.clear();
+        let Some(attention) = &model.weights.filters[layer].attention else {
+            return;
+        };
+        let width = model.weights.filters[layer].input;
+        let own = dot(&attention.own, &self.z[..width]);
+        let mut max = f32::NEG_INFINITY;
+        for &i in &self.order {
+            let n = &neighbours[i];
+            let score = own + dot(&attention.neighbour, &n.vector);
+            let score = if score < 0.0 {
+                score * ATTENTION_SLOPE
+            } else {
+                score
+            };
+            max = max.max(score);
+            self.edges.push((n.sender, score));
+        }
+        let mut total = 0.0;
+        for (_, e) in &mut self.edges {
+            *e = (*e - max).exp();
+            total += *e;
+        }
+        for (_, e) in &mut self.edges {
+            *e /= total;
+        }
     }
 
     /// Whether `m` belongs to the exchange `(layer, hop)` in progress and has its width.

@@ -9,6 +9,9 @@
 //! - `mlp.{i}.weight`, `mlp.{i}.bias`: the per-robot MLP, ReLU after every layer;
 //! - `filter.{l}.tap.{k}.weight` (`k = 0..K`), `filter.{l}.bias`: graph filter `l`,
 //!   `y = relu(b + sum_k S^k x H_k)`;
+//! - with the [`Attention`](crate::GsoRule::Attention) operator,
+//!   `filter.{l}.attention.own` and `filter.{l}.attention.neighbour` (`[input]` each): the
+//!   vectors `a` and `c` that score each neighbour;
 //! - `head.weight`, `head.bias`: the linear map to the five logits.
 
 use crate::ACTIONS;
@@ -77,6 +80,20 @@ pub struct GraphFilterWeights {
     /// `taps[k]` is `H_k`, row-major `[input, output]`.
     pub taps: Vec<Vec<f32>>,
     pub bias: Vec<f32>,
+    /// The learned edge scores, with the [`Attention`](crate::GsoRule::Attention) operator.
+    pub attention: Option<AttentionWeights>,
+}
+
+/// Scores of one filter's attention: `e_ij = leaky_relu(own . x_i + neighbour . x_j)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AttentionWeights {
+    pub own: Vec<f32>,
+    pub neighbour: Vec<f32>,
+}
+
+/// `sum_i a_i b_i`.
+pub(crate) fn dot(a: &[f32], b: &[f32]) -> f32 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// All parameters of a network (the burn `Gnn`, or the staged inference).
@@ -105,6 +122,10 @@ impl Weights {
                 layout.push((format!("filter.{l}.tap.{k}.weight"), vec![width, out]));
             }
             layout.push((format!("filter.{l}.bias"), vec![out]));
+            if config.gso.is_learned() {
+                layout.push((format!("filter.{l}.attention.own"), vec![width]));
+                layout.push((format!("filter.{l}.attention.neighbour"), vec![width]));
+            }
             width = out;
         }
         layout.push(("head.weight".into(), vec![width, ACTIONS]));
@@ -159,11 +180,20 @@ impl Weights {
             let taps = (0..config.taps)
                 .map(|k| take(&format!("filter.{l}.tap.{k}.weight"), &[width, out]))
                 .collect::<Result<_, _>>()?;
+            let bias = take(&format!("filter.{l}.bias"), &[out])?;
+            let attention = match config.gso.is_learned() {
+                true => Some(AttentionWeights {
+                    own: take(&format!("filter.{l}.attention.own"), &[width])?,
+                    neighbour: take(&format!("filter.{l}.attention.neighbour"), &[width])?,
+                }),
+                false => None,
+            };
             filters.push(GraphFilterWeights {
                 input: width,
                 output: out,
                 taps,
-                bias: take(&format!("filter.{l}.bias"), &[out])?,
+                bias,
+                attention,
             });
             width = out;
         }
@@ -196,6 +226,18 @@ impl Weights {
                 ));
             }
             out.push((format!("filter.{l}.bias"), vec![f.output], &f.bias[..]));
+            if let Some(a) = &f.attention {
+                out.push((
+                    format!("filter.{l}.attention.own"),
+                    vec![f.input],
+                    &a.own[..],
+                ));
+                out.push((
+                    format!("filter.{l}.attention.neighbour"),
+                    vec![f.input],
+                    &a.neighbour[..],
+                ));
+            }
         }
         let h = &self.head;
         out.push(("head.weight".into(), vec![h.input, h.output], &h.weight[..]));
@@ -253,6 +295,19 @@ mod tests {
         let w = Weights::from_tensors(&config, borrow(&tensors)).unwrap();
         assert_eq!(w.parameter_count(), 12_125);
         assert_eq!(config.parameter_count(), 12_125);
+        let back: Vec<_> = w.tensors().into_iter().map(|(n, s, _)| (n, s)).collect();
+        assert_eq!(back, Weights::layout(&config));
+    }
+
+    #[test]
+    fn attention_adds_two_vectors_per_filter() {
+        let mut config = GnnConfig::paper(FeatureSet::Rich.width());
+        let plain = config.parameter_count();
+        config.gso = crate::GsoRule::Attention;
+        assert_eq!(config.parameter_count(), plain + 2 * (8 + 32));
+        let tensors = counting(&config);
+        let w = Weights::from_tensors(&config, borrow(&tensors)).unwrap();
+        assert_eq!(w.filters[1].attention.as_ref().unwrap().own.len(), 32);
         let back: Vec<_> = w.tensors().into_iter().map(|(n, s, _)| (n, s)).collect();
         assert_eq!(back, Weights::layout(&config));
     }

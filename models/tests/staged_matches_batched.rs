@@ -82,7 +82,10 @@ fn staged_equals_batched_on_random_instances() {
             }
         }
     }
-    assert_eq!(robots_checked, 2 * 3 * 3 * 67);
+    assert_eq!(
+        robots_checked,
+        FeatureSet::ALL.len() * GsoRule::ALL.len() * 3 * 67
+    );
     assert!(linked > 200, "the instances exercise the exchanges");
 }
 

@@ -60,15 +60,21 @@ pub enum Command {
         min_lr: f64,
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Feature set: paper (the paper's 60 values) or rich.
+        /// Feature set: paper (the paper's 60 values), rich (116) or contest (147).
         #[arg(long, default_value = "rich", value_parser = parse_feature_set)]
         features: models::FeatureSet,
-        /// Graph shift operator: binary, mean or symmetric.
+        /// Graph shift operator: binary, mean, symmetric or attention (learned weights).
         #[arg(long, default_value = "symmetric", value_parser = parse_gso)]
         gso: models::GsoRule,
         /// Filter taps K (K - 1 exchanges with neighbours per layer).
         #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=8))]
         taps: u32,
+        /// Widths of the per-robot MLP's layers, e.g. `64,32,16` [default: the paper's 32,16,8].
+        #[arg(long, value_delimiter = ',', num_args = 1..)]
+        mlp: Option<Vec<usize>>,
+        /// Output widths of the graph filters, e.g. `64,256` [default: the paper's 32,128].
+        #[arg(long, value_delimiter = ',', num_args = 1..)]
+        filters: Option<Vec<usize>>,
         /// Train on at most this many instances of the training split.
         #[arg(long)]
         max_train: Option<usize>,
@@ -224,12 +230,13 @@ impl CliError {
 
 fn parse_feature_set(s: &str) -> Result<models::FeatureSet, String> {
     models::FeatureSet::from_name(s)
-        .ok_or_else(|| format!("unknown feature set `{s}` (expected paper or rich)"))
+        .ok_or_else(|| format!("unknown feature set `{s}` (expected paper, rich or contest)"))
 }
 
 fn parse_gso(s: &str) -> Result<models::GsoRule, String> {
-    models::GsoRule::from_name(s)
-        .ok_or_else(|| format!("unknown shift operator `{s}` (expected binary, mean or symmetric)"))
+    models::GsoRule::from_name(s).ok_or_else(|| {
+        format!("unknown shift operator `{s}` (expected binary, mean, symmetric or attention)")
+    })
 }
 
 /// Runs one command; what it prints goes to stdout, progress to stderr.
@@ -276,6 +283,8 @@ pub fn run(command: Command) -> Result<(), CliError> {
             features,
             gso,
             taps,
+            mlp,
+            filters,
             max_train,
             max_validation,
             history,
@@ -292,6 +301,8 @@ pub fn run(command: Command) -> Result<(), CliError> {
                 features,
                 gso,
                 taps: taps as usize,
+                mlp,
+                filters,
                 max_train,
                 max_validation,
             };

@@ -135,7 +135,7 @@ pub enum ConfigError {
     OtherRobots {
         weights: String,
         scenario: String,
-        source: models::features::FeatureConfigError,
+        source: robot_node::policy::UnfitBundle,
     },
 }
 
@@ -359,17 +359,16 @@ impl TeamConfig {
                 })?,
                 None => models::default_bundle(),
             };
-            let features = bundle.manifest().features;
-            features
-                .check_robots(&self.robot_config)
-                .map_err(|source| ConfigError::OtherRobots {
+            robot_node::policy::check_bundle(&bundle, &self.robot_config).map_err(|source| {
+                ConfigError::OtherRobots {
                     weights: path.map_or_else(
                         || "shipped with this build".to_owned(),
                         |p| p.display().to_string(),
                     ),
                     scenario: self.scenario.clone(),
                     source,
-                })?;
+                }
+            })?;
             let training = &bundle.manifest().training;
             if !training.trained_on(&self.scenario_name) {
                 tracing::warn!(

@@ -132,7 +132,7 @@ pub enum NodeError {
     #[error("the weights {path}: {source}")]
     OtherRobots {
         path: String,
-        source: models::features::FeatureConfigError,
+        source: crate::policy::UnfitBundle,
     },
 }
 

@@ -16,6 +16,29 @@ use std::sync::Arc;
 use tracking::rollout::{PushedWeights, Staging, WeightsState};
 use tracking::{GnnMessage, MessageKind, NeighbourMessage, Observation, RobotConfig};
 
+/// Why a bundle cannot run on a robot.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum UnfitBundle {
+    #[error(transparent)]
+    OtherRobots(#[from] FeatureConfigError),
+    #[error(
+        "the network sends vectors of {width} values to its neighbours; a neighbour message carries at most {}",
+        wire::MAX_VECTOR
+    )]
+    TooWide { width: usize },
+}
+
+/// Checks that `bundle` can run on a robot configured as `robot`: its features were built for
+/// such robots, and its messages fit the wire.
+pub fn check_bundle(bundle: &Bundle, robot: &RobotConfig) -> Result<(), UnfitBundle> {
+    bundle.manifest().features.check_robots(robot)?;
+    let width = bundle.manifest().architecture.widest_message();
+    if width > wire::MAX_VECTOR {
+        return Err(UnfitBundle::TooWide { width });
+    }
+    Ok(())
+}
+
 /// The GNN policy: neighbours within the robot's `r_c`, which its features were built for.
 pub struct Gnn {
     robot: RobotConfig,
@@ -31,9 +54,9 @@ fn inference(bundle: &Bundle) -> RobotInference {
 
 impl Gnn {
     /// The policy running `bundle` as the initial version on a robot configured as `robot`;
-    /// refused if the bundle's features were built for other robots.
-    pub fn new(bundle: &Bundle, robot: &RobotConfig) -> Result<Gnn, FeatureConfigError> {
-        bundle.manifest().features.check_robots(robot)?;
+    /// refused if the bundle does not fit it ([`check_bundle`]).
+    pub fn new(bundle: &Bundle, robot: &RobotConfig) -> Result<Gnn, UnfitBundle> {
+        check_bundle(bundle, robot)?;
         Ok(Gnn {
             robot: *robot,
             weights: Staging::new(inference(bundle)),
@@ -102,11 +125,7 @@ impl Policy for Gnn {
                         .map_err(|e| e.to_string())?;
                 }
                 let bundle = Bundle::from_bytes(bytes).map_err(|e| e.to_string())?;
-                bundle
-                    .manifest()
-                    .features
-                    .check_robots(&self.robot)
-                    .map_err(|e| e.to_string())?;
+                check_bundle(&bundle, &self.robot).map_err(|e| e.to_string())?;
                 Ok::<_, String>(inference(&bundle))
             })
             .map_err(PolicyError::Weights)
@@ -120,5 +139,55 @@ impl Policy for Gnn {
 
     fn weights(&self) -> WeightsState {
         self.weights.state()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use models::{FeatureConfig, FeatureSet, GnnConfig, Manifest, Training, Weights};
+
+    /// A bundle of zero weights for `architecture`.
+    fn zeros(architecture: GnnConfig) -> Bundle {
+        let layout = Weights::layout(&architecture);
+        let values: Vec<Vec<f32>> = layout
+            .iter()
+            .map(|(_, s)| vec![0.0; s.iter().product()])
+            .collect();
+        let tensors = layout
+            .iter()
+            .zip(&values)
+            .map(|((n, s), v)| (n.clone(), s.clone(), &v[..]));
+        let weights = Weights::from_tensors(&architecture, tensors).unwrap();
+        let features = FeatureConfig::paper(FeatureSet::Rich);
+        Bundle::new(
+            Manifest::new(architecture, features, Training::default()),
+            weights,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_network_whose_messages_do_not_fit_the_wire_is_refused() {
+        let mut architecture = GnnConfig::for_features(FeatureSet::Rich);
+        assert_eq!(
+            check_bundle(&zeros(architecture.clone()), &RobotConfig::PAPER),
+            Ok(())
+        );
+        architecture.filters = vec![wire::MAX_VECTOR + 1, 16];
+        let wide = zeros(architecture.clone());
+        assert_eq!(
+            check_bundle(&wide, &RobotConfig::PAPER),
+            Err(UnfitBundle::TooWide {
+                width: wire::MAX_VECTOR + 1
+            })
+        );
+        assert!(Gnn::new(&wide, &RobotConfig::PAPER).is_err());
+        // With one tap nothing is sent, however wide.
+        architecture.taps = 1;
+        assert_eq!(
+            check_bundle(&zeros(architecture), &RobotConfig::PAPER),
+            Ok(())
+        );
     }
 }

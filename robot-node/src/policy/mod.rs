@@ -9,7 +9,7 @@ mod gnn;
 mod local;
 
 pub use decent::Decent;
-pub use gnn::Gnn;
+pub use gnn::{Gnn, UnfitBundle, check_bundle};
 pub use local::{Myopic, Random};
 
 use crate::neighbourhood::Neighbourhood;

@@ -33,13 +33,27 @@
 //! - `[92, 116)`: the 6 nearest sensed robots, each `[present, dx / r_s, dy / r_s, within r_c]`.
 //! - Empty slots are all zeros: the `present` flag tells them apart.
 //!
+//! # `contest`: 147 values, who else could take a target
+//! A robot within `r_c` takes part in the exchange; one sensed beyond it (up to `r_s`) does
+//! not, yet it may cover the same targets. `contest` is `rich` with that told apart:
+//! - `[0, 15)`: per primitive, targets covered, contested by a robot within `r_c`, and
+//!   contested by a robot beyond it, each `/ 10`.
+//! - `[15, 115)`: the per-primitive nearest own targets as in `rich`, each slot
+//!   `[present, dx / 26, dy / 26, contested within r_c, contested beyond r_c]`.
+//! - `[115, 117)`: robot counts as in `rich`.
+//! - `[117, 147)`: the 6 nearest sensed robots, each
+//!   `[present, dx / r_s, dy / r_s, within r_c, targets of the observer it could cover / 10]`.
+//!
 //! Extraction allocates nothing and takes about a microsecond: it runs in every robot process
 //! at every step and for every robot of every instance of the data set.
 
+mod nearest;
+mod paper;
+mod rich;
+
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
-use tracking::graph::in_range;
-use tracking::{Observation, Primitive, RobotConfig};
+use tracking::{Observation, RobotConfig};
 
 /// Which features a network reads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -49,17 +63,21 @@ pub enum FeatureSet {
     Paper,
     /// Per-primitive coverage, contested targets and sensed robots: 116 values.
     Rich,
+    /// `rich` with contested split by `r_c` and the targets each sensed robot could take:
+    /// 147 values.
+    Contest,
 }
 
 impl FeatureSet {
     /// Every feature set, for command lines and tests.
-    pub const ALL: [FeatureSet; 2] = [FeatureSet::Paper, FeatureSet::Rich];
+    pub const ALL: [FeatureSet; 3] = [FeatureSet::Paper, FeatureSet::Rich, FeatureSet::Contest];
 
     /// Length of the feature vector.
     pub fn width(self) -> usize {
         match self {
-            FeatureSet::Paper => PAPER_LEN,
-            FeatureSet::Rich => RICH_LEN,
+            FeatureSet::Paper => paper::LEN,
+            FeatureSet::Rich => rich::RICH.len(),
+            FeatureSet::Contest => rich::CONTEST.len(),
         }
     }
 
@@ -68,6 +86,7 @@ impl FeatureSet {
         match self {
             FeatureSet::Paper => "paper",
             FeatureSet::Rich => "rich",
+            FeatureSet::Contest => "contest",
         }
     }
 
@@ -82,26 +101,6 @@ impl std::fmt::Display for FeatureSet {
         f.write_str(self.name())
     }
 }
-
-const PAPER_TARGETS: usize = 20;
-const PAPER_ROBOTS: usize = 10;
-const PAPER_LEN: usize = 2 * PAPER_TARGETS + 2 * PAPER_ROBOTS;
-
-const RICH_SLOTS_PER_PRIMITIVE: usize = 4;
-const RICH_ROBOTS: usize = 6;
-const RICH_SLOT: usize = 4;
-const RICH_COUNTS: usize = 2 * Primitive::COUNT;
-const RICH_TARGETS_AT: usize = RICH_COUNTS;
-const RICH_ROBOT_COUNTS_AT: usize =
-    RICH_TARGETS_AT + Primitive::COUNT * RICH_SLOTS_PER_PRIMITIVE * RICH_SLOT;
-const RICH_ROBOTS_AT: usize = RICH_ROBOT_COUNTS_AT + 2;
-const RICH_LEN: usize = RICH_ROBOTS_AT + RICH_ROBOTS * RICH_SLOT;
-
-/// Scale of target counts in the `rich` set: a primitive covers a handful of targets.
-const TARGET_COUNT_SCALE: f32 = 10.0;
-/// Scale of the number of robots within `r_c` and within `r_s`.
-const COMM_COUNT_SCALE: f32 = 5.0;
-const SENSED_COUNT_SCALE: f32 = 10.0;
 
 /// What a feature vector is made of: the set, and the scenario's geometry it normalizes by.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -217,184 +216,13 @@ impl FeatureConfig {
         );
         match self.set {
             FeatureSet::Paper => self.paper_features(obs, out),
-            FeatureSet::Rich => self.rich_features(obs, out),
+            FeatureSet::Rich => self.rich_features(rich::RICH, obs, out),
+            FeatureSet::Contest => self.rich_features(rich::CONTEST, obs, out),
         }
     }
 
     fn target_scale(&self) -> f32 {
         self.move_length + self.half_width
-    }
-
-    fn paper_features(&self, obs: &Observation, out: &mut [f32]) {
-        out.fill(-1.0);
-        let stay = 1u8 << Primitive::Stay.index();
-        let coverable = obs
-            .targets
-            .iter()
-            .filter(|t| t.primitives & !stay != 0 && t.primitives & stay == 0)
-            .map(|t| Entry::new(t.id, t.offset.x, t.offset.y, 0.0));
-        let targets = Nearest::<PAPER_TARGETS>::of(coverable);
-        let scale = self.target_scale();
-        for (slot, e) in out[..2 * PAPER_TARGETS]
-            .chunks_exact_mut(2)
-            .zip(targets.as_slice())
-        {
-            slot[0] = e.dx / scale;
-            slot[1] = e.dy / scale;
-        }
-
-        let range = self.communication_range;
-        let neighbours = obs
-            .neighbours(range)
-            .map(|r| Entry::new(r.id, r.offset.x, r.offset.y, 0.0));
-        let robots = Nearest::<PAPER_ROBOTS>::of(neighbours);
-        for (slot, e) in out[2 * PAPER_TARGETS..]
-            .chunks_exact_mut(2)
-            .zip(robots.as_slice())
-        {
-            slot[0] = e.dx / range;
-            slot[1] = e.dy / range;
-        }
-    }
-
-    /// Whether another robot at `(rx, ry)` could cover a cell at `(tx, ty)` with some
-    /// primitive: the cell lies in the plus-shaped union of its five rectangles.
-    fn reachable_from(&self, rx: f32, ry: f32, tx: f32, ty: f32) -> bool {
-        let (ux, uy) = ((tx - rx).abs(), (ty - ry).abs());
-        let (w, l) = (self.half_width, self.move_length + self.half_width);
-        ux <= w && uy <= l || uy <= w && ux <= l
-    }
-
-    fn rich_features(&self, obs: &Observation, out: &mut [f32]) {
-        out.fill(0.0);
-        let stay = 1u8 << Primitive::Stay.index();
-        let contested = |tx: f32, ty: f32| {
-            obs.robots
-                .iter()
-                .any(|r| self.reachable_from(r.offset.x, r.offset.y, tx, ty))
-        };
-
-        // Counts and the per-primitive nearest own targets in one pass over the targets.
-        let mut own: [Nearest<RICH_SLOTS_PER_PRIMITIVE>; Primitive::COUNT] =
-            std::array::from_fn(|_| Nearest::default());
-        for t in &obs.targets {
-            let (tx, ty) = (t.offset.x, t.offset.y);
-            let hit = if contested(tx, ty) { 1.0 } else { 0.0 };
-            let entry = Entry::new(t.id, tx, ty, hit);
-            for p in Primitive::ALL {
-                let i = p.index();
-                if t.primitives >> i & 1 == 0 {
-                    continue;
-                }
-                out[i] += 1.0;
-                out[Primitive::COUNT + i] += hit;
-                let is_own = p == Primitive::Stay || t.primitives & stay == 0;
-                if is_own {
-                    own[i].push(entry);
-                }
-            }
-        }
-        for v in &mut out[..RICH_COUNTS] {
-            *v /= TARGET_COUNT_SCALE;
-        }
-        let scale = self.target_scale();
-        for (i, nearest) in own.iter().enumerate() {
-            let start = RICH_TARGETS_AT + i * RICH_SLOTS_PER_PRIMITIVE * RICH_SLOT;
-            let block = &mut out[start..start + RICH_SLOTS_PER_PRIMITIVE * RICH_SLOT];
-            for (slot, e) in block.chunks_exact_mut(RICH_SLOT).zip(nearest.as_slice()) {
-                slot.copy_from_slice(&[1.0, e.dx / scale, e.dy / scale, e.flag]);
-            }
-        }
-
-        let range = self.communication_range;
-        let mut robots = Nearest::<RICH_ROBOTS>::default();
-        let mut in_comm = 0usize;
-        for r in &obs.robots {
-            let linked = in_range(r.offset.x, r.offset.y, range);
-            in_comm += usize::from(linked);
-            let flag = if linked { 1.0 } else { 0.0 };
-            robots.push(Entry::new(r.id, r.offset.x, r.offset.y, flag));
-        }
-        out[RICH_ROBOT_COUNTS_AT] = in_comm as f32 / COMM_COUNT_SCALE;
-        out[RICH_ROBOT_COUNTS_AT + 1] = obs.robots.len() as f32 / SENSED_COUNT_SCALE;
-        let scale = self.sensing_range;
-        for (slot, e) in out[RICH_ROBOTS_AT..]
-            .chunks_exact_mut(RICH_SLOT)
-            .zip(robots.as_slice())
-        {
-            slot.copy_from_slice(&[1.0, e.dx / scale, e.dy / scale, e.flag]);
-        }
-    }
-}
-
-/// Something with an offset, ranked by distance then id.
-#[derive(Clone, Copy, Debug, Default)]
-struct Entry {
-    d2: f32,
-    id: u32,
-    dx: f32,
-    dy: f32,
-    /// A per-entry flag carried into the slot (contested, or within `r_c`).
-    flag: f32,
-}
-
-impl Entry {
-    fn new(id: u32, dx: f32, dy: f32, flag: f32) -> Entry {
-        Entry {
-            d2: dx * dx + dy * dy,
-            id,
-            dx,
-            dy,
-            flag,
-        }
-    }
-
-    fn before(&self, other: &Entry) -> bool {
-        (self.d2, self.id) < (other.d2, other.id)
-    }
-}
-
-/// The `K` nearest entries seen so far, ascending, in a fixed array: no allocation, and for
-/// the few dozen targets a robot sees an insertion is cheaper than a sort.
-#[derive(Clone, Copy, Debug)]
-struct Nearest<const K: usize> {
-    entries: [Entry; K],
-    len: usize,
-}
-
-impl<const K: usize> Default for Nearest<K> {
-    fn default() -> Self {
-        Nearest {
-            entries: [Entry::default(); K],
-            len: 0,
-        }
-    }
-}
-
-impl<const K: usize> Nearest<K> {
-    fn of(entries: impl Iterator<Item = Entry>) -> Self {
-        let mut nearest = Nearest::default();
-        for e in entries {
-            nearest.push(e);
-        }
-        nearest
-    }
-
-    fn push(&mut self, e: Entry) {
-        if self.len == K && !e.before(&self.entries[K - 1]) {
-            return;
-        }
-        let mut i = self.len.min(K - 1);
-        while i > 0 && e.before(&self.entries[i - 1]) {
-            self.entries[i] = self.entries[i - 1];
-            i -= 1;
-        }
-        self.entries[i] = e;
-        self.len = (self.len + 1).min(K);
-    }
-
-    fn as_slice(&self) -> &[Entry] {
-        &self.entries[..self.len]
     }
 }
 
@@ -402,7 +230,7 @@ impl<const K: usize> Nearest<K> {
 mod tests {
     use super::*;
     use nalgebra::Vector2;
-    use tracking::{SensedRobot, SensedTarget};
+    use tracking::{Primitive, SensedRobot, SensedTarget};
 
     fn bits(ps: &[Primitive]) -> u8 {
         ps.iter().fold(0, |b, p| b | 1 << p.index())
@@ -495,6 +323,38 @@ mod tests {
     }
 
     #[test]
+    fn contest_tells_robots_within_and_beyond_comm_range_apart() {
+        let obs = Observation {
+            step: 3,
+            robot: 1,
+            // Robot 6 at (8, 0) is within r_c = 10 and reaches targets 1 and 2; robot 9 at
+            // (0, -16) is beyond it and reaches targets 1 and 3.
+            robots: vec![robot(9, 0.0, -16.0), robot(6, 8.0, 0.0)],
+            targets: vec![
+                target(1, 0.0, 2.0, &[Stay, Up, Down, Left, Right]),
+                target(2, 13.0, 0.0, &[Right]),
+                target(3, 0.0, -10.0, &[Up]),
+            ],
+        };
+        let f = FeatureConfig::paper(FeatureSet::Contest).extract(&obs);
+        assert_eq!(f.len(), 147);
+        assert_eq!(&f[..5], &[0.1, 0.2, 0.1, 0.1, 0.2]);
+        assert_eq!(&f[5..10], &[0.1, 0.1, 0.1, 0.1, 0.2]);
+        assert_eq!(&f[10..15], &[0.1, 0.2, 0.1, 0.1, 0.1]);
+        assert_eq!(&f[15..20], &[1.0, 0.0, 2.0 / 26.0, 1.0, 1.0]);
+        assert_eq!(&f[35..40], &[1.0, 0.0, -10.0 / 26.0, 0.0, 1.0]);
+        assert_eq!(&f[95..100], &[1.0, 0.5, 0.0, 1.0, 0.0]);
+        assert_eq!(&f[115..117], &[0.2, 0.2]);
+        assert_eq!(&f[117..122], &[1.0, 0.4, 0.0, 1.0, 0.2]);
+        assert_eq!(&f[122..127], &[1.0, 0.0, -0.8, 0.0, 0.2]);
+        assert!(f[127..].iter().all(|&v| v == 0.0));
+        // The same observation in `rich`: one contested flag, no shared counts.
+        let rich = FeatureConfig::paper(FeatureSet::Rich).extract(&obs);
+        assert_eq!(&rich[5..10], &[0.1, 0.2, 0.1, 0.1, 0.2]);
+        assert_eq!(&rich[92..96], &[1.0, 0.4, 0.0, 1.0]);
+    }
+
+    #[test]
     fn features_do_not_depend_on_report_order() {
         let mut obs = Observation {
             robots: (0..12)
@@ -527,8 +387,10 @@ mod tests {
         let obs = Observation::default();
         let paper = FeatureConfig::paper(FeatureSet::Paper).extract(&obs);
         assert!(paper.iter().all(|&v| v == -1.0));
-        let rich = FeatureConfig::paper(FeatureSet::Rich).extract(&obs);
-        assert!(rich.iter().all(|&v| v == 0.0));
+        for set in [FeatureSet::Rich, FeatureSet::Contest] {
+            let f = FeatureConfig::paper(set).extract(&obs);
+            assert!(f.iter().all(|&v| v == 0.0), "{set}");
+        }
     }
 
     #[test]
