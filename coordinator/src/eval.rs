@@ -145,14 +145,16 @@ pub fn default_planners(robots: &[usize]) -> Vec<PolicyKind> {
         .collect()
 }
 
-/// The bundle at `path`, or the shipped default.
-pub fn load_bundle(path: Option<&Path>) -> Result<Bundle, EvalError> {
+/// The bundle at `path`, or the one shipped for `scenario`'s robots.
+pub fn load_bundle(path: Option<&Path>, scenario: &str) -> Result<Bundle, EvalError> {
     match path {
         Some(p) => Bundle::load(p).map_err(|source| EvalError::Weights {
             path: p.to_path_buf(),
             source,
         }),
-        None => Ok(models::default_bundle()),
+        None => Ok(models::shipped_bundle(
+            &Scenario::resolve(scenario)?.robot_config(1),
+        )),
     }
 }
 
@@ -276,7 +278,7 @@ pub fn compare_policies(
 /// `coordinator eval`: the GNN against the classical planners, its JSON written to
 /// `spec.json`.
 pub fn eval(spec: &EvalSpec) -> Result<Report, EvalError> {
-    let bundle = load_bundle(spec.weights.as_deref())?;
+    let bundle = load_bundle(spec.weights.as_deref(), &spec.scenario)?;
     let report = compare_policies(
         &spec.scenario,
         &spec.robots,

@@ -66,7 +66,7 @@ pub fn figures(
         path: out.to_path_buf(),
         source,
     })?;
-    let bundle = load_bundle(weights)?;
+    let bundle = load_bundle(weights, "paper")?;
     fig4(out, &bundle, trials, seed)?;
     if !table.is_empty() {
         table_one(out, trials, seed, table)?;

@@ -1,21 +1,24 @@
-//! A regression guard for the shipped weights: on instances the bundle was never trained on,
-//! it must stay at least 0.92 of the centralized greedy and above the decentralized greedy.
+//! A regression guard for the shipped weights: on instances a bundle was never trained on, it
+//! must stay near the centralized greedy and above the decentralized greedy, on its preset.
 
 use coordinator::eval::{GnnPolicy, Messages};
 use tracking::PolicyKind;
 use world_sim::Scenario;
 use world_sim::compare::{Classical, CompareSpec, Policy, compare};
 
-/// A comparison seed no data set of the shipped bundle was drawn from.
+/// A comparison seed no data set of the shipped bundles was drawn from.
 const HELD_OUT_SEED: u64 = 4_200_017;
 
-#[test]
-fn the_shipped_bundle_stays_above_decent_and_near_greedy_on_fresh_instances() {
-    let bundle = models::default_bundle();
+/// The bundle shipped for `preset` on 200 fresh instances at N = 20 and 50: at least `floor`
+/// of greedy, and above decent.
+fn check(preset: &str, floor: f64) {
+    let scenario = Scenario::resolve(preset).unwrap();
+    let bundle = models::shipped_bundle(&scenario.robot_config(1));
+    assert!(bundle.manifest().training.trained_on(preset), "{preset}");
     assert_ne!(bundle.manifest().training.data_seed, Some(HELD_OUT_SEED));
     let spec = CompareSpec {
-        scenario: Scenario::resolve("paper").unwrap(),
-        scenario_name: "paper".into(),
+        scenario,
+        scenario_name: preset.into(),
         robots: vec![20, 50],
         trials: 200,
         seed: HELD_OUT_SEED,
@@ -35,10 +38,23 @@ fn the_shipped_bundle_stays_above_decent_and_near_greedy_on_fresh_instances() {
                 .ratio_to_greedy
         };
         let (gnn, decent) = (ratio("gnn"), ratio("decent"));
-        assert!(gnn >= 0.92, "N = {robots}: gnn {gnn:.4} of greedy");
+        assert!(
+            gnn >= floor,
+            "{preset}, N = {robots}: gnn {gnn:.4} of greedy"
+        );
         assert!(
             gnn > decent,
-            "N = {robots}: gnn {gnn:.4}, decent {decent:.4}"
+            "{preset}, N = {robots}: gnn {gnn:.4}, decent {decent:.4}"
         );
     }
+}
+
+#[test]
+fn the_paper_bundle_stays_above_decent_and_near_greedy_on_fresh_instances() {
+    check("paper", 0.92);
+}
+
+#[test]
+fn the_paper_text_bundle_stays_above_decent_and_near_greedy_on_fresh_instances() {
+    check("paper-text", 0.93);
 }

@@ -55,7 +55,8 @@ impl GsoRule {
     }
 
     /// The dense `N x N` operator of a team, row-major (`s[i * n + j]`), from its neighbour
-    /// lists, with the same weights each robot computes for itself.
+    /// lists, with the same weights each robot computes for itself (for a learned rule, the
+    /// mask of neighbours).
     pub fn dense(self, graph: &CommGraph) -> Vec<f32> {
         let n = graph.len();
         let mut s = vec![0.0; n * n];

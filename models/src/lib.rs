@@ -50,26 +50,71 @@ pub fn argmax(logits: &[f32]) -> tracking::Primitive {
     tracking::Primitive::from_index(best).unwrap_or(tracking::Primitive::Stay)
 }
 
-/// The trained bundle shipped with this build: the `gnn` policy's default. How it was made is
-/// in its manifest and in `docs/results.md`.
+/// The trained bundle shipped with this build for the `paper` preset: the `gnn` policy's
+/// default there. How it was made is in its manifest and in `docs/results.md`.
 pub const DEFAULT_BUNDLE: &[u8] = include_bytes!("../weights/default.bundle");
+
+/// Every bundle shipped with this build, one per preset geometry (`paper`, `paper-text`):
+/// a network reads features built for one camera, move length and pair of ranges, so each
+/// preset needs its own.
+pub const SHIPPED_BUNDLES: [&[u8]; 2] = [
+    DEFAULT_BUNDLE,
+    include_bytes!("../weights/paper-text.bundle"),
+];
 
 /// [`DEFAULT_BUNDLE`], parsed.
 pub fn default_bundle() -> Bundle {
-    Bundle::from_bytes(DEFAULT_BUNDLE).expect("the shipped bundle is valid (a test checks it)")
+    parse_shipped(DEFAULT_BUNDLE)
+}
+
+/// The shipped bundle built for robots configured as `robot`, or [`default_bundle`] when
+/// none is (whose check then says what differs).
+pub fn shipped_bundle(robot: &tracking::RobotConfig) -> Bundle {
+    SHIPPED_BUNDLES
+        .into_iter()
+        .map(parse_shipped)
+        .find(|b| b.manifest().features.check_robots(robot).is_ok())
+        .unwrap_or_else(default_bundle)
+}
+
+fn parse_shipped(bytes: &[u8]) -> Bundle {
+    Bundle::from_bytes(bytes).expect("the shipped bundles are valid (a test checks them)")
 }
 
 #[cfg(test)]
 mod tests {
     #[test]
-    fn the_shipped_bundle_is_valid_and_trained() {
-        let bundle = super::Bundle::from_bytes(super::DEFAULT_BUNDLE).unwrap();
-        let manifest = bundle.manifest();
+    fn the_shipped_bundles_are_valid_and_trained() {
+        for bytes in super::SHIPPED_BUNDLES {
+            let bundle = super::Bundle::from_bytes(bytes).unwrap();
+            let manifest = bundle.manifest();
+            assert!(
+                manifest.training.data_seed.is_some(),
+                "{:?}",
+                manifest.training
+            );
+            assert!(manifest.metrics.contains_key("validation_ratio"));
+        }
+    }
+
+    #[test]
+    fn each_preset_gets_the_bundle_built_for_its_robots() {
+        let paper = tracking::RobotConfig::PAPER;
+        assert_eq!(super::shipped_bundle(&paper), super::default_bundle());
+        let mut narrow = paper;
+        narrow.geometry.half_width = 3;
+        let text = super::shipped_bundle(&narrow);
+        assert_eq!(text.manifest().training.scenario, "paper-text");
+        assert_eq!(text.manifest().features.check_robots(&narrow), Ok(()));
+        // Robots no shipped bundle was built for get the default, which their check refuses.
+        let mut far = paper;
+        far.communication_range = 15.0;
         assert!(
-            manifest.training.data_seed.is_some(),
-            "{:?}",
-            manifest.training
+            super::shipped_bundle(&far)
+                .manifest()
+                .features
+                .check_robots(&far)
+                .is_err()
         );
-        assert!(manifest.metrics.contains_key("validation_ratio"));
     }
 }

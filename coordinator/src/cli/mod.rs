@@ -60,8 +60,9 @@ pub enum Command {
         min_lr: f64,
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Feature set: paper (the paper's 60 values), rich (116) or contest (147).
-        #[arg(long, default_value = "rich", value_parser = parse_feature_set)]
+        /// Feature set: paper (the paper's 60 values), rich (116) or contest (147, the
+        /// shipped bundles').
+        #[arg(long, default_value = "contest", value_parser = parse_feature_set)]
         features: models::FeatureSet,
         /// Graph shift operator: binary, mean, symmetric or attention (learned weights).
         #[arg(long, default_value = "symmetric", value_parser = parse_gso)]

@@ -357,7 +357,7 @@ impl TeamConfig {
                     path: path.clone(),
                     source,
                 })?,
-                None => models::default_bundle(),
+                None => models::shipped_bundle(&self.robot_config),
             };
             robot_node::policy::check_bundle(&bundle, &self.robot_config).map_err(|source| {
                 ConfigError::OtherRobots {

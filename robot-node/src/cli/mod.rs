@@ -183,7 +183,7 @@ fn policy(args: &RobotArgs) -> Result<Box<dyn Policy>, NodeError> {
                     path: path.clone(),
                     source,
                 })?,
-                None => models::default_bundle(),
+                None => models::shipped_bundle(&config),
             };
             let gnn = Gnn::new(&bundle, &config).map_err(|source| NodeError::OtherRobots {
                 path: args.weights.as_ref().map_or_else(
