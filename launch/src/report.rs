@@ -57,6 +57,9 @@ pub struct Report {
     /// link on the spot (at most one per pair).
     #[serde(default)]
     pub first_contact_misses: u64,
+    /// The robots' hop deadline (a robot's own override apart), in microseconds.
+    #[serde(default)]
+    pub hop_deadline_us: Option<u64>,
     /// Start-up: from the launcher starting the first process to step 0's observations
     /// published (every process started, every robot connected to world-sim).
     #[serde(default)]
@@ -147,6 +150,11 @@ impl Report {
             missed_actions: summary.missed_actions,
             missed_neighbour_messages: summary.missed_neighbour_messages,
             first_contact_misses: summary.first_contact_misses,
+            hop_deadline_us: Some(
+                config
+                    .hop_deadline_us
+                    .unwrap_or(robot_node::cli::DEFAULT_HOP_DEADLINE_US),
+            ),
             startup_ms: summary
                 .first_step_unix_ns
                 .filter(|_| outcome.started_unix_ns > 0)
@@ -250,12 +258,15 @@ impl Report {
         let _ = writeln!(out, "coverage        {coverage}");
         let _ = writeln!(
             out,
-            "missed actions  {} ({} from step {} on; {} neighbour messages late, {} first contacts)",
+            "missed actions  {} ({} from step {} on; {} neighbour messages late, {} first contacts{})",
             self.missed_actions,
             self.clean_part.missed_actions,
             self.clean_part.from_step,
             self.missed_neighbour_messages,
-            self.first_contact_misses
+            self.first_contact_misses,
+            self.hop_deadline_us
+                .map(|us| format!("; hop deadline {} ms", us / 1000))
+                .unwrap_or_default()
         );
         let versions: Vec<String> = self
             .weights_versions
@@ -432,7 +443,7 @@ mod tests {
         );
         assert!(
             table.contains(
-                "missed actions  1 (1 from step 1 on; 0 neighbour messages late, 0 first contacts)"
+                "missed actions  1 (1 from step 1 on; 0 neighbour messages late, 0 first contacts; hop deadline 50 ms)"
             ),
             "{table}"
         );

@@ -10,6 +10,7 @@ use std::time::Duration;
 use tracking::PolicyKind;
 use tracking::RobotConfig;
 
+mod deadline;
 mod hosts;
 
 use hosts::hosts_and_faults;
@@ -300,7 +301,10 @@ impl TeamConfig {
             seed: args.seed.or(file.seed),
             deadline_ms: args.deadline_ms.or(file.deadline_ms),
             period_ms,
-            hop_deadline_us: args.hop_deadline_us.or(file.hop_deadline_us),
+            hop_deadline_us: args
+                .hop_deadline_us
+                .or(file.hop_deadline_us)
+                .or_else(|| deadline::crowded_hop_deadline_us(robots, deadline::cores())),
             report: args.report.clone().or(file.report),
             record: args.record.clone().or(file.record),
             record_sensors: args.record_sensors.clone().or(file.record_sensors),

@@ -20,6 +20,9 @@ use tracking::{PolicyKind, RobotId};
 use wire::zenoh::{ZenohEndpoints, open_session};
 use wire::{Hosts, RunName};
 
+/// How long a robot waits for its neighbours' messages of one exchange, unless told.
+pub const DEFAULT_HOP_DEADLINE_US: u64 = 50_000;
+
 /// Arguments of `robot-node`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct RobotArgs {
@@ -45,7 +48,7 @@ pub struct RobotArgs {
     #[arg(long, value_name = "N")]
     pub team: Option<u32>,
     /// How long to wait for the neighbours' messages of one exchange.
-    #[arg(long, default_value_t = 50_000)]
+    #[arg(long, default_value_t = DEFAULT_HOP_DEADLINE_US)]
     pub hop_deadline_us: u64,
     /// Fault injection: delay every decision by this much.
     #[arg(long)]
