@@ -61,10 +61,12 @@ fn robot_of(service: &str) -> Option<u32> {
 fn robots_of_different_hosts_share_no_iceoryx2_resource() {
     let run = run_name("domains");
     let (robots, hosts) = (6, 3);
+    // 1000 steps of 20 ms: the team must still be running when the checks below have read
+    // every host's nodes and services and started a second robot 1, on a loaded machine too.
     let setup = Setup {
         hosts,
         period_ms: 20,
-        ..Setup::decent(robots, 200, 4, 5_000)
+        ..Setup::decent(robots, 1000, 4, 5_000)
     };
     let mut team = Team::start(&run, &setup);
     team.wait_for_steps(10);
