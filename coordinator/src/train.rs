@@ -44,6 +44,21 @@ pub struct TrainOptions {
     pub max_validation: usize,
 }
 
+impl TrainOptions {
+    /// The network these options train: the paper's sizes unless `mlp` or `filters` say
+    /// otherwise.
+    pub fn architecture(&self) -> GnnConfig {
+        let paper = GnnConfig::for_features(self.features);
+        GnnConfig {
+            taps: self.taps,
+            gso: self.gso,
+            mlp: self.mlp.clone().unwrap_or(paper.mlp),
+            filters: self.filters.clone().unwrap_or(paper.filters),
+            ..paper
+        }
+    }
+}
+
 /// One epoch's figures.
 #[derive(Clone, Debug, Serialize)]
 pub struct EpochReport {
@@ -205,14 +220,7 @@ pub fn train(
     options: &TrainOptions,
 ) -> Result<(Bundle, Vec<EpochReport>), TrainError> {
     let features = feature_config(&data.manifest.scenario, options.features);
-    let paper = GnnConfig::for_features(options.features);
-    let architecture = GnnConfig {
-        taps: options.taps,
-        gso: options.gso,
-        mlp: options.mlp.clone().unwrap_or(paper.mlp),
-        filters: options.filters.clone().unwrap_or(paper.filters),
-        ..paper
-    };
+    let architecture = options.architecture();
     let (train_split, validation_split, train_instances) = splits(data, options, &features)?;
 
     let device = Device::flex().autodiff();

@@ -179,6 +179,8 @@ pub enum CliError {
     NoEpochs,
     #[error("--batch must be at least 1")]
     NoBatch,
+    #[error("--mlp/--filters: {0}")]
+    Architecture(models::WeightsError),
     #[error(transparent)]
     Train(#[from] TrainError),
     #[error(transparent)]
@@ -203,7 +205,8 @@ impl CliError {
             | CliError::NotABundle { .. }
             | CliError::Planner(_)
             | CliError::NoEpochs
-            | CliError::NoBatch => true,
+            | CliError::NoBatch
+            | CliError::Architecture(_) => true,
             CliError::Key(e) => matches!(e, S::Read { .. } | S::NotAKey { .. }),
             CliError::Push(e) => matches!(e, PushError::NoRun(_) | PushError::TooLarge(_)),
             CliError::Paper(PaperError::ReadReport { .. } | PaperError::BadReport { .. }) => true,
@@ -370,6 +373,10 @@ fn train(
     if options.batch < 1 {
         return Err(CliError::NoBatch);
     }
+    options
+        .architecture()
+        .validate()
+        .map_err(CliError::Architecture)?;
     let dataset = crate::dataset::Dataset::load(data).map_err(|source| CliError::ReadDataset {
         path: data.to_path_buf(),
         source,
