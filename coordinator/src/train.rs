@@ -90,7 +90,7 @@ impl Split {
     ) -> Split {
         let robots = examples.first().map_or(0, |e| e.labels.len());
         let width = set.width();
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let threads = support::cores();
         let chunk = examples.len().div_ceil(threads).max(1);
         let parts: Vec<_> = std::thread::scope(|s| {
             let handles: Vec<_> = examples

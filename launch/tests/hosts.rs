@@ -155,9 +155,11 @@ fn the_team_goes_on_when_the_router_or_a_robot_of_another_host_dies() {
 fn a_robot_of_another_host_restarted_after_a_push_is_handed_the_teams_weights() {
     let run = run_name("handover");
     let robots = 6;
+    // 1000 steps of 20 ms: the push must reach the robots of the other host while the team
+    // runs; with a 4 s episode it once ended with 5 of 6 robots holding the new version.
     let setup = Setup {
         robots,
-        steps: 200,
+        steps: 1000,
         seed: 5,
         deadline_ms: 5_000,
         period_ms: 20,

@@ -1,17 +1,20 @@
 //! What every crate of the workspace needs once: the logging set-up of a binary
 //! ([`logging::init`]) and how it shows an error ([`error_line`]), writing a file atomically
 //! ([`write_atomically`]), and the content hash stored in bundles and data sets
-//! ([`content_hash`]), and the wall-clock time records store ([`unix_time_ns`]).
+//! ([`content_hash`]), the wall-clock time records store ([`unix_time_ns`]), and how many
+//! cores the machine has ([`cores`]).
 //!
 //! It depends on no workspace crate, no transport and no learning library, so that any crate
 //! can use it.
 
+mod cores;
 mod error;
 mod fs;
 mod hash;
 pub mod logging;
 mod time;
 
+pub use cores::cores;
 pub use error::error_line;
 pub use fs::{WriteError, write_atomically, write_secret_atomically};
 pub use hash::content_hash;

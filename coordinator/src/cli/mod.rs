@@ -331,8 +331,7 @@ fn dataset(
     threads: Option<usize>,
 ) -> Result<(), CliError> {
     let scenario = Scenario::resolve(scenario)?;
-    let threads =
-        threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let threads = threads.unwrap_or_else(support::cores);
     let start = Instant::now();
     let manifest = crate::dataset::generate(
         &scenario,

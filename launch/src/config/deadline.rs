@@ -20,11 +20,6 @@ pub(super) fn crowded_hop_deadline_us(robots: u32, cores: usize) -> Option<u64> 
     (deadline > DEFAULT_HOP_DEADLINE_US).then_some(deadline)
 }
 
-/// The cores this process may run on.
-pub(super) fn cores() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -304,7 +304,7 @@ impl TeamConfig {
             hop_deadline_us: args
                 .hop_deadline_us
                 .or(file.hop_deadline_us)
-                .or_else(|| deadline::crowded_hop_deadline_us(robots, deadline::cores())),
+                .or_else(|| deadline::crowded_hop_deadline_us(robots, support::cores())),
             report: args.report.clone().or(file.report),
             record: args.record.clone().or(file.record),
             record_sensors: args.record_sensors.clone().or(file.record_sensors),

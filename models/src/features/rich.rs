@@ -86,6 +86,9 @@ impl FeatureConfig {
             for r in &obs.robots {
                 if self.reachable_from(r.offset.x, r.offset.y, tx, ty) {
                     by[usize::from(!linked(r))] = true;
+                    if by == [true, true] {
+                        break;
+                    }
                 }
             }
             let flags = if layout.split {
