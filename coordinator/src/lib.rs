@@ -9,6 +9,8 @@ pub mod figures;
 pub mod inputs;
 pub mod paper;
 pub mod push;
+mod split;
+pub mod targets;
 pub mod train;
 
 use std::path::{Path, PathBuf};

@@ -6,7 +6,8 @@
 //! the best epoch by that ratio is kept (accuracy alone rewards copying easy robots).
 
 use crate::dataset::{Dataset, Example};
-use crate::inputs::{TeamInputs, feature_config};
+use crate::inputs::feature_config;
+use crate::split::{Split, SplitOptions, score};
 use burn::nn::loss::CrossEntropyLoss;
 use burn::nn::loss::CrossEntropyLossConfig;
 use burn::optim::lr_scheduler::cosine::CosineAnnealingLrSchedulerConfig;
@@ -14,13 +15,12 @@ use burn::optim::lr_scheduler::module_lr_scheduler::ModuleLrScheduler;
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
 use indicatif::{ProgressBar, ProgressStyle};
-use models::{Bundle, FeatureSet, Gnn, GnnConfig, GsoRule, Manifest, Training, argmax};
+use models::{Bundle, FeatureSet, Gnn, GnnConfig, GsoRule, Manifest, Training};
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use std::time::Instant;
-use tracking::CoverageTable;
 
 /// How to train.
 #[derive(Clone, Debug, Serialize)]
@@ -42,6 +42,9 @@ pub struct TrainOptions {
     pub max_train: Option<usize>,
     /// Score at most this many validation instances per epoch.
     pub max_validation: usize,
+    /// Learn towards marginal targets at this temperature instead of the expert's one label
+    /// a robot ([`crate::targets`]).
+    pub soft_labels: Option<f32>,
 }
 
 impl TrainOptions {
@@ -68,133 +71,6 @@ pub struct EpochReport {
     pub validation_accuracy: f64,
     pub validation_ratio: f64,
     pub seconds: f64,
-}
-
-/// The teams of one split as network inputs, with the expert's labels.
-struct Split {
-    robots: usize,
-    width: usize,
-    features: Vec<f32>,
-    gso: Vec<f32>,
-    labels: Vec<i64>,
-    tables: Vec<CoverageTable>,
-    expert_covered: Vec<usize>,
-}
-
-impl Split {
-    fn new(
-        examples: &[Example],
-        set: &models::FeatureConfig,
-        rule: GsoRule,
-        tables: bool,
-    ) -> Split {
-        let robots = examples.first().map_or(0, |e| e.labels.len());
-        let width = set.width();
-        let threads = support::cores();
-        let chunk = examples.len().div_ceil(threads).max(1);
-        let parts: Vec<_> = std::thread::scope(|s| {
-            let handles: Vec<_> = examples
-                .chunks(chunk)
-                .map(|part| {
-                    s.spawn(move || {
-                        let mut features = Vec::with_capacity(part.len() * robots * width);
-                        let mut gso = Vec::with_capacity(part.len() * robots * robots);
-                        let mut table_list = Vec::new();
-                        let mut expert = Vec::new();
-                        for ex in part {
-                            let team = TeamInputs::of(&ex.world, set);
-                            features.extend_from_slice(&team.features);
-                            gso.extend_from_slice(&team.gso(rule));
-                            if tables {
-                                let table = ex.world.coverage_table();
-                                expert.push(table.objective(&ex.labels));
-                                table_list.push(table);
-                            }
-                        }
-                        (features, gso, table_list, expert)
-                    })
-                })
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| h.join().expect("feature thread"))
-                .collect()
-        });
-        let mut split = Split {
-            robots,
-            width,
-            features: Vec::new(),
-            gso: Vec::new(),
-            labels: examples
-                .iter()
-                .flat_map(|e| e.labels.iter().map(|&p| p as i64))
-                .collect(),
-            tables: Vec::new(),
-            expert_covered: Vec::new(),
-        };
-        for (f, g, t, e) in parts {
-            split.features.extend(f);
-            split.gso.extend(g);
-            split.tables.extend(t);
-            split.expert_covered.extend(e);
-        }
-        split
-    }
-
-    fn len(&self) -> usize {
-        self.labels.len() / self.robots.max(1)
-    }
-
-    /// Tensors of the teams `ids`: features `[B, N, F]`, operator `[B, N, N]`, labels `[B N]`.
-    fn batch(&self, ids: &[usize], device: &Device) -> (Tensor<3>, Tensor<3>, Tensor<1, Int>) {
-        let (n, f) = (self.robots, self.width);
-        let mut x = Vec::with_capacity(ids.len() * n * f);
-        let mut s = Vec::with_capacity(ids.len() * n * n);
-        let mut y = Vec::with_capacity(ids.len() * n);
-        for &i in ids {
-            x.extend_from_slice(&self.features[i * n * f..(i + 1) * n * f]);
-            s.extend_from_slice(&self.gso[i * n * n..(i + 1) * n * n]);
-            y.extend_from_slice(&self.labels[i * n..(i + 1) * n]);
-        }
-        let b = ids.len();
-        (
-            Tensor::from_data(TensorData::new(x, [b, n, f]), device),
-            Tensor::from_data(TensorData::new(s, [b, n, n]), device),
-            Tensor::from_data(TensorData::new(y, [b * n]), device),
-        )
-    }
-}
-
-/// Accuracy against the expert and coverage ratio to the expert of `gnn` on `split`.
-fn score(gnn: &Gnn, split: &Split, device: &Device) -> (f64, f64) {
-    let ids: Vec<usize> = (0..split.len()).collect();
-    let (mut correct, mut covered, mut expert) = (0usize, 0usize, 0usize);
-    for chunk in ids.chunks(256) {
-        let (x, s, _) = split.batch(chunk, device);
-        let logits: Vec<f32> = gnn
-            .forward_batch(x, s)
-            .into_data()
-            .try_into_vec_as::<f32>()
-            .expect("f32 logits");
-        for (k, &i) in chunk.iter().enumerate() {
-            let n = split.robots;
-            let actions: Vec<_> = (0..n)
-                .map(|r| argmax(&logits[(k * n + r) * 5..(k * n + r + 1) * 5]))
-                .collect();
-            correct += actions
-                .iter()
-                .zip(&split.labels[i * n..(i + 1) * n])
-                .filter(|(a, l)| **a as i64 == **l)
-                .count();
-            covered += split.tables[i].objective(&actions);
-            expert += split.expert_covered[i];
-        }
-    }
-    let rows = (split.len() * split.robots).max(1);
-    (
-        correct as f64 / rows as f64,
-        covered as f64 / expert.max(1) as f64,
-    )
 }
 
 /// Training that could not start or finish.
@@ -311,17 +187,28 @@ fn train_epoch(
 ) -> (Gnn, f64, usize, usize) {
     let (mut loss_sum, mut correct, mut rows) = (0.0f64, 0usize, 0usize);
     for ids in order.chunks(batch) {
-        let (x, s, y) = train_split.batch(ids, device);
+        let batch = train_split.batch(ids, device);
         let logits = gnn
-            .forward_batch(x, s)
+            .forward_batch(batch.x, batch.s)
             .reshape([ids.len() * train_split.robots, 5]);
         let predicted = logits
             .clone()
             .argmax(1)
             .reshape([ids.len() * train_split.robots]);
-        correct += predicted.equal(y.clone()).int().sum().into_scalar::<i64>() as usize;
+        correct += predicted
+            .equal(batch.y.clone())
+            .int()
+            .sum()
+            .into_scalar::<i64>() as usize;
         rows += ids.len() * train_split.robots;
-        let loss = optimization.loss.forward(logits, y);
+        let loss = match batch.soft {
+            // Cross-entropy against a distribution: the mean over robots of -sum q log p.
+            Some(q) => (burn::tensor::activation::log_softmax(logits, 1) * q)
+                .sum_dim(1)
+                .mean()
+                .neg(),
+            None => optimization.loss.forward(logits, batch.y),
+        };
         loss_sum += f64::from(loss.clone().into_scalar::<f32>()) * ids.len() as f64;
         let grads = GradientsParams::from_grads(loss.backward(), &gnn);
         gnn = optimization
@@ -366,8 +253,24 @@ fn splits(
         "computing features"
     );
     Ok((
-        Split::new(train_set, features, options.gso, false),
-        Split::new(validation_set, features, options.gso, true),
+        Split::new(
+            train_set,
+            features,
+            options.gso,
+            SplitOptions {
+                tables: false,
+                soft_labels: options.soft_labels,
+            },
+        ),
+        Split::new(
+            validation_set,
+            features,
+            options.gso,
+            SplitOptions {
+                tables: true,
+                soft_labels: None,
+            },
+        ),
         train_set.len(),
     ))
 }

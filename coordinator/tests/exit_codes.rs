@@ -28,17 +28,22 @@ fn bad_input_exits_2_and_a_failure_while_running_exits_1() {
     assert_eq!(code, Some(2), "a bundle that cannot be read: {stderr}");
     assert!(stderr.contains("/nonexistent.bundle"), "{stderr}");
     // Checked before the data set is read: it does not exist either.
-    let (code, stderr) = coordinator(&[
-        "train",
-        "--data",
-        "/nonexistent-data",
-        "--out",
-        "/tmp/never.bundle",
-        "--mlp",
-        "32,0",
-    ]);
-    assert_eq!(code, Some(2), "a layer of width 0: {stderr}");
-    assert!(stderr.contains("mlp layer 1"), "{stderr}");
+    for (option, value, says) in [
+        ("--mlp", "32,0", "mlp layer 1"),
+        ("--soft-labels", "0", "temperature above zero"),
+    ] {
+        let (code, stderr) = coordinator(&[
+            "train",
+            "--data",
+            "/nonexistent-data",
+            "--out",
+            "/tmp/never.bundle",
+            option,
+            value,
+        ]);
+        assert_eq!(code, Some(2), "{option} {value}: {stderr}");
+        assert!(stderr.contains(says), "{stderr}");
+    }
     let (code, stderr) = coordinator(&["keygen", "--out", "/proc/no-such-dir/team"]);
     assert_eq!(code, Some(1), "a key that cannot be written: {stderr}");
 }

@@ -51,10 +51,10 @@ fn check(preset: &str, floor: f64) {
 
 #[test]
 fn the_paper_bundle_stays_above_decent_and_near_greedy_on_fresh_instances() {
-    check("paper", 0.92);
+    check("paper", 0.93);
 }
 
 #[test]
 fn the_paper_text_bundle_stays_above_decent_and_near_greedy_on_fresh_instances() {
-    check("paper-text", 0.93);
+    check("paper-text", 0.94);
 }

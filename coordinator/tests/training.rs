@@ -25,6 +25,7 @@ fn tiny(epochs: usize, max_validation: usize) -> TrainOptions {
         filters: None,
         max_train: None,
         max_validation,
+        soft_labels: None,
     }
 }
 
@@ -87,7 +88,11 @@ fn a_dagger_round_adds_the_states_the_network_visited_and_records_them() {
     generate(&scenario, 6, 600, 3, &dir, 2).unwrap();
     let data = Dataset::load(&dir).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
-    let options = tiny(1, 100);
+    // Towards marginal targets, as the shipped bundles are trained.
+    let options = TrainOptions {
+        soft_labels: Some(0.3),
+        ..tiny(1, 100)
+    };
     let rounds = DaggerOptions {
         rounds: 2,
         episodes: 3,
@@ -111,4 +116,6 @@ fn a_dagger_round_adds_the_states_the_network_visited_and_records_them() {
         base + 60,
         "the last training saw every added state"
     );
+    let soft = &bundle.manifest().training.notes["options"]["soft_labels"];
+    assert!((soft.as_f64().unwrap() - 0.3).abs() < 1e-6, "{soft}");
 }

@@ -7,7 +7,8 @@
 mod common;
 
 use common::{
-    HOST, Setup, Team, assert_gnn_matches_batched, assert_no_files, check_against_planner, run_name,
+    HOST, Setup, Team, assert_bundle_matches_batched, assert_gnn_matches_batched, assert_no_files,
+    check_against_planner, run_name,
 };
 use std::process::Command;
 use std::time::Duration;
@@ -16,6 +17,25 @@ use wire::{Hosts, cleanup_run, live_nodes, services};
 #[test]
 fn gnn_over_two_hosts_equals_the_batched_forward() {
     assert_gnn_matches_batched("gnn-2hosts", 8, 2, 30, 12);
+}
+
+/// The wire follows the network: a bundle whose second layer's exchange sends 300 values
+/// (past the 64 a publisher first has room for, and past the 128 the wire used to cap) runs
+/// over iceoryx2 within a host and zenoh between them, and the invariant holds.
+#[test]
+fn a_network_wider_than_any_shipped_one_equals_the_batched_forward_on_both_transports() {
+    let shipped = models::default_bundle();
+    let mut manifest = shipped.manifest().clone();
+    manifest.architecture.filters = vec![300, 16];
+    let device = burn::prelude::Device::flex();
+    device.seed(5);
+    let gnn = models::Gnn::new(&manifest.architecture, &device).unwrap();
+    let bundle = models::Bundle::from_gnn(manifest, &gnn).unwrap();
+    assert_eq!(bundle.manifest().architecture.widest_message(), 300);
+    let path = std::env::temp_dir().join(format!("wide-{}.bundle", std::process::id()));
+    bundle.save(&path).unwrap();
+    assert_bundle_matches_batched("gnn-wide", Some(&path), 8, 2, 30, 12);
+    std::fs::remove_file(&path).unwrap();
 }
 
 #[test]

@@ -544,28 +544,15 @@ fn the_shipped_default_beats_myopic_on_the_same_episode() {
 }
 
 #[test]
-fn a_team_too_large_for_the_wire_and_garbage_or_too_wide_weights_are_refused_before_any_process_starts()
- {
+fn a_team_too_large_for_the_wire_and_garbage_weights_are_refused_before_any_process_starts() {
     let s = Scratch::new("upfront");
     let garbage = s.path("garbage.bundle");
     std::fs::write(&garbage, "not a bundle").unwrap();
-    // A valid network whose first filter's output, sent at the second filter's hop, is
-    // wider than a neighbour message carries.
-    let wide = s.path("wide.bundle");
-    let mut manifest = models::default_bundle().manifest().clone();
-    manifest.architecture.filters = vec![wire::MAX_VECTOR + 1, 16];
-    let gnn = models::Gnn::new(&manifest.architecture, &burn::prelude::Device::flex()).unwrap();
-    models::Bundle::from_gnn(manifest, &gnn)
-        .unwrap()
-        .save(&wide)
-        .unwrap();
     let too_many = ["--robots", "600"];
     let bad_weights = ["--robots", "6", "--weights", garbage.to_str().unwrap()];
-    let too_wide = ["--robots", "6", "--weights", wide.to_str().unwrap()];
     for (args, names) in [
         (&too_many[..], "--robots 600"),
         (&bad_weights[..], "garbage.bundle"),
-        (&too_wide[..], "vectors of 129 values"),
     ] {
         let output = s
             .launch()

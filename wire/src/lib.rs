@@ -14,7 +14,7 @@
 //! | `tt/R/robot/i/observation` | [`WireDetections`] | world-sim -> robot i |
 //! | `tt/R/robot/i/wake-sensor` | event | world-sim -> robot i, after an observation or stop |
 //! | `tt/R/robot/i/coverage` | [`WireCoverage`] | neighbours -> robot i (decent) |
-//! | `tt/R/robot/i/gnn` | [`WireGnnMessage`] | neighbours -> robot i (gnn) |
+//! | `tt/R/robot/i/gnn` | `[f32]` + [`WireGnnHeader`] | neighbours -> robot i (gnn); the vector as wide as the network's layer |
 //! | `tt/R/robot/i/wake-radio` | event | neighbours -> robot i, after a message |
 //! | `tt/R/action` | [`WireAction`] | robots -> world-sim |
 //! | `tt/R/wake-sim` | event | robots -> world-sim, after an action |
@@ -45,9 +45,10 @@ pub use convert::{
 pub use hosts::{Hosts, SIM_HOST};
 pub use payload::*;
 pub use service::{
-    COORDINATOR_NODE, EventLimits, EventService, Ipc, PubSub, PubSubLimits, RECORDER_NODE, RunName,
-    SIM_NODE, Topic, Wake, WeightsService, WireError, iceoryx, open_existing_topic,
-    open_existing_wake, open_topic, open_wake, open_weights, quiet_iceoryx_log, robot_node_name,
+    COORDINATOR_NODE, EventLimits, EventService, GNN_INITIAL_VECTOR, GnnInbox, Ipc, PubSub,
+    PubSubLimits, RECORDER_NODE, RunName, SIM_NODE, Topic, Wake, WeightsService, WireError,
+    iceoryx, open_existing_gnn_inbox, open_existing_topic, open_existing_wake, open_gnn_inbox,
+    open_topic, open_wake, open_weights, quiet_iceoryx_log, robot_node_name,
 };
 pub use team_bundle::TeamBundle;
 pub use wake::{termination_signal, wait_for_wake};

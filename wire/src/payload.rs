@@ -1,7 +1,8 @@
 //! The fixed-size payloads that cross process boundaries.
 //!
 //! iceoryx2 shares memory, so a payload is a `#[repr(C)]` value with no pointers: lists are
-//! capped arrays with a count. Each type carries a versioned `type_name` so that two binaries
+//! capped arrays with a count, but for a GNN vector, which is a slice as long as the network
+//! makes it. Each type carries a versioned `type_name` so that two binaries
 //! built from different revisions refuse to connect instead of misreading each other.
 
 use iceoryx2::prelude::ZeroCopySend;
@@ -14,8 +15,6 @@ pub const MAX_ROBOTS: usize = 512;
 pub const MAX_SENSED_ROBOTS: usize = 128;
 /// Sensed targets a robot's detections (and a coverage message) carry.
 pub const MAX_SENSED_TARGETS: usize = 512;
-/// Length of the vector a GNN message carries: the widest layer of the network.
-pub const MAX_VECTOR: usize = 128;
 
 /// [`WireControl::kind`]: the episode is over, exit.
 pub const CONTROL_STOP: u32 = 1;
@@ -64,11 +63,13 @@ pub struct WireDetections {
     pub targets: [WireDetectedTarget; MAX_SENSED_TARGETS],
 }
 
-/// One exchange of the GNN: the sender's vector at `(step, layer, hop)`.
-#[derive(Clone, Copy, Debug, ZeroCopySend)]
+/// The header of one exchange of the GNN: the sender's vector at `(step, layer, hop)`
+/// follows as the sample's payload, a slice as long as the network's layer is wide (see
+/// [`crate::open_gnn_inbox`]).
+#[derive(Clone, Copy, Debug, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("tt::WireGnnMessage/1")]
-pub struct WireGnnMessage {
+#[type_name("tt::WireGnnHeader/1")]
+pub struct WireGnnHeader {
     pub run: u64,
     pub step: u64,
     pub layer: u16,
@@ -76,8 +77,6 @@ pub struct WireGnnMessage {
     pub sender: u32,
     /// The sender's degree, for the receivers' shift-operator weights.
     pub degree: u32,
-    pub len: u32,
-    pub vector: [f32; MAX_VECTOR],
 }
 
 /// A target id and the primitives of the sender that cover it.
@@ -200,21 +199,6 @@ impl WireDetections {
             pose_y: 0.0,
             robots: [WireSensedRobot::default(); MAX_SENSED_ROBOTS],
             targets: [WireDetectedTarget::default(); MAX_SENSED_TARGETS],
-        }
-    }
-}
-
-impl WireGnnMessage {
-    pub fn empty() -> WireGnnMessage {
-        WireGnnMessage {
-            run: 0,
-            step: 0,
-            layer: 0,
-            hop: 0,
-            sender: 0,
-            degree: 0,
-            len: 0,
-            vector: [0.0; MAX_VECTOR],
         }
     }
 }

@@ -10,7 +10,7 @@
 //! asks for more ports than the creator reserved, so the limits are a function of the topic
 //! alone, decided once in [`Topic::limits`] and [`Wake::limits`].
 
-use super::payload::{MAX_ROBOTS, WireWeightsHeader};
+use super::payload::{MAX_ROBOTS, WireGnnHeader, WireWeightsHeader};
 use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeBuilder};
 use iceoryx2::prelude::{FileName, NodeName, Path, SemanticString, ServiceName, ZeroCopySend};
@@ -24,6 +24,8 @@ pub type Ipc = iceoryx2::service::ipc::Service;
 pub type PubSub<T> = publish_subscribe::PortFactory<Ipc, T, ()>;
 /// The opened weights service: bundle bytes with a [`WireWeightsHeader`].
 pub type WeightsService = publish_subscribe::PortFactory<Ipc, [u8], WireWeightsHeader>;
+/// A robot's opened GNN inbox: vectors of any length, each under a [`WireGnnHeader`].
+pub type GnnInbox = publish_subscribe::PortFactory<Ipc, [f32], WireGnnHeader>;
 /// An opened event service.
 pub type EventService = event::PortFactory<Ipc>;
 
@@ -230,7 +232,8 @@ impl std::str::FromStr for RunName {
 pub enum Topic {
     /// world-sim -> robot `i`: its [`WireDetections`](super::WireDetections)s.
     Observation(RobotId),
-    /// Any neighbour -> robot `i`: [`WireGnnMessage`](super::WireGnnMessage)s (its inbox).
+    /// Any neighbour -> robot `i`: GNN vectors under a [`WireGnnHeader`] (its inbox; see
+    /// [`open_gnn_inbox`]).
     Gnn(RobotId),
     /// Any neighbour -> robot `i`: [`WireCoverage`](super::WireCoverage)s (its inbox).
     Coverage(RobotId),
@@ -392,13 +395,76 @@ pub fn open_existing_topic<T: Debug + ZeroCopySend>(
     run: &RunName,
     topic: Topic,
 ) -> Result<Option<PubSub<T>>, WireError> {
+    if_created(topic_builder!(node, run, topic, T).open(), || {
+        format!("open {topic:?} of run `{run}`")
+    })
+}
+
+/// The service that `opened` is, or `None` while its owner has not created it yet.
+fn if_created<S>(
+    opened: Result<S, iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError>,
+    what: impl FnOnce() -> String,
+) -> Result<Option<S>, WireError> {
     use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError as E;
-    match topic_builder!(node, run, topic, T).open() {
+    match opened {
         Ok(service) => Ok(Some(service)),
         Err(E::DoesNotExist | E::HangsInCreation | E::IsMarkedForDestruction) => Ok(None),
-        Err(e) => Err(iceoryx(format!("open {topic:?} of run `{run}`"), e)),
+        Err(e) => Err(iceoryx(what(), e)),
     }
 }
+
+/// The builder of robot `robot`'s GNN inbox, with the topic's limits.
+fn gnn_inbox_builder(
+    node: &Node<Ipc>,
+    run: &RunName,
+    robot: RobotId,
+) -> Result<
+    iceoryx2::service::builder::publish_subscribe::Builder<[f32], WireGnnHeader, Ipc>,
+    WireError,
+> {
+    let topic = Topic::Gnn(robot);
+    Ok(with_limits!(
+        node.service_builder(&topic.path(run)?)
+            .publish_subscribe::<[f32]>()
+            .user_header::<WireGnnHeader>(),
+        topic.limits()
+    ))
+}
+
+/// Opens (or creates) robot `robot`'s GNN inbox. A vector is a slice, so the wire carries
+/// whatever width the network sends: a publisher is created with room for the widest
+/// vector its robot has sent (at least [`GNN_INITIAL_VECTOR`]), and created again, wider,
+/// when a pushed network sends a wider one.
+pub fn open_gnn_inbox(
+    node: &Node<Ipc>,
+    run: &RunName,
+    robot: RobotId,
+) -> Result<GnnInbox, WireError> {
+    gnn_inbox_builder(node, run, robot)?
+        .open_or_create()
+        .map_err(|e| {
+            iceoryx(
+                format!("open the gnn inbox of robot {robot} of run `{run}`"),
+                e,
+            )
+        })
+}
+
+/// Opens robot `robot`'s GNN inbox if the robot has created it (see
+/// [`open_existing_topic`]).
+pub fn open_existing_gnn_inbox(
+    node: &Node<Ipc>,
+    run: &RunName,
+    robot: RobotId,
+) -> Result<Option<GnnInbox>, WireError> {
+    if_created(gnn_inbox_builder(node, run, robot)?.open(), || {
+        format!("open the gnn inbox of robot {robot} of run `{run}`")
+    })
+}
+
+/// Values a publisher on a GNN inbox has room for at first: the widest message of the
+/// shipped networks.
+pub const GNN_INITIAL_VECTOR: usize = 64;
 
 /// Opens (or creates) the run's weights service: a byte slice per bundle.
 pub fn open_weights(node: &Node<Ipc>, run: &RunName) -> Result<WeightsService, WireError> {

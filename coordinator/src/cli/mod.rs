@@ -95,6 +95,11 @@ pub enum Command {
         /// Steps per DAgger episode.
         #[arg(long, value_name = "T", default_value_t = 200)]
         dagger_steps: u64,
+        /// Learn towards each robot's marginal targets at this temperature (every primitive
+        /// weighted by what it adds with the other robots at the expert's choices) instead of
+        /// the expert's one label.
+        #[arg(long, value_name = "T", value_parser = parse_temperature)]
+        soft_labels: Option<f32>,
     },
     /// Compare the GNN with the classical planners on random instances.
     Eval(EvalArgs),
@@ -243,6 +248,13 @@ fn parse_gso(s: &str) -> Result<models::GsoRule, String> {
     })
 }
 
+fn parse_temperature(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(t) if t > 0.0 && t.is_finite() => Ok(t),
+        _ => Err(format!("`{s}` is not a temperature above zero")),
+    }
+}
+
 /// Runs one command; what it prints goes to stdout, progress to stderr.
 pub fn run(command: Command) -> Result<(), CliError> {
     match command {
@@ -295,6 +307,7 @@ pub fn run(command: Command) -> Result<(), CliError> {
             dagger,
             dagger_episodes,
             dagger_steps,
+            soft_labels,
         } => {
             let options = TrainOptions {
                 epochs,
@@ -309,6 +322,7 @@ pub fn run(command: Command) -> Result<(), CliError> {
                 filters,
                 max_train,
                 max_validation,
+                soft_labels,
             };
             let dagger = (dagger > 0).then_some(crate::dagger::DaggerOptions {
                 rounds: dagger,

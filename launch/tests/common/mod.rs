@@ -340,14 +340,31 @@ pub fn batched_logits(
 /// one batched forward of the same bundle chooses, and each robot's logits are within 1e-4
 /// of the batched ones (a NaN anywhere fails).
 pub fn assert_gnn_matches_batched(test: &str, robots: u32, hosts: u32, steps: u64, seed: u64) {
+    assert_bundle_matches_batched(test, None, robots, hosts, steps, seed);
+}
+
+/// [`assert_gnn_matches_batched`] with the bundle `weights` (the shipped one if `None`).
+pub fn assert_bundle_matches_batched(
+    test: &str,
+    weights: Option<&Path>,
+    robots: u32,
+    hosts: u32,
+    steps: u64,
+    seed: u64,
+) {
     let run = run_name(test);
+    let path = weights.map(|w| w.to_str().unwrap().to_string());
+    let mut policy = vec!["--policy", "gnn"];
+    if let Some(path) = &path {
+        policy.extend(["--weights", path]);
+    }
     let setup = Setup {
         robots,
         steps,
         seed,
         deadline_ms: 5_000,
         period_ms: 0,
-        policy: &["--policy", "gnn"],
+        policy: &policy,
         decisions: true,
         hosts,
     };
@@ -359,7 +376,9 @@ pub fn assert_gnn_matches_batched(test: &str, robots: u32, hosts: u32, steps: u6
     let logged: Vec<Vec<serde_json::Value>> = (0..setup.robots as usize)
         .map(|i| team.decisions(i))
         .collect();
-    let bundle = models::default_bundle();
+    let bundle = weights.map_or_else(models::default_bundle, |w| {
+        models::Bundle::from_bytes(&std::fs::read(w).unwrap()).unwrap()
+    });
     let scenario = Scenario::resolve("paper").unwrap();
     let mut episode = Episode::new(&scenario, setup.robots as usize, setup.seed).unwrap();
     let (mut linked, mut worst) = (0, 0.0f32);

@@ -21,7 +21,7 @@ use std::rc::Rc;
 use std::time::{Duration, Instant};
 use tracking::MessageKind;
 use tracking::RobotId;
-use wire::{Ipc, RunName, Topic, WireError, WireGnnMessage, open_existing_topic, robot_node_name};
+use wire::{Ipc, RunName, WireError, open_existing_gnn_inbox, robot_node_name};
 
 /// Failure to set up or use the robot's iceoryx2 ports.
 #[derive(Debug, thiserror::Error)]
@@ -110,7 +110,7 @@ pub fn connect_radio(
 /// at start-up would cost N^2 reads of node files over a team's start.
 pub fn robot_node(domain: &RunName, id: RobotId) -> Result<Node<Ipc>, IpcError> {
     let node = domain.node(&robot_node_name(id))?;
-    if open_existing_topic::<WireGnnMessage>(&node, domain, Topic::Gnn(id))?.is_some() {
+    if open_existing_gnn_inbox(&node, domain, id)?.is_some() {
         match wire::remove_dead_nodes_of(domain) {
             Ok(removed) => tracing::info!(robot = id, removed, "restarted: dead nodes removed"),
             Err(e) => tracing::warn!(robot = id, "restarted: dead nodes not removed: {e}"),

@@ -20,8 +20,9 @@ use std::rc::Rc;
 use std::time::{Duration, Instant};
 use tracking::{MessageKind, MessagesSent, NeighbourMessage, RobotId};
 use wire::{
-    Ipc, RunName, Topic, Wake, WireCoverage, WireGnnMessage, decode_coverage, decode_gnn,
-    encode_coverage, encode_gnn, open_existing_topic, open_existing_wake, open_topic, open_wake,
+    GNN_INITIAL_VECTOR, Ipc, RunName, Topic, Wake, WireCoverage, WireGnnHeader, decode_coverage,
+    decode_gnn, encode_coverage, encode_gnn, open_existing_gnn_inbox, open_existing_topic,
+    open_existing_wake, open_gnn_inbox, open_topic, open_wake,
 };
 
 /// How often [`IpcRadio::open_links`] looks again for inboxes that do not exist yet.
@@ -34,38 +35,29 @@ enum Opening {
     Existing,
 }
 
-/// Fills `slot` with a publisher on `topic` unless it has one; whether it has one now.
-fn open_publisher<T: std::fmt::Debug + iceoryx2::prelude::ZeroCopySend>(
-    slot: &mut Option<Publisher<Ipc, T, ()>>,
-    node: &Node<Ipc>,
-    run: &RunName,
-    topic: Topic,
-    opening: Opening,
+/// Fills `slot` with what `open` gives unless it holds something; whether it does now
+/// (`open` gives `None` while the neighbour has not created its inbox).
+fn fill<P>(
+    slot: &mut Option<P>,
+    open: impl FnOnce() -> Result<Option<P>, IpcError>,
 ) -> Result<bool, IpcError> {
-    if slot.is_some() {
-        return Ok(true);
+    if slot.is_none() {
+        *slot = open()?;
     }
-    let service = match opening {
-        Opening::OrCreate => Some(open_topic::<T>(node, run, topic)?),
-        Opening::Existing => open_existing_topic::<T>(node, run, topic)?,
-    };
-    let Some(service) = service else {
-        return Ok(false);
-    };
-    *slot = Some(
-        service
-            .publisher_builder()
-            .create()
-            .map_err(|e| port_error(&format!("create a publisher on {topic:?}"), e))?,
-    );
-    Ok(true)
+    Ok(slot.is_some())
+}
+
+/// A publisher of GNN vectors of at most `capacity` values.
+struct GnnPublisher {
+    port: Publisher<Ipc, [f32], WireGnnHeader>,
+    capacity: usize,
 }
 
 /// The ports to one neighbour.
 #[derive(Default)]
 struct Link {
     coverage: Option<Publisher<Ipc, WireCoverage, ()>>,
-    gnn: Option<Publisher<Ipc, WireGnnMessage, ()>>,
+    gnn: Option<GnnPublisher>,
     wake: Option<Notifier<Ipc>>,
 }
 
@@ -74,11 +66,12 @@ pub struct IpcRadio {
     run: RunName,
     me: RobotId,
     coverage_in: Subscriber<Ipc, WireCoverage, ()>,
-    gnn_in: Subscriber<Ipc, WireGnnMessage, ()>,
+    gnn_in: Subscriber<Ipc, [f32], WireGnnHeader>,
     wake: Listener<Ipc>,
     links: HashMap<RobotId, Link>,
+    /// The widest vector sent so far: what a GNN publisher is opened with room for.
+    widest: usize,
     coverage_out: Box<WireCoverage>,
-    gnn_out: Box<WireGnnMessage>,
     sent: MessagesSent,
 }
 
@@ -92,7 +85,7 @@ impl IpcRadio {
             .subscriber_builder()
             .create()
             .map_err(|e| port_error("subscribe to the coverage inbox", e))?;
-        let gnn_in = open_topic::<WireGnnMessage>(&node, run, Topic::Gnn(me))?
+        let gnn_in = open_gnn_inbox(&node, run, me)?
             .subscriber_builder()
             .create()
             .map_err(|e| port_error("subscribe to the gnn inbox", e))?;
@@ -108,8 +101,8 @@ impl IpcRadio {
             gnn_in,
             wake,
             links: HashMap::new(),
+            widest: GNN_INITIAL_VECTOR,
             coverage_out: Box::new(WireCoverage::empty()),
-            gnn_out: Box::new(WireGnnMessage::empty()),
             sent: MessagesSent::default(),
         })
     }
@@ -145,22 +138,43 @@ impl IpcRadio {
                     .map_err(|e| port_error("create a neighbour notifier", e))?,
             );
         }
-        Ok(match kind {
-            MessageKind::Coverage => open_publisher(
-                &mut link.coverage,
-                &self.node,
-                &self.run,
-                Topic::Coverage(to),
-                opening,
-            )?,
-            MessageKind::Gnn => open_publisher(
-                &mut link.gnn,
-                &self.node,
-                &self.run,
-                Topic::Gnn(to),
-                opening,
-            )?,
-        })
+        let (node, run, widest) = (&self.node, &self.run, self.widest);
+        if link.gnn.as_ref().is_some_and(|g| g.capacity < widest) {
+            link.gnn = None;
+        }
+        match kind {
+            MessageKind::Coverage => fill(&mut link.coverage, || {
+                let service = match opening {
+                    Opening::OrCreate => Some(open_topic(node, run, Topic::Coverage(to))?),
+                    Opening::Existing => open_existing_topic(node, run, Topic::Coverage(to))?,
+                };
+                service
+                    .map(|s| s.publisher_builder().create())
+                    .transpose()
+                    .map_err(|e| port_error("create a coverage publisher", e))
+            }),
+            // The vector is a slice: a publisher is opened with room for the widest vector sent
+            // so far, and opened again, wider, when the network sends a wider one.
+            MessageKind::Gnn => fill(&mut link.gnn, || {
+                let service = match opening {
+                    Opening::OrCreate => Some(open_gnn_inbox(node, run, to)?),
+                    Opening::Existing => open_existing_gnn_inbox(node, run, to)?,
+                };
+                let capacity = widest.next_power_of_two();
+                service
+                    .map(|s| {
+                        let port = s
+                            .publisher_builder()
+                            .initial_max_slice_len(capacity)
+                            .create()?;
+                        Ok(GnnPublisher { port, capacity })
+                    })
+                    .transpose()
+                    .map_err(|e: iceoryx2::port::publisher::PublisherCreateError| {
+                        port_error("create a gnn publisher", e)
+                    })
+            }),
+        }
     }
 
     /// Opens the links of `kind` to every robot of `peers` as their inboxes appear, until
@@ -191,18 +205,6 @@ impl IpcRadio {
         }
     }
 
-    fn encode(&mut self, message: &NeighbourMessage) -> MessageKind {
-        let run = self.run.id();
-        let clipped = match message {
-            NeighbourMessage::Coverage(m) => encode_coverage(m, run, &mut self.coverage_out),
-            NeighbourMessage::Gnn(m) => encode_gnn(m, run, &mut self.gnn_out),
-        };
-        if clipped {
-            tracing::warn!(kind = ?message.kind(), "message clipped to the payload's capacity");
-        }
-        message.kind()
-    }
-
     /// The descriptor that is readable while a neighbour's wake-up is pending, so that a
     /// radio over two transports can wait on both at once ([`crate::HostRadio`]).
     pub(crate) fn wake_fd(&self) -> std::os::fd::RawFd {
@@ -226,7 +228,7 @@ impl IpcRadio {
             }
         }
         while let Some(s) = self.gnn_in.receive().map_err(radio_error)? {
-            match decode_gnn(&s, run) {
+            match decode_gnn(s.user_header(), s.payload(), run) {
                 Ok(m) => into.push(NeighbourMessage::Gnn(m)),
                 Err(why) => tracing::warn!("gnn message dropped: {why}"),
             }
@@ -246,14 +248,40 @@ impl Inbox for IpcRadio {
     }
 }
 
+/// Sends `m` of run `run` on `publisher`: its header, then its vector as the sample's slice.
+fn send_gnn(
+    publisher: &Publisher<Ipc, [f32], WireGnnHeader>,
+    m: &tracking::GnnMessage,
+    run: u64,
+) -> Result<(), String> {
+    let mut sample = publisher
+        .loan_slice_uninit(m.vector.len())
+        .map_err(|e| format!("{e:?}"))?;
+    *sample.user_header_mut() = encode_gnn(m, run);
+    sample
+        .write_from_slice(&m.vector)
+        .send()
+        .map(drop)
+        .map_err(|e| format!("{e:?}"))
+}
+
 fn radio_error(e: impl std::fmt::Debug) -> RadioError {
     RadioError(format!("{e:?}"))
 }
 
 impl Radio for IpcRadio {
     fn send(&mut self, to: &[RobotId], message: &NeighbourMessage) -> Result<(), RadioError> {
-        let kind = self.encode(message);
-        let (coverage, gnn) = (*self.coverage_out, *self.gnn_out);
+        let run = self.run.id();
+        let kind = message.kind();
+        if let NeighbourMessage::Coverage(m) = message
+            && encode_coverage(m, run, &mut self.coverage_out)
+        {
+            tracing::warn!(kind = ?kind, "message clipped to the payload's capacity");
+        }
+        if let NeighbourMessage::Gnn(m) = message {
+            self.widest = self.widest.max(m.vector.len());
+        }
+        let coverage = *self.coverage_out;
         for &j in to {
             if j == self.me {
                 continue;
@@ -265,15 +293,16 @@ impl Radio for IpcRadio {
                     continue;
                 }
             };
-            let sent = match kind {
-                MessageKind::Coverage => link
-                    .coverage
-                    .as_ref()
-                    .map(|p| p.send_copy(coverage).map(drop)),
-                MessageKind::Gnn => link.gnn.as_ref().map(|p| p.send_copy(gnn).map(drop)),
+            let sent = match message {
+                NeighbourMessage::Coverage(_) => link.coverage.as_ref().map(|p| {
+                    p.send_copy(coverage)
+                        .map(drop)
+                        .map_err(|e| format!("{e:?}"))
+                }),
+                NeighbourMessage::Gnn(m) => link.gnn.as_ref().map(|p| send_gnn(&p.port, m, run)),
             };
             if let Some(Err(e)) = sent {
-                tracing::warn!(neighbour = j, "send failed: {e:?}");
+                tracing::warn!(neighbour = j, "send failed: {e}");
                 continue;
             }
             if let Some(Err(e)) = link.wake.as_ref().map(|n| n.notify()) {

@@ -21,21 +21,13 @@ use tracking::{GnnMessage, MessageKind, NeighbourMessage, Observation, RobotConf
 pub enum UnfitBundle {
     #[error(transparent)]
     OtherRobots(#[from] FeatureConfigError),
-    #[error(
-        "the network sends vectors of {width} values to its neighbours; a neighbour message carries at most {}",
-        wire::MAX_VECTOR
-    )]
-    TooWide { width: usize },
 }
 
 /// Checks that `bundle` can run on a robot configured as `robot`: its features were built for
-/// such robots, and its messages fit the wire.
+/// such robots. Its messages fit the wire whatever their width (both transports carry a
+/// vector as long as the network sends).
 pub fn check_bundle(bundle: &Bundle, robot: &RobotConfig) -> Result<(), UnfitBundle> {
     bundle.manifest().features.check_robots(robot)?;
-    let width = bundle.manifest().architecture.widest_message();
-    if width > wire::MAX_VECTOR {
-        return Err(UnfitBundle::TooWide { width });
-    }
     Ok(())
 }
 
@@ -168,26 +160,12 @@ mod tests {
     }
 
     #[test]
-    fn a_network_whose_messages_do_not_fit_the_wire_is_refused() {
+    fn a_network_of_any_width_fits_the_wire() {
         let mut architecture = GnnConfig::for_features(FeatureSet::Rich);
-        assert_eq!(
-            check_bundle(&zeros(architecture.clone()), &RobotConfig::PAPER),
-            Ok(())
-        );
-        architecture.filters = vec![wire::MAX_VECTOR + 1, 16];
-        let wide = zeros(architecture.clone());
-        assert_eq!(
-            check_bundle(&wide, &RobotConfig::PAPER),
-            Err(UnfitBundle::TooWide {
-                width: wire::MAX_VECTOR + 1
-            })
-        );
-        assert!(Gnn::new(&wide, &RobotConfig::PAPER).is_err());
-        // With one tap nothing is sent, however wide.
-        architecture.taps = 1;
-        assert_eq!(
-            check_bundle(&zeros(architecture), &RobotConfig::PAPER),
-            Ok(())
-        );
+        architecture.filters = vec![1000, 16];
+        let wide = zeros(architecture);
+        assert_eq!(wide.manifest().architecture.widest_message(), 1000);
+        assert_eq!(check_bundle(&wide, &RobotConfig::PAPER), Ok(()));
+        assert!(Gnn::new(&wide, &RobotConfig::PAPER).is_ok());
     }
 }

@@ -1,9 +1,7 @@
-//! Neighbour messages <-> [`WireCoverage`] and [`WireGnnMessage`].
+//! Neighbour messages <-> [`WireCoverage`] and a [`WireGnnHeader`] over its vector.
 
 use super::{Discarded, same_run};
-use crate::payload::{
-    MAX_SENSED_TARGETS, MAX_VECTOR, WireCoverage, WireCoverageEntry, WireGnnMessage,
-};
+use crate::payload::{MAX_SENSED_TARGETS, WireCoverage, WireCoverageEntry, WireGnnHeader};
 use tracking::observation::validate::PRIMITIVE_BITS;
 use tracking::{CoverageMessage, GnnMessage};
 
@@ -38,37 +36,39 @@ pub fn decode_coverage(wire: &WireCoverage, run: u64) -> Result<CoverageMessage,
     })
 }
 
-/// Writes `m` into `out`; whether its vector had to be clipped to the payload's capacity.
-pub fn encode_gnn(m: &GnnMessage, run: u64, out: &mut WireGnnMessage) -> bool {
-    let len = m.vector.len().min(MAX_VECTOR);
-    out.run = run;
-    out.step = m.step;
-    out.layer = m.layer;
-    out.hop = m.hop;
-    out.sender = m.sender;
-    out.degree = m.degree;
-    out.len = len as u32;
-    out.vector[..len].copy_from_slice(&m.vector[..len]);
-    m.vector.len() > MAX_VECTOR
+/// The header of `m` in run `run`. Its vector travels as the sample's payload, as long as
+/// the network's layer is wide: the wire does not cap it.
+pub fn encode_gnn(m: &GnnMessage, run: u64) -> WireGnnHeader {
+    WireGnnHeader {
+        run,
+        step: m.step,
+        layer: m.layer,
+        hop: m.hop,
+        sender: m.sender,
+        degree: m.degree,
+    }
 }
 
-/// Reads a GNN message of run `run`; a vector with a non-finite value is discarded.
-pub fn decode_gnn(wire: &WireGnnMessage, run: u64) -> Result<GnnMessage, Discarded> {
-    same_run(run, wire.run)?;
-    let len = (wire.len as usize).min(MAX_VECTOR);
-    let vector = &wire.vector[..len];
+/// Reads a GNN message of run `run` from a sample's header and payload; a vector with a
+/// non-finite value is discarded.
+pub fn decode_gnn(
+    header: &WireGnnHeader,
+    vector: &[f32],
+    run: u64,
+) -> Result<GnnMessage, Discarded> {
+    same_run(run, header.run)?;
     if vector.iter().any(|v| !v.is_finite()) {
         return Err(Discarded::NonFiniteVector {
-            sender: wire.sender,
-            step: wire.step,
+            sender: header.sender,
+            step: header.step,
         });
     }
     Ok(GnnMessage {
-        step: wire.step,
-        layer: wire.layer,
-        hop: wire.hop,
-        sender: wire.sender,
-        degree: wire.degree,
+        step: header.step,
+        layer: header.layer,
+        hop: header.hop,
+        sender: header.sender,
+        degree: header.degree,
         vector: vector.to_vec(),
     })
 }
@@ -87,18 +87,23 @@ mod tests {
             degree: 2,
             vector: vec![0.5, -1.0, 2.0],
         };
-        let mut wire = WireGnnMessage::empty();
-        assert!(!encode_gnn(&gnn, 9, &mut wire));
-        assert_eq!(decode_gnn(&wire, 9).unwrap(), gnn);
+        let header = encode_gnn(&gnn, 9);
+        assert_eq!(decode_gnn(&header, &gnn.vector, 9).unwrap(), gnn);
         assert!(matches!(
-            decode_gnn(&wire, 8),
+            decode_gnn(&header, &gnn.vector, 8),
             Err(Discarded::ForeignRun { .. })
         ));
-        wire.vector[1] = f32::NAN;
         assert!(matches!(
-            decode_gnn(&wire, 9),
+            decode_gnn(&header, &[0.5, f32::NAN], 9),
             Err(Discarded::NonFiniteVector { sender: 4, step: 3 })
         ));
+        // However wide the layer: nothing is clipped.
+        let wide = GnnMessage {
+            vector: (0..1000).map(|v| v as f32).collect(),
+            ..gnn
+        };
+        let header = encode_gnn(&wide, 9);
+        assert_eq!(decode_gnn(&header, &wide.vector, 9).unwrap(), wide);
 
         let coverage = CoverageMessage {
             step: 1,
