@@ -9,8 +9,8 @@ pub mod figures;
 pub mod inputs;
 pub mod paper;
 pub mod push;
+pub mod soft_labels;
 mod split;
-pub mod targets;
 pub mod train;
 
 use std::path::{Path, PathBuf};

@@ -3,7 +3,7 @@
 
 use crate::dataset::Example;
 use crate::inputs::TeamInputs;
-use crate::targets::marginal_targets;
+use crate::soft_labels::soft_labels;
 use burn::prelude::*;
 use models::{Gnn, GsoRule, argmax};
 use tracking::{CoverageTable, Primitive};
@@ -13,7 +13,7 @@ use tracking::{CoverageTable, Primitive};
 pub(crate) struct SplitOptions {
     /// Keep each team's coverage table and the expert's coverage, to score on the split.
     pub tables: bool,
-    /// Compute marginal targets at this temperature ([`crate::targets`]).
+    /// Compute soft labels at this temperature ([`crate::soft_labels`]).
     pub soft_labels: Option<f32>,
 }
 
@@ -24,14 +24,14 @@ pub(crate) struct Split {
     features: Vec<f32>,
     gso: Vec<f32>,
     labels: Vec<i64>,
-    /// Marginal targets, `Primitive::COUNT` a robot, if asked for.
+    /// Soft labels, `Primitive::COUNT` a robot, if asked for.
     soft: Vec<f32>,
     tables: Vec<CoverageTable>,
     expert_covered: Vec<usize>,
 }
 
 /// One batch of teams: features `[B, N, F]`, operator `[B, N, N]`, labels `[B N]` and, if the
-/// split has them, marginal targets `[B N, 5]`.
+/// split has them, soft labels `[B N, 5]`.
 pub(crate) struct Batch {
     pub x: Tensor<3>,
     pub s: Tensor<3>,
@@ -140,7 +140,7 @@ fn part(
             let table = ex.world.coverage_table();
             if let Some(temperature) = options.soft_labels {
                 part.soft
-                    .extend(marginal_targets(&table, &ex.labels, temperature));
+                    .extend(soft_labels(&table, &ex.labels, temperature));
             }
             if options.tables {
                 part.expert.push(table.objective(&ex.labels));

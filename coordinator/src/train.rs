@@ -42,8 +42,9 @@ pub struct TrainOptions {
     pub max_train: Option<usize>,
     /// Score at most this many validation instances per epoch.
     pub max_validation: usize,
-    /// Learn towards marginal targets at this temperature instead of the expert's one label
-    /// a robot ([`crate::targets`]).
+    /// Learn towards soft labels at this temperature (above zero) instead of the expert's one
+    /// label a robot ([`crate::soft_labels`]). The loss then bottoms out at the labels'
+    /// entropy, not at zero.
     pub soft_labels: Option<f32>,
 }
 
@@ -80,6 +81,8 @@ pub enum TrainError {
     NoTrainingInstances,
     #[error("the data set has no validation instances")]
     NoValidationInstances,
+    #[error("soft labels need a temperature above zero, not {0}")]
+    Temperature(f32),
     #[error("learning-rate schedule: {0}")]
     Schedule(String),
     #[error(transparent)]
@@ -226,6 +229,9 @@ fn splits(
     options: &TrainOptions,
     features: &models::FeatureConfig,
 ) -> Result<(Split, Split, usize), TrainError> {
+    if let Some(t) = options.soft_labels.filter(|t| !(*t > 0.0 && t.is_finite())) {
+        return Err(TrainError::Temperature(t));
+    }
     let (train_set, validation_set, _) = data.splits();
     let train_set = &train_set[..options.max_train.unwrap_or(usize::MAX).min(train_set.len())];
     let with_extra: Vec<Example>;

@@ -253,6 +253,54 @@ impl CoveredTargets {
     }
 }
 
+/// How many chosen sets hold each target: a union that can also give a set back, for a
+/// search over joint choices (the optimum) or a robot's gain with the others held (soft
+/// labels).
+#[derive(Clone, Debug)]
+pub struct CoverCounts {
+    counts: Vec<u16>,
+}
+
+impl CoverCounts {
+    /// No set chosen, over target indices `0..bound`.
+    pub fn new(bound: usize) -> CoverCounts {
+        CoverCounts {
+            counts: vec![0; bound],
+        }
+    }
+
+    /// Distinct targets held by some chosen set.
+    pub fn covered(&self) -> usize {
+        self.counts.iter().filter(|&&c| c > 0).count()
+    }
+
+    /// How many members of `set` no chosen set holds: the marginal gain of adding it.
+    pub fn gain(&self, set: CoverageSet<'_>) -> usize {
+        set.members()
+            .iter()
+            .filter(|&&t| self.counts[t as usize] == 0)
+            .count()
+    }
+
+    /// Chooses `set` and returns its gain.
+    pub fn add(&mut self, set: CoverageSet<'_>) -> usize {
+        let mut gained = 0;
+        for &t in set.members() {
+            let c = &mut self.counts[t as usize];
+            gained += usize::from(*c == 0);
+            *c += 1;
+        }
+        gained
+    }
+
+    /// Gives back `set`, which must have been added.
+    pub fn remove(&mut self, set: CoverageSet<'_>) {
+        for &t in set.members() {
+            self.counts[t as usize] -= 1;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

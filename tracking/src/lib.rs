@@ -24,7 +24,7 @@ pub mod robot_config;
 pub mod rollout;
 
 pub use action::{ActionReport, MessagesSent};
-pub use coverage::{CoverageSet, CoverageTable, CoveredTargets};
+pub use coverage::{CoverCounts, CoverageSet, CoverageTable, CoveredTargets};
 pub use geometry::{Cell, Geometry, Grid, Rect};
 pub use message::{Control, CoverageMessage, GnnMessage, MessageKind, NeighbourMessage, Tag};
 pub use observation::{DetectedTarget, Detections, Observation, SensedRobot, SensedTarget};

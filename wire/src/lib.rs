@@ -24,6 +24,7 @@
 mod cleanup;
 mod clock;
 mod convert;
+mod gnn_inbox;
 mod hosts;
 mod payload;
 mod service;
@@ -42,13 +43,13 @@ pub use convert::{
     decode_detections, decode_gnn, decode_weights, encode_action, encode_control, encode_coverage,
     encode_detections, encode_gnn, encode_weights_header,
 };
+pub use gnn_inbox::{GNN_INITIAL_VECTOR, GnnInbox, open_existing_gnn_inbox, open_gnn_inbox};
 pub use hosts::{Hosts, SIM_HOST};
 pub use payload::*;
 pub use service::{
-    COORDINATOR_NODE, EventLimits, EventService, GNN_INITIAL_VECTOR, GnnInbox, Ipc, PubSub,
-    PubSubLimits, RECORDER_NODE, RunName, SIM_NODE, Topic, Wake, WeightsService, WireError,
-    iceoryx, open_existing_gnn_inbox, open_existing_topic, open_existing_wake, open_gnn_inbox,
-    open_topic, open_wake, open_weights, quiet_iceoryx_log, robot_node_name,
+    COORDINATOR_NODE, EventLimits, EventService, Ipc, PubSub, PubSubLimits, RECORDER_NODE, RunName,
+    SIM_NODE, Topic, Wake, WeightsService, WireError, iceoryx, open_existing_topic,
+    open_existing_wake, open_topic, open_wake, open_weights, quiet_iceoryx_log, robot_node_name,
 };
 pub use team_bundle::TeamBundle;
 pub use wake::{termination_signal, wait_for_wake};

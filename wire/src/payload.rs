@@ -1,4 +1,5 @@
-//! The fixed-size payloads that cross process boundaries.
+//! The payloads that cross process boundaries: fixed-size values, and the header of a GNN
+//! vector.
 //!
 //! iceoryx2 shares memory, so a payload is a `#[repr(C)]` value with no pointers: lists are
 //! capped arrays with a count, but for a GNN vector, which is a slice as long as the network

@@ -10,7 +10,7 @@
 //! asks for more ports than the creator reserved, so the limits are a function of the topic
 //! alone, decided once in [`Topic::limits`] and [`Wake::limits`].
 
-use super::payload::{MAX_ROBOTS, WireGnnHeader, WireWeightsHeader};
+use super::payload::{MAX_ROBOTS, WireWeightsHeader};
 use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeBuilder};
 use iceoryx2::prelude::{FileName, NodeName, Path, SemanticString, ServiceName, ZeroCopySend};
@@ -24,8 +24,6 @@ pub type Ipc = iceoryx2::service::ipc::Service;
 pub type PubSub<T> = publish_subscribe::PortFactory<Ipc, T, ()>;
 /// The opened weights service: bundle bytes with a [`WireWeightsHeader`].
 pub type WeightsService = publish_subscribe::PortFactory<Ipc, [u8], WireWeightsHeader>;
-/// A robot's opened GNN inbox: vectors of any length, each under a [`WireGnnHeader`].
-pub type GnnInbox = publish_subscribe::PortFactory<Ipc, [f32], WireGnnHeader>;
 /// An opened event service.
 pub type EventService = event::PortFactory<Ipc>;
 
@@ -232,8 +230,9 @@ impl std::str::FromStr for RunName {
 pub enum Topic {
     /// world-sim -> robot `i`: its [`WireDetections`](super::WireDetections)s.
     Observation(RobotId),
-    /// Any neighbour -> robot `i`: GNN vectors under a [`WireGnnHeader`] (its inbox; see
-    /// [`open_gnn_inbox`]).
+    /// Any neighbour -> robot `i`: GNN vectors under a
+    /// [`WireGnnHeader`](super::WireGnnHeader) (its inbox; see
+    /// [`open_gnn_inbox`](super::open_gnn_inbox)).
     Gnn(RobotId),
     /// Any neighbour -> robot `i`: [`WireCoverage`](super::WireCoverage)s (its inbox).
     Coverage(RobotId),
@@ -310,7 +309,7 @@ impl Topic {
         }
     }
 
-    fn path(self, run: &RunName) -> Result<ServiceName, WireError> {
+    pub(crate) fn path(self, run: &RunName) -> Result<ServiceName, WireError> {
         match self {
             Topic::Observation(i) => run.service_name(format_args!("robot/{i}/observation")),
             Topic::Gnn(i) => run.service_name(format_args!("robot/{i}/gnn")),
@@ -352,7 +351,7 @@ impl Wake {
 /// them apart.
 macro_rules! with_limits {
     ($builder:expr, $limits:expr) => {{
-        let l: PubSubLimits = $limits;
+        let l: $crate::PubSubLimits = $limits;
         $builder
             .max_publishers(l.publishers)
             .max_subscribers(l.subscribers)
@@ -362,6 +361,7 @@ macro_rules! with_limits {
             .enable_safe_overflow(true)
     }};
 }
+pub(crate) use with_limits;
 
 /// The builder of `topic`, with the topic's limits.
 macro_rules! topic_builder {
@@ -401,7 +401,7 @@ pub fn open_existing_topic<T: Debug + ZeroCopySend>(
 }
 
 /// The service that `opened` is, or `None` while its owner has not created it yet.
-fn if_created<S>(
+pub(crate) fn if_created<S>(
     opened: Result<S, iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError>,
     what: impl FnOnce() -> String,
 ) -> Result<Option<S>, WireError> {
@@ -412,59 +412,6 @@ fn if_created<S>(
         Err(e) => Err(iceoryx(what(), e)),
     }
 }
-
-/// The builder of robot `robot`'s GNN inbox, with the topic's limits.
-fn gnn_inbox_builder(
-    node: &Node<Ipc>,
-    run: &RunName,
-    robot: RobotId,
-) -> Result<
-    iceoryx2::service::builder::publish_subscribe::Builder<[f32], WireGnnHeader, Ipc>,
-    WireError,
-> {
-    let topic = Topic::Gnn(robot);
-    Ok(with_limits!(
-        node.service_builder(&topic.path(run)?)
-            .publish_subscribe::<[f32]>()
-            .user_header::<WireGnnHeader>(),
-        topic.limits()
-    ))
-}
-
-/// Opens (or creates) robot `robot`'s GNN inbox. A vector is a slice, so the wire carries
-/// whatever width the network sends: a publisher is created with room for the widest
-/// vector its robot has sent (at least [`GNN_INITIAL_VECTOR`]), and created again, wider,
-/// when a pushed network sends a wider one.
-pub fn open_gnn_inbox(
-    node: &Node<Ipc>,
-    run: &RunName,
-    robot: RobotId,
-) -> Result<GnnInbox, WireError> {
-    gnn_inbox_builder(node, run, robot)?
-        .open_or_create()
-        .map_err(|e| {
-            iceoryx(
-                format!("open the gnn inbox of robot {robot} of run `{run}`"),
-                e,
-            )
-        })
-}
-
-/// Opens robot `robot`'s GNN inbox if the robot has created it (see
-/// [`open_existing_topic`]).
-pub fn open_existing_gnn_inbox(
-    node: &Node<Ipc>,
-    run: &RunName,
-    robot: RobotId,
-) -> Result<Option<GnnInbox>, WireError> {
-    if_created(gnn_inbox_builder(node, run, robot)?.open(), || {
-        format!("open the gnn inbox of robot {robot} of run `{run}`")
-    })
-}
-
-/// Values a publisher on a GNN inbox has room for at first: the widest message of the
-/// shipped networks.
-pub const GNN_INITIAL_VECTOR: usize = 64;
 
 /// Opens (or creates) the run's weights service: a byte slice per bundle.
 pub fn open_weights(node: &Node<Ipc>, run: &RunName) -> Result<WeightsService, WireError> {

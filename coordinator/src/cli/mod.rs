@@ -223,6 +223,7 @@ impl CliError {
                     e,
                     TrainError::NoTrainingInstances
                         | TrainError::NoValidationInstances
+                        | TrainError::Temperature(_)
                         | TrainError::Schedule(_)
                 )
             }

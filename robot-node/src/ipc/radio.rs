@@ -1,6 +1,7 @@
 //! Neighbour messages over iceoryx2: every robot has an inbox per message kind and a wake-up
 //! event; a sender opens a publisher on each neighbour's inbox the first time it needs one
-//! (or when [`Radio::prepare`] names the robot) and keeps it for the episode.
+//! (or when [`Radio::prepare`] names the robot) and keeps it for the episode; a GNN
+//! publisher is opened again, wider, the first time the network sends a wider vector.
 //!
 //! Opening a link costs about a millisecond of CPU (iceoryx2 reads the service's static
 //! config, creates port files and a data segment), which is much more than a step's
@@ -58,6 +59,10 @@ struct GnnPublisher {
 struct Link {
     coverage: Option<Publisher<Ipc, WireCoverage, ()>>,
     gnn: Option<GnnPublisher>,
+    /// The narrower publisher `gnn` replaced, and the round it was replaced in: kept for a
+    /// round, since a neighbour that has not received since connects to a publisher (and
+    /// so receives what it sent) only while it exists.
+    retired: Option<(GnnPublisher, u64)>,
     wake: Option<Notifier<Ipc>>,
 }
 
@@ -69,8 +74,11 @@ pub struct IpcRadio {
     gnn_in: Subscriber<Ipc, [f32], WireGnnHeader>,
     wake: Listener<Ipc>,
     links: HashMap<RobotId, Link>,
-    /// The widest vector sent so far: what a GNN publisher is opened with room for.
+    /// The widest vector sent so far: a GNN publisher is opened with room for it, rounded
+    /// up to a power of two so that a network whose widths vary reopens few times.
     widest: usize,
+    /// [`Radio::prepare`] calls so far: a round a step.
+    round: u64,
     coverage_out: Box<WireCoverage>,
     sent: MessagesSent,
 }
@@ -102,6 +110,7 @@ impl IpcRadio {
             wake,
             links: HashMap::new(),
             widest: GNN_INITIAL_VECTOR,
+            round: 0,
             coverage_out: Box::new(WireCoverage::empty()),
             sent: MessagesSent::default(),
         })
@@ -140,7 +149,7 @@ impl IpcRadio {
         }
         let (node, run, widest) = (&self.node, &self.run, self.widest);
         if link.gnn.as_ref().is_some_and(|g| g.capacity < widest) {
-            link.gnn = None;
+            link.retired = link.gnn.take().map(|g| (g, self.round));
         }
         match kind {
             MessageKind::Coverage => fill(&mut link.coverage, || {
@@ -154,7 +163,8 @@ impl IpcRadio {
                     .map_err(|e| port_error("create a coverage publisher", e))
             }),
             // The vector is a slice: a publisher is opened with room for the widest vector sent
-            // so far, and opened again, wider, when the network sends a wider one.
+            // so far (rounded up to a power of two), and opened again, wider, when the network
+            // sends a wider one.
             MessageKind::Gnn => fill(&mut link.gnn, || {
                 let service = match opening {
                     Opening::OrCreate => Some(open_gnn_inbox(node, run, to)?),
@@ -322,6 +332,13 @@ impl Radio for IpcRadio {
     }
 
     fn prepare(&mut self, peers: &[RobotId], kind: MessageKind) -> Result<(), RadioError> {
+        self.round += 1;
+        let round = self.round;
+        for link in self.links.values_mut() {
+            if link.retired.as_ref().is_some_and(|&(_, at)| round > at + 1) {
+                link.retired = None;
+            }
+        }
         for &j in peers {
             if j != self.me
                 && let Err(e) = self.link(j, kind)

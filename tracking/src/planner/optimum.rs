@@ -12,14 +12,14 @@
 
 use super::greedy;
 use crate::Primitive;
-use crate::coverage::{CoverageSet, CoverageTable};
+use crate::coverage::{CoverCounts, CoverageTable};
 
 /// A joint choice maximizing the objective. Among several optima, the first found.
 pub fn optimum(table: &CoverageTable) -> Vec<Primitive> {
     let mut actions = greedy(table);
     let candidates: Vec<Vec<Primitive>> =
         (0..table.robots()).map(|r| undominated(table, r)).collect();
-    let mut counts = vec![0u16; table.target_bound()];
+    let mut counts = CoverCounts::new(table.target_bound());
     for component in components(table, &candidates) {
         let incumbent: Vec<Primitive> = component.iter().map(|&r| actions[r]).collect();
         let best = Search::new(table, &candidates, component.clone(), &mut counts).run(incumbent);
@@ -86,7 +86,7 @@ struct Search<'a> {
     /// The component's robots, in search order.
     robots: Vec<usize>,
     /// How many chosen sets hold each target (all zero between searches).
-    counts: &'a mut [u16],
+    counts: &'a mut CoverCounts,
     /// `static_bound[d]`: the largest set sizes of robots `d..` summed.
     static_bound: Vec<usize>,
     chosen: Vec<Primitive>,
@@ -99,7 +99,7 @@ impl<'a> Search<'a> {
         table: &'a CoverageTable,
         candidates: &'a [Vec<Primitive>],
         mut robots: Vec<usize>,
-        counts: &'a mut [u16],
+        counts: &'a mut CoverCounts,
     ) -> Search<'a> {
         let largest = |r: usize| {
             candidates[r]
@@ -132,11 +132,11 @@ impl<'a> Search<'a> {
         let mut ascending = self.robots.clone();
         ascending.sort_unstable();
         for (&r, &p) in ascending.iter().zip(&incumbent) {
-            self.add(self.table.set(r, p));
+            self.counts.add(self.table.set(r, p));
         }
-        self.best_value = self.value();
+        self.best_value = self.counts.covered();
         for (&r, &p) in ascending.iter().zip(&incumbent) {
-            self.remove(self.table.set(r, p));
+            self.counts.remove(self.table.set(r, p));
         }
         let mut best_by_robot: Vec<(usize, Primitive)> =
             ascending.iter().copied().zip(incumbent).collect();
@@ -146,33 +146,6 @@ impl<'a> Search<'a> {
             best_by_robot.sort_unstable_by_key(|&(r, _)| r);
         }
         best_by_robot.into_iter().map(|(_, p)| p).collect()
-    }
-
-    fn value(&self) -> usize {
-        self.counts.iter().filter(|&&c| c > 0).count()
-    }
-
-    fn gain(&self, set: CoverageSet<'_>) -> usize {
-        set.members()
-            .iter()
-            .filter(|&&t| self.counts[t as usize] == 0)
-            .count()
-    }
-
-    fn add(&mut self, set: CoverageSet<'_>) -> usize {
-        let mut gained = 0;
-        for &t in set.members() {
-            let c = &mut self.counts[t as usize];
-            gained += usize::from(*c == 0);
-            *c += 1;
-        }
-        gained
-    }
-
-    fn remove(&mut self, set: CoverageSet<'_>) {
-        for &t in set.members() {
-            self.counts[t as usize] -= 1;
-        }
     }
 
     fn descend(&mut self, depth: usize, value: usize) {
@@ -192,7 +165,7 @@ impl<'a> Search<'a> {
             .map(|&r| {
                 candidates[r]
                     .iter()
-                    .map(|&p| self.gain(table.set(r, p)))
+                    .map(|&p| self.counts.gain(table.set(r, p)))
                     .max()
                     .unwrap_or(0)
             })
@@ -203,16 +176,16 @@ impl<'a> Search<'a> {
         let robot = self.robots[depth];
         let mut options: Vec<(usize, Primitive)> = candidates[robot]
             .iter()
-            .map(|&p| (self.gain(table.set(robot, p)), p))
+            .map(|&p| (self.counts.gain(table.set(robot, p)), p))
             .collect();
         options.sort_by_key(|&(g, p)| (std::cmp::Reverse(g), p));
         for (_, p) in options {
             let set = table.set(robot, p);
-            let gained = self.add(set);
+            let gained = self.counts.add(set);
             self.chosen.push(p);
             self.descend(depth + 1, value + gained);
             self.chosen.pop();
-            self.remove(set);
+            self.counts.remove(set);
         }
     }
 }

@@ -1,7 +1,8 @@
 //! Between the domain types of `tracking` and their payloads: the one place where each kind
 //! of message is encoded and decoded.
 //!
-//! A payload is fixed-size, so encoding may clip (the nearest entries are kept, and the
+//! A payload is fixed-size but for a GNN vector (a slice as long as the network makes it), so
+//! encoding detections or a coverage message may clip (the nearest entries are kept, and the
 //! clipping is reported). Decoding trusts nothing: counts are clipped to the capacity, a
 //! payload of another run is [`Discarded`], and so is a neighbour vector that is not finite.
 //! What is about the observation itself (non-finite offsets, bad masks, step order) is

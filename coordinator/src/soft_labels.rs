@@ -1,44 +1,37 @@
-//! What the network learns towards, robot by robot.
+//! Soft labels: what the network learns towards, robot by robot, when not the expert's one
+//! label.
 //!
 //! The expert's label says which primitive greedy chose for a robot, and nothing of how much
 //! worse the other four would have been. Often several are exactly as good (a robot that
 //! sees no target anywhere), and cross-entropy against one of them spends the network's
-//! capacity on greedy's tie-breaking. A marginal target instead spreads the robot's mass over
+//! capacity on greedy's tie-breaking. A soft label instead spreads the robot's mass over
 //! its primitives by what each adds to the team's coverage with every other robot held at
 //! the expert's choice: `q(a) ∝ exp((f(a, g₋ᵢ) − f(g)) / T)`. Ties share the mass; a
 //! primitive that loses a target gets `e^(−1/T)` of the weight of the best.
 
-use tracking::{CoverageTable, Primitive};
+use tracking::{CoverCounts, CoverageTable, Primitive};
 
-/// The marginal targets of every robot of one team, `Primitive::COUNT` values a robot, rows
-/// summing to 1; `expert` is the expert's choice of each robot, `temperature` above zero.
-pub fn marginal_targets(table: &CoverageTable, expert: &[Primitive], temperature: f32) -> Vec<f32> {
-    // How many robots cover each target under the expert's choices.
-    let mut cover = vec![0u16; table.target_bound()];
+/// The soft labels of every robot of one team, `Primitive::COUNT` values a robot, rows
+/// summing to 1. `expert` holds the expert's choice of each of the table's robots;
+/// `temperature` is above zero.
+pub fn soft_labels(table: &CoverageTable, expert: &[Primitive], temperature: f32) -> Vec<f32> {
+    debug_assert_eq!(expert.len(), table.robots());
+    // The targets the expert's choices cover, with how many robots hold each.
+    let mut cover = CoverCounts::new(table.target_bound());
     for (robot, &p) in expert.iter().enumerate() {
-        for &t in table.set(robot, p).members() {
-            cover[t as usize] += 1;
-        }
+        cover.add(table.set(robot, p));
     }
-    let mut targets = Vec::with_capacity(expert.len() * Primitive::COUNT);
+    let mut q = Vec::with_capacity(expert.len() * Primitive::COUNT);
     for (robot, &p) in expert.iter().enumerate() {
-        let own = table.set(robot, p).members();
-        for &t in own {
-            cover[t as usize] -= 1;
-        }
-        let gains = Primitive::ALL.map(|a| {
-            let set = table.set(robot, a).members();
-            set.iter().filter(|&&t| cover[t as usize] == 0).count() as f32
-        });
-        for &t in own {
-            cover[t as usize] += 1;
-        }
+        cover.remove(table.set(robot, p));
+        let gains = Primitive::ALL.map(|a| cover.gain(table.set(robot, a)) as f32);
+        cover.add(table.set(robot, p));
         let best = gains.iter().copied().fold(f32::MIN, f32::max);
         let weights = gains.map(|g| ((g - best) / temperature).exp());
         let total: f32 = weights.iter().sum();
-        targets.extend(weights.iter().map(|w| w / total));
+        q.extend(weights.iter().map(|w| w / total));
     }
-    targets
+    q
 }
 
 #[cfg(test)]
@@ -57,7 +50,7 @@ mod tests {
 
     #[test]
     fn mass_follows_what_each_primitive_adds_with_the_others_held() {
-        let q = marginal_targets(&table(), &[Primitive::Stay, Primitive::Stay], 1.0);
+        let q = soft_labels(&table(), &[Primitive::Stay, Primitive::Stay], 1.0);
         // Robot 0: Stay adds 2 (target 1 is robot 1's too), Up 1, the rest 0.
         let z = 1.0 + (-1.0f32).exp() + 3.0 * (-2.0f32).exp();
         assert!((q[0] - 1.0 / z).abs() < 1e-6);
