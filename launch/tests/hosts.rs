@@ -32,10 +32,10 @@ fn a_network_wider_than_any_shipped_one_equals_the_batched_forward_on_both_trans
     let gnn = models::Gnn::new(&manifest.architecture, &device).unwrap();
     let bundle = models::Bundle::from_gnn(manifest, &gnn).unwrap();
     assert_eq!(bundle.manifest().architecture.widest_message(), 300);
-    let path = std::env::temp_dir().join(format!("wide-{}.bundle", std::process::id()));
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("wide.bundle");
     bundle.save(&path).unwrap();
     assert_bundle_matches_batched("gnn-wide", Some(&path), 8, 2, 30, 12);
-    std::fs::remove_file(&path).unwrap();
 }
 
 #[test]
