@@ -48,9 +48,9 @@ pub use hosts::{Hosts, SIM_HOST};
 pub use payload::*;
 pub use service::{
     COORDINATOR_NODE, EventLimits, EventService, Ipc, PubSub, PubSubLimits, RECORDER_NODE, RunName,
-    SIM_NODE, Topic, Wake, WeightsService, WireError, iceoryx, open_existing_topic,
-    open_existing_wake, open_topic, open_wake, open_weights, quiet_iceoryx_log, robot_node_name,
+    SIM_NODE, Topic, Wake, WireError, iceoryx, open_existing_topic, open_existing_wake, open_topic,
+    open_wake, quiet_iceoryx_log, robot_node_name,
 };
 pub use team_bundle::TeamBundle;
 pub use wake::{termination_signal, wait_for_wake};
-pub use weights_port::{WeightsPublisher, publish_weights};
+pub use weights_port::{WeightsPublisher, WeightsService, open_weights, publish_weights};

@@ -10,7 +10,7 @@
 //! asks for more ports than the creator reserved, so the limits are a function of the topic
 //! alone, decided once in [`Topic::limits`] and [`Wake::limits`].
 
-use super::payload::{MAX_ROBOTS, WireWeightsHeader};
+use super::payload::MAX_ROBOTS;
 use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeBuilder};
 use iceoryx2::prelude::{FileName, NodeName, Path, SemanticString, ServiceName, ZeroCopySend};
@@ -22,8 +22,6 @@ use tracking::RobotId;
 pub type Ipc = iceoryx2::service::ipc::Service;
 /// An opened publish-subscribe service carrying `T`.
 pub type PubSub<T> = publish_subscribe::PortFactory<Ipc, T, ()>;
-/// The opened weights service: bundle bytes with a [`WireWeightsHeader`].
-pub type WeightsService = publish_subscribe::PortFactory<Ipc, [u8], WireWeightsHeader>;
 /// An opened event service.
 pub type EventService = event::PortFactory<Ipc>;
 
@@ -411,18 +409,6 @@ pub(crate) fn if_created<S>(
         Err(E::DoesNotExist | E::HangsInCreation | E::IsMarkedForDestruction) => Ok(None),
         Err(e) => Err(iceoryx(what(), e)),
     }
-}
-
-/// Opens (or creates) the run's weights service: a byte slice per bundle.
-pub fn open_weights(node: &Node<Ipc>, run: &RunName) -> Result<WeightsService, WireError> {
-    with_limits!(
-        node.service_builder(&Topic::Weights.path(run)?)
-            .publish_subscribe::<[u8]>()
-            .user_header::<WireWeightsHeader>(),
-        Topic::Weights.limits()
-    )
-    .open_or_create()
-    .map_err(|e| iceoryx(format!("open the weights of run `{run}`"), e))
 }
 
 /// Opens (or creates) the event service `wake` of `run`, with its limits.

@@ -1,8 +1,26 @@
 //! Publishing a weights bundle on a run's weights service: what a coordinator's push and
 //! world-sim's copy for late joiners both do.
 
-use crate::{Ipc, WeightsService, WireError, WireWeightsHeader, iceoryx};
+use crate::service::{RunName, Topic, with_limits};
+use crate::{Ipc, WireError, WireWeightsHeader, iceoryx};
+use iceoryx2::node::Node;
 use iceoryx2::port::publisher::Publisher;
+use iceoryx2::service::port_factory::publish_subscribe;
+
+/// The opened weights service: bundle bytes with a [`WireWeightsHeader`].
+pub type WeightsService = publish_subscribe::PortFactory<Ipc, [u8], WireWeightsHeader>;
+
+/// Opens (or creates) the run's weights service: a byte slice per bundle.
+pub fn open_weights(node: &Node<Ipc>, run: &RunName) -> Result<WeightsService, WireError> {
+    with_limits!(
+        node.service_builder(&Topic::Weights.path(run)?)
+            .publish_subscribe::<[u8]>()
+            .user_header::<WireWeightsHeader>(),
+        Topic::Weights.limits()
+    )
+    .open_or_create()
+    .map_err(|e| iceoryx(format!("open the weights of run `{run}`"), e))
+}
 
 /// A publisher of weights bundles.
 pub type WeightsPublisher = Publisher<Ipc, [u8], WireWeightsHeader>;
