@@ -105,6 +105,12 @@ pub struct LaunchArgs {
     /// with --replay-sensors, the team clock's period.
     #[arg(long, value_name = "P")]
     pub period_ms: Option<u64>,
+    /// world-sim wakes the robots one group of talking robots at a time, the next once fewer
+    /// than W woken robots are still deciding (default 0: all at once). With W = the host's
+    /// cores a robot's decision latency is not queued behind unrelated robots; the team
+    /// step grows.
+    #[arg(long, value_name = "W")]
+    pub wake_limit: Option<u32>,
     /// Per-hop deadline of a robot waiting on its neighbours, in microseconds.
     #[arg(long, value_name = "D")]
     pub hop_deadline_us: Option<u64>,
@@ -146,8 +152,8 @@ pub struct LaunchArgs {
     #[arg(long, value_name = "DIR")]
     pub bin_dir: Option<PathBuf>,
     /// Every robot links to every teammate before step 0: start-up grows with N^2, and no
-    /// step opens a link. Without it a robot links to the robots it senses, one step ahead
-    /// of need: start-up grows with N, and the episode opens links as robots meet.
+    /// step opens a link. Without it a robot links to a neighbour when it first sends it a
+    /// message: start-up grows with N, and the episode opens links as robots meet.
     #[arg(long)]
     pub link_all: bool,
     /// Sample every process's resident memory this often, in milliseconds, for the report's

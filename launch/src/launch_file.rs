@@ -26,6 +26,8 @@ pub struct LaunchFile {
     pub deadline_ms: Option<u64>,
     pub period_ms: Option<u64>,
     pub hop_deadline_us: Option<u64>,
+    /// world-sim wakes the robots group by group (`--wake-limit`).
+    pub wake_limit: Option<u32>,
     pub report: Option<PathBuf>,
     pub record: Option<PathBuf>,
     /// Every robot writes its sensor log in this directory.

@@ -60,6 +60,10 @@ pub struct Report {
     /// The robots' hop deadline (a robot's own override apart), in microseconds.
     #[serde(default)]
     pub hop_deadline_us: Option<u64>,
+    /// world-sim's wake gate (`--wake-limit`), if any: decision latencies measured with it
+    /// are not queued behind unrelated robots.
+    #[serde(default)]
+    pub wake_limit: Option<u32>,
     /// Start-up: from the launcher starting the first process to step 0's observations
     /// published (every process started, every robot connected to world-sim).
     #[serde(default)]
@@ -155,6 +159,7 @@ impl Report {
                     .hop_deadline_us
                     .unwrap_or(robot_node::cli::DEFAULT_HOP_DEADLINE_US),
             ),
+            wake_limit: config.wake_limit,
             startup_ms: summary
                 .first_step_unix_ns
                 .filter(|_| outcome.started_unix_ns > 0)
@@ -267,6 +272,10 @@ impl Report {
             self.hop_deadline_us
                 .map(|us| format!("; hop deadline {} ms", us / 1000))
                 .unwrap_or_default()
+                + &self
+                    .wake_limit
+                    .map(|w| format!("; woken {w} deciding at a time"))
+                    .unwrap_or_default()
         );
         let versions: Vec<String> = self
             .weights_versions

@@ -84,6 +84,24 @@ impl Scratch {
     }
 
     /// Nothing of the run is left: no process naming it, no iceoryx2 file.
+    /// Launches a decent team of `robots` for `steps` with the launch file `file`, kills
+    /// robot 2 once 3 steps are recorded, and returns the report of a launch that must
+    /// succeed and complete.
+    fn kill_robot_2_at_step_3(&self, robots: u32, steps: u64, file: &str) -> Value {
+        let path = self.path("team.toml");
+        std::fs::write(&path, file).unwrap();
+        let mut command = self.team(robots, steps);
+        command.arg("--file").arg(&path);
+        let mut launcher = spawn(command);
+        self.wait_for_steps(3, &mut launcher);
+        signal(pid_of(&self.run, &["--id 2"]), "KILL");
+        let output = finish(launcher);
+        assert!(output.status.success(), "{}", show(&output));
+        let report = self.report();
+        assert_eq!(report["end"], "completed");
+        report
+    }
+
     fn assert_nothing_left(&self) {
         let left = processes_naming(&self.run);
         assert!(left.is_empty(), "processes left: {left:?}");
@@ -196,17 +214,7 @@ fn a_second_launch_of_a_running_run_is_refused_and_ctrl_c_stops_the_first() {
 #[test]
 fn a_killed_robot_is_reported_and_respawned() {
     let s = Scratch::new("respawn");
-    let file = s.path("team.toml");
-    std::fs::write(&file, "respawn = true\n").unwrap();
-    let mut command = s.team(4, 60);
-    command.arg("--file").arg(&file);
-    let mut launcher = spawn(command);
-    s.wait_for_steps(3, &mut launcher);
-    signal(pid_of(&s.run, &["--id 2"]), "KILL");
-    let output = finish(launcher);
-    assert!(output.status.success(), "{}", show(&output));
-    let report = s.report();
-    assert_eq!(report["end"], "completed");
+    let report = s.kill_robot_2_at_step_3(4, 60, "respawn = true\n");
     assert_eq!(report["steps"], 60);
     let deaths = report["deaths"].as_array().unwrap();
     assert_eq!(deaths.len(), 1, "{report}");
@@ -215,6 +223,20 @@ fn a_killed_robot_is_reported_and_respawned() {
     assert_eq!(deaths[0]["respawned"], true);
     assert!(deaths[0]["step"].as_u64().unwrap() >= 3);
     assert_eq!(report["respawns"], 1);
+    s.assert_nothing_left();
+}
+
+#[test]
+fn a_team_woken_one_robot_at_a_time_is_not_stalled_by_a_dead_robot() {
+    let s = Scratch::new("gate");
+    let report = s.kill_robot_2_at_step_3(6, 40, "respawn = true\nwake_limit = 1\n");
+    assert_eq!(report["steps"], 40);
+    assert_eq!(report["wake_limit"], 1);
+    // Only the dead robot misses actions: the gate woke everyone else without it.
+    for line in record_lines(&s) {
+        let missing = line["missing"].as_array().unwrap();
+        assert!(missing.iter().all(|m| m == 2), "{line}");
+    }
     s.assert_nothing_left();
 }
 

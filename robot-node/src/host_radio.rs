@@ -9,7 +9,7 @@ use crate::ipc::IpcRadio;
 use crate::net::ZenohRadio;
 use crate::radio::{Inbox, Radio, RadioError, receive_until};
 use std::time::Instant;
-use tracking::{MessageKind, MessagesSent, NeighbourMessage, RobotId};
+use tracking::{MessagesSent, NeighbourMessage, RobotId};
 use wire::Hosts;
 
 /// Robot `me`'s radio: `local` to its host's robots, `remote` to the other hosts'.
@@ -90,10 +90,6 @@ impl Radio for HostRadio {
         into: &mut Vec<NeighbourMessage>,
     ) -> Result<(), RadioError> {
         receive_until(self, deadline, into)
-    }
-
-    fn prepare(&mut self, peers: &[RobotId], kind: MessageKind) -> Result<(), RadioError> {
-        self.on_each_side(peers, |radio, peers| radio.prepare(peers, kind))
     }
 
     fn sent(&self) -> MessagesSent {

@@ -15,7 +15,7 @@ use crate::radio::{Radio, RadioError};
 use std::collections::HashSet;
 use std::time::{Duration, Instant};
 use tracking::RobotId;
-use tracking::{MessageKind, MessagesSent, NeighbourMessage, Tag};
+use tracking::{MessagesSent, NeighbourMessage, Tag};
 
 /// Early messages kept at most; beyond it the oldest are dropped.
 const MAX_EARLY: usize = 4096;
@@ -162,11 +162,6 @@ impl Neighbourhood {
         }
         got.sort_by_key(NeighbourMessage::sender);
         Ok(got)
-    }
-
-    /// Tells the radio which robots may become neighbours soon.
-    pub fn prepare(&mut self, peers: &[RobotId], kind: MessageKind) -> Result<(), RadioError> {
-        self.radio.prepare(peers, kind)
     }
 
     /// Files `m` as current (for `tag`), early, or late.

@@ -7,7 +7,7 @@
 use std::collections::{HashMap, VecDeque};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::Instant;
-use tracking::{MessageKind, MessagesSent, NeighbourMessage, RobotId};
+use tracking::{MessagesSent, NeighbourMessage, RobotId};
 
 /// A radio failure that the robot cannot work around (a lost transport, not a lost message).
 #[derive(Debug, thiserror::Error)]
@@ -26,13 +26,6 @@ pub trait Radio {
         deadline: Instant,
         into: &mut Vec<NeighbourMessage>,
     ) -> Result<(), RadioError>;
-
-    /// A hint that the robots in `peers` may become neighbours soon and will be sent
-    /// messages of `kind`: a transport can set up its links now, off the step's critical
-    /// path.
-    fn prepare(&mut self, _peers: &[RobotId], _kind: MessageKind) -> Result<(), RadioError> {
-        Ok(())
-    }
 
     /// Messages handed to the transport so far, one per message and recipient.
     fn sent(&self) -> MessagesSent;

@@ -108,11 +108,6 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
             ) {
                 inbox.adopted(&team);
             }
-            // Links open to the robots a robot senses, one step ahead of need; the first
-            // step has no step before it, so its links open first, as part of start-up.
-            if summary.steps == 0 {
-                self.prepare_links(obs);
-            }
             if let Some(delay) = self.slow {
                 std::thread::sleep(delay);
             }
@@ -156,7 +151,6 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
                     .map_err(RobotError::Decisions)?;
             }
             summary.steps += 1;
-            self.prepare_links(obs);
             let pushed = match pushed_early {
                 Some(early) => Some(early),
                 None => {
@@ -175,17 +169,6 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
             self.log_sensors(received_as.as_ref(), pushed.as_ref().map(|(p, _)| p));
         }
         Ok(summary)
-    }
-
-    /// Opens the links to every robot `obs` senses that are not open yet: those within
-    /// sensing range may be within communication range next step.
-    fn prepare_links(&mut self, obs: &Observation) {
-        if let Some(kind) = self.policy.message_kind() {
-            let peers: Vec<RobotId> = obs.robots.iter().map(|r| r.id).collect();
-            if let Err(e) = self.hood.prepare(&peers, kind) {
-                tracing::warn!(robot = self.id, "could not prepare links: {e}");
-            }
-        }
     }
 
     /// Hands newly pushed weights to the policy, which validates and holds them; returns

@@ -6,7 +6,7 @@ use robot_node::{InProcessNet, Neighbourhood, Policy, Robot, ScriptedSensor};
 use std::time::{Duration, Instant};
 use tracking::ActionReport;
 use tracking::planner::decent;
-use tracking::{Detections, Primitive, RobotConfig};
+use tracking::{Detections, Primitive, RobotConfig, RobotId};
 use world_sim::Scenario;
 use world_sim::serve::{
     Episode, JsonLines, Pace, Received, ServeError, StepRecord, Team, run_episode,
@@ -94,7 +94,13 @@ struct ThreadTeam {
 }
 
 impl Team for ThreadTeam {
-    fn observe(&mut self, _: u64, _: u32, detections: &[Detections]) -> Result<(), ServeError> {
+    fn observe(
+        &mut self,
+        _: u64,
+        _: u32,
+        detections: &[Detections],
+        _: &[Vec<RobotId>],
+    ) -> Result<(), ServeError> {
         self.detections = detections.to_vec();
         Ok(())
     }

@@ -63,6 +63,37 @@ impl CommGraph {
     pub fn edge_count(&self) -> usize {
         self.neighbours.iter().map(Vec::len).sum::<usize>() / 2
     }
+
+    /// The connected components, each in breadth-first order from its lowest id, the
+    /// largest first (ties by lowest id): robots without neighbours last.
+    ///
+    /// A host with fewer cores than robots runs them roughly in the order they are woken:
+    /// woken a component at a time, robots that wait on each other's messages run together.
+    pub fn components(&self) -> Vec<Vec<RobotId>> {
+        let n = self.neighbours.len();
+        let mut seen = vec![false; n];
+        let mut components: Vec<Vec<RobotId>> = Vec::new();
+        for start in 0..n {
+            if seen[start] {
+                continue;
+            }
+            seen[start] = true;
+            let mut component = vec![start as RobotId];
+            let mut next = 0;
+            while let Some(&i) = component.get(next) {
+                next += 1;
+                for &j in &self.neighbours[i as usize] {
+                    if !std::mem::replace(&mut seen[j as usize], true) {
+                        component.push(j);
+                    }
+                }
+            }
+            components.push(component);
+        }
+        // Stable: components of equal size keep the order of their lowest ids.
+        components.sort_by_key(|c| std::cmp::Reverse(c.len()));
+        components
+    }
 }
 
 #[cfg(test)]
@@ -84,5 +115,23 @@ mod tests {
         assert_eq!(g.neighbours(1), &[0, 2, 3]);
         assert_eq!(g.neighbours(3), &[1]);
         assert_eq!(g.edge_count(), 3);
+    }
+
+    #[test]
+    fn components_in_breadth_first_order_largest_first() {
+        let g = CommGraph::from_neighbours(vec![
+            vec![],     // 0: alone
+            vec![4],    // 1 - 4
+            vec![3, 5], // 2 - 3, 2 - 5, 5 - 6
+            vec![2],
+            vec![1],
+            vec![2, 6],
+            vec![5],
+            vec![], // 7: alone
+        ]);
+        assert_eq!(
+            g.components(),
+            vec![vec![2, 3, 5, 6], vec![1, 4], vec![0], vec![7]]
+        );
     }
 }

@@ -51,6 +51,8 @@ pub struct TeamConfig {
     pub deadline_ms: Option<u64>,
     pub period_ms: Option<u64>,
     pub hop_deadline_us: Option<u64>,
+    /// world-sim's wake gate (`--wake-limit`; `None`: all robots woken at once).
+    pub wake_limit: Option<u32>,
     pub report: Option<PathBuf>,
     pub record: Option<PathBuf>,
     /// Where the robots write their sensor logs, if they do.
@@ -301,6 +303,7 @@ impl TeamConfig {
             seed: args.seed.or(file.seed),
             deadline_ms: args.deadline_ms.or(file.deadline_ms),
             period_ms,
+            wake_limit: args.wake_limit.or(file.wake_limit),
             hop_deadline_us: args
                 .hop_deadline_us
                 .or(file.hop_deadline_us)

@@ -100,6 +100,9 @@ pub fn simulator_args(config: &TeamConfig, record: &Path) -> Vec<OsString> {
     if let Some(period) = config.period_ms {
         args.extend(["--period-ms".into(), period.to_string().into()]);
     }
+    if let Some(limit) = config.wake_limit {
+        args.extend(["--wake-limit".into(), limit.to_string().into()]);
+    }
     args.extend(["--record".into(), record.as_os_str().to_owned()]);
     if let Some(address) = config.foxglove {
         args.extend(["--foxglove".into(), address.to_string().into()]);

@@ -1,13 +1,15 @@
 //! Neighbour messages over iceoryx2: every robot has an inbox per message kind and a wake-up
-//! event; a sender opens a publisher on each neighbour's inbox the first time it needs one
-//! (or when [`Radio::prepare`] names the robot) and keeps it for the episode; a GNN
-//! publisher is opened again, wider, the first time the network sends a wider vector.
+//! event; a sender opens a publisher on a neighbour's inbox the first time it sends it a
+//! message and keeps it for the episode; a GNN publisher is opened again, wider, the first
+//! time the network sends a wider vector.
 //!
-//! Opening a link costs about a millisecond of CPU (iceoryx2 reads the service's static
-//! config, creates port files and a data segment), which is much more than a step's
-//! compute. A robot that knows its team opens every link before its first step
-//! ([`crate::ipc::connect`] with peers); otherwise links are opened to the robots in
-//! sensing range, one step ahead of need.
+//! Opening a link costs 0.25-1 ms of CPU (iceoryx2 reads the service's static config,
+//! formats its port factory, creates port files and a data segment): more than a step's
+//! compute, but far under a hop's deadline, so the first message to a new neighbour is
+//! late by that much and no more. Links opened ahead of need, to every robot in sensing
+//! range, cost more than they save: most sensed robots never come within communication
+//! range (docs/results.md, "Scale"). A robot told its whole team (`--link-all`) opens
+//! every link before its first step ([`crate::ipc::connect`] with peers).
 
 use super::{IpcError, port_error};
 use crate::radio::{Inbox, Radio, RadioError, receive_until};
@@ -59,8 +61,8 @@ struct GnnPublisher {
 struct Link {
     coverage: Option<Publisher<Ipc, WireCoverage, ()>>,
     gnn: Option<GnnPublisher>,
-    /// The narrower publisher `gnn` replaced, and the round it was replaced in: kept for a
-    /// round, since a neighbour that has not received since connects to a publisher (and
+    /// The narrower publisher `gnn` replaced, and the step it was replaced in: kept for a
+    /// step, since a neighbour that has not received since connects to a publisher (and
     /// so receives what it sent) only while it exists.
     retired: Option<(GnnPublisher, u64)>,
     wake: Option<Notifier<Ipc>>,
@@ -77,8 +79,8 @@ pub struct IpcRadio {
     /// The widest vector sent so far: a GNN publisher is opened with room for it, rounded
     /// up to a power of two so that a network whose widths vary reopens few times.
     widest: usize,
-    /// [`Radio::prepare`] calls so far: a round a step.
-    round: u64,
+    /// The step of the last GNN message sent.
+    step: u64,
     coverage_out: Box<WireCoverage>,
     sent: MessagesSent,
 }
@@ -110,7 +112,7 @@ impl IpcRadio {
             wake,
             links: HashMap::new(),
             widest: GNN_INITIAL_VECTOR,
-            round: 0,
+            step: 0,
             coverage_out: Box::new(WireCoverage::empty()),
             sent: MessagesSent::default(),
         })
@@ -149,7 +151,7 @@ impl IpcRadio {
         }
         let (node, run, widest) = (&self.node, &self.run, self.widest);
         if link.gnn.as_ref().is_some_and(|g| g.capacity < widest) {
-            link.retired = link.gnn.take().map(|g| (g, self.round));
+            link.retired = link.gnn.take().map(|g| (g, self.step));
         }
         match kind {
             MessageKind::Coverage => fill(&mut link.coverage, || {
@@ -184,6 +186,19 @@ impl IpcRadio {
                         port_error("create a gnn publisher", e)
                     })
             }),
+        }
+    }
+
+    /// Moves the radio's clock to `step`, dropping the publishers retired two steps before.
+    fn retire_until(&mut self, step: u64) {
+        if step == self.step {
+            return;
+        }
+        self.step = step;
+        for link in self.links.values_mut() {
+            if link.retired.as_ref().is_some_and(|&(_, at)| step > at + 1) {
+                link.retired = None;
+            }
         }
     }
 
@@ -290,6 +305,7 @@ impl Radio for IpcRadio {
         }
         if let NeighbourMessage::Gnn(m) = message {
             self.widest = self.widest.max(m.vector.len());
+            self.retire_until(m.step);
         }
         let coverage = *self.coverage_out;
         for &j in to {
@@ -329,24 +345,6 @@ impl Radio for IpcRadio {
         into: &mut Vec<NeighbourMessage>,
     ) -> Result<(), RadioError> {
         receive_until(self, deadline, into)
-    }
-
-    fn prepare(&mut self, peers: &[RobotId], kind: MessageKind) -> Result<(), RadioError> {
-        self.round += 1;
-        let round = self.round;
-        for link in self.links.values_mut() {
-            if link.retired.as_ref().is_some_and(|&(_, at)| round > at + 1) {
-                link.retired = None;
-            }
-        }
-        for &j in peers {
-            if j != self.me
-                && let Err(e) = self.link(j, kind)
-            {
-                tracing::warn!(peer = j, "could not prepare a link: {e}");
-            }
-        }
-        Ok(())
     }
 
     fn sent(&self) -> MessagesSent {

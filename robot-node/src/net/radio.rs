@@ -2,15 +2,15 @@
 //!
 //! Robot i's inbox is a [`Mailbox`] on its inbox key (`wire::zenoh::inbox_key`); a neighbour
 //! puts each message there, as bytes converted once (`wire::zenoh::encode_message`). A
-//! publisher per neighbour is declared the first time one is needed (or when
-//! [`Radio::prepare`] names the robot), so that zenoh resolves the key once, off the critical
-//! path; [`ZenohRadio::open_links`] waits until the teammates' inboxes are known.
+//! publisher per neighbour is declared the first time one is needed, so that zenoh resolves
+//! the key once; [`ZenohRadio::open_links`] declares them for the whole team up front and
+//! waits until the teammates' inboxes are known.
 
 use super::faults::FaultyLinks;
 use crate::radio::{Inbox, Radio, RadioError, receive_until};
 use std::collections::{HashMap, VecDeque};
 use std::time::{Duration, Instant};
-use tracking::{MessageKind, MessagesSent, NeighbourMessage, RobotId};
+use tracking::{MessagesSent, NeighbourMessage, RobotId};
 use wire::zenoh::{Mailbox, Presence, announce, decode_message, encode_message, inbox_key};
 use wire::{RunName, robot_node_name};
 use zenoh::Wait;
@@ -82,7 +82,12 @@ impl ZenohRadio {
     /// Declares a publisher to every robot of `peers` and waits until each has a subscriber
     /// (its inbox) or `deadline`; returns the robots whose inbox was not seen.
     pub fn open_links(&mut self, peers: &[RobotId], deadline: Instant) -> Vec<RobotId> {
-        self.prepare(peers, MessageKind::Gnn).ok();
+        let me = self.me;
+        for &j in peers.iter().filter(|&&j| j != me) {
+            if let Err(e) = self.link(j) {
+                tracing::warn!(peer = j, "could not declare a link: {e}");
+            }
+        }
         let mut pending: Vec<RobotId> = peers.iter().copied().filter(|&j| j != self.me).collect();
         loop {
             pending.retain(|j| {
@@ -188,16 +193,6 @@ impl Radio for ZenohRadio {
         into: &mut Vec<NeighbourMessage>,
     ) -> Result<(), RadioError> {
         receive_until(self, deadline, into)
-    }
-
-    fn prepare(&mut self, peers: &[RobotId], _kind: MessageKind) -> Result<(), RadioError> {
-        let me = self.me;
-        for &j in peers.iter().filter(|&&j| j != me) {
-            if let Err(e) = self.link(j) {
-                tracing::warn!(peer = j, "could not prepare a link: {e}");
-            }
-        }
-        Ok(())
     }
 
     fn sent(&self) -> MessagesSent {

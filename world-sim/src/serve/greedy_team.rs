@@ -4,7 +4,7 @@
 use super::{Received, ServeError, Team};
 use std::time::{Duration, Instant};
 use tracking::planner::greedy;
-use tracking::{ActionReport, CoverageTable, Detections, Primitive, RobotConfig};
+use tracking::{ActionReport, CoverageTable, Detections, Primitive, RobotConfig, RobotId};
 
 /// Every robot takes the centralized greedy's choice over all observations. Its decision
 /// and compute times are the greedy's time; it has no neighbours to wait for.
@@ -35,6 +35,7 @@ impl Team for GreedyTeam {
         step: u64,
         _weights_version: u32,
         detections: &[Detections],
+        _groups: &[Vec<RobotId>],
     ) -> Result<(), ServeError> {
         let start = Instant::now();
         let observations = detections.iter().map(|d| d.perceive(&self.config).0);

@@ -18,17 +18,19 @@ pub struct HostsTeam {
 
 impl HostsTeam {
     /// Opens world-sim's ports for a team of `robots` in `run` spread over `hosts`, joined
-    /// by `session`.
+    /// by `session`; the robots of world-sim's host are woken through a gate of
+    /// `wake_limit` ([`IpcTeam::open`]).
     pub fn open(
         session: &zenoh::Session,
         run: &RunName,
         robots: u32,
         hosts: Hosts,
+        wake_limit: u32,
     ) -> Result<HostsTeam, ServeError> {
         let (local, remote): (Vec<RobotId>, Vec<RobotId>) =
             (0..robots).partition(|&i| hosts.host_of(i) == SIM_HOST);
         let remote = ZenohTeam::open(session, run, &remote)?;
-        let local = IpcTeam::open(&run.on_host(SIM_HOST), &local)?;
+        let local = IpcTeam::open(&run.on_host(SIM_HOST), &local, wake_limit)?;
         Ok(HostsTeam { local, remote })
     }
 
@@ -60,7 +62,8 @@ impl ActionInbox for HostsTeam {
     }
 
     fn wait(&mut self, deadline: Instant) -> Result<(), ServeError> {
-        self.remote.wait(deadline, Some(self.local.wake_fd()))
+        let until = self.local.wait_until(deadline);
+        self.remote.wait(until, Some(self.local.wake_fd()))
     }
 }
 
@@ -70,9 +73,11 @@ impl Team for HostsTeam {
         step: u64,
         weights_version: u32,
         detections: &[Detections],
+        groups: &[Vec<RobotId>],
     ) -> Result<(), ServeError> {
         self.remote.observe(weights_version, detections)?;
-        self.local.observe(step, weights_version, detections)
+        self.local
+            .observe(step, weights_version, detections, groups)
     }
 
     fn collect(

@@ -2,6 +2,7 @@
 //! publisher and a notifier on its sensor's wake-up event; one action subscriber woken by the
 //! robots; one control publisher for stop.
 
+use super::wake_gate::WakeGate;
 use super::{ActionInbox, Received, ServeError, Team, collect_until, port_error};
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
@@ -32,6 +33,9 @@ pub struct IpcTeam {
     run_id: u64,
     _node: Node<Ipc>,
     robots: Vec<RobotPorts>,
+    /// `robots`' index of each robot id, `None` for a robot of another host.
+    slot_of: Vec<Option<usize>>,
+    gate: WakeGate,
     actions: Subscriber<Ipc, WireAction, ()>,
     wake: Listener<Ipc>,
     control: Publisher<Ipc, WireControl, ()>,
@@ -42,8 +46,9 @@ pub struct IpcTeam {
 
 impl IpcTeam {
     /// Creates world-sim's node and ports for the robots `robots` of `run` (those of its
-    /// host); refuses a run that already has a live world-sim.
-    pub fn open(run: &RunName, robots: &[RobotId]) -> Result<IpcTeam, ServeError> {
+    /// host), woken through a [`WakeGate`] of `wake_limit`; refuses a run that already has
+    /// a live world-sim.
+    pub fn open(run: &RunName, robots: &[RobotId], wake_limit: u32) -> Result<IpcTeam, ServeError> {
         if live_nodes(run)?.iter().any(|n| n == SIM_NODE) {
             return Err(ServeError::AlreadyServed(run.to_string()));
         }
@@ -84,7 +89,13 @@ impl IpcTeam {
             })
             .collect::<Result<Vec<_>, ServeError>>()?;
         let bundle = TeamBundle::open(&node, run)?;
+        let mut slot_of = vec![None; robots.iter().map(|r| r.id as usize + 1).max().unwrap_or(0)];
+        for (slot, r) in robots.iter().enumerate() {
+            slot_of[r.id as usize] = Some(slot);
+        }
         Ok(IpcTeam {
+            slot_of,
+            gate: WakeGate::new(wake_limit as usize),
             run_id: run.id(),
             bundle,
             _node: node,
@@ -132,6 +143,23 @@ impl IpcTeam {
         unsafe { self.wake.file_descriptor().native_handle() }
     }
 
+    /// The latest time to look for actions again when waiting until `deadline`: sooner
+    /// while robots wait to be woken.
+    pub(crate) fn wait_until(&self, deadline: Instant) -> Instant {
+        self.gate.wait_until(deadline)
+    }
+
+    /// Wakes the sensors of `robots` (robots of this host).
+    fn wake(&self, robots: &[RobotId]) {
+        for &id in robots {
+            if let Some(&Some(slot)) = self.slot_of.get(id as usize)
+                && let Err(e) = self.robots[slot].wake.notify()
+            {
+                tracing::warn!(robot = id, "could not wake: {e:?}");
+            }
+        }
+    }
+
     /// Consumes pending wake-ups without blocking.
     pub(crate) fn clear_wakes(&self) -> Result<(), ServeError> {
         self.wake
@@ -160,6 +188,7 @@ impl ActionInbox for IpcTeam {
         actions: &mut [Option<Received>],
     ) -> Result<u32, ServeError> {
         let mut late = 0;
+        let mut wake = Vec::new();
         while let Some(sample) = self
             .actions
             .receive()
@@ -174,13 +203,26 @@ impl ActionInbox for IpcTeam {
                     continue;
                 }
             };
+            let open = |actions: &[Option<Received>]| {
+                actions
+                    .get(action.robot as usize)
+                    .is_some_and(Option::is_none)
+            };
+            let was_open = open(actions);
             late += file_action(step, Received { action, at }, actions);
+            if was_open && !open(actions) {
+                wake.extend(self.gate.answered());
+            }
         }
+        wake.extend(self.gate.stalled(Instant::now()));
+        self.wake(&wake);
         Ok(late)
     }
 
     fn wait(&mut self, deadline: Instant) -> Result<(), ServeError> {
-        let left = deadline.saturating_duration_since(Instant::now());
+        let left = self
+            .wait_until(deadline)
+            .saturating_duration_since(Instant::now());
         wire::wait_for_wake(&self.wake, left, "wait for actions").map_err(ServeError::Wire)
     }
 }
@@ -191,12 +233,22 @@ impl Team for IpcTeam {
         _step: u64,
         weights_version: u32,
         detections: &[Detections],
+        groups: &[Vec<RobotId>],
     ) -> Result<(), ServeError> {
         self.bundle.step(weights_version)?;
-        for ports in &self.robots {
-            let Some(obs) = detections.get(ports.id as usize) else {
+        let here = |id: &RobotId| matches!(self.slot_of.get(*id as usize), Some(Some(_)));
+        let groups: Vec<Vec<RobotId>> = groups
+            .iter()
+            .map(|g| g.iter().copied().filter(here).collect::<Vec<_>>())
+            .filter(|g| !g.is_empty())
+            .collect();
+        for &id in groups.iter().flatten() {
+            let (Some(&Some(slot)), Some(obs)) =
+                (self.slot_of.get(id as usize), detections.get(id as usize))
+            else {
                 continue;
             };
+            let ports = &self.robots[slot];
             let repairs = encode_detections(
                 obs,
                 self.run_id,
@@ -216,10 +268,9 @@ impl Team for IpcTeam {
                 .send_copy(*self.scratch)
                 .map_err(|e| port_error("publish an observation", e))?;
             self.sent.local += 1;
-            if let Err(e) = ports.wake.notify() {
-                tracing::warn!(robot = obs.robot, "could not wake: {e:?}");
-            }
         }
+        let wake = self.gate.start(groups);
+        self.wake(&wake);
         Ok(())
     }
 

@@ -15,6 +15,8 @@ mod ipc;
 mod net;
 mod outputs;
 mod record;
+mod team;
+mod wake_gate;
 
 pub use episode::Episode;
 pub use greedy_team::{GreedyTeam, greedy_record};
@@ -23,6 +25,8 @@ pub use ipc::IpcTeam;
 pub use net::ZenohTeam;
 pub use outputs::{JsonLines, StepSink};
 pub use record::{RobotRecord, StepRecord, WorldSnapshot};
+pub(crate) use team::{ActionInbox, collect_until};
+pub use team::{Received, Team};
 
 use crate::view::{DEFAULT_ADDRESS, LiveView, LiveViewError};
 use crate::{Scenario, ScenarioError};
@@ -33,7 +37,7 @@ use std::time::{Duration, Instant};
 use tracking::action::micros;
 use tracking::planner::greedy;
 use tracking::rollout::TeamSwitch;
-use tracking::{ActionReport, Detections, MessagesSent, Primitive};
+use tracking::{Detections, Primitive};
 use wire::zenoh::{ZenohEndpoints, open_session};
 use wire::{Hosts, MAX_ROBOTS, RunName, WireError};
 
@@ -70,6 +74,12 @@ pub struct ServeArgs {
     /// address is printed on stderr, and on stdout as {"foxglove_address": ...}.
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = DEFAULT_ADDRESS)]
     pub foxglove: Option<SocketAddr>,
+    /// Wake the robots one group of talking robots at a time, the next group once fewer than
+    /// this many woken robots are still deciding (0: all at once). Set to the host's cores,
+    /// a robot's decision latency is what it would be with a core of its own, less queueing
+    /// behind unrelated robots; the team step grows by the gaps between groups.
+    #[arg(long, default_value_t = 0)]
+    pub wake_limit: u32,
     /// How long to wait for every robot to connect before the first step.
     #[arg(long, default_value_t = 30_000)]
     pub startup_timeout_ms: u64,
@@ -121,73 +131,6 @@ impl ServeError {
 
 pub(crate) fn port_error(what: &str, e: impl std::fmt::Debug) -> ServeError {
     ServeError::Wire(wire::iceoryx(what, e))
-}
-
-/// An action as world-sim received it.
-#[derive(Clone, Copy, Debug)]
-pub struct Received {
-    pub action: ActionReport,
-    pub at: Instant,
-}
-
-/// The robots, as world-sim sees them: something to hand observations to and collect
-/// actions from.
-pub trait Team {
-    /// Hands robot `i` its sensor readings `detections[i]` of `step`, at which the team
-    /// decides with weights `weights_version`.
-    fn observe(
-        &mut self,
-        step: u64,
-        weights_version: u32,
-        detections: &[Detections],
-    ) -> Result<(), ServeError>;
-
-    /// Fills `actions[i]` with robot `i`'s action of `step` until all are in or `deadline`;
-    /// returns how many actions of earlier steps arrived meanwhile.
-    fn collect(
-        &mut self,
-        step: u64,
-        deadline: Instant,
-        actions: &mut [Option<Received>],
-    ) -> Result<u32, ServeError>;
-
-    /// Tells every robot the episode is over after `last_step`.
-    fn stop(&mut self, last_step: u64) -> Result<(), ServeError>;
-
-    /// Observations sent and actions received so far, by transport.
-    fn messages(&self) -> MessagesSent {
-        MessagesSent::default()
-    }
-}
-
-/// Where a team's actions arrive, as [`collect_until`] drives it.
-pub(crate) trait ActionInbox {
-    /// Files the actions of `step` that have arrived into `actions`, without blocking;
-    /// returns how many actions of earlier steps arrived.
-    fn take_actions(
-        &mut self,
-        step: u64,
-        actions: &mut [Option<Received>],
-    ) -> Result<u32, ServeError>;
-    /// Blocks until an action may have arrived, at most until `deadline`.
-    fn wait(&mut self, deadline: Instant) -> Result<(), ServeError>;
-}
-
-/// [`Team::collect`] over `inbox`: until every robot answered or `deadline`.
-pub(crate) fn collect_until(
-    inbox: &mut impl ActionInbox,
-    step: u64,
-    deadline: Instant,
-    actions: &mut [Option<Received>],
-) -> Result<u32, ServeError> {
-    let mut late = 0;
-    loop {
-        late += inbox.take_actions(step, actions)?;
-        if actions.iter().all(Option::is_some) || Instant::now() >= deadline {
-            return Ok(late);
-        }
-        inbox.wait(deadline)?;
-    }
 }
 
 /// Totals of a served episode.
@@ -299,8 +242,9 @@ fn play_step(
     let mut slots: Vec<Option<Received>> = vec![None; n];
     let time_unix_ns = support::unix_time_ns();
     let messages_before = team.messages();
+    let groups = world.graph().components();
     let published = Instant::now();
-    team.observe(step, weights.version(), &detections)?;
+    team.observe(step, weights.version(), &detections, &groups)?;
     let late = team.collect(step, published + deadline, &mut slots)?;
     let messages = team.messages().since(messages_before);
     let actions: Vec<Primitive> = slots
@@ -390,13 +334,13 @@ fn serve(args: &ServeArgs) -> Result<EpisodeSummary, ServeError> {
     // a run known to be ours may have its record (re)written.
     if hosts.count() == 1 {
         let ids: Vec<u32> = (0..args.robots).collect();
-        let mut team = IpcTeam::open(&args.run, &ids)?;
+        let mut team = IpcTeam::open(&args.run, &ids, args.wake_limit)?;
         let mut outputs = Outputs::open(args)?;
         warn_absent(team.wait_ready(startup));
         return outputs.play(&mut episode, args.steps, pace, &mut team);
     }
     let session = open_session(&args.zenoh)?;
-    let mut team = HostsTeam::open(&session, &args.run, args.robots, hosts)?;
+    let mut team = HostsTeam::open(&session, &args.run, args.robots, hosts, args.wake_limit)?;
     let mut outputs = Outputs::open(args)?;
     warn_absent(team.wait_ready(startup));
     outputs.play(&mut episode, args.steps, pace, &mut team)
