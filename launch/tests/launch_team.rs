@@ -83,7 +83,6 @@ impl Scratch {
         }
     }
 
-    /// Nothing of the run is left: no process naming it, no iceoryx2 file.
     /// Launches a decent team of `robots` for `steps` with the launch file `file`, kills
     /// robot 2 once 3 steps are recorded, and returns the report of a launch that must
     /// succeed and complete.
@@ -102,6 +101,7 @@ impl Scratch {
         report
     }
 
+    /// Nothing of the run is left: no process naming it, no iceoryx2 file.
     fn assert_nothing_left(&self) {
         let left = processes_naming(&self.run);
         assert!(left.is_empty(), "processes left: {left:?}");

@@ -7,9 +7,10 @@
 //! formats its port factory, creates port files and a data segment): more than a step's
 //! compute, but far under a hop's deadline, so the first message to a new neighbour is
 //! late by that much and no more. Links opened ahead of need, to every robot in sensing
-//! range, cost more than they save: most sensed robots never come within communication
-//! range (docs/results.md, "Scale"). A robot told its whole team (`--link-all`) opens
-//! every link before its first step ([`crate::ipc::connect`] with peers).
+//! range (four times the area of communication range), were measured to cost more than
+//! they save on a crowded host (docs/results.md, "Scale"). A robot told its whole team
+//! (`--link-all`) opens every link before its first step ([`crate::ipc::connect`] with
+//! peers).
 
 use super::{IpcError, port_error};
 use crate::radio::{Inbox, Radio, RadioError, receive_until};

@@ -169,16 +169,33 @@ impl IpcTeam {
     }
 }
 
-/// Files `received` into its robot's slot if it is of `step` and the slot is empty; 1 if it
-/// is of an earlier step (late), else 0.
-pub(crate) fn file_action(step: u64, received: Received, actions: &mut [Option<Received>]) -> u32 {
+/// What [`file_action`] did with an action.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Filed {
+    /// Of an earlier step.
+    Late,
+    /// Filed into its robot's empty slot.
+    Taken,
+    /// A second answer, or of a robot outside the team.
+    Ignored,
+}
+
+/// Files `received` into its robot's slot if it is of `step` and the slot is empty.
+pub(crate) fn file_action(
+    step: u64,
+    received: Received,
+    actions: &mut [Option<Received>],
+) -> Filed {
     if received.action.step != step {
-        return 1;
+        return Filed::Late;
     }
-    if let Some(slot @ None) = actions.get_mut(received.action.robot as usize) {
-        *slot = Some(received);
+    match actions.get_mut(received.action.robot as usize) {
+        Some(slot @ None) => {
+            *slot = Some(received);
+            Filed::Taken
+        }
+        _ => Filed::Ignored,
     }
-    0
 }
 
 impl ActionInbox for IpcTeam {
@@ -203,15 +220,10 @@ impl ActionInbox for IpcTeam {
                     continue;
                 }
             };
-            let open = |actions: &[Option<Received>]| {
-                actions
-                    .get(action.robot as usize)
-                    .is_some_and(Option::is_none)
-            };
-            let was_open = open(actions);
-            late += file_action(step, Received { action, at }, actions);
-            if was_open && !open(actions) {
-                wake.extend(self.gate.answered());
+            match file_action(step, Received { action, at }, actions) {
+                Filed::Late => late += 1,
+                Filed::Taken => wake.extend(self.gate.answered()),
+                Filed::Ignored => {}
             }
         }
         wake.extend(self.gate.stalled(Instant::now()));

@@ -2,7 +2,7 @@
 //! per robot, one action mailbox, one control publisher, and world-sim's presence on the
 //! network (a second world-sim of the run is refused).
 
-use super::ipc::file_action;
+use super::ipc::{Filed, file_action};
 use super::{Received, ServeError};
 use std::time::Instant;
 use tracking::{Control, Detections, MessagesSent, RobotId};
@@ -113,7 +113,11 @@ impl ZenohTeam {
             self.sent.network += 1;
             self.sent.network_bytes += bytes.len() as u32;
             match decode_action(&bytes.to_bytes(), self.run_id) {
-                Ok(action) => late += file_action(step, Received { action, at }, actions),
+                Ok(action) => {
+                    late += u32::from(
+                        file_action(step, Received { action, at }, actions) == Filed::Late,
+                    )
+                }
                 Err(why) => tracing::warn!("action dropped: {why}"),
             }
         }
