@@ -75,6 +75,13 @@ pub struct Report {
     #[serde(default)]
     pub clean_part: CleanPart,
     pub decision_latency_us: Option<Quantiles>,
+    /// `decision_latency_us` of the robot-steps with a neighbour in range, which exchange
+    /// with it, and of those without: on a host with fewer cores than robots the two differ
+    /// by the neighbours' queueing, and the share of each moves the overall median.
+    #[serde(default)]
+    pub decision_latency_with_neighbours_us: Option<Quantiles>,
+    #[serde(default)]
+    pub decision_latency_alone_us: Option<Quantiles>,
     pub compute_us: Option<Quantiles>,
     pub wait_us: Option<Quantiles>,
     pub team_step_latency_us: Option<Quantiles>,
@@ -167,6 +174,8 @@ impl Report {
             foxglove_address: outcome.foxglove_address.clone(),
             clean_part: summary.clean,
             decision_latency_us: summary.decision_us,
+            decision_latency_with_neighbours_us: summary.decision_with_neighbours_us,
+            decision_latency_alone_us: summary.decision_alone_us,
             compute_us: summary.compute_us,
             wait_us: summary.wait_us,
             team_step_latency_us: summary.team_step_us,
@@ -307,6 +316,11 @@ impl Report {
         );
         for (name, q) in [
             ("decision (per robot)", &self.decision_latency_us),
+            (
+                "  with neighbours",
+                &self.decision_latency_with_neighbours_us,
+            ),
+            ("  alone", &self.decision_latency_alone_us),
             ("compute", &self.compute_us),
             ("waiting on neighbours", &self.wait_us),
             ("team step", &self.team_step_latency_us),
@@ -461,6 +475,7 @@ mod tests {
             "{table}"
         );
         assert!(table.contains("decision (per robot)"), "{table}");
+        assert!(table.contains("with neighbours"), "{table}");
     }
 
     #[test]

@@ -53,6 +53,10 @@ pub struct Summary {
     /// What the clean part of the run missed.
     pub clean: CleanPart,
     pub decision_us: Option<Quantiles>,
+    /// The decisions of robots with a neighbour in range, which include the exchanges.
+    pub decision_with_neighbours_us: Option<Quantiles>,
+    /// The decisions of robots alone: compute only.
+    pub decision_alone_us: Option<Quantiles>,
     pub compute_us: Option<Quantiles>,
     pub wait_us: Option<Quantiles>,
     pub team_step_us: Option<Quantiles>,
@@ -161,6 +165,8 @@ impl Summary {
 struct Accumulator {
     summary: Summary,
     decision: Latencies,
+    decision_with_neighbours: Latencies,
+    decision_alone: Latencies,
     compute: Latencies,
     wait: Latencies,
     team: Latencies,
@@ -234,6 +240,11 @@ impl Accumulator {
                 all.record(value);
                 mine[own].record(value);
             }
+            match robot.neighbours {
+                0 => &mut self.decision_alone,
+                _ => &mut self.decision_with_neighbours,
+            }
+            .record(robot.decision_us);
             let version = robot.weights_version;
             if !versions_this_step.contains(&version) {
                 versions_this_step.push(version);
@@ -253,6 +264,8 @@ impl Accumulator {
             (s.greedy_covered > 0).then(|| s.covered as f64 / s.greedy_covered as f64);
         s.decision_histogram_us = LogHistogram::of(&self.decision);
         s.decision_us = self.decision.quantiles();
+        s.decision_with_neighbours_us = self.decision_with_neighbours.quantiles();
+        s.decision_alone_us = self.decision_alone.quantiles();
         s.compute_us = self.compute.quantiles();
         s.wait_us = self.wait.quantiles();
         s.team_step_us = self.team.quantiles();
@@ -388,6 +401,34 @@ mod tests {
     fn a_step_with_two_versions_is_counted() {
         let line = r#"{"step": 0, "covered": 1, "greedy_covered": 1, "missing": [], "late": 0, "team_latency_us": 1, "actions": [0, 0], "robots": [{"id": 0, "decision_us": 1, "compute_us": 1, "wait_us": 0, "weights_version": 1, "neighbours": 0, "missed": 0}, {"id": 1, "decision_us": 1, "compute_us": 1, "wait_us": 0, "weights_version": 2, "neighbours": 0, "missed": 0}]}"#;
         assert_eq!(summarize(line).mixed_version_steps, 1);
+    }
+
+    #[test]
+    fn decisions_with_and_without_neighbours_are_summarized_apart() {
+        let robot = |id: u32, decision: f64, neighbours: u32| {
+            format!(
+                r#"{{"id": {id}, "decision_us": {decision}, "compute_us": 1, "wait_us": 0, "weights_version": 1, "neighbours": {neighbours}, "missed": 0}}"#
+            )
+        };
+        let robots = [
+            robot(0, 200.0, 1),
+            robot(1, 10.0, 0),
+            robot(2, 300.0, 2),
+            robot(3, 20.0, 0),
+            robot(4, 400.0, 1),
+        ];
+        let line = format!(
+            r#"{{"step": 0, "covered": 1, "greedy_covered": 1, "missing": [], "late": 0, "team_latency_us": 1, "actions": [0, 0, 0, 0, 0], "robots": [{}]}}"#,
+            robots.join(", ")
+        );
+        let s = summarize(&line);
+        let talking = s.decision_with_neighbours_us.unwrap();
+        assert_eq!(talking.count, 3);
+        assert_within_precision(&[talking.p50], &[300.0]);
+        let alone = s.decision_alone_us.unwrap();
+        assert_eq!((alone.count, alone.max), (2, 20.0));
+        assert_within_precision(&[alone.p50], &[10.0]);
+        assert_within_precision(&[s.decision_us.unwrap().p50], &[200.0]);
     }
 
     #[test]
