@@ -76,10 +76,11 @@ pub struct Report {
     pub clean_part: CleanPart,
     pub decision_latency_us: Option<Quantiles>,
     /// `decision_latency_us` of the robot-steps with a neighbour in range, which exchange
-    /// with it, and of those without: on a host with fewer cores than robots the two differ
-    /// by the neighbours' queueing, and the share of each moves the overall median.
+    /// with it. On a host with fewer cores than robots it differs from the steps alone by
+    /// the neighbours' queueing, and the share of each moves the overall median.
     #[serde(default)]
     pub decision_latency_with_neighbours_us: Option<Quantiles>,
+    /// `decision_latency_us` of the robot-steps without a neighbour in range: no exchange.
     #[serde(default)]
     pub decision_latency_alone_us: Option<Quantiles>,
     pub compute_us: Option<Quantiles>,
