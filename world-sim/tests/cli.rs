@@ -4,15 +4,15 @@ mod common;
 
 use common::world_sim;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
-/// A fresh scratch directory for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("world-sim-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("a scratch directory");
-    dir
+/// A fresh scratch directory for one test, removed when dropped.
+fn scratch(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("world-sim-cli-{name}-"))
+        .tempdir()
+        .expect("a scratch directory")
 }
 
 /// Asserts exit code 2, no panic, and one stderr line containing every one of `words`.
@@ -87,7 +87,8 @@ fn instance_prints_a_valid_instance_and_is_reproducible() {
 
 #[test]
 fn instance_out_writes_a_file_that_solve_reads() {
-    let dir = scratch("out");
+    let tmp = scratch("out");
+    let dir = tmp.path();
     let file = dir.join("i.json").display().to_string();
     let out = world_sim(&["instance", "--robots", "8", "--seed", "1", "--out", &file]);
     assert!(out.status.success());
@@ -104,8 +105,9 @@ fn instance_out_writes_a_file_that_solve_reads() {
 
 #[test]
 fn solve_prints_planner_actions_covered_and_seconds() {
-    let dir = scratch("solve");
-    let file = write(&dir, "good.json", GOOD);
+    let tmp = scratch("solve");
+    let dir = tmp.path();
+    let file = write(dir, "good.json", GOOD);
     let mut covered = std::collections::HashMap::new();
     for planner in ["optimum", "greedy", "decent", "myopic", "random"] {
         let out = world_sim(&[
@@ -142,7 +144,8 @@ fn solve_prints_planner_actions_covered_and_seconds() {
 
 #[test]
 fn compare_writes_the_json_schema() {
-    let dir = scratch("compare");
+    let tmp = scratch("compare");
+    let dir = tmp.path();
     let json = dir.join("r.json").display().to_string();
     let out = world_sim(&[
         "compare",
@@ -213,8 +216,9 @@ fn unknown_scenario_is_bad_input() {
 
 #[test]
 fn unknown_planner_is_bad_input() {
-    let dir = scratch("planner");
-    let file = write(&dir, "good.json", GOOD);
+    let tmp = scratch("planner");
+    let dir = tmp.path();
+    let file = write(dir, "good.json", GOOD);
     assert_bad_input(
         &world_sim(&["solve", "--instance", &file, "--planner", "best"]),
         &["best"],
@@ -253,8 +257,9 @@ fn empty_teams_and_bad_team_lists_are_bad_input() {
 
 #[test]
 fn robot_outside_the_map_is_bad_input() {
-    let dir = scratch("outside");
-    let file = write(&dir, "outside.json", &GOOD.replace("[5, 40]", "[5, 44]"));
+    let tmp = scratch("outside");
+    let dir = tmp.path();
+    let file = write(dir, "outside.json", &GOOD.replace("[5, 40]", "[5, 44]"));
     assert_bad_input(
         &world_sim(&["solve", "--instance", &file, "--planner", "greedy"]),
         &["outside.json", "robots[3]"],
@@ -263,9 +268,10 @@ fn robot_outside_the_map_is_bad_input() {
 
 #[test]
 fn wrong_field_types_are_bad_input() {
-    let dir = scratch("types");
+    let tmp = scratch("types");
+    let dir = tmp.path();
     let file = write(
-        &dir,
+        dir,
         "types.json",
         &GOOD.replace("\"width\": 44", "\"width\": \"wide\""),
     );
@@ -273,13 +279,13 @@ fn wrong_field_types_are_bad_input() {
         &world_sim(&["solve", "--instance", &file, "--planner", "greedy"]),
         &["types.json"],
     );
-    let file = write(&dir, "trunc.json", &GOOD[..40]);
+    let file = write(dir, "trunc.json", &GOOD[..40]);
     assert_bad_input(
         &world_sim(&["solve", "--instance", &file, "--planner", "greedy"]),
         &["trunc.json"],
     );
     let file = write(
-        &dir,
+        dir,
         "scenario.json",
         &GOOD.replace("\"paper\"", "\"nowhere\""),
     );
@@ -332,7 +338,8 @@ fn succeeds(args: &[&str]) -> Value {
 
 #[test]
 fn play_then_render_an_mcap_record_to_a_gif_and_pngs() {
-    let dir = scratch("render");
+    let tmp = scratch("render");
+    let dir = tmp.path();
     let record = dir.join("episode.mcap").display().to_string();
     let played = succeeds(&[
         "play", "--robots", "5", "--steps", "6", "--seed", "2", "--record", &record,
@@ -347,18 +354,18 @@ fn play_then_render_an_mcap_record_to_a_gif_and_pngs() {
     assert_eq!(rendered["png"].as_array().unwrap().len(), 3);
     assert!(std::fs::read(&gif).unwrap().starts_with(b"GIF89a"));
     assert!(dir.join("frames/step-00003.png").exists());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn a_bad_record_line_is_bad_input_naming_file_and_line() {
-    let dir = scratch("bad-record");
+    let tmp = scratch("bad-record");
+    let dir = tmp.path();
     let jsonl = dir.join("r.jsonl").display().to_string();
     succeeds(&["play", "--robots", "3", "--steps", "3", "--record", &jsonl]);
     let text = std::fs::read_to_string(&jsonl).unwrap();
     let mut lines: Vec<&str> = text.lines().collect();
     lines[1] = r#"{"step": 1, "covered": "many"}"#;
-    let bad = write(&dir, "bad.jsonl", &(lines.join("\n") + "\n"));
+    let bad = write(dir, "bad.jsonl", &(lines.join("\n") + "\n"));
     let gif = dir.join("e.gif").display().to_string();
     let out = world_sim(&["render", "--record", &bad, "--out", &gif]);
     assert_bad_input(&out, &["bad.jsonl", "line 2"]);
@@ -373,7 +380,6 @@ fn a_bad_record_line_is_bad_input_naming_file_and_line() {
     let missing = dir.join("none.jsonl").display().to_string();
     let out = world_sim(&["render", "--record", &missing, "--out", &gif]);
     assert_bad_input(&out, &["none.jsonl"]);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// The rest of the project's exit-code rule (README): 1 for a failure while running, and a
