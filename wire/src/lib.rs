@@ -52,5 +52,5 @@ pub use service::{
     open_wake, quiet_iceoryx_log, robot_node_name,
 };
 pub use team_bundle::TeamBundle;
-pub use wake::{termination_signal, wait_for_wake};
+pub use wake::{clear_wakes, listener_fd, termination_signal, wait_for_wake, wait_readable};
 pub use weights_port::{WeightsPublisher, WeightsService, open_weights, publish_weights};

@@ -69,6 +69,11 @@ pub enum WireError {
     OtherFormat { node: String, found: u32, ours: u32 },
     #[error("run `{run}` is in use by {alive} live iceoryx2 node(s)")]
     RunActive { run: String, alive: usize },
+    #[error("could not {what}: {source}")]
+    Wait {
+        what: String,
+        source: std::io::Error,
+    },
     #[error("could not remove {path}: {source}")]
     Io {
         path: std::path::PathBuf,

@@ -234,14 +234,12 @@ impl IpcRadio {
     /// The descriptor that is readable while a neighbour's wake-up is pending, so that a
     /// radio over two transports can wait on both at once ([`crate::HostRadio`]).
     pub(crate) fn wake_fd(&self) -> std::os::fd::RawFd {
-        use iceoryx2::prelude::FileDescriptorBased;
-        // SAFETY: the descriptor stays owned by the listener, which outlives every use.
-        unsafe { self.wake.file_descriptor().native_handle() }
+        wire::listener_fd(&self.wake)
     }
 
     /// Consumes pending wake-ups without blocking (after a wait on [`Self::wake_fd`]).
     pub(crate) fn clear_wakes(&self) -> Result<(), RadioError> {
-        self.wake.try_wait(|_| {}).map(drop).map_err(radio_error)
+        wire::clear_wakes(&self.wake, "wait for neighbours").map_err(radio_error)
     }
 
     /// Appends every message waiting in the inboxes to `into`.

@@ -94,27 +94,7 @@ impl Mailbox {
     /// Blocks until a sample is queued, `also` (another descriptor, an iceoryx2 listener's)
     /// is readable, or `deadline` passes. Samples are not taken.
     pub fn wait(&self, deadline: Instant, also: Option<RawFd>) -> Result<(), WireError> {
-        let mut fds = [self.shared.ready.as_raw_fd(), also.unwrap_or(-1)].map(|fd| libc::pollfd {
-            fd,
-            events: libc::POLLIN,
-            revents: 0,
-        });
-        let left = deadline.saturating_duration_since(Instant::now());
-        let timeout = libc::timespec {
-            tv_sec: left.as_secs() as libc::time_t,
-            tv_nsec: left.subsec_nanos() as libc::c_long,
-        };
-        // SAFETY: `fds` and `timeout` are valid for the call; a negative fd is ignored.
-        let n = unsafe { libc::ppoll(fds.as_mut_ptr(), 2, &timeout, std::ptr::null()) };
-        if n < 0 {
-            let e = std::io::Error::last_os_error();
-            if e.kind() != std::io::ErrorKind::Interrupted {
-                return Err(WireError::Zenoh {
-                    what: "wait for a sample".to_owned(),
-                    detail: e.to_string(),
-                });
-            }
-        }
-        Ok(())
+        let fds = [self.shared.ready.as_raw_fd(), also.unwrap_or(-1)];
+        crate::wait_readable(fds, deadline, "wait for a zenoh sample")
     }
 }

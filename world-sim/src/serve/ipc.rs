@@ -138,9 +138,7 @@ impl IpcTeam {
 
     /// The descriptor readable while a robot's wake-up is pending.
     pub(crate) fn wake_fd(&self) -> std::os::fd::RawFd {
-        use iceoryx2::prelude::FileDescriptorBased;
-        // SAFETY: the descriptor stays owned by the listener, which outlives every use.
-        unsafe { self.wake.file_descriptor().native_handle() }
+        wire::listener_fd(&self.wake)
     }
 
     /// The latest time to look for actions again when waiting until `deadline`: sooner
@@ -162,10 +160,7 @@ impl IpcTeam {
 
     /// Consumes pending wake-ups without blocking.
     pub(crate) fn clear_wakes(&self) -> Result<(), ServeError> {
-        self.wake
-            .try_wait(|_| {})
-            .map(drop)
-            .map_err(|e| port_error("wait for actions", e))
+        wire::clear_wakes(&self.wake, "wait for actions").map_err(ServeError::Wire)
     }
 }
 
