@@ -315,13 +315,30 @@ impl Report {
             "latency (us)            {:>10} {:>10} {:>10} {:>10}",
             "p50", "p90", "p99", "max"
         );
+        // The share of the robot-steps each kind of decision is: the overall median falls in
+        // the more common kind, and the two differ tenfold on a crowded host.
+        let share = |q: &Option<Quantiles>| {
+            let all = self
+                .decision_latency_us
+                .as_ref()
+                .map_or(0, |d| d.count)
+                .max(1);
+            q.as_ref().map_or(String::new(), |q| {
+                format!(" {:.0} %", 100.0 * q.count as f64 / all as f64)
+            })
+        };
+        let with_neighbours = format!(
+            "  with neighbours{}",
+            share(&self.decision_latency_with_neighbours_us)
+        );
+        let alone = format!("  alone{}", share(&self.decision_latency_alone_us));
         for (name, q) in [
             ("decision (per robot)", &self.decision_latency_us),
             (
-                "  with neighbours",
+                with_neighbours.as_str(),
                 &self.decision_latency_with_neighbours_us,
             ),
-            ("  alone", &self.decision_latency_alone_us),
+            (alone.as_str(), &self.decision_latency_alone_us),
             ("compute", &self.compute_us),
             ("waiting on neighbours", &self.wait_us),
             ("team step", &self.team_step_latency_us),
@@ -476,7 +493,13 @@ mod tests {
             "{table}"
         );
         assert!(table.contains("decision (per robot)"), "{table}");
-        assert!(table.contains("with neighbours"), "{table}");
+        assert!(table.contains("with neighbours 100 %"), "{table}");
+        assert!(
+            table
+                .lines()
+                .any(|l| l.trim_start().starts_with("alone") && l.ends_with("n/a")),
+            "{table}"
+        );
     }
 
     #[test]
