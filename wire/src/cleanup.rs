@@ -6,7 +6,8 @@
 //! service whose last user died mid-creation, for instance) carries the run's file prefix,
 //! so it is removed by name. A run with live nodes is never touched.
 
-use super::service::{Ipc, RunName, WireError, iceoryx};
+use super::error::{WireError, iceoryx};
+use super::service::{Ipc, RunName};
 use iceoryx2::node::{Node, NodeState, NodeView};
 use iceoryx2::prelude::{CallbackProgression, SemanticString};
 use std::path::{Path, PathBuf};

@@ -1,8 +1,9 @@
 //! A robot's inbox of GNN messages: the one topic whose payload is a slice, so that the wire
 //! carries whatever width the network sends.
 
+use crate::error::{WireError, iceoryx};
 use crate::payload::WireGnnHeader;
-use crate::service::{Ipc, RunName, Topic, WireError, iceoryx, if_created, with_limits};
+use crate::service::{Ipc, RunName, Topic, if_created, with_limits};
 use iceoryx2::node::Node;
 use iceoryx2::service::port_factory::publish_subscribe;
 use tracking::RobotId;

@@ -24,6 +24,7 @@
 mod cleanup;
 mod clock;
 mod convert;
+mod error;
 mod gnn_inbox;
 mod hosts;
 mod payload;
@@ -43,13 +44,14 @@ pub use convert::{
     decode_detections, decode_gnn, decode_weights, encode_action, encode_control, encode_coverage,
     encode_detections, encode_gnn, encode_weights_header,
 };
+pub use error::{WireError, iceoryx};
 pub use gnn_inbox::{GNN_INITIAL_VECTOR, GnnInbox, open_existing_gnn_inbox, open_gnn_inbox};
 pub use hosts::{Hosts, SIM_HOST};
 pub use payload::*;
 pub use service::{
     COORDINATOR_NODE, EventLimits, EventService, Ipc, PubSub, PubSubLimits, RECORDER_NODE, RunName,
-    SIM_NODE, Topic, Wake, WireError, iceoryx, open_existing_topic, open_existing_wake, open_topic,
-    open_wake, quiet_iceoryx_log, robot_node_name,
+    SIM_NODE, Topic, Wake, open_existing_topic, open_existing_wake, open_topic, open_wake,
+    quiet_iceoryx_log, robot_node_name,
 };
 pub use team_bundle::TeamBundle;
 pub use wake::{clear_wakes, listener_fd, termination_signal, wait_for_wake, wait_readable};

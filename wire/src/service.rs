@@ -11,6 +11,7 @@
 //! alone, decided once in [`Topic::limits`] and [`Wake::limits`].
 
 use super::payload::MAX_ROBOTS;
+use crate::error::{WireError, iceoryx};
 use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeBuilder};
 use iceoryx2::prelude::{FileName, NodeName, Path, SemanticString, ServiceName, ZeroCopySend};
@@ -50,49 +51,7 @@ pub fn robot_node_name(id: RobotId) -> String {
 /// Nodes a service admits: every robot, world-sim, the launcher, a coordinator, respawns.
 const MAX_NODES: usize = MAX_ROBOTS + 8;
 /// Longest run name: keeps every file name well under `NAME_MAX`.
-const MAX_RUN_NAME: usize = 48;
-
-/// Errors of naming, opening and cleaning up a run's services.
-#[derive(Debug, thiserror::Error)]
-pub enum WireError {
-    #[error("run name `{0}` must be 1 to {MAX_RUN_NAME} characters of A-Z, a-z, 0-9, `-` and `_`")]
-    BadRunName(String),
-    #[error("iceoryx2 could not {what}: {detail}")]
-    Iceoryx { what: String, detail: String },
-    #[error("zenoh could not {what}: {detail}")]
-    Zenoh { what: String, detail: String },
-    #[error("run `{run}` already has a live `{node}` on the zenoh network")]
-    NodeTaken { run: String, node: String },
-    #[error(
-        "`{node}` speaks wire format v{found}, this build v{ours}: build every process from one version"
-    )]
-    OtherFormat { node: String, found: u32, ours: u32 },
-    #[error("run `{run}` is in use by {alive} live iceoryx2 node(s)")]
-    RunActive { run: String, alive: usize },
-    #[error("could not {what}: {source}")]
-    Wait {
-        what: String,
-        source: std::io::Error,
-    },
-    #[error("could not remove {path}: {source}")]
-    Io {
-        path: std::path::PathBuf,
-        source: std::io::Error,
-    },
-    #[error("cannot read {path} to look for a run's files: {source}")]
-    Unreadable {
-        path: std::path::PathBuf,
-        source: std::io::Error,
-    },
-}
-
-/// An iceoryx2 failure to `what`: the one error every process's ports report.
-pub fn iceoryx(what: impl Into<String>, detail: impl Debug) -> WireError {
-    WireError::Iceoryx {
-        what: what.into(),
-        detail: format!("{detail:?}"),
-    }
-}
+pub(crate) const MAX_RUN_NAME: usize = 48;
 
 /// A validated run name and the host whose iceoryx2 domain a process uses, and everything
 /// derived from them.

@@ -56,13 +56,15 @@ pub fn wait_readable<const N: usize>(
             std::ptr::null(),
         )
     };
-    let error = std::io::Error::last_os_error();
-    match n < 0 && error.kind() != std::io::ErrorKind::Interrupted {
-        true => Err(WireError::Wait {
+    if n >= 0 {
+        return Ok(());
+    }
+    match std::io::Error::last_os_error() {
+        e if e.kind() == std::io::ErrorKind::Interrupted => Ok(()),
+        source => Err(WireError::Wait {
             what: what.to_owned(),
-            source: error,
+            source,
         }),
-        false => Ok(()),
     }
 }
 

@@ -1,0 +1,47 @@
+//! The one error type of the wire: naming, opening, waiting on and cleaning up a run's
+//! services, over iceoryx2 or zenoh.
+
+use crate::service::MAX_RUN_NAME;
+use std::fmt::Debug;
+
+/// Errors of naming, opening and cleaning up a run's services.
+#[derive(Debug, thiserror::Error)]
+pub enum WireError {
+    #[error("run name `{0}` must be 1 to {MAX_RUN_NAME} characters of A-Z, a-z, 0-9, `-` and `_`")]
+    BadRunName(String),
+    #[error("iceoryx2 could not {what}: {detail}")]
+    Iceoryx { what: String, detail: String },
+    #[error("zenoh could not {what}: {detail}")]
+    Zenoh { what: String, detail: String },
+    #[error("run `{run}` already has a live `{node}` on the zenoh network")]
+    NodeTaken { run: String, node: String },
+    #[error(
+        "`{node}` speaks wire format v{found}, this build v{ours}: build every process from one version"
+    )]
+    OtherFormat { node: String, found: u32, ours: u32 },
+    #[error("run `{run}` is in use by {alive} live iceoryx2 node(s)")]
+    RunActive { run: String, alive: usize },
+    #[error("could not {what}: {source}")]
+    Wait {
+        what: String,
+        source: std::io::Error,
+    },
+    #[error("could not remove {path}: {source}")]
+    Io {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
+    #[error("cannot read {path} to look for a run's files: {source}")]
+    Unreadable {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
+}
+
+/// An iceoryx2 failure to `what`: the one error every process's ports report.
+pub fn iceoryx(what: impl Into<String>, detail: impl Debug) -> WireError {
+    WireError::Iceoryx {
+        what: what.into(),
+        detail: format!("{detail:?}"),
+    }
+}
