@@ -6,26 +6,25 @@
 //! target/release/examples/link_cost 200
 //! ```
 //!
-//! One process plays both sides: an owner creates N inboxes and wake-up events, a sender
+//! One process plays both sides: an owner creates N inboxes and binds N radio wake-ups, a sender
 //! opens a link to each, then sends one message over every link. Times are means per link.
 
 use iceoryx2::node::Node;
-use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use std::error::Error;
+use std::os::unix::net::SocketAddr;
 use std::time::{Duration, Instant};
 use wire::{
-    Ipc, RunName, Wake, WireGnnHeader, cleanup_run, open_existing_gnn_inbox, open_existing_wake,
-    open_gnn_inbox, open_wake, quiet_iceoryx_log,
+    Ipc, RadioWaker, RadioWakes, RunName, WireGnnHeader, cleanup_run, open_existing_gnn_inbox,
+    open_gnn_inbox, quiet_iceoryx_log, radio_wake_address, wait_readable,
 };
 
-type Link = (Notifier<Ipc>, Publisher<Ipc, [f32], WireGnnHeader>);
+type Link = (SocketAddr, Publisher<Ipc, [f32], WireGnnHeader>);
 
 /// Time spent in each part of opening the links, summed over them.
 #[derive(Default)]
 struct Parts {
-    wake_service: Duration,
-    notifier: Duration,
+    wake_address: Duration,
     inbox_service: Duration,
     publisher: Duration,
 }
@@ -56,24 +55,30 @@ fn measure(run: &RunName, links: u32) -> Result<(), Box<dyn Error>> {
     for i in 0..links {
         let inbox = open_gnn_inbox(&owner, run, i)?;
         let subscriber = inbox.subscriber_builder().create()?;
-        let wake = open_wake(&owner, run, Wake::Radio(i))?;
-        let listener = wake.listener_builder().create()?;
-        inboxes.push((inbox, subscriber, wake, listener));
+        let wakes = RadioWakes::bind(run, i)?;
+        inboxes.push((inbox, subscriber, wakes));
     }
+    let waker = RadioWaker::new()?;
     let mut parts = Parts::default();
     let opened = (0..links)
         .map(|i| open_link(&sender, run, i, &mut parts))
         .collect::<Result<Vec<Link>, _>>()?;
     let (mut send, mut receive) = (Duration::ZERO, Duration::ZERO);
-    for ((notifier, publisher), (_, subscriber, _, _)) in opened.iter().zip(&inboxes) {
+    for ((address, publisher), (_, subscriber, wakes)) in opened.iter().zip(&inboxes) {
         timed(&mut send, || -> Result<(), Box<dyn Error>> {
             publisher
                 .loan_slice_uninit(64)?
                 .write_from_fn(|_| 1.0)
                 .send()?;
-            notifier.notify()?;
+            waker.wake(address)?;
             Ok(())
         })?;
+        wait_readable(
+            [wakes.fd()],
+            Instant::now() + Duration::from_secs(5),
+            "wait",
+        )?;
+        wakes.clear()?;
         let got = timed(&mut receive, || subscriber.receive())?;
         if got.is_none() {
             return Err("a message sent over a new link did not arrive".into());
@@ -82,17 +87,16 @@ fn measure(run: &RunName, links: u32) -> Result<(), Box<dyn Error>> {
     let per_link = |d: Duration| d.as_secs_f64() * 1e6 / f64::from(links);
     println!("opening a link, mean of {links} (us):");
     println!(
-        "  wake-up event service  {:7.1}",
-        per_link(parts.wake_service)
+        "  wake-up address        {:7.1}",
+        per_link(parts.wake_address)
     );
-    println!("  notifier               {:7.1}", per_link(parts.notifier));
     println!(
         "  inbox service          {:7.1}",
         per_link(parts.inbox_service)
     );
     println!("  publisher              {:7.1}", per_link(parts.publisher));
     println!(
-        "first message: send + notify {:.1}, receive {:.1}",
+        "first message: send + wake {:.1}, receive {:.1}",
         per_link(send),
         per_link(receive)
     );
@@ -105,11 +109,7 @@ fn open_link(
     to: u32,
     parts: &mut Parts,
 ) -> Result<Link, Box<dyn Error>> {
-    let wake = timed(&mut parts.wake_service, || {
-        open_existing_wake(sender, run, Wake::Radio(to))
-    })?
-    .ok_or("no wake-up event")?;
-    let notifier = timed(&mut parts.notifier, || wake.notifier_builder().create())?;
+    let address = timed(&mut parts.wake_address, || radio_wake_address(run, to))?;
     let inbox = timed(&mut parts.inbox_service, || {
         open_existing_gnn_inbox(sender, run, to)
     })?
@@ -117,5 +117,5 @@ fn open_link(
     let publisher = timed(&mut parts.publisher, || {
         inbox.publisher_builder().initial_max_slice_len(64).create()
     })?;
-    Ok((notifier, publisher))
+    Ok((address, publisher))
 }

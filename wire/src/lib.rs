@@ -15,11 +15,14 @@
 //! | `tt/R/robot/i/wake-sensor` | event | world-sim -> robot i, after an observation or stop |
 //! | `tt/R/robot/i/coverage` | [`WireCoverage`] | neighbours -> robot i (decent) |
 //! | `tt/R/robot/i/gnn` | `[f32]` + [`WireGnnHeader`] | neighbours -> robot i (gnn); the vector as wide as the network's layer |
-//! | `tt/R/robot/i/wake-radio` | event | neighbours -> robot i, after a message |
 //! | `tt/R/action` | [`WireAction`] | robots -> world-sim |
 //! | `tt/R/wake-sim` | event | robots -> world-sim, after an action |
 //! | `tt/R/control` | [`WireControl`] | world-sim -> robots (stop) |
 //! | `tt/R/weights` | `[u8]` + [`WireWeightsHeader`] | coordinator -> robots; the team's bundle for late joiners ([`TeamBundle`]) |
+//!
+//! A neighbour wakes robot i after a message with a datagram to i's [`RadioWakes`] (a name in
+//! the abstract socket namespace, not an iceoryx2 event), so that waking a new neighbour
+//! costs no port.
 
 mod cleanup;
 mod clock;
@@ -28,6 +31,7 @@ mod error;
 mod gnn_inbox;
 mod hosts;
 mod payload;
+mod radio_wake;
 mod service;
 mod team_bundle;
 mod wake;
@@ -48,6 +52,7 @@ pub use error::{WireError, iceoryx};
 pub use gnn_inbox::{GNN_INITIAL_VECTOR, GnnInbox, open_existing_gnn_inbox, open_gnn_inbox};
 pub use hosts::{Hosts, SIM_HOST};
 pub use payload::*;
+pub use radio_wake::{RadioWaker, RadioWakes, radio_wake_address};
 pub use service::{
     COORDINATOR_NODE, EventLimits, EventService, Ipc, PubSub, PubSubLimits, RECORDER_NODE, RunName,
     SIM_NODE, Topic, Wake, open_existing_topic, open_existing_wake, open_topic, open_wake,

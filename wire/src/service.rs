@@ -211,8 +211,6 @@ pub enum Topic {
 pub enum Wake {
     /// Robot `i`'s sensor: a new observation or a control message.
     Sensor(RobotId),
-    /// Robot `i`'s radio: a neighbour's message.
-    Radio(RobotId),
     /// world-sim: an action.
     Sim,
 }
@@ -291,7 +289,7 @@ impl Wake {
                 listeners: 2,
                 nodes: MAX_NODES,
             },
-            Wake::Radio(_) | Wake::Sim => EventLimits {
+            Wake::Sim => EventLimits {
                 notifiers: MAX_NODES,
                 listeners: 2,
                 nodes: MAX_NODES,
@@ -302,7 +300,6 @@ impl Wake {
     fn path(self, run: &RunName) -> Result<ServiceName, WireError> {
         match self {
             Wake::Sensor(i) => run.service_name(format_args!("robot/{i}/wake-sensor")),
-            Wake::Radio(i) => run.service_name(format_args!("robot/{i}/wake-radio")),
             Wake::Sim => run.service_name(format_args!("wake-sim")),
         }
     }

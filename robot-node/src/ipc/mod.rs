@@ -2,8 +2,9 @@
 //! [`Actuator`](crate::Actuator): one robot process on a host shared with world-sim and
 //! its team. Services, payloads and limits come from the `wire` crate.
 //!
-//! Every wait blocks on an iceoryx2 event listener (no spinning): world-sim wakes a robot's
-//! sensor after publishing its observation, a neighbour wakes its radio after sending.
+//! Every wait blocks (no spinning): on an iceoryx2 event listener that world-sim notifies
+//! after publishing the robot's observation, and on the robot's [`wire::RadioWakes`], which
+//! a neighbour rings after sending it a message.
 
 mod actuator;
 mod radio;

@@ -1,9 +1,9 @@
-//! Neighbour messages over iceoryx2: every robot has an inbox per message kind and a wake-up
-//! event; a sender opens a publisher on a neighbour's inbox the first time it sends it a
-//! message and keeps it for the episode; a GNN publisher is opened again, wider, the first
-//! time the network sends a wider vector.
+//! Neighbour messages over iceoryx2: every robot has an inbox per message kind; a sender
+//! opens a publisher on a neighbour's inbox the first time it sends it a message and keeps
+//! it for the episode, and rings the neighbour's [`RadioWakes`] after each message; a GNN
+//! publisher is opened again, wider, the first time the network sends a wider vector.
 //!
-//! Opening a link costs 0.25-1 ms of CPU (iceoryx2 reads the service's static config,
+//! Opening a link costs 0.15-0.7 ms of CPU (iceoryx2 reads the service's static config,
 //! formats its port factory, creates port files and a data segment): more than a step's
 //! compute, but far under a hop's deadline, so the first message to a new neighbour is
 //! late by that much and no more. Links opened ahead of need, to every robot in sensing
@@ -15,18 +15,17 @@
 use super::{IpcError, port_error};
 use crate::radio::{Inbox, Radio, RadioError, receive_until};
 use iceoryx2::node::Node;
-use iceoryx2::port::listener::Listener;
-use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use std::collections::HashMap;
+use std::os::unix::net::SocketAddr;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 use tracking::{MessageKind, MessagesSent, NeighbourMessage, RobotId};
 use wire::{
-    GNN_INITIAL_VECTOR, Ipc, RunName, Topic, Wake, WireCoverage, WireGnnHeader, decode_coverage,
-    decode_gnn, encode_coverage, encode_gnn, open_existing_gnn_inbox, open_existing_topic,
-    open_existing_wake, open_gnn_inbox, open_topic, open_wake,
+    GNN_INITIAL_VECTOR, Ipc, RadioWaker, RadioWakes, RunName, Topic, WireCoverage, WireGnnHeader,
+    decode_coverage, decode_gnn, encode_coverage, encode_gnn, open_existing_gnn_inbox,
+    open_existing_topic, open_gnn_inbox, open_topic, radio_wake_address,
 };
 
 /// How often [`IpcRadio::open_links`] looks again for inboxes that do not exist yet.
@@ -66,7 +65,8 @@ struct Link {
     /// step, since a neighbour that has not received since connects to a publisher (and
     /// so receives what it sent) only while it exists.
     retired: Option<(GnnPublisher, u64)>,
-    wake: Option<Notifier<Ipc>>,
+    /// Where the neighbour's [`RadioWakes`] listen.
+    wake: Option<SocketAddr>,
 }
 
 pub struct IpcRadio {
@@ -75,7 +75,8 @@ pub struct IpcRadio {
     me: RobotId,
     coverage_in: Subscriber<Ipc, WireCoverage, ()>,
     gnn_in: Subscriber<Ipc, [f32], WireGnnHeader>,
-    wake: Listener<Ipc>,
+    wakes: RadioWakes,
+    waker: RadioWaker,
     links: HashMap<RobotId, Link>,
     /// The widest vector sent so far: a GNN publisher is opened with room for it, rounded
     /// up to a power of two so that a network whose widths vary reopens few times.
@@ -100,30 +101,22 @@ impl IpcRadio {
             .subscriber_builder()
             .create()
             .map_err(|e| port_error("subscribe to the gnn inbox", e))?;
-        let wake = open_wake(&node, run, Wake::Radio(me))?
-            .listener_builder()
-            .create()
-            .map_err(|e| port_error("listen for neighbours", e))?;
+        let wakes = RadioWakes::bind(run, me)?;
+        let waker = RadioWaker::new()?;
         Ok(IpcRadio {
             node,
             run: run.clone(),
             me,
             coverage_in,
             gnn_in,
-            wake,
+            wakes,
+            waker,
             links: HashMap::new(),
             widest: GNN_INITIAL_VECTOR,
             step: 0,
             coverage_out: Box::new(WireCoverage::empty()),
             sent: MessagesSent::default(),
         })
-    }
-
-    /// The link to `to`, with a publisher of `kind`, opened (and the inbox created) if
-    /// needed.
-    fn link(&mut self, to: RobotId, kind: MessageKind) -> Result<&mut Link, IpcError> {
-        self.open_link(to, kind, Opening::OrCreate)?;
-        Ok(self.links.entry(to).or_default())
     }
 
     /// Opens the link to `to` for `kind` unless it is open; whether it is open now (with
@@ -136,19 +129,7 @@ impl IpcRadio {
     ) -> Result<bool, IpcError> {
         let link = self.links.entry(to).or_default();
         if link.wake.is_none() {
-            let service = match opening {
-                Opening::OrCreate => Some(open_wake(&self.node, &self.run, Wake::Radio(to))?),
-                Opening::Existing => open_existing_wake(&self.node, &self.run, Wake::Radio(to))?,
-            };
-            let Some(service) = service else {
-                return Ok(false);
-            };
-            link.wake = Some(
-                service
-                    .notifier_builder()
-                    .create()
-                    .map_err(|e| port_error("create a neighbour notifier", e))?,
-            );
+            link.wake = Some(radio_wake_address(&self.run, to)?);
         }
         let (node, run, widest) = (&self.node, &self.run, self.widest);
         if link.gnn.as_ref().is_some_and(|g| g.capacity < widest) {
@@ -234,12 +215,12 @@ impl IpcRadio {
     /// The descriptor that is readable while a neighbour's wake-up is pending, so that a
     /// radio over two transports can wait on both at once ([`crate::HostRadio`]).
     pub(crate) fn wake_fd(&self) -> std::os::fd::RawFd {
-        wire::listener_fd(&self.wake)
+        self.wakes.fd()
     }
 
     /// Consumes pending wake-ups without blocking (after a wait on [`Self::wake_fd`]).
     pub(crate) fn clear_wakes(&self) -> Result<(), RadioError> {
-        wire::clear_wakes(&self.wake, "wait for neighbours").map_err(radio_error)
+        self.wakes.clear().map_err(radio_error)
     }
 
     /// Appends every message waiting in the inboxes to `into`.
@@ -267,8 +248,9 @@ impl Inbox for IpcRadio {
     }
 
     fn wait(&mut self, deadline: Instant) -> Result<(), RadioError> {
-        let left = deadline.saturating_duration_since(Instant::now());
-        wire::wait_for_wake(&self.wake, left, "wait for neighbours").map_err(radio_error)
+        wire::wait_readable([self.wakes.fd()], deadline, "wait for neighbours")
+            .map_err(radio_error)?;
+        self.clear_wakes()
     }
 }
 
@@ -311,13 +293,11 @@ impl Radio for IpcRadio {
             if j == self.me {
                 continue;
             }
-            let link = match self.link(j, kind) {
-                Ok(link) => link,
-                Err(e) => {
-                    tracing::warn!(neighbour = j, "no link: {e}");
-                    continue;
-                }
-            };
+            if let Err(e) = self.open_link(j, kind, Opening::OrCreate) {
+                tracing::warn!(neighbour = j, "no link: {e}");
+                continue;
+            }
+            let link = &self.links[&j];
             let sent = match message {
                 NeighbourMessage::Coverage(_) => link.coverage.as_ref().map(|p| {
                     p.send_copy(coverage)
@@ -330,8 +310,8 @@ impl Radio for IpcRadio {
                 tracing::warn!(neighbour = j, "send failed: {e}");
                 continue;
             }
-            if let Some(Err(e)) = link.wake.as_ref().map(|n| n.notify()) {
-                tracing::warn!(neighbour = j, "wake failed: {e:?}");
+            if let Some(Err(e)) = link.wake.as_ref().map(|a| self.waker.wake(a)) {
+                tracing::warn!(neighbour = j, "wake failed: {e}");
             }
             self.sent.local += 1;
         }
