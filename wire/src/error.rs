@@ -26,6 +26,12 @@ pub enum WireError {
         what: String,
         source: std::io::Error,
     },
+    /// A socket or shared file of the run that the system refused.
+    #[error("could not {what}: {source}")]
+    Os {
+        what: String,
+        source: std::io::Error,
+    },
     #[error("could not remove {path}: {source}")]
     Io {
         path: std::path::PathBuf,

@@ -28,7 +28,7 @@ fn name(run: &RunName, robot: RobotId) -> String {
 /// The address a neighbour rings to wake robot `robot` of `run`.
 pub fn radio_wake_address(run: &RunName, robot: RobotId) -> Result<SocketAddr, WireError> {
     let name = name(run, robot);
-    SocketAddr::from_abstract_name(name.as_bytes()).map_err(|source| WireError::Wait {
+    SocketAddr::from_abstract_name(name.as_bytes()).map_err(|source| WireError::Os {
         what: format!("name the radio wake-ups `{name}`"),
         source,
     })
@@ -44,7 +44,7 @@ impl RadioWakes {
     /// same robot started twice).
     pub fn bind(run: &RunName, robot: RobotId) -> Result<RadioWakes, WireError> {
         let address = radio_wake_address(run, robot)?;
-        let socket = UnixDatagram::bind_addr(&address).map_err(|source| WireError::Wait {
+        let socket = UnixDatagram::bind_addr(&address).map_err(|source| WireError::Os {
             what: match source.kind() {
                 ErrorKind::AddrInUse => format!(
                     "listen for robot {robot}'s neighbours: run `{run}` already has a live `{}` on this host",
@@ -56,7 +56,7 @@ impl RadioWakes {
         })?;
         socket
             .set_nonblocking(true)
-            .map_err(|source| WireError::Wait {
+            .map_err(|source| WireError::Os {
                 what: "make the radio wake-ups non-blocking".to_owned(),
                 source,
             })?;
@@ -77,7 +77,7 @@ impl RadioWakes {
                 Err(e) if e.kind() == ErrorKind::WouldBlock => return Ok(()),
                 Err(e) if e.kind() == ErrorKind::Interrupted => {}
                 Err(source) => {
-                    return Err(WireError::Wait {
+                    return Err(WireError::Os {
                         what: "read the radio wake-ups".to_owned(),
                         source,
                     });
@@ -94,13 +94,13 @@ pub struct RadioWaker {
 
 impl RadioWaker {
     pub fn new() -> Result<RadioWaker, WireError> {
-        let socket = UnixDatagram::unbound().map_err(|source| WireError::Wait {
+        let socket = UnixDatagram::unbound().map_err(|source| WireError::Os {
             what: "open a socket to wake neighbours".to_owned(),
             source,
         })?;
         socket
             .set_nonblocking(true)
-            .map_err(|source| WireError::Wait {
+            .map_err(|source| WireError::Os {
                 what: "make the neighbour waker non-blocking".to_owned(),
                 source,
             })?;
