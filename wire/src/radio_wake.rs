@@ -9,7 +9,8 @@
 //! to the receiver's name from one socket of its own, so a new neighbour costs nothing to
 //! wake. An abstract name is no file: it goes with the process that bound it, so a dead run
 //! leaves nothing behind, and a second process with the same robot id of the same run is
-//! refused.
+//! refused. Abstract names belong to a network namespace: the robots of one host domain
+//! share one, as they share `/dev/shm`.
 
 use crate::error::WireError;
 use crate::service::RunName;
