@@ -2,8 +2,8 @@
 //! zenoh to the others.
 //!
 //! One thread waits on both transports at once: the zenoh inbox signals an eventfd, the
-//! iceoryx2 inbox its listener's descriptor, and one `ppoll` covers the two (see
-//! `wire::zenoh::Mailbox`).
+//! neighbours of the robot's host ring its [`wire::RadioWakes`], and one `ppoll` covers the
+//! two (see `wire::zenoh::Mailbox`).
 
 use crate::ipc::IpcRadio;
 use crate::net::ZenohRadio;

@@ -12,19 +12,18 @@
 use iceoryx2::node::Node;
 use iceoryx2::port::publisher::Publisher;
 use std::error::Error;
-use std::os::unix::net::SocketAddr;
 use std::time::{Duration, Instant};
 use wire::{
     Ipc, RadioWaker, RadioWakes, RunName, WireGnnHeader, cleanup_run, open_existing_gnn_inbox,
-    open_gnn_inbox, quiet_iceoryx_log, radio_wake_address, wait_readable,
+    open_gnn_inbox, quiet_iceoryx_log, wait_readable,
 };
 
-type Link = (SocketAddr, Publisher<Ipc, [f32], WireGnnHeader>);
+type Link = (RadioWaker, Publisher<Ipc, [f32], WireGnnHeader>);
 
 /// Time spent in each part of opening the links, summed over them.
 #[derive(Default)]
 struct Parts {
-    wake_address: Duration,
+    waker: Duration,
     inbox_service: Duration,
     publisher: Duration,
 }
@@ -58,19 +57,18 @@ fn measure(run: &RunName, links: u32) -> Result<(), Box<dyn Error>> {
         let wakes = RadioWakes::bind(run, i)?;
         inboxes.push((inbox, subscriber, wakes));
     }
-    let waker = RadioWaker::new()?;
     let mut parts = Parts::default();
     let opened = (0..links)
         .map(|i| open_link(&sender, run, i, &mut parts))
         .collect::<Result<Vec<Link>, _>>()?;
     let (mut send, mut receive) = (Duration::ZERO, Duration::ZERO);
-    for ((address, publisher), (_, subscriber, wakes)) in opened.iter().zip(&inboxes) {
+    for ((waker, publisher), (_, subscriber, wakes)) in opened.iter().zip(&inboxes) {
         timed(&mut send, || -> Result<(), Box<dyn Error>> {
             publisher
                 .loan_slice_uninit(64)?
                 .write_from_fn(|_| 1.0)
                 .send()?;
-            waker.wake(address)?;
+            waker.wake()?;
             Ok(())
         })?;
         wait_readable(
@@ -86,10 +84,7 @@ fn measure(run: &RunName, links: u32) -> Result<(), Box<dyn Error>> {
     }
     let per_link = |d: Duration| d.as_secs_f64() * 1e6 / f64::from(links);
     println!("opening a link, mean of {links} (us):");
-    println!(
-        "  wake-up address        {:7.1}",
-        per_link(parts.wake_address)
-    );
+    println!("  neighbour's waker      {:7.1}", per_link(parts.waker));
     println!(
         "  inbox service          {:7.1}",
         per_link(parts.inbox_service)
@@ -109,7 +104,7 @@ fn open_link(
     to: u32,
     parts: &mut Parts,
 ) -> Result<Link, Box<dyn Error>> {
-    let address = timed(&mut parts.wake_address, || radio_wake_address(run, to))?;
+    let waker = timed(&mut parts.waker, || RadioWaker::new(run, to))?;
     let inbox = timed(&mut parts.inbox_service, || {
         open_existing_gnn_inbox(sender, run, to)
     })?
@@ -117,5 +112,5 @@ fn open_link(
     let publisher = timed(&mut parts.publisher, || {
         inbox.publisher_builder().initial_max_slice_len(64).create()
     })?;
-    Ok((address, publisher))
+    Ok((waker, publisher))
 }

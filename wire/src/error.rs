@@ -21,12 +21,7 @@ pub enum WireError {
     OtherFormat { node: String, found: u32, ours: u32 },
     #[error("run `{run}` is in use by {alive} live iceoryx2 node(s)")]
     RunActive { run: String, alive: usize },
-    #[error("could not {what}: {source}")]
-    Wait {
-        what: String,
-        source: std::io::Error,
-    },
-    /// A socket or shared file of the run that the system refused.
+    /// A system call on a run's socket or descriptor that failed: a wait, a wake-up.
     #[error("could not {what}: {source}")]
     Os {
         what: String,

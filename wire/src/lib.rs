@@ -52,7 +52,7 @@ pub use error::{WireError, iceoryx};
 pub use gnn_inbox::{GNN_INITIAL_VECTOR, GnnInbox, open_existing_gnn_inbox, open_gnn_inbox};
 pub use hosts::{Hosts, SIM_HOST};
 pub use payload::*;
-pub use radio_wake::{RadioWaker, RadioWakes, radio_wake_address};
+pub use radio_wake::{RadioWaker, RadioWakes};
 pub use service::{
     COORDINATOR_NODE, EventLimits, EventService, Ipc, PubSub, PubSubLimits, RECORDER_NODE, RunName,
     SIM_NODE, Topic, Wake, open_existing_topic, open_existing_wake, open_topic, open_wake,

@@ -1,16 +1,21 @@
 //! A robot's radio wake-ups: a datagram socket per robot, named after its run, host and id
-//! in Linux's abstract socket namespace, that any neighbour can ring without setting up a
-//! port first.
+//! in Linux's abstract socket namespace, that a neighbour rings without opening an iceoryx2
+//! port.
 //!
 //! The radio's wake-ups are many-to-many and the pairs change every step: as an iceoryx2
 //! event, every pair needs the receiver's event service opened and a notifier created, a
-//! third of what opening a link costs (`wire/examples/link_cost.rs`). An iceoryx2 event is
-//! itself a Unix datagram to the listener's socket; here the sender addresses the datagram
-//! to the receiver's name from one socket of its own, so a new neighbour costs nothing to
-//! wake. An abstract name is no file: it goes with the process that bound it, so a dead run
+//! third of what opening a link cost (`wire/examples/link_cost.rs`). An iceoryx2 event is
+//! itself a Unix datagram to the listener's socket; here a sender keeps one unbound socket
+//! per neighbour ([`RadioWaker`]) and addresses the datagram to the neighbour's name, which
+//! costs a `socket` call. One socket per neighbour, not one for all: the datagrams waiting
+//! in a receiver's queue count against the sender's buffer, so a neighbour that stopped
+//! reading must not fill the buffer that wakes the others.
+//!
+//! An abstract name is no file: it goes with the process that bound it, so a dead run
 //! leaves nothing behind, and a second process with the same robot id of the same run is
-//! refused. Abstract names belong to a network namespace: the robots of one host domain
-//! share one, as they share `/dev/shm`.
+//! refused. Abstract names belong to a network namespace (the robots of one host domain
+//! share one, as they share `/dev/shm`) and carry no permissions: any local process could
+//! take a run's name first, as it could create the run's files in `/dev/shm`.
 
 use crate::error::WireError;
 use crate::service::RunName;
@@ -20,19 +25,19 @@ use std::os::linux::net::SocketAddrExt;
 use std::os::unix::net::{SocketAddr, UnixDatagram};
 use tracking::RobotId;
 
-/// The abstract name of robot `robot`'s radio wake-ups in `run`'s domain: the prefix of the
-/// domain's files, so that two runs, or two hosts of one run, never share a name.
-fn name(run: &RunName, robot: RobotId) -> String {
-    format!("{}robot-{robot}.wake-radio", run.host_file_prefix())
+fn os(what: impl Into<String>) -> impl FnOnce(std::io::Error) -> WireError {
+    move |source| WireError::Os {
+        what: what.into(),
+        source,
+    }
 }
 
-/// The address a neighbour rings to wake robot `robot` of `run`.
-pub fn radio_wake_address(run: &RunName, robot: RobotId) -> Result<SocketAddr, WireError> {
-    let name = name(run, robot);
-    SocketAddr::from_abstract_name(name.as_bytes()).map_err(|source| WireError::Os {
-        what: format!("name the radio wake-ups `{name}`"),
-        source,
-    })
+/// The address of robot `robot`'s radio wake-ups in `run`'s host domain: named with the
+/// prefix of the domain's files, so that two runs, or two hosts of one run, never share one.
+fn address(run: &RunName, robot: RobotId) -> Result<SocketAddr, WireError> {
+    let name = format!("{}robot-{robot}.wake-radio", run.host_file_prefix());
+    SocketAddr::from_abstract_name(name.as_bytes())
+        .map_err(os(format!("name the radio wake-ups `{name}`")))
 }
 
 /// Robot `robot`'s end: readable while a neighbour's wake-up is pending.
@@ -44,23 +49,19 @@ impl RadioWakes {
     /// Binds robot `robot`'s wake-ups in `run`; fails while another process holds them (the
     /// same robot started twice).
     pub fn bind(run: &RunName, robot: RobotId) -> Result<RadioWakes, WireError> {
-        let address = radio_wake_address(run, robot)?;
-        let socket = UnixDatagram::bind_addr(&address).map_err(|source| WireError::Os {
-            what: match source.kind() {
+        let socket = UnixDatagram::bind_addr(&address(run, robot)?).map_err(|source| {
+            let what = match source.kind() {
                 ErrorKind::AddrInUse => format!(
                     "listen for robot {robot}'s neighbours: run `{run}` already has a live `{}` on this host",
                     crate::robot_node_name(robot)
                 ),
                 _ => format!("listen for robot {robot}'s neighbours"),
-            },
-            source,
+            };
+            WireError::Os { what, source }
         })?;
         socket
             .set_nonblocking(true)
-            .map_err(|source| WireError::Os {
-                what: "make the radio wake-ups non-blocking".to_owned(),
-                source,
-            })?;
+            .map_err(os("make the radio wake-ups non-blocking"))?;
         Ok(RadioWakes { socket })
     }
 
@@ -77,42 +78,38 @@ impl RadioWakes {
                 Ok(_) => {}
                 Err(e) if e.kind() == ErrorKind::WouldBlock => return Ok(()),
                 Err(e) if e.kind() == ErrorKind::Interrupted => {}
-                Err(source) => {
-                    return Err(WireError::Os {
-                        what: "read the radio wake-ups".to_owned(),
-                        source,
-                    });
-                }
+                Err(source) => return Err(os("read the radio wake-ups")(source)),
             }
         }
     }
 }
 
-/// A robot's socket for ringing its neighbours' [`RadioWakes`].
+/// A robot's way to wake one neighbour: its own unbound socket, and the neighbour's address.
 pub struct RadioWaker {
     socket: UnixDatagram,
+    to: SocketAddr,
+    robot: RobotId,
 }
 
 impl RadioWaker {
-    pub fn new() -> Result<RadioWaker, WireError> {
-        let socket = UnixDatagram::unbound().map_err(|source| WireError::Os {
-            what: "open a socket to wake neighbours".to_owned(),
-            source,
-        })?;
+    /// A waker of robot `robot` of `run`, whether or not that robot listens yet.
+    pub fn new(run: &RunName, robot: RobotId) -> Result<RadioWaker, WireError> {
+        let socket = UnixDatagram::unbound().map_err(os("open a socket to wake a neighbour"))?;
         socket
             .set_nonblocking(true)
-            .map_err(|source| WireError::Os {
-                what: "make the neighbour waker non-blocking".to_owned(),
-                source,
-            })?;
-        Ok(RadioWaker { socket })
+            .map_err(os("make a neighbour's waker non-blocking"))?;
+        Ok(RadioWaker {
+            socket,
+            to: address(run, robot)?,
+            robot,
+        })
     }
 
-    /// Wakes the robot listening at `address` (from [`radio_wake_address`]). A robot that is
-    /// gone, or whose wake-ups are already pending in a full queue, is not an error: the
-    /// first has nothing to wake, the second will look at its inboxes anyway.
-    pub fn wake(&self, address: &SocketAddr) -> Result<(), std::io::Error> {
-        match self.socket.send_to_addr(&[1], address) {
+    /// Wakes the neighbour. One that is not listening (gone, or not started yet) is not an
+    /// error, nor is a full queue: the first has nothing to wake, the second has wake-ups
+    /// pending and will look at its inboxes anyway.
+    pub fn wake(&self) -> Result<(), WireError> {
+        match self.socket.send_to_addr(&[1], &self.to) {
             Ok(_) => Ok(()),
             Err(e)
                 if matches!(
@@ -122,7 +119,7 @@ impl RadioWaker {
             {
                 Ok(())
             }
-            Err(e) => Err(e),
+            Err(source) => Err(os(format!("wake robot {}", self.robot))(source)),
         }
     }
 }
@@ -154,13 +151,9 @@ mod tests {
             RadioWakes::bind(&run, 3).expect("bind robot 3"),
             RadioWakes::bind(&run, 4).expect("bind robot 4"),
         );
-        let waker = RadioWaker::new().expect("a waker");
-        waker
-            .wake(&radio_wake_address(&run, 3).expect("an address"))
-            .expect("ring robot 3");
-        waker
-            .wake(&radio_wake_address(&run, 3).expect("an address"))
-            .expect("ring robot 3 again");
+        let waker = RadioWaker::new(&run, 3).expect("a waker");
+        waker.wake().expect("ring robot 3");
+        waker.wake().expect("ring robot 3 again");
         wait_readable(
             [three.fd()],
             Instant::now() + Duration::from_secs(5),
@@ -180,11 +173,29 @@ mod tests {
         let again = RadioWakes::bind(&run, 7).err().expect("robot 7 is taken");
         assert!(again.to_string().contains("live `robot-7`"), "{again}");
         drop(first);
-        let waker = RadioWaker::new().expect("a waker");
+        let waker = RadioWaker::new(&run, 7).expect("a waker");
         waker
-            .wake(&radio_wake_address(&run, 7).expect("an address"))
+            .wake()
             .expect("ringing a robot that is gone is no error");
         RadioWakes::bind(&run, 7).expect("robot 7 is free again once its process let go");
+    }
+
+    #[test]
+    fn a_neighbour_that_stops_reading_does_not_silence_the_others() {
+        let run = run().on_host(4);
+        let (_asleep, awake) = (
+            RadioWakes::bind(&run, 1).expect("bind robot 1"),
+            RadioWakes::bind(&run, 2).expect("bind robot 2"),
+        );
+        let (to_asleep, to_awake) = (
+            RadioWaker::new(&run, 1).expect("a waker"),
+            RadioWaker::new(&run, 2).expect("a waker"),
+        );
+        for _ in 0..10_000 {
+            to_asleep.wake().expect("a full queue is no error");
+        }
+        to_awake.wake().expect("ring robot 2");
+        assert!(pending(&awake), "robot 2 was woken");
     }
 
     #[test]

@@ -61,7 +61,7 @@ pub fn wait_readable<const N: usize>(
     }
     match std::io::Error::last_os_error() {
         e if e.kind() == std::io::ErrorKind::Interrupted => Ok(()),
-        source => Err(WireError::Wait {
+        source => Err(WireError::Os {
             what: what.to_owned(),
             source,
         }),

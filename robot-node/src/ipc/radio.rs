@@ -3,8 +3,8 @@
 //! it for the episode, and rings the neighbour's [`RadioWakes`] after each message; a GNN
 //! publisher is opened again, wider, the first time the network sends a wider vector.
 //!
-//! Opening a link costs 0.15-0.7 ms of CPU (iceoryx2 reads the service's static config,
-//! formats its port factory, creates port files and a data segment): more than a step's
+//! Opening a link costs 0.2-1 ms of CPU (iceoryx2 reads the service's static config,
+//! writes a service tag and port files, creates a data segment): more than a step's
 //! compute, but far under a hop's deadline, so the first message to a new neighbour is
 //! late by that much and no more. Links opened ahead of need, to every robot in sensing
 //! range (four times the area of communication range), were measured to cost more than
@@ -18,14 +18,13 @@ use iceoryx2::node::Node;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use std::collections::HashMap;
-use std::os::unix::net::SocketAddr;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 use tracking::{MessageKind, MessagesSent, NeighbourMessage, RobotId};
 use wire::{
     GNN_INITIAL_VECTOR, Ipc, RadioWaker, RadioWakes, RunName, Topic, WireCoverage, WireGnnHeader,
     decode_coverage, decode_gnn, encode_coverage, encode_gnn, open_existing_gnn_inbox,
-    open_existing_topic, open_gnn_inbox, open_topic, radio_wake_address,
+    open_existing_topic, open_gnn_inbox, open_topic,
 };
 
 /// How often [`IpcRadio::open_links`] looks again for inboxes that do not exist yet.
@@ -65,8 +64,8 @@ struct Link {
     /// step, since a neighbour that has not received since connects to a publisher (and
     /// so receives what it sent) only while it exists.
     retired: Option<(GnnPublisher, u64)>,
-    /// Where the neighbour's [`RadioWakes`] listen.
-    wake: Option<SocketAddr>,
+    /// Rings the neighbour's [`RadioWakes`].
+    wake: Option<RadioWaker>,
 }
 
 pub struct IpcRadio {
@@ -76,7 +75,6 @@ pub struct IpcRadio {
     coverage_in: Subscriber<Ipc, WireCoverage, ()>,
     gnn_in: Subscriber<Ipc, [f32], WireGnnHeader>,
     wakes: RadioWakes,
-    waker: RadioWaker,
     links: HashMap<RobotId, Link>,
     /// The widest vector sent so far: a GNN publisher is opened with room for it, rounded
     /// up to a power of two so that a network whose widths vary reopens few times.
@@ -93,6 +91,9 @@ impl IpcRadio {
         run: &RunName,
         me: RobotId,
     ) -> Result<IpcRadio, IpcError> {
+        // First: a second process with this robot's id is refused here, before it touches
+        // the inboxes.
+        let wakes = RadioWakes::bind(run, me)?;
         let coverage_in = open_topic::<WireCoverage>(&node, run, Topic::Coverage(me))?
             .subscriber_builder()
             .create()
@@ -101,8 +102,6 @@ impl IpcRadio {
             .subscriber_builder()
             .create()
             .map_err(|e| port_error("subscribe to the gnn inbox", e))?;
-        let wakes = RadioWakes::bind(run, me)?;
-        let waker = RadioWaker::new()?;
         Ok(IpcRadio {
             node,
             run: run.clone(),
@@ -110,7 +109,6 @@ impl IpcRadio {
             coverage_in,
             gnn_in,
             wakes,
-            waker,
             links: HashMap::new(),
             widest: GNN_INITIAL_VECTOR,
             step: 0,
@@ -129,7 +127,7 @@ impl IpcRadio {
     ) -> Result<bool, IpcError> {
         let link = self.links.entry(to).or_default();
         if link.wake.is_none() {
-            link.wake = Some(radio_wake_address(&self.run, to)?);
+            link.wake = Some(RadioWaker::new(&self.run, to)?);
         }
         let (node, run, widest) = (&self.node, &self.run, self.widest);
         if link.gnn.as_ref().is_some_and(|g| g.capacity < widest) {
@@ -310,7 +308,7 @@ impl Radio for IpcRadio {
                 tracing::warn!(neighbour = j, "send failed: {e}");
                 continue;
             }
-            if let Some(Err(e)) = link.wake.as_ref().map(|a| self.waker.wake(a)) {
+            if let Some(Err(e)) = link.wake.as_ref().map(RadioWaker::wake) {
                 tracing::warn!(neighbour = j, "wake failed: {e}");
             }
             self.sent.local += 1;

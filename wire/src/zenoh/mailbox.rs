@@ -1,9 +1,10 @@
 //! A zenoh subscription that one thread can wait on together with iceoryx2.
 //!
 //! zenoh delivers samples on its own threads; a robot or world-sim waits on one thread, often
-//! on an iceoryx2 listener too (robots of its own host). A [`Mailbox`] queues the samples
-//! and signals an eventfd, so a wait is one `ppoll` over the eventfd and, when given, an
-//! iceoryx2 listener's descriptor: no spinning, no extra thread, nanosecond deadlines.
+//! on its own host's wake-ups too (an iceoryx2 listener for world-sim, the radio wake-ups of
+//! [`crate::RadioWakes`] for a robot). A [`Mailbox`] queues the samples and signals an
+//! eventfd, so a wait is one `ppoll` over the eventfd and, when given, that other
+//! descriptor: no spinning, no extra thread, nanosecond deadlines.
 
 use crate::WireError;
 use std::collections::VecDeque;
