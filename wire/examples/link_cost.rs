@@ -6,8 +6,8 @@
 //! target/release/examples/link_cost 200
 //! ```
 //!
-//! One process plays both sides: an owner creates N inboxes and binds N radio wake-ups, a sender
-//! opens a link to each, then sends one message over every link. Times are means per link.
+//! One process plays both sides: an owner creates N inboxes and binds N radio wake-ups (armed),
+//! a sender opens a link to each, then sends one message over every link. Times are means per link.
 
 use iceoryx2::node::Node;
 use iceoryx2::port::publisher::Publisher;
@@ -55,11 +55,13 @@ fn measure(run: &RunName, links: u32) -> Result<(), Box<dyn Error>> {
         let inbox = open_gnn_inbox(&owner, run, i)?;
         let subscriber = inbox.subscriber_builder().create()?;
         let wakes = RadioWakes::bind(run, i)?;
+        wakes.arm();
         inboxes.push((inbox, subscriber, wakes));
     }
+    let own_wakes = RadioWakes::bind(run, links)?;
     let mut parts = Parts::default();
     let opened = (0..links)
-        .map(|i| open_link(&sender, run, i, &mut parts))
+        .map(|i| open_link(&sender, &own_wakes, run, i, &mut parts))
         .collect::<Result<Vec<Link>, _>>()?;
     let (mut send, mut receive) = (Duration::ZERO, Duration::ZERO);
     for ((waker, publisher), (_, subscriber, wakes)) in opened.iter().zip(&inboxes) {
@@ -100,11 +102,12 @@ fn measure(run: &RunName, links: u32) -> Result<(), Box<dyn Error>> {
 
 fn open_link(
     sender: &Node<Ipc>,
+    own_wakes: &RadioWakes,
     run: &RunName,
     to: u32,
     parts: &mut Parts,
 ) -> Result<Link, Box<dyn Error>> {
-    let waker = timed(&mut parts.waker, || RadioWaker::new(run, to))?;
+    let waker = timed(&mut parts.waker, || own_wakes.waker(to))?;
     let inbox = timed(&mut parts.inbox_service, || {
         open_existing_gnn_inbox(sender, run, to)
     })?

@@ -16,13 +16,26 @@
 //! refused. Abstract names belong to a network namespace (the robots of one host domain
 //! share one, as they share `/dev/shm`) and carry no permissions: any local process could
 //! take a run's name first, as it could create the run's files in `/dev/shm`.
+//!
+//! A robot rings only a neighbour that may sleep: each robot of a host domain has a
+//! doorbell word in one shared file (`<domain prefix>radio-doorbells` in `/dev/shm`). A
+//! robot arms its own before it looks at its inboxes ([`RadioWakes::arm`]); a sender, after
+//! its message is in the inbox, rings only if it is the first to find the doorbell armed
+//! ([`RadioWaker::wake`]). Neighbours that post while the robot waits for a core then cost
+//! one datagram, not one each, and the robot reads one wake-up, not one per message.
 
 use crate::error::WireError;
+use crate::payload::MAX_ROBOTS;
 use crate::service::RunName;
+use memmap2::{MmapOptions, MmapRaw};
+use std::fs::OpenOptions;
 use std::io::ErrorKind;
 use std::os::fd::{AsRawFd, RawFd};
 use std::os::linux::net::SocketAddrExt;
+use std::os::unix::fs::OpenOptionsExt;
 use std::os::unix::net::{SocketAddr, UnixDatagram};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU32, Ordering, fence};
 use tracking::RobotId;
 
 fn os(what: impl Into<String>) -> impl FnOnce(std::io::Error) -> WireError {
@@ -40,9 +53,62 @@ fn address(run: &RunName, robot: RobotId) -> Result<SocketAddr, WireError> {
         .map_err(os(format!("name the radio wake-ups `{name}`")))
 }
 
+/// A robot's doorbell, on a cache line of its own: neighbours on other cores write it.
+#[repr(C, align(64))]
+struct Doorbell {
+    armed: AtomicU32,
+}
+
+/// The doorbells of a host domain's robots, mapped from one shared file that the first
+/// robot creates and every robot maps; a process maps it once, whatever its links.
+struct Doorbells {
+    map: MmapRaw,
+}
+
+impl Doorbells {
+    const LEN: usize = MAX_ROBOTS * std::mem::size_of::<Doorbell>();
+
+    fn open(run: &RunName) -> Result<Arc<Doorbells>, WireError> {
+        let path = format!("/dev/shm/{}radio-doorbells", run.host_file_prefix());
+        let io = |source| WireError::Io {
+            path: path.clone().into(),
+            source,
+        };
+        let file = OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .mode(0o600)
+            .open(&path)
+            .map_err(io)?;
+        // Every robot sets the same length, so that none maps a file shorter than it reads.
+        if file.metadata().map_err(io)?.len() < Self::LEN as u64 {
+            file.set_len(Self::LEN as u64).map_err(io)?;
+        }
+        let map = MmapOptions::new()
+            .len(Self::LEN)
+            .map_raw(&file)
+            .map_err(io)?;
+        Ok(Arc::new(Doorbells { map }))
+    }
+
+    /// `robot`'s doorbell; none for an id past the file (such a robot is always rung).
+    fn of(&self, robot: RobotId) -> Option<&Doorbell> {
+        let index = usize::try_from(robot).ok().filter(|&i| i < MAX_ROBOTS)?;
+        // SAFETY: the mapping is page-aligned and `LEN` long, so it holds `MAX_ROBOTS`
+        // doorbells; any bit pattern is a valid `AtomicU32`, and other processes touch the
+        // file only through atomics. It lives as long as `self`.
+        Some(unsafe { &*self.map.as_ptr().cast::<Doorbell>().add(index) })
+    }
+}
+
 /// Robot `robot`'s end: readable while a neighbour's wake-up is pending.
 pub struct RadioWakes {
     socket: UnixDatagram,
+    doorbells: Arc<Doorbells>,
+    run: RunName,
+    robot: RobotId,
 }
 
 impl RadioWakes {
@@ -62,7 +128,37 @@ impl RadioWakes {
         socket
             .set_nonblocking(true)
             .map_err(os("make the radio wake-ups non-blocking"))?;
-        Ok(RadioWakes { socket })
+        Ok(RadioWakes {
+            socket,
+            doorbells: Doorbells::open(run)?,
+            run: run.clone(),
+            robot,
+        })
+    }
+
+    /// Arms this robot's doorbell: the next neighbour to send it a message rings it. Call
+    /// it before looking at the inboxes, so that a message those looks miss still rings.
+    pub fn arm(&self) {
+        if let Some(bell) = self.doorbells.of(self.robot) {
+            bell.armed.store(1, Ordering::SeqCst);
+        }
+        // Orders the store before the inboxes' loads (a store-load pair, as in the sender).
+        fence(Ordering::SeqCst);
+    }
+
+    /// A waker of robot `robot` of this run and host domain, whether or not that robot
+    /// listens yet.
+    pub fn waker(&self, robot: RobotId) -> Result<RadioWaker, WireError> {
+        let socket = UnixDatagram::unbound().map_err(os("open a socket to wake a neighbour"))?;
+        socket
+            .set_nonblocking(true)
+            .map_err(os("make a neighbour's waker non-blocking"))?;
+        Ok(RadioWaker {
+            socket,
+            to: address(&self.run, robot)?,
+            doorbells: Arc::clone(&self.doorbells),
+            robot,
+        })
     }
 
     /// The descriptor to wait on (see [`crate::wait_readable`]).
@@ -84,31 +180,28 @@ impl RadioWakes {
     }
 }
 
-/// A robot's way to wake one neighbour: its own unbound socket, and the neighbour's address.
+/// A robot's way to wake one neighbour ([`RadioWakes::waker`]): its own unbound socket,
+/// the neighbour's address and its doorbell.
 pub struct RadioWaker {
     socket: UnixDatagram,
     to: SocketAddr,
+    doorbells: Arc<Doorbells>,
     robot: RobotId,
 }
 
 impl RadioWaker {
-    /// A waker of robot `robot` of `run`, whether or not that robot listens yet.
-    pub fn new(run: &RunName, robot: RobotId) -> Result<RadioWaker, WireError> {
-        let socket = UnixDatagram::unbound().map_err(os("open a socket to wake a neighbour"))?;
-        socket
-            .set_nonblocking(true)
-            .map_err(os("make a neighbour's waker non-blocking"))?;
-        Ok(RadioWaker {
-            socket,
-            to: address(run, robot)?,
-            robot,
-        })
-    }
-
-    /// Wakes the neighbour. One that is not listening (gone, or not started yet) is not an
+    /// Wakes the neighbour if its doorbell is armed; call it once the message is in the
+    /// neighbour's inbox. One that is not listening (gone, or not started yet) is not an
     /// error, nor is a full queue: the first has nothing to wake, the second has wake-ups
     /// pending and will look at its inboxes anyway.
     pub fn wake(&self) -> Result<(), WireError> {
+        // Orders the message's stores before the doorbell's load (see `RadioWakes::arm`).
+        fence(Ordering::SeqCst);
+        if let Some(bell) = self.doorbells.of(self.robot)
+            && bell.armed.swap(0, Ordering::SeqCst) == 0
+        {
+            return Ok(());
+        }
         match self.socket.send_to_addr(&[1], &self.to) {
             Ok(_) => Ok(()),
             Err(e)
@@ -127,11 +220,23 @@ impl RadioWaker {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::wait_readable;
+    use crate::{cleanup_run, wait_readable};
     use std::time::{Duration, Instant};
 
-    fn run() -> RunName {
-        RunName::new(&format!("radiowake{}", std::process::id())).expect("a valid run name")
+    /// A run of its own for each test, its doorbell files removed at the end.
+    struct TestRun(RunName);
+
+    impl TestRun {
+        fn new(test: &str) -> TestRun {
+            let name = format!("radiowake{test}{}", std::process::id());
+            TestRun(RunName::new(&name).expect("a valid run name"))
+        }
+    }
+
+    impl Drop for TestRun {
+        fn drop(&mut self) {
+            cleanup_run(&self.0).expect("the test run's files removed");
+        }
     }
 
     fn pending(wakes: &RadioWakes) -> bool {
@@ -146,14 +251,15 @@ mod tests {
 
     #[test]
     fn a_ring_wakes_only_the_robot_rung_until_cleared() {
-        let run = run();
+        let run = TestRun::new("only");
         let (three, four) = (
-            RadioWakes::bind(&run, 3).expect("bind robot 3"),
-            RadioWakes::bind(&run, 4).expect("bind robot 4"),
+            RadioWakes::bind(&run.0, 3).expect("bind robot 3"),
+            RadioWakes::bind(&run.0, 4).expect("bind robot 4"),
         );
-        let waker = RadioWaker::new(&run, 3).expect("a waker");
+        three.arm();
+        four.arm();
+        let waker = four.waker(3).expect("a waker");
         waker.wake().expect("ring robot 3");
-        waker.wake().expect("ring robot 3 again");
         wait_readable(
             [three.fd()],
             Instant::now() + Duration::from_secs(5),
@@ -167,41 +273,87 @@ mod tests {
     }
 
     #[test]
+    fn a_doorbell_rings_once_until_it_is_armed_again() {
+        let run = TestRun::new("once");
+        let (one, two) = (
+            RadioWakes::bind(&run.0, 1).expect("bind robot 1"),
+            RadioWakes::bind(&run.0, 2).expect("bind robot 2"),
+        );
+        let to_one = two.waker(1).expect("a waker");
+        to_one.wake().expect("ring a robot that never armed");
+        assert!(!pending(&one), "a robot that has not armed is not rung");
+        one.arm();
+        for _ in 0..5 {
+            to_one.wake().expect("ring robot 1");
+        }
+        let mut byte = [0u8; 1];
+        one.socket.recv(&mut byte).expect("one wake-up");
+        assert!(!pending(&one), "five messages, one wake-up");
+        one.arm();
+        to_one.wake().expect("ring robot 1 again");
+        assert!(pending(&one), "armed again, rung again");
+    }
+
+    #[test]
+    fn robots_past_the_doorbells_are_always_rung() {
+        let run = TestRun::new("past");
+        let far = MAX_ROBOTS as RobotId;
+        let (past, near) = (
+            RadioWakes::bind(&run.0, far).expect("bind a robot past the file"),
+            RadioWakes::bind(&run.0, 0).expect("bind robot 0"),
+        );
+        let waker = near.waker(far).expect("a waker");
+        waker.wake().expect("ring");
+        assert!(pending(&past));
+    }
+
+    #[test]
     fn the_same_robot_cannot_listen_twice_and_a_gone_robot_is_no_error() {
-        let run = run().on_host(1);
-        let first = RadioWakes::bind(&run, 7).expect("bind robot 7");
-        let again = RadioWakes::bind(&run, 7).err().expect("robot 7 is taken");
+        let run = TestRun::new("twice");
+        let first = RadioWakes::bind(&run.0, 7).expect("bind robot 7");
+        let again = RadioWakes::bind(&run.0, 7).err().expect("robot 7 is taken");
         assert!(again.to_string().contains("live `robot-7`"), "{again}");
+        first.arm();
         drop(first);
-        let waker = RadioWaker::new(&run, 7).expect("a waker");
-        waker
+        let other = RadioWakes::bind(&run.0, 8).expect("bind robot 8");
+        other
+            .waker(7)
+            .expect("a waker")
             .wake()
             .expect("ringing a robot that is gone is no error");
-        RadioWakes::bind(&run, 7).expect("robot 7 is free again once its process let go");
+        RadioWakes::bind(&run.0, 7).expect("robot 7 is free again once its process let go");
     }
 
     #[test]
     fn a_neighbour_that_stops_reading_does_not_silence_the_others() {
-        let run = run().on_host(4);
-        let (_asleep, awake) = (
-            RadioWakes::bind(&run, 1).expect("bind robot 1"),
-            RadioWakes::bind(&run, 2).expect("bind robot 2"),
+        let run = TestRun::new("silence");
+        let (asleep, awake) = (
+            RadioWakes::bind(&run.0, 1).expect("bind robot 1"),
+            RadioWakes::bind(&run.0, 2).expect("bind robot 2"),
         );
         let (to_asleep, to_awake) = (
-            RadioWaker::new(&run, 1).expect("a waker"),
-            RadioWaker::new(&run, 2).expect("a waker"),
+            awake.waker(1).expect("a waker"),
+            asleep.waker(2).expect("a waker"),
         );
+        // A robot that keeps looking at its inboxes without reading its wake-ups.
         for _ in 0..10_000 {
+            asleep.arm();
             to_asleep.wake().expect("a full queue is no error");
         }
+        awake.arm();
         to_awake.wake().expect("ring robot 2");
         assert!(pending(&awake), "robot 2 was woken");
     }
 
     #[test]
-    fn hosts_of_one_run_do_not_share_wake_ups() {
-        let run = run();
-        let _host0 = RadioWakes::bind(&run.on_host(2), 1).expect("robot 1 on host 2");
-        let _host1 = RadioWakes::bind(&run.on_host(3), 1).expect("robot 1 on host 3");
+    fn hosts_of_one_run_do_not_share_wake_ups_or_doorbells() {
+        let run = TestRun::new("hosts");
+        let on_two = RadioWakes::bind(&run.0.on_host(2), 1).expect("robot 1 on host 2");
+        let on_three = RadioWakes::bind(&run.0.on_host(3), 1).expect("robot 1 on host 3");
+        on_two.arm();
+        let waker = on_three.waker(1).expect("a waker on host 3");
+        waker.wake().expect("ring robot 1 of host 3");
+        assert!(!pending(&on_two), "host 2's robot 1 was not rung");
+        assert!(!pending(&on_three), "host 3's robot 1 never armed");
     }
 }

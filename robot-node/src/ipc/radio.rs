@@ -1,6 +1,7 @@
 //! Neighbour messages over iceoryx2: every robot has an inbox per message kind; a sender
 //! opens a publisher on a neighbour's inbox the first time it sends it a message and keeps
-//! it for the episode, and rings the neighbour's [`RadioWakes`] after each message; a GNN
+//! it for the episode, and rings the neighbour's [`RadioWakes`] after a message if the
+//! neighbour has looked at its inboxes since it was last rung; a GNN
 //! publisher is opened again, wider, the first time the network sends a wider vector.
 //!
 //! Opening a link costs 0.2-1 ms of CPU (iceoryx2 reads the service's static config,
@@ -127,7 +128,7 @@ impl IpcRadio {
     ) -> Result<bool, IpcError> {
         let link = self.links.entry(to).or_default();
         if link.wake.is_none() {
-            link.wake = Some(RadioWaker::new(&self.run, to)?);
+            link.wake = Some(self.wakes.waker(to)?);
         }
         let (node, run, widest) = (&self.node, &self.run, self.widest);
         if link.gnn.as_ref().is_some_and(|g| g.capacity < widest) {
@@ -221,8 +222,10 @@ impl IpcRadio {
         self.wakes.clear().map_err(radio_error)
     }
 
-    /// Appends every message waiting in the inboxes to `into`.
+    /// Appends every message waiting in the inboxes to `into`. Arms the robot's doorbell
+    /// first, so that a neighbour whose message this misses rings it.
     pub(crate) fn drain(&self, into: &mut Vec<NeighbourMessage>) -> Result<(), RadioError> {
+        self.wakes.arm();
         let run = self.run.id();
         while let Some(s) = self.coverage_in.receive().map_err(radio_error)? {
             match decode_coverage(&s, run) {
