@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 /// Where POSIX shared memory lives on Linux.
-const SHM_DIR: &str = "/dev/shm";
+pub(crate) const SHM_DIR: &str = "/dev/shm";
 /// How long to wait for another process already cleaning up a dead node.
 const CLEANUP_WAIT: Duration = Duration::from_secs(1);
 
@@ -104,9 +104,9 @@ pub fn cleanup_run(run: &RunName) -> Result<CleanupReport, WireError> {
         });
     }
     for path in leftover_files(run)? {
-        match std::fs::remove_file(&path) {
-            Ok(()) => report.files.push(path),
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        match remove_leftover(&path) {
+            Ok(true) => report.files.push(path),
+            Ok(false) => {}
             Err(source) => return Err(WireError::Io { path, source }),
         }
     }
@@ -123,7 +123,8 @@ pub fn tidy_domain(run: &RunName) -> Result<Vec<PathBuf>, WireError> {
     }
     let prefix = run.host_file_prefix();
     // Host 0's prefix is also the start of the other hosts' (`tt.<run>.h1.`); its own files
-    // continue with a hex hash, never with `h`.
+    // continue with a hex hash or the doorbells' name, never with `h` (a new file of a
+    // domain must not either).
     let ours = |name: &str| {
         name.strip_prefix(&prefix)
             .is_some_and(|rest| run.host() > 0 || !rest.starts_with('h'))
@@ -134,11 +135,28 @@ pub fn tidy_domain(run: &RunName) -> Result<Vec<PathBuf>, WireError> {
             .file_name()
             .and_then(|n| n.to_str())
             .unwrap_or_default();
-        if ours(name) && std::fs::remove_file(&path).is_ok() {
+        if ours(name) && remove_leftover(&path).unwrap_or(false) {
             removed.push(path);
         }
     }
     Ok(removed)
+}
+
+/// Removes a file a run left; whether it did. The radio doorbells are removed only while no
+/// live robot maps them ([`crate::doorbells`]); a file that is gone is not an error.
+fn remove_leftover(path: &Path) -> std::io::Result<bool> {
+    let is_doorbells = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .is_some_and(|n| n.ends_with(crate::doorbells::FILE_NAME));
+    if is_doorbells {
+        return crate::doorbells::remove_if_unused(path);
+    }
+    match std::fs::remove_file(path) {
+        Ok(()) => Ok(true),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(false),
+        Err(e) => Err(e),
+    }
 }
 
 /// Every file in `/dev/shm` and under the iceoryx2 root (every host's) whose name has the

@@ -27,6 +27,7 @@
 mod cleanup;
 mod clock;
 mod convert;
+mod doorbells;
 mod error;
 mod gnn_inbox;
 mod hosts;

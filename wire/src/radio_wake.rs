@@ -18,24 +18,20 @@
 //! take a run's name first, as it could create the run's files in `/dev/shm`.
 //!
 //! A robot rings only a neighbour that may sleep: each robot of a host domain has a
-//! doorbell word in one shared file (`<domain prefix>radio-doorbells` in `/dev/shm`). A
-//! robot arms its own before it looks at its inboxes ([`RadioWakes::arm`]); a sender, after
-//! its message is in the inbox, rings only if it is the first to find the doorbell armed
-//! ([`RadioWaker::wake`]). Neighbours that post while the robot waits for a core then cost
-//! one datagram, not one each, and the robot reads one wake-up, not one per message.
+//! doorbell word in one shared file ([`crate::doorbells`]). A robot arms its own before it
+//! looks at its inboxes ([`RadioWakes::arm`]); a sender, after its message is in the inbox,
+//! rings only if it is the first to find the doorbell armed ([`RadioWaker::wake`]).
+//! Neighbours that post while the robot waits for a core then cost one datagram, not one
+//! each, and the robot reads one wake-up, not one per message.
 
+use crate::doorbells::Doorbells;
 use crate::error::WireError;
-use crate::payload::MAX_ROBOTS;
 use crate::service::RunName;
-use memmap2::{MmapOptions, MmapRaw};
-use std::fs::OpenOptions;
 use std::io::ErrorKind;
 use std::os::fd::{AsRawFd, RawFd};
 use std::os::linux::net::SocketAddrExt;
-use std::os::unix::fs::OpenOptionsExt;
 use std::os::unix::net::{SocketAddr, UnixDatagram};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU32, Ordering, fence};
 use tracking::RobotId;
 
 fn os(what: impl Into<String>) -> impl FnOnce(std::io::Error) -> WireError {
@@ -51,56 +47,6 @@ fn address(run: &RunName, robot: RobotId) -> Result<SocketAddr, WireError> {
     let name = format!("{}robot-{robot}.wake-radio", run.host_file_prefix());
     SocketAddr::from_abstract_name(name.as_bytes())
         .map_err(os(format!("name the radio wake-ups `{name}`")))
-}
-
-/// A robot's doorbell, on a cache line of its own: neighbours on other cores write it.
-#[repr(C, align(64))]
-struct Doorbell {
-    armed: AtomicU32,
-}
-
-/// The doorbells of a host domain's robots, mapped from one shared file that the first
-/// robot creates and every robot maps; a process maps it once, whatever its links.
-struct Doorbells {
-    map: MmapRaw,
-}
-
-impl Doorbells {
-    const LEN: usize = MAX_ROBOTS * std::mem::size_of::<Doorbell>();
-
-    fn open(run: &RunName) -> Result<Arc<Doorbells>, WireError> {
-        let path = format!("/dev/shm/{}radio-doorbells", run.host_file_prefix());
-        let io = |source| WireError::Io {
-            path: path.clone().into(),
-            source,
-        };
-        let file = OpenOptions::new()
-            .read(true)
-            .write(true)
-            .create(true)
-            .truncate(false)
-            .mode(0o600)
-            .open(&path)
-            .map_err(io)?;
-        // Every robot sets the same length, so that none maps a file shorter than it reads.
-        if file.metadata().map_err(io)?.len() < Self::LEN as u64 {
-            file.set_len(Self::LEN as u64).map_err(io)?;
-        }
-        let map = MmapOptions::new()
-            .len(Self::LEN)
-            .map_raw(&file)
-            .map_err(io)?;
-        Ok(Arc::new(Doorbells { map }))
-    }
-
-    /// `robot`'s doorbell; none for an id past the file (such a robot is always rung).
-    fn of(&self, robot: RobotId) -> Option<&Doorbell> {
-        let index = usize::try_from(robot).ok().filter(|&i| i < MAX_ROBOTS)?;
-        // SAFETY: the mapping is page-aligned and `LEN` long, so it holds `MAX_ROBOTS`
-        // doorbells; any bit pattern is a valid `AtomicU32`, and other processes touch the
-        // file only through atomics. It lives as long as `self`.
-        Some(unsafe { &*self.map.as_ptr().cast::<Doorbell>().add(index) })
-    }
 }
 
 /// Robot `robot`'s end: readable while a neighbour's wake-up is pending.
@@ -139,11 +85,7 @@ impl RadioWakes {
     /// Arms this robot's doorbell: the next neighbour to send it a message rings it. Call
     /// it before looking at the inboxes, so that a message those looks miss still rings.
     pub fn arm(&self) {
-        if let Some(bell) = self.doorbells.of(self.robot) {
-            bell.armed.store(1, Ordering::SeqCst);
-        }
-        // Orders the store before the inboxes' loads (a store-load pair, as in the sender).
-        fence(Ordering::SeqCst);
+        self.doorbells.arm(self.robot);
     }
 
     /// A waker of robot `robot` of this run and host domain, whether or not that robot
@@ -195,11 +137,7 @@ impl RadioWaker {
     /// error, nor is a full queue: the first has nothing to wake, the second has wake-ups
     /// pending and will look at its inboxes anyway.
     pub fn wake(&self) -> Result<(), WireError> {
-        // Orders the message's stores before the doorbell's load (see `RadioWakes::arm`).
-        fence(Ordering::SeqCst);
-        if let Some(bell) = self.doorbells.of(self.robot)
-            && bell.armed.swap(0, Ordering::SeqCst) == 0
-        {
+        if !self.doorbells.answer(self.robot) {
             return Ok(());
         }
         match self.socket.send_to_addr(&[1], &self.to) {
@@ -212,7 +150,11 @@ impl RadioWaker {
             {
                 Ok(())
             }
-            Err(source) => Err(os(format!("wake robot {}", self.robot))(source)),
+            Err(source) => {
+                // Nothing rang: leave the doorbell armed for the next message.
+                self.doorbells.rearm(self.robot);
+                Err(os(format!("wake robot {}", self.robot))(source))
+            }
         }
     }
 }
@@ -297,7 +239,7 @@ mod tests {
     #[test]
     fn robots_past_the_doorbells_are_always_rung() {
         let run = TestRun::new("past");
-        let far = MAX_ROBOTS as RobotId;
+        let far = crate::MAX_ROBOTS as RobotId;
         let (past, near) = (
             RadioWakes::bind(&run.0, far).expect("bind a robot past the file"),
             RadioWakes::bind(&run.0, 0).expect("bind robot 0"),
@@ -327,13 +269,14 @@ mod tests {
     #[test]
     fn a_neighbour_that_stops_reading_does_not_silence_the_others() {
         let run = TestRun::new("silence");
-        let (asleep, awake) = (
+        let (asleep, awake, sender) = (
             RadioWakes::bind(&run.0, 1).expect("bind robot 1"),
             RadioWakes::bind(&run.0, 2).expect("bind robot 2"),
+            RadioWakes::bind(&run.0, 3).expect("bind robot 3"),
         );
         let (to_asleep, to_awake) = (
-            awake.waker(1).expect("a waker"),
-            asleep.waker(2).expect("a waker"),
+            sender.waker(1).expect("a waker"),
+            sender.waker(2).expect("a waker"),
         );
         // A robot that keeps looking at its inboxes without reading its wake-ups.
         for _ in 0..10_000 {
