@@ -152,6 +152,11 @@ fn remove_leftover(path: &Path) -> std::io::Result<bool> {
     if is_doorbells {
         return crate::doorbells::remove_if_unused(path);
     }
+    remove_present(path)
+}
+
+/// Removes the file at `path`; whether it was there to remove.
+pub(crate) fn remove_present(path: &Path) -> std::io::Result<bool> {
     match std::fs::remove_file(path) {
         Ok(()) => Ok(true),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(false),

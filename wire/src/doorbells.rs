@@ -13,8 +13,8 @@
 //! starts while the last one leaves never maps a file that is then unlinked, which would
 //! leave it armed where no neighbour looks.
 
-use crate::cleanup::SHM_DIR;
-use crate::error::WireError;
+use crate::cleanup::{SHM_DIR, remove_present};
+use crate::error::{WireError, os};
 use crate::payload::MAX_ROBOTS;
 use crate::service::RunName;
 use memmap2::{MmapOptions, MmapRaw};
@@ -38,6 +38,11 @@ struct Doorbell {
 
 const LEN: usize = MAX_ROBOTS * std::mem::size_of::<Doorbell>();
 
+/// Where `run`'s host domain keeps its doorbells.
+fn path(run: &RunName) -> PathBuf {
+    PathBuf::from(format!("{SHM_DIR}/{}{FILE_NAME}", run.host_file_prefix()))
+}
+
 /// A host domain's doorbells, mapped once per process whatever its links.
 pub(crate) struct Doorbells {
     map: MmapRaw,
@@ -49,11 +54,8 @@ pub(crate) struct Doorbells {
 impl Doorbells {
     /// Maps the doorbells of `run`'s host domain, creating the file if it does not exist.
     pub(crate) fn open(run: &RunName) -> Result<Arc<Doorbells>, WireError> {
-        let path = PathBuf::from(format!("{SHM_DIR}/{}{FILE_NAME}", run.host_file_prefix()));
-        let failed = |doing: &str| {
-            let what = format!("{doing} the radio doorbells `{}`", path.display());
-            move |source| WireError::Os { what, source }
-        };
+        let path = path(run);
+        let failed = |doing: &str| os(format!("{doing} the radio doorbells `{}`", path.display()));
         let file = loop {
             let file = OpenOptions::new()
                 .read(true)
@@ -92,7 +94,8 @@ impl Doorbells {
         Some(unsafe { &*self.map.as_ptr().cast::<Doorbell>().add(index) })
     }
 
-    /// Arms `robot`'s doorbell; call it before looking at the robot's inboxes.
+    /// Arms `robot`'s doorbell; call it before looking at the robot's inboxes, or after a
+    /// ring that failed, so that the next message rings.
     pub(crate) fn arm(&self, robot: RobotId) {
         if let Some(bell) = self.of(robot) {
             bell.armed.store(1, Ordering::SeqCst);
@@ -108,13 +111,6 @@ impl Doorbells {
         fence(Ordering::SeqCst);
         self.of(robot)
             .is_none_or(|bell| bell.armed.swap(0, Ordering::SeqCst) == 1)
-    }
-
-    /// Arms `robot`'s doorbell again after a ring that failed, so the next message rings.
-    pub(crate) fn rearm(&self, robot: RobotId) {
-        if let Some(bell) = self.of(robot) {
-            bell.armed.store(1, Ordering::SeqCst);
-        }
     }
 }
 
@@ -147,11 +143,7 @@ pub(crate) fn remove_if_unused(path: &Path) -> std::io::Result<bool> {
     if !is_at(&file, path)? {
         return Ok(false);
     }
-    match std::fs::remove_file(path) {
-        Ok(()) => Ok(true),
-        Err(e) if e.kind() == ErrorKind::NotFound => Ok(false),
-        Err(e) => Err(e),
-    }
+    remove_present(path)
 }
 
 /// Takes (or, with `LOCK_UN`, releases) a `flock` on `file`, waiting through signals.
@@ -184,10 +176,6 @@ mod tests {
 
     fn run(test: &str) -> RunName {
         RunName::new(&format!("doorbells{test}{}", std::process::id())).expect("a run name")
-    }
-
-    fn path(run: &RunName) -> PathBuf {
-        PathBuf::from(format!("{SHM_DIR}/{}{FILE_NAME}", run.host_file_prefix()))
     }
 
     #[test]

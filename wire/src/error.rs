@@ -39,6 +39,15 @@ pub enum WireError {
     },
 }
 
+/// A failed system call of the run's own sockets and files, as a `map_err` argument: the
+/// error says what could not be done.
+pub(crate) fn os(what: impl Into<String>) -> impl FnOnce(std::io::Error) -> WireError {
+    move |source| WireError::Os {
+        what: what.into(),
+        source,
+    }
+}
+
 /// An iceoryx2 failure to `what`: the one error every process's ports report.
 pub fn iceoryx(what: impl Into<String>, detail: impl Debug) -> WireError {
     WireError::Iceoryx {

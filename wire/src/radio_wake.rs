@@ -25,7 +25,7 @@
 //! each, and the robot reads one wake-up, not one per message.
 
 use crate::doorbells::Doorbells;
-use crate::error::WireError;
+use crate::error::{WireError, os};
 use crate::service::RunName;
 use std::io::ErrorKind;
 use std::os::fd::{AsRawFd, RawFd};
@@ -33,13 +33,6 @@ use std::os::linux::net::SocketAddrExt;
 use std::os::unix::net::{SocketAddr, UnixDatagram};
 use std::sync::Arc;
 use tracking::RobotId;
-
-fn os(what: impl Into<String>) -> impl FnOnce(std::io::Error) -> WireError {
-    move |source| WireError::Os {
-        what: what.into(),
-        source,
-    }
-}
 
 /// The address of robot `robot`'s radio wake-ups in `run`'s host domain: named with the
 /// prefix of the domain's files, so that two runs, or two hosts of one run, never share one.
@@ -152,7 +145,7 @@ impl RadioWaker {
             }
             Err(source) => {
                 // Nothing rang: leave the doorbell armed for the next message.
-                self.doorbells.rearm(self.robot);
+                self.doorbells.arm(self.robot);
                 Err(os(format!("wake robot {}", self.robot))(source))
             }
         }

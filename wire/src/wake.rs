@@ -5,6 +5,7 @@
 //! receive timeout on every call: five more system calls per wait, and a robot waits a few
 //! times a step. Here the socket stays non-blocking.
 
+use crate::error::os;
 use crate::{Ipc, WireError, iceoryx};
 use iceoryx2::node::{Node, NodeWaitFailure};
 use iceoryx2::port::listener::{Listener, ListenerWaitError};
@@ -61,10 +62,7 @@ pub fn wait_readable<const N: usize>(
     }
     match std::io::Error::last_os_error() {
         e if e.kind() == std::io::ErrorKind::Interrupted => Ok(()),
-        source => Err(WireError::Os {
-            what: what.to_owned(),
-            source,
-        }),
+        source => Err(os(what)(source)),
     }
 }
 
