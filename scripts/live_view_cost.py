@@ -73,7 +73,7 @@ def main():
     p.add_argument("--out", default=os.path.join(ROOT, "docs", "live-view.json"))
     args = p.parse_args()
     if not os.path.exists(PYTHON):
-        sys.exit(f"no {PYTHON}: run `cargo test --workspace --test foxglove` once to make it")
+        sys.exit(f"no {PYTHON}: run `cargo test --workspace --test it -- foxglove::` once to make it")
     runs = {way: [] for way in WAYS}
     with tempfile.TemporaryDirectory() as tmp:
         for repeat in range(args.repeats):

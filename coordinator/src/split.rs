@@ -5,7 +5,8 @@ use crate::dataset::Example;
 use crate::inputs::TeamInputs;
 use crate::soft_labels::soft_labels;
 use burn::prelude::*;
-use models::{Gnn, GsoRule, argmax};
+use gnn::Gnn;
+use models::{GsoRule, argmax};
 use tracking::{CoverageTable, Primitive};
 
 /// What a split holds besides the features and labels.

@@ -22,11 +22,7 @@
 
 use crate::architecture::GnnConfig;
 use crate::features::{FeatureConfig, FeatureConfigError};
-#[cfg(feature = "burn")]
-use crate::gnn::Gnn;
 use crate::weights::{Weights, WeightsError};
-#[cfg(feature = "burn")]
-use burn::prelude::Device;
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -177,12 +173,6 @@ impl Bundle {
         Ok(Bundle { manifest, weights })
     }
 
-    /// A bundle of `gnn`'s current parameters.
-    #[cfg(feature = "burn")]
-    pub fn from_gnn(manifest: Manifest, gnn: &Gnn) -> Result<Bundle, BundleError> {
-        Bundle::new(manifest, gnn.to_weights())
-    }
-
     pub fn manifest(&self) -> &Manifest {
         &self.manifest
     }
@@ -200,12 +190,6 @@ impl Bundle {
 
     pub fn weights(&self) -> &Weights {
         &self.weights
-    }
-
-    /// The network holding these weights, on `device`.
-    #[cfg(feature = "burn")]
-    pub fn gnn(&self, device: &Device) -> Gnn {
-        Gnn::from_weights(&self.weights, device)
     }
 
     /// The bundle's bytes: deterministic, so equal bundles give equal bytes.

@@ -7,8 +7,6 @@
 //! - [`gso`]: the graph shift operator, computed by each robot from what it knows (its degree
 //!   and what a neighbour puts in its message), and its batched form for a whole team.
 //! - [`architecture`]: the network's sizes, taps and shift operator.
-//! - `gnn` (feature `burn`): the graph neural network as a burn module, for training and
-//!   batched evaluation.
 //! - [`weights`]: the network's parameters as plain `f32` arrays, the form that is stored,
 //!   shipped and used at run time; converted to and from the burn module.
 //! - [`bundle`]: weights plus a manifest in one validated, checksummed byte blob.
@@ -19,8 +17,6 @@
 pub mod architecture;
 pub mod bundle;
 pub mod features;
-#[cfg(feature = "burn")]
-pub mod gnn;
 pub mod gso;
 pub mod signing;
 pub mod staged;
@@ -29,8 +25,6 @@ pub mod weights;
 pub use architecture::GnnConfig;
 pub use bundle::{Bundle, BundleError, FORMAT_VERSION, Manifest, Training};
 pub use features::{FeatureConfig, FeatureSet};
-#[cfg(feature = "burn")]
-pub use gnn::{Gnn, feature_tensor, gso_tensor};
 pub use gso::GsoRule;
 pub use staged::{RobotInference, StagedError, StagedModel, Step, simulate_team};
 pub use weights::{AttentionWeights, Dense, GraphFilterWeights, Weights, WeightsError};

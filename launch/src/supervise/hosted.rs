@@ -27,7 +27,7 @@ impl Hosted {
                 }
                 Err(e) => {
                     eprintln!("world-sim: {e}");
-                    ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
+                    ExitCode::from(e.exit_code())
                 }
             },
             Hosted::Robot(args) => match robot_node::cli::run_robot(&args) {

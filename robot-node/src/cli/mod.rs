@@ -68,7 +68,8 @@ pub struct RobotArgs {
     pub record_sensors: Option<PathBuf>,
     #[command(flatten)]
     pub clock: crate::team_clock::TeamClockArgs,
-    /// Append a JSON line per decision (step, primitive, weights version, logits) here.
+    /// Append a JSON line per decision (step, primitive, weights version, logits, and when
+    /// the observation arrived and the decision was made, in Unix nanoseconds) here.
     #[arg(long)]
     pub decisions: Option<PathBuf>,
     /// How long to wait for world-sim to appear.

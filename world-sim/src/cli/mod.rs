@@ -173,6 +173,16 @@ pub enum CliError {
 impl CliError {
     /// Whether what the user gave is at fault (exit code 2) rather than the machine (1): a
     /// file that cannot be written, an episode that fails on the way, is not bad input.
+    /// The process's exit code: a serve's own ([`ServeError::exit_code`]), else 2 for bad
+    /// input and 1 for a failure while running.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CliError::Serve(e) => e.exit_code(),
+            e if e.is_bad_input() => 2,
+            _ => 1,
+        }
+    }
+
     pub fn is_bad_input(&self) -> bool {
         match self {
             CliError::Scenario(_)

@@ -95,6 +95,10 @@ impl Team for HostsTeam {
         remote
     }
 
+    fn terminated(&self) -> Option<i32> {
+        self.local.terminated()
+    }
+
     fn messages(&self) -> MessagesSent {
         let mut sent = self.local.messages();
         sent += self.remote.messages();

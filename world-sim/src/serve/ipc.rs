@@ -31,7 +31,7 @@ struct RobotPorts {
 
 pub struct IpcTeam {
     run_id: u64,
-    _node: Node<Ipc>,
+    node: Node<Ipc>,
     robots: Vec<RobotPorts>,
     /// `robots`' index of each robot id, `None` for a robot of another host.
     slot_of: Vec<Option<usize>>,
@@ -53,6 +53,10 @@ impl IpcTeam {
             return Err(ServeError::AlreadyServed(run.to_string()));
         }
         let node = run.node(SIM_NODE)?;
+        // The first look arms iceoryx2's handler of SIGINT and SIGTERM: from here on either
+        // signal ends the episode after the step in progress (see `Team::terminated`),
+        // with the record whole and the run's files removed, instead of killing the process.
+        let _ = wire::termination_signal(&node);
         let actions = open_topic::<WireAction>(&node, run, Topic::Action)?
             .subscriber_builder()
             .create()
@@ -98,7 +102,7 @@ impl IpcTeam {
             gate: WakeGate::new(wake_limit as usize),
             run_id: run.id(),
             bundle,
-            _node: node,
+            node,
             robots,
             actions,
             wake,
@@ -235,6 +239,10 @@ impl ActionInbox for IpcTeam {
 }
 
 impl Team for IpcTeam {
+    fn terminated(&self) -> Option<i32> {
+        wire::termination_signal(&self.node)
+    }
+
     fn observe(
         &mut self,
         _step: u64,

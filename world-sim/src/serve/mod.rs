@@ -113,9 +113,23 @@ pub enum ServeError {
     Hosts(&'static str),
     #[error(transparent)]
     LiveView(#[from] LiveViewError),
+    /// SIGINT or SIGTERM ended the episode between two steps; the record holds every step
+    /// played.
+    #[error("stopped by signal {signal} after the step in progress")]
+    Stopped { signal: i32 },
 }
 
 impl ServeError {
+    /// The process's exit code: 128 + n when signal n stopped the episode, 2 for bad input,
+    /// 1 for a failure while running.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            ServeError::Stopped { signal } => u8::try_from(128 + signal).unwrap_or(1),
+            e if e.is_bad_input() => 2,
+            _ => 1,
+        }
+    }
+
     /// Whether the arguments, not the run, are at fault (exit code 2).
     pub fn is_bad_input(&self) -> bool {
         matches!(
@@ -185,6 +199,10 @@ pub fn run_episode(
     for played_steps in 0..steps {
         if let Some(wait) = next_start.checked_duration_since(Instant::now()) {
             std::thread::sleep(wait);
+        }
+        if let Some(signal) = team.terminated() {
+            played = Err(ServeError::Stopped { signal });
+            break;
         }
         next_start = Instant::now() + pace.period;
         let deadline = if played_steps == 0 {

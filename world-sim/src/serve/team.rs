@@ -42,6 +42,12 @@ pub trait Team {
     fn messages(&self) -> MessagesSent {
         MessagesSent::default()
     }
+
+    /// The signal (SIGINT or SIGTERM) that asked world-sim to stop, if one came: the
+    /// episode then ends after the step in progress, whole.
+    fn terminated(&self) -> Option<i32> {
+        None
+    }
 }
 
 /// Where a team's actions arrive, as [`collect_until`] drives it.

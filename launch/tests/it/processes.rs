@@ -8,7 +8,7 @@
 //! at one step and a bad bundle is rejected by every robot, and that no process and no
 //! iceoryx2 file outlives a run, a clean one or one where a robot was killed with SIGKILL.
 
-mod common;
+use crate::common;
 
 use common::{
     Setup, Team, assert_gnn_matches_batched, assert_no_files, check_against_planner, run_name,
@@ -60,9 +60,10 @@ fn a_robot_killed_with_sigkill_is_missing_and_its_files_are_cleaned() {
     assert_eq!(lines.len(), steps as usize);
     assert!(lines.last().unwrap().missing.contains(&2));
     assert!(lines.iter().all(|l| l.missing.iter().all(|&m| m == 2)));
-    // The last process of the team to exit, or the cleanup, removes the killed robot's files.
-    cleanup_run(&run).unwrap();
+    // Every process of the team has exited (`team.wait`), none was cleaned up after: the
+    // last of them to exit removed the killed robot's files as it tidied the domain.
     assert_no_files(&run);
+    let _ = cleanup_run(&run);
 }
 
 #[test]
@@ -157,6 +158,7 @@ fn push_to_a_team(
         policy: &policy,
         decisions: false,
         hosts,
+        wake_limit: 0,
     };
     let mut team = Team::start(&run, &setup);
     team.wait_for_steps(10);
@@ -221,8 +223,9 @@ fn push_to_a_team(
             "the record shows the rejection of version {bad}"
         );
     }
-    cleanup_run(&run).unwrap();
+    // Every process of the team has exited (`team.wait`): it leaves nothing by itself.
     assert_no_files(&run);
+    let _ = cleanup_run(&run);
 }
 
 #[test]
@@ -274,4 +277,81 @@ fn a_second_serve_of_a_served_run_is_refused_and_leaves_its_record_alone() {
     );
     cleanup_run(&run).unwrap();
     assert_no_files(&run);
+}
+
+/// world-sim's wake gate seen from the robots' own clocks: with `--wake-limit 1` the next
+/// group (connected component) is woken only once the woken robots have all decided, so
+/// robots of different groups do not decide at the same time; woken all at once, they do.
+/// (A gate whose woken robots are all silent for 20 ms wakes the rest: a slow machine may
+/// make a few steps overlap, never most.)
+#[test]
+fn the_wake_gate_keeps_robots_of_different_groups_from_deciding_at_once() {
+    let (gated, gated_steps) = steps_deciding_across_groups("gate-on", 1);
+    let (open, open_steps) = steps_deciding_across_groups("gate-off", 0);
+    assert!(
+        open * 4 >= open_steps * 3,
+        "woken at once, robots of different groups decide together in most steps: \
+         {open} of {open_steps}"
+    );
+    assert!(
+        gated * 4 <= gated_steps,
+        "behind a wake limit of 1, groups decide one after the other: \
+         {gated} of {gated_steps} steps had two groups deciding at once"
+    );
+}
+
+/// Runs a decent team of 10 behind a wake gate of `wake_limit` (0: none) and returns how many
+/// of its steps with more than one group had robots of two groups deciding at once, by the
+/// robots' own timestamps, and how many such steps there were.
+fn steps_deciding_across_groups(test: &str, wake_limit: u32) -> (usize, usize) {
+    let run = run_name(test);
+    let (robots, steps, seed) = (10, 40, 1);
+    let setup = Setup {
+        decisions: true,
+        wake_limit,
+        ..Setup::decent(robots, steps, seed, 5_000)
+    };
+    let mut team = Team::start(&run, &setup);
+    team.wait(Duration::from_secs(120));
+    let lines = team.lines();
+    assert_eq!(lines.len(), steps as usize);
+    let decisions: Vec<Vec<serde_json::Value>> =
+        (0..robots as usize).map(|i| team.decisions(i)).collect();
+    let (mut crossing, mut counted) = (0, 0);
+    for line in &lines {
+        let world = line.world.as_ref().expect("the record carries the world");
+        let mut group_of = vec![0; robots as usize];
+        let groups = world.graph().components();
+        if groups.len() < 2 {
+            continue;
+        }
+        for (g, members) in groups.iter().enumerate() {
+            for &robot in members {
+                group_of[robot as usize] = g;
+            }
+        }
+        let spans: Vec<(u64, u64, usize)> = decisions
+            .iter()
+            .enumerate()
+            .map(|(robot, log)| {
+                let d = log
+                    .iter()
+                    .find(|d| d["step"] == line.step)
+                    .unwrap_or_else(|| panic!("robot {robot} logged step {}", line.step));
+                let at = |key: &str| d[key].as_u64().expect("a timestamp");
+                (
+                    at("received_unix_ns"),
+                    at("decided_unix_ns"),
+                    group_of[robot],
+                )
+            })
+            .collect();
+        counted += 1;
+        let together = spans
+            .iter()
+            .any(|a| spans.iter().any(|b| a.2 != b.2 && a.0 < b.1 && b.0 < a.1));
+        crossing += usize::from(together);
+    }
+    assert!(counted * 2 >= lines.len(), "most steps have several groups");
+    (crossing, counted)
 }

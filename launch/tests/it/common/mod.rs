@@ -42,6 +42,8 @@ pub struct Setup<'a> {
     pub decisions: bool,
     /// Simulated hosts: robot j on host j % hosts, joined by a zenoh router the test runs.
     pub hosts: u32,
+    /// world-sim's wake gate (`--wake-limit`); 0 wakes every robot at once.
+    pub wake_limit: u32,
 }
 
 impl Setup<'_> {
@@ -55,6 +57,7 @@ impl Setup<'_> {
             policy: &["--policy", "decent"],
             decisions: false,
             hosts: 1,
+            wake_limit: 0,
         }
     }
 }
@@ -121,6 +124,7 @@ impl Team {
             .args(["--seed", &seed.to_string()])
             .args(["--deadline-ms", &deadline_ms.to_string()])
             .args(["--period-ms", &period_ms.to_string()])
+            .args(["--wake-limit", &setup.wake_limit.to_string()])
             .arg("--record")
             .arg(&record)
             .args(&network)
@@ -273,19 +277,43 @@ impl Drop for Team {
     }
 }
 
+/// Fails, saying why, if any message of the run missed its deadline: an action its step's
+/// (the robot stayed in place) or a neighbour message its hop deadline (the robot decided
+/// without it). Either changes what the team does, so a check of exact equality against a
+/// reference asks this first: on a machine too slow for the deadlines it then fails with
+/// that reason instead of a wrong number.
+pub fn assert_no_deadline_missed(lines: &[StepRecord]) {
+    for line in lines {
+        assert!(
+            line.missing.is_empty(),
+            "an action missed the step deadline at step {} (robots {:?}): the machine was too \
+             slow for exact equality; rerun on a less loaded machine",
+            line.step,
+            line.missing
+        );
+        for robot in &line.robots {
+            assert!(
+                robot.missed == 0 && robot.first_contacts_missed == 0,
+                "a neighbour message missed its hop deadline at step {} (robot {}): the machine \
+                 was too slow for exact equality; rerun on a less loaded machine ({} missed, {} \
+                 of them first contacts)",
+                line.step,
+                robot.id,
+                robot.missed + robot.first_contacts_missed,
+                robot.first_contacts_missed
+            );
+        }
+    }
+}
+
 /// Replays the record on the seeded episode: every step's executed actions are `expected`'s.
 pub fn check_against_planner(lines: &[StepRecord], robots: usize, seed: u64) -> usize {
+    assert_no_deadline_missed(lines);
     let scenario = Scenario::resolve("paper").unwrap();
     let mut episode = Episode::new(&scenario, robots, seed).unwrap();
     let mut linked = 0;
     for line in lines {
         assert_eq!(line.step, episode.step());
-        assert!(
-            line.missing.is_empty(),
-            "step {}: missing {:?}",
-            line.step,
-            line.missing
-        );
         let world = episode.world();
         let table = world.coverage_table();
         let graph = world.graph();
@@ -320,11 +348,11 @@ pub fn batched_logits(
         .iter()
         .flat_map(|o| features.extract(o))
         .collect();
-    let gnn = bundle.gnn(&device);
+    let gnn = gnn::Gnn::from_bundle(bundle, &device);
     let logits: Vec<f32> = gnn
         .forward(
-            models::feature_tensor(&rows, features.width(), &device),
-            models::gso_tensor(bundle.manifest().architecture.gso, &world.graph(), &device),
+            gnn::feature_tensor(&rows, features.width(), &device),
+            gnn::gso_tensor(bundle.manifest().architecture.gso, &world.graph(), &device),
         )
         .into_data()
         .try_into_vec_as::<f32>()
@@ -367,12 +395,14 @@ pub fn assert_bundle_matches_batched(
         policy: &policy,
         decisions: true,
         hosts,
+        wake_limit: 0,
     };
     let mut team = Team::start(&run, &setup);
     team.wait(Duration::from_secs(120));
     assert!(team.sim.wait().unwrap().success());
     let lines = team.lines();
     assert_eq!(lines.len(), setup.steps as usize);
+    assert_no_deadline_missed(&lines);
     let logged: Vec<Vec<serde_json::Value>> = (0..setup.robots as usize)
         .map(|i| team.decisions(i))
         .collect();
@@ -383,12 +413,6 @@ pub fn assert_bundle_matches_batched(
     let mut episode = Episode::new(&scenario, setup.robots as usize, setup.seed).unwrap();
     let (mut linked, mut worst) = (0, 0.0f32);
     for line in &lines {
-        assert!(
-            line.missing.is_empty(),
-            "step {}: {:?}",
-            line.step,
-            line.missing
-        );
         let world = episode.world();
         linked += usize::from(world.graph().edge_count() > 0);
         let expected = batched_logits(&bundle, world, line.step);
@@ -420,8 +444,9 @@ pub fn assert_bundle_matches_batched(
         "logits differ by {worst}"
     );
     assert!(linked > 0, "some steps must exercise communication");
-    cleanup_run(&run).unwrap();
+    // Every process of the team has exited (`team.wait`): it leaves nothing by itself.
     assert_no_files(&run);
+    let _ = cleanup_run(&run);
 }
 
 /// A valid bundle with other weights than the shipped one (a freshly initialized network).
@@ -429,8 +454,8 @@ pub fn other_bundle() -> Vec<u8> {
     let shipped = models::default_bundle();
     let device = burn::prelude::Device::flex();
     device.seed(99);
-    let gnn = models::Gnn::new(&shipped.manifest().architecture, &device).unwrap();
-    models::Bundle::from_gnn(shipped.manifest().clone(), &gnn)
+    let gnn = gnn::Gnn::new(&shipped.manifest().architecture, &device).unwrap();
+    gnn.to_bundle(shipped.manifest().clone())
         .unwrap()
         .to_bytes()
 }

@@ -4,7 +4,7 @@
 //! robots of different hosts share no iceoryx2 resource, and a robot already on the network
 //! cannot be started twice.
 
-mod common;
+use crate::common;
 
 use common::{
     HOST, Setup, Team, assert_bundle_matches_batched, assert_gnn_matches_batched, assert_no_files,
@@ -29,8 +29,8 @@ fn a_network_wider_than_any_shipped_one_equals_the_batched_forward_on_both_trans
     manifest.architecture.filters = vec![300, 16];
     let device = burn::prelude::Device::flex();
     device.seed(5);
-    let gnn = models::Gnn::new(&manifest.architecture, &device).unwrap();
-    let bundle = models::Bundle::from_gnn(manifest, &gnn).unwrap();
+    let gnn = gnn::Gnn::new(&manifest.architecture, &device).unwrap();
+    let bundle = gnn.to_bundle(manifest).unwrap();
     assert_eq!(bundle.manifest().architecture.widest_message(), 300);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("wide.bundle");
@@ -123,8 +123,10 @@ fn robots_of_different_hosts_share_no_iceoryx2_resource() {
     let stderr = String::from_utf8_lossy(&second.stderr);
     assert!(stderr.contains("robot-1"), "{stderr}");
     team.wait(Duration::from_secs(120));
-    cleanup_run(&run).unwrap();
+    // The refused robot and every process of the team have exited: on every host the last
+    // of them tidied the domain, leaving nothing.
     assert_no_files(&run);
+    let _ = cleanup_run(&run);
 }
 
 #[test]
@@ -167,8 +169,10 @@ fn the_team_goes_on_when_the_router_or_a_robot_of_another_host_dies() {
         late.messages.network > 0,
         "the other host is still reached over zenoh"
     );
-    cleanup_run(&run).unwrap();
+    // Every process of the team has exited (`team.wait`): the robots left on host 1 removed
+    // the killed robot 3's files as the last of them tidied the domain.
     assert_no_files(&run);
+    let _ = cleanup_run(&run);
 }
 
 #[test]
@@ -186,6 +190,7 @@ fn a_robot_of_another_host_restarted_after_a_push_is_handed_the_teams_weights() 
         policy: &["--policy", "gnn"],
         decisions: false,
         hosts: 2,
+        wake_limit: 0,
     };
     let mut team = Team::start(&run, &setup);
     team.wait_for_steps(10);
@@ -225,6 +230,8 @@ fn a_robot_of_another_host_restarted_after_a_push_is_handed_the_teams_weights() 
         back.iter().all(|&v| v == 2),
         "robot {far} after its restart: versions {back:?}"
     );
-    cleanup_run(&run).unwrap();
+    // Every process of the team, the restarted robot included, has exited (`team.wait`):
+    // the killed predecessor's files went with the last of its host to exit.
     assert_no_files(&run);
+    let _ = cleanup_run(&run);
 }

@@ -2,9 +2,10 @@
 //! foreign or non-finite bundles.
 
 use burn::prelude::*;
+use gnn::Gnn;
 use models::bundle::Training;
 use models::{
-    Bundle, BundleError, FeatureConfig, FeatureSet, Gnn, GnnConfig, GsoRule, Manifest, Weights,
+    Bundle, BundleError, FeatureConfig, FeatureSet, GnnConfig, GsoRule, Manifest, Weights,
     WeightsError,
 };
 
@@ -20,11 +21,13 @@ fn sample() -> Bundle {
         train_seed: Some(2),
         notes: [("epochs".to_string(), serde_json::json!(3))].into(),
     };
-    let mut bundle = Bundle::from_gnn(
-        Manifest::new(config, FeatureConfig::paper(FeatureSet::Paper), training),
-        &gnn,
-    )
-    .unwrap();
+    let mut bundle = gnn
+        .to_bundle(Manifest::new(
+            config,
+            FeatureConfig::paper(FeatureSet::Paper),
+            training,
+        ))
+        .unwrap();
     bundle
         .metrics_mut()
         .insert("val_ratio".into(), serde_json::json!(0.93));
@@ -73,7 +76,7 @@ fn bytes_round_trip_exactly() {
 #[test]
 fn weights_survive_burn_and_back() {
     let bundle = sample();
-    let gnn = bundle.gnn(&Device::flex());
+    let gnn = Gnn::from_bundle(&bundle, &Device::flex());
     assert_eq!(&gnn.to_weights(), bundle.weights());
 }
 

@@ -5,7 +5,8 @@ use burn::nn::loss::CrossEntropyLossConfig;
 use burn::optim::lr_scheduler::cosine::CosineAnnealingLrSchedulerConfig;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
-use models::{Gnn, GnnConfig, GsoRule};
+use gnn::Gnn;
+use models::{GnnConfig, GsoRule};
 
 #[test]
 fn adam_steps_reduce_the_loss() {

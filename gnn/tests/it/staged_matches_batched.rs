@@ -2,13 +2,13 @@
 //! messages, gives the same logits (to 1e-4) and the same action as one batched burn forward
 //! of the same bundle on the same features and graph.
 
-mod common;
+use crate::common;
 
 use burn::prelude::*;
-use models::gnn::{feature_tensor, gso_tensor};
+use gnn::{Gnn, feature_tensor, gso_tensor};
 use models::staged::simulate_team;
 use models::{
-    Bundle, FeatureConfig, FeatureSet, Gnn, GnnConfig, GsoRule, Manifest, StagedModel, argmax,
+    Bundle, FeatureConfig, FeatureSet, GnnConfig, GsoRule, Manifest, StagedModel, argmax,
     bundle::Training,
 };
 use rand::SeedableRng;
@@ -23,7 +23,7 @@ fn bundle(set: FeatureSet, gso: GsoRule, taps: usize, seed: u64) -> Bundle {
     config.taps = taps;
     let gnn = Gnn::new(&config, &device).unwrap();
     let manifest = Manifest::new(config, FeatureConfig::paper(set), Training::default());
-    Bundle::from_gnn(manifest, &gnn).unwrap()
+    gnn.to_bundle(manifest).unwrap()
 }
 
 #[test]
@@ -36,7 +36,7 @@ fn staged_equals_batched_on_random_instances() {
         for gso in GsoRule::ALL {
             for taps in [1, 2, 3] {
                 let bundle = bundle(set, gso, taps, robots_checked as u64);
-                let gnn = bundle.gnn(&device);
+                let gnn = Gnn::from_bundle(&bundle, &device);
                 let staged = Arc::new(StagedModel::new(&bundle));
                 let features = bundle.manifest().features;
                 for (n, side) in [(1, 30), (6, 25), (20, 45), (40, 60)] {

@@ -48,9 +48,17 @@ fn bad_input_exits_2_and_a_failure_while_running_exits_1() {
     assert_eq!(code, Some(1), "a key that cannot be written: {stderr}");
 }
 
+/// coordinator does not catch SIGTERM: the kernel ends it where it is. What it promises is
+/// in how it writes: a report file only whole, at the end (`support::write_atomically`:
+/// a temporary file renamed over the path), and its table on stdout once the evaluation is
+/// done. So an evaluation stopped mid-way leaves an earlier report at its path as it was,
+/// no temporary file beside it, and no part of a table. (It opens no iceoryx2 run, so it has
+/// nothing in /dev/shm to leave.)
 #[test]
 fn success_exits_0_and_sigterm_ends_a_long_command_by_that_signal() {
+    use std::io::Read;
     use std::os::unix::process::ExitStatusExt;
+    use std::time::{Duration, Instant};
     let dir = std::env::temp_dir().join(format!("coordinator-exit-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let key = dir.join("team");
@@ -59,18 +67,52 @@ fn success_exits_0_and_sigterm_ends_a_long_command_by_that_signal() {
     assert!(dir.join("team.key").is_file() && dir.join("team.pub").is_file());
     let _ = std::fs::remove_dir_all(&dir);
 
-    // An evaluation of this size takes minutes: stopped, it ends by the signal.
+    // An evaluation of this size takes minutes: it is stopped mid-way.
+    let out = tempfile::tempdir().unwrap();
+    let json = out.path().join("report.json");
+    let earlier = "{\"an earlier report\": true}\n";
+    std::fs::write(&json, earlier).unwrap();
     let mut eval = Command::new(env!("CARGO_BIN_EXE_coordinator"))
-        .args(["eval", "--robots", "100", "--trials", "100000"])
-        .stdout(std::process::Stdio::null())
+        .args(["eval", "--robots", "100", "--trials", "100000", "--json"])
+        .arg(&json)
+        .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(500));
+    std::thread::sleep(Duration::from_millis(500));
     let kill = Command::new("kill")
         .args(["-TERM", &eval.id().to_string()])
         .status()
         .unwrap();
     assert!(kill.success());
-    assert_eq!(eval.wait().unwrap().signal(), Some(15));
+    let (signalled, hang) = (Instant::now(), Duration::from_secs(180));
+    let status = loop {
+        if let Some(status) = eval.try_wait().unwrap() {
+            break status;
+        }
+        if signalled.elapsed() > hang {
+            let _ = eval.kill();
+            let _ = eval.wait();
+            panic!("coordinator eval still ran {hang:?} after SIGTERM");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert_eq!(status.signal(), Some(15), "{status:?}");
+    let mut stdout = String::new();
+    eval.stdout
+        .take()
+        .unwrap()
+        .read_to_string(&mut stdout)
+        .unwrap();
+    assert!(stdout.is_empty(), "a stopped evaluation printed {stdout:?}");
+    assert_eq!(
+        std::fs::read_to_string(&json).unwrap(),
+        earlier,
+        "the earlier report was touched"
+    );
+    let beside: Vec<String> = std::fs::read_dir(out.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(beside, ["report.json"], "only the earlier report is there");
 }

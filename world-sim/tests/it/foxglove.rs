@@ -2,7 +2,7 @@
 //! with the descriptors the file carries (`tests/python/foxglove_check.py`), not by the
 //! writer's code.
 
-mod common;
+use crate::common;
 
 use common::world_sim;
 use serde_json::Value;
@@ -130,7 +130,7 @@ fn a_served_episode_is_written_as_mcap_directly_and_logs_the_robots_that_missed(
 
 #[test]
 fn the_shipped_layout_draws_topics_and_fields_the_view_has() {
-    let layout: Value = serde_json::from_str(include_str!("../../docs/foxglove-layout.json"))
+    let layout: Value = serde_json::from_str(include_str!("../../../docs/foxglove-layout.json"))
         .expect("the layout is JSON");
     let channels = world_sim::view::channels();
     let schema_of = |topic: &str| {

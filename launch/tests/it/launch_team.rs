@@ -4,9 +4,10 @@
 //! Covers a clean run, a second launch of a running run name, Ctrl-C, a robot killed with
 //! SIGKILL and respawned, and a world-sim that dies.
 
-mod common;
+use crate::common;
 
 use common::{pid_of, processes_naming, signal};
+use launch::report::latencies::{RELATIVE_PRECISION, nearest_rank};
 use serde_json::Value;
 use std::path::PathBuf;
 use std::process::{Child, Command, ExitStatus, Output, Stdio};
@@ -167,18 +168,66 @@ fn a_team_of_four_runs_and_reports() {
     assert_eq!(report["policy"], "decent");
     assert_eq!(report["end"], "completed");
     assert_eq!(report["missed_actions"], 0, "{}", show(&output));
+    // The figures are the record's, the one this run wrote: the coverage summed over its
+    // steps, and each latency the value at its nearest rank among the record's (to the
+    // histograms' stated precision; the largest exactly).
+    let lines = record_lines(&s);
+    assert_eq!(lines.len(), 6, "a line per step");
+    let total = |key: &str| lines.iter().map(|l| l[key].as_u64().unwrap()).sum::<u64>();
+    let (covered, greedy) = (total("covered"), total("greedy_covered"));
+    assert_eq!(report["covered"], covered);
+    assert_eq!(report["greedy_covered"], greedy);
+    assert!(greedy > 0, "the greedy covers some target");
     let ratio = report["coverage_ratio"].as_f64().expect("a coverage ratio");
-    assert!(ratio > 0.0 && ratio <= 1.5, "ratio {ratio}");
-    for key in ["decision_latency_us", "compute_us", "team_step_latency_us"] {
+    let expected = covered as f64 / greedy as f64;
+    assert!(
+        (ratio - expected).abs() <= 1e-12 * expected,
+        "ratio {ratio}, the record's {covered} / {greedy}"
+    );
+    let robots = || lines.iter().flat_map(|l| l["robots"].as_array().unwrap());
+    let measured: [(&str, Vec<f64>); 3] = [
+        (
+            "decision_latency_us",
+            robots().filter_map(|r| r["decision_us"].as_f64()).collect(),
+        ),
+        (
+            "compute_us",
+            robots().filter_map(|r| r["compute_us"].as_f64()).collect(),
+        ),
+        (
+            "team_step_latency_us",
+            lines
+                .iter()
+                .filter_map(|l| l["team_latency_us"].as_f64())
+                .collect(),
+        ),
+    ];
+    for (key, mut values) in measured {
+        values.sort_by(f64::total_cmp);
         let q = &report[key];
-        for p in ["p50", "p90", "p99", "max"] {
-            assert!(q[p].as_f64().is_some_and(|v| v >= 0.0), "{key}.{p}: {q}");
+        assert_eq!(q["count"], values.len() as u64, "{key}: {q}");
+        for (p, percentile) in [("p50", 50.0), ("p90", 90.0), ("p99", 99.0)] {
+            let at_rank = nearest_rank(&values, percentile).expect("values");
+            let reported = q[p].as_f64().expect("a percentile");
+            // The histogram keeps nanoseconds: half of one is the rounding of a value.
+            assert!(
+                (reported - at_rank).abs() <= RELATIVE_PRECISION * at_rank + 5e-4,
+                "{key}.{p} is {reported}, the record's value at its rank {at_rank}: {q}"
+            );
         }
-        assert!(q["p50"].as_f64() <= q["p90"].as_f64());
-        assert!(q["p90"].as_f64() <= q["p99"].as_f64());
-        assert!(q["p99"].as_f64() <= q["max"].as_f64());
+        let max = *values.last().expect("values");
+        let reported = q["max"].as_f64().expect("a max");
+        assert!(
+            (reported - max).abs() <= 1e-9 * max.max(1.0),
+            "{key}.max is {reported}, the record's {max}: {q}"
+        );
     }
-    assert_eq!(report["per_robot"].as_array().unwrap().len(), 4);
+    let per_robot = report["per_robot"].as_array().unwrap();
+    assert_eq!(per_robot.len(), 4);
+    for robot in per_robot {
+        let answered = robots().filter(|r| r["id"] == robot["id"]).count();
+        assert_eq!(robot["steps"], answered as u64, "{robot}");
+    }
     assert!(report["weights_versions"].is_array());
     assert_eq!(report["deaths"], serde_json::json!([]));
     let stdout = String::from_utf8_lossy(&output.stdout);
@@ -232,7 +281,9 @@ fn a_team_woken_one_robot_at_a_time_is_not_stalled_by_a_dead_robot() {
     let report = s.kill_robot_2_at_step_3(6, 40, "respawn = true\nwake_limit = 1\n");
     assert_eq!(report["steps"], 40);
     assert_eq!(report["wake_limit"], 1);
-    // Only the dead robot misses actions: the gate woke everyone else without it.
+    // Only the dead robot misses actions: the gate woke everyone else without it. (That the
+    // gate holds the next group back at all is `processes.rs`'s
+    // `the_wake_gate_keeps_robots_of_different_groups_from_deciding_at_once`.)
     for line in record_lines(&s) {
         let missing = line["missing"].as_array().unwrap();
         assert!(missing.iter().all(|m| m == 2), "{line}");

@@ -2,14 +2,44 @@
 //! policy its episode must be the one the robot processes play under `launch`.
 
 use coordinator::eval::{Messages, Trials, compare_policies};
+use serde_json::Value;
 use std::process::Command;
 use tracking::PolicyKind;
+
+/// Fails, saying why, if any message of the launched run missed its deadline: an action
+/// its step's or a neighbour message its hop deadline (the default 50 ms here). Either
+/// changes what the robot processes do, and the in-process episode waits for nothing, so
+/// the exact comparison below holds only if none did; on a machine too slow for the
+/// deadlines the test then fails with that reason instead of a wrong number.
+fn assert_no_deadline_missed(record: &str) {
+    for line in record.lines() {
+        let line: Value = serde_json::from_str(line).expect("a record line");
+        let step = &line["step"];
+        assert_eq!(
+            line["missing"],
+            Value::Array(vec![]),
+            "an action missed the step deadline at step {step}: the machine was too slow for \
+             exact equality; rerun on a less loaded machine"
+        );
+        for robot in line["robots"].as_array().expect("the robots that answered") {
+            let count = |key: &str| robot[key].as_u64().unwrap_or(0);
+            assert!(
+                count("missed") == 0 && count("first_contacts_missed") == 0,
+                "a neighbour message missed its hop deadline at step {step} (robot {}): the \
+                 machine was too slow for exact equality; rerun on a less loaded machine \
+                 ({robot})",
+                robot["id"]
+            );
+        }
+    }
+}
 
 #[test]
 fn decent_played_in_process_covers_what_its_robot_processes_cover() {
     let (robots, steps, seed) = (8, 30, 5);
     let dir = tempfile::tempdir().unwrap();
     let report_path = dir.path().join("report.json");
+    let record_path = dir.path().join("record.jsonl");
     let run = format!("episode-eval-{}", std::process::id());
     let out = Command::new(env!("CARGO_BIN_EXE_launch"))
         .args(["--policy", "decent", "--run", &run])
@@ -21,6 +51,8 @@ fn decent_played_in_process_covers_what_its_robot_processes_cover() {
         ])
         .args(["--seed", &seed.to_string(), "--report"])
         .arg(&report_path)
+        .arg("--record")
+        .arg(&record_path)
         .env_remove("RUST_LOG")
         .output()
         .expect("the launcher runs");
@@ -29,12 +61,11 @@ fn decent_played_in_process_covers_what_its_robot_processes_cover() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let launched: serde_json::Value =
+    let record = std::fs::read_to_string(&record_path).unwrap();
+    assert_eq!(record.lines().count() as u64, steps, "every step recorded");
+    assert_no_deadline_missed(&record);
+    let launched: Value =
         serde_json::from_str(&std::fs::read_to_string(&report_path).unwrap()).unwrap();
-    assert_eq!(
-        launched["missed_actions"], 0,
-        "a missed action stays in place"
-    );
 
     let trials = Trials::Episodes { episodes: 1, steps };
     let report = compare_policies(

@@ -3,20 +3,28 @@
 //! with no simulator process, give the recorded episode's actions, step by step, for gnn
 //! and decent, and a weights switch pushed while recording is replayed with them.
 
-mod common;
+use crate::common;
 
 use serde_json::Value;
+use std::cell::RefCell;
+use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
 use wire::{RunName, leftover_files};
 
 const ROBOTS: u32 = 8;
 const STEPS: u64 = 20;
 
+/// Generous bound against a hung test; never an assertion on speed.
+const HANG: Duration = Duration::from_secs(180);
+
 /// A scratch folder and run names no other test uses.
 struct Scratch {
     name: String,
     dir: PathBuf,
+    /// The runs launched, whose processes a failed or hung test must not leave running.
+    runs: RefCell<Vec<String>>,
 }
 
 impl Scratch {
@@ -25,7 +33,11 @@ impl Scratch {
         let dir = std::env::temp_dir().join(&name);
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
-        Scratch { name, dir }
+        Scratch {
+            name,
+            dir,
+            runs: RefCell::new(Vec::new()),
+        }
     }
 
     fn path(&self, name: &str) -> PathBuf {
@@ -37,17 +49,74 @@ impl Scratch {
     }
 
     fn launch(&self, what: &str) -> Command {
+        let run = self.run(what);
         let mut command = Command::new(env!("CARGO_BIN_EXE_launch"));
-        command
-            .args(["--run", &self.run(what)])
-            .env("RUST_LOG", "warn");
+        command.args(["--run", &run]).env("RUST_LOG", "warn");
+        let mut runs = self.runs.borrow_mut();
+        if !runs.contains(&run) {
+            runs.push(run);
+        }
         command
     }
 }
 
 impl Drop for Scratch {
     fn drop(&mut self) {
+        // After a failure (a hang included) nothing of the test goes on running: every
+        // process naming one of its runs, launcher, world-sim and robots, is killed.
+        for run in self.runs.borrow().iter() {
+            for (pid, _) in common::processes_naming(run) {
+                let _ = Command::new("kill")
+                    .args(["-KILL", &pid.to_string()])
+                    .status();
+            }
+        }
         let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// Starts `command` (a launch) with its output piped, for [`finish`].
+fn spawn(command: &mut Command) -> Child {
+    command
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("launch starts")
+}
+
+/// Waits for the `what` launch to end within [`HANG`] and returns its output; one that
+/// hangs is killed and fails the test (its team goes with [`Scratch`]'s drop).
+fn finish(mut launcher: Child, what: &str) -> Output {
+    let start = Instant::now();
+    while launcher.try_wait().unwrap().is_none() {
+        if start.elapsed() > HANG {
+            let _ = launcher.kill();
+            let _ = launcher.wait();
+            panic!("the {what} launch did not end within {HANG:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    launcher.wait_with_output().unwrap()
+}
+
+/// Waits within [`HANG`] until `ready` while the `what` launch runs; fails if it ends
+/// first, or kills it and fails if `ready` never comes.
+fn wait_until(launcher: &mut Child, what: &str, mut ready: impl FnMut() -> bool) {
+    let start = Instant::now();
+    while !ready() {
+        if let Some(status) = launcher.try_wait().unwrap() {
+            let mut stderr = String::new();
+            if let Some(mut pipe) = launcher.stderr.take() {
+                let _ = pipe.read_to_string(&mut stderr);
+            }
+            panic!("the {what} launch ended ({status}) before the test could go on: {stderr}");
+        }
+        if start.elapsed() > HANG {
+            let _ = launcher.kill();
+            let _ = launcher.wait();
+            panic!("the {what} launch did not get there within {HANG:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
     }
 }
 
@@ -74,8 +143,8 @@ fn lines(path: &Path) -> Vec<Value> {
 /// the served record and the replayed one.
 fn record_and_replay(s: &Scratch, policy: &str, push: Option<&[u8]>) -> (Vec<Value>, Vec<Value>) {
     let logs = record(s, policy, push);
-    let replayed = succeeded(
-        &s.launch("replayed")
+    let launcher = spawn(
+        s.launch("replayed")
             .args(["--policy", policy, "--period-ms", "500"])
             .args(["--hop-deadline-us", "200000"])
             .arg("--replay-sensors")
@@ -83,12 +152,9 @@ fn record_and_replay(s: &Scratch, policy: &str, push: Option<&[u8]>) -> (Vec<Val
             .arg("--record")
             .arg(s.path("replayed.jsonl"))
             .arg("--report")
-            .arg(s.path("replayed.json"))
-            .output()
-            .unwrap(),
-    )
-    .stdout
-    .clone();
+            .arg(s.path("replayed.json")),
+    );
+    let replayed = succeeded(&finish(launcher, "replayed")).stdout.clone();
     let table = String::from_utf8_lossy(&replayed);
     assert!(table.contains("replaying"), "{table}");
     let report: Value =
@@ -110,31 +176,28 @@ fn record_and_replay(s: &Scratch, policy: &str, push: Option<&[u8]>) -> (Vec<Val
 fn record(s: &Scratch, policy: &str, push: Option<&[u8]>) -> PathBuf {
     let logs = s.path("logs");
     let served = s.path("served.jsonl");
-    let launcher = s
-        .launch("served")
-        .args([
-            "--robots",
-            &ROBOTS.to_string(),
-            "--steps",
-            &STEPS.to_string(),
-        ])
-        .args(["--policy", policy, "--seed", "5", "--period-ms", "60"])
-        .args(["--hop-deadline-us", "200000", "--deadline-ms", "5000"])
-        .arg("--record")
-        .arg(&served)
-        .arg("--record-sensors")
-        .arg(&logs)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut launcher = spawn(
+        s.launch("served")
+            .args([
+                "--robots",
+                &ROBOTS.to_string(),
+                "--steps",
+                &STEPS.to_string(),
+            ])
+            .args(["--policy", policy, "--seed", "5", "--period-ms", "60"])
+            .args(["--hop-deadline-us", "200000", "--deadline-ms", "5000"])
+            .arg("--record")
+            .arg(&served)
+            .arg("--record-sensors")
+            .arg(&logs),
+    );
     if let Some(bundle) = push {
-        while std::fs::read_to_string(&served).map_or(0, |t| t.lines().count()) < 3 {
-            std::thread::sleep(std::time::Duration::from_millis(20));
-        }
+        wait_until(&mut launcher, "served", || {
+            std::fs::read_to_string(&served).map_or(0, |t| t.lines().count()) >= 3
+        });
         push_version_2(&s.run("served"), bundle, None);
     }
-    succeeded(&launcher.wait_with_output().unwrap());
+    succeeded(&finish(launcher, "served"));
     for id in 0..ROBOTS {
         let log = lines(&logs.join(format!("robot-{id}.jsonl")));
         assert_eq!(
@@ -156,7 +219,7 @@ fn push_version_2(run: &str, bundle: &[u8], switch_at: Option<u64>) {
         version: Some(2),
         key: None,
         switch_at,
-        timeout: std::time::Duration::from_secs(30),
+        timeout: Duration::from_secs(30),
         network: None,
     })
     .unwrap();
@@ -241,13 +304,13 @@ fn bad_replays_are_refused_before_anything_starts() {
     std::fs::write(logs.join("robot-0.jsonl"), line(0)).unwrap();
     std::fs::write(logs.join("robot-1.jsonl"), line(1)).unwrap();
     let replay = |extra: &[&str]| {
-        let output = s
-            .launch("bad")
-            .arg("--replay-sensors")
-            .arg(&logs)
-            .args(extra)
-            .output()
-            .unwrap();
+        let launcher = spawn(
+            s.launch("bad")
+                .arg("--replay-sensors")
+                .arg(&logs)
+                .args(extra),
+        );
+        let output = finish(launcher, "refused");
         (
             output.status.code(),
             String::from_utf8_lossy(&output.stderr).into_owned(),
@@ -289,32 +352,27 @@ fn a_robot_respawned_in_a_replay_after_a_live_push_decides_with_the_teams_weight
     let file = s.path("team.toml");
     std::fs::write(&file, "respawn = true\n").unwrap();
     let replayed = s.path("replayed.jsonl");
-    let launcher = s
-        .launch("replayed")
-        .args(["--policy", "gnn", "--period-ms", "500"])
-        .args(["--hop-deadline-us", "200000"])
-        .arg("--file")
-        .arg(&file)
-        .arg("--replay-sensors")
-        .arg(&logs)
-        .arg("--record")
-        .arg(&replayed)
-        .arg("--report")
-        .arg(s.path("report.json"))
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut launcher = spawn(
+        s.launch("replayed")
+            .args(["--policy", "gnn", "--period-ms", "500"])
+            .args(["--hop-deadline-us", "200000"])
+            .arg("--file")
+            .arg(&file)
+            .arg("--replay-sensors")
+            .arg(&logs)
+            .arg("--record")
+            .arg(&replayed)
+            .arg("--report")
+            .arg(s.path("report.json")),
+    );
     let written =
         || std::fs::read_to_string(&replayed).map_or(0, |t| common::complete_lines(&t).count());
-    while written() < 3 {
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
+    wait_until(&mut launcher, "replayed", || written() >= 3);
     let switch_at = written() as u64 + 3;
     push_version_2(&s.run("replayed"), &common::other_bundle(), Some(switch_at));
     // The pusher is gone, and robot 3's log holds no push: only the launcher holds version 2.
     common::signal(common::pid_of(&s.run("replayed"), &["--id 3"]), "KILL");
-    succeeded(&launcher.wait_with_output().unwrap());
+    succeeded(&finish(launcher, "replayed"));
     let report: Value =
         serde_json::from_str(&std::fs::read_to_string(s.path("report.json")).unwrap()).unwrap();
     let deaths = report["deaths"].as_array().unwrap();

@@ -1,6 +1,6 @@
 //! The `world-sim` binary: output shapes, and bad input ending in one line and exit code 2.
 
-mod common;
+use crate::common;
 
 use common::world_sim;
 use serde_json::Value;
@@ -110,6 +110,7 @@ fn solve_prints_planner_actions_covered_and_seconds() {
     let file = write(dir, "good.json", GOOD);
     let mut covered = std::collections::HashMap::new();
     for planner in ["optimum", "greedy", "decent", "myopic", "random"] {
+        let started = std::time::Instant::now();
         let out = world_sim(&[
             "solve",
             "--instance",
@@ -119,6 +120,7 @@ fn solve_prints_planner_actions_covered_and_seconds() {
             "--seed",
             "2",
         ]);
+        let wall = started.elapsed().as_secs_f64();
         assert!(
             out.status.success(),
             "{}",
@@ -129,7 +131,13 @@ fn solve_prints_planner_actions_covered_and_seconds() {
         let actions = v["actions"].as_array().unwrap();
         assert_eq!(actions.len(), 4);
         assert!(actions.iter().all(|a| a.as_u64().is_some_and(|a| a < 5)));
-        assert!(v["seconds"].as_f64().is_some_and(|s| s >= 0.0));
+        // The planner's time is part of the process's: a time in other units than seconds,
+        // or one that is not the planner's, would not fit in it.
+        let seconds = v["seconds"].as_f64().expect("a time in seconds");
+        assert!(
+            seconds.is_finite() && seconds <= wall,
+            "{planner} took {seconds} s in a process of {wall} s"
+        );
         covered.insert(planner, v["covered"].as_u64().unwrap());
         if planner == "random" {
             assert!(
@@ -382,8 +390,12 @@ fn a_bad_record_line_is_bad_input_naming_file_and_line() {
     assert_bad_input(&out, &["none.jsonl"]);
 }
 
-/// The rest of the project's exit-code rule (README): 1 for a failure while running, and a
-/// process stopped by signal n ends by it (the shell's 128 + n); 0 and 2 are above.
+/// The rest of the project's exit-code rule (README): 1 for a failure while running, and
+/// 128 + n for a serve stopped by signal n; 0 and 2 are above.
+///
+/// On SIGTERM a serve ends the episode after the step in progress: the record holds every
+/// step played, each line whole, the robots are told to stop, and the run's iceoryx2 files
+/// are gone, all before it exits with 143. Checked on a serve playing step after step.
 #[test]
 fn a_failure_while_running_exits_1_and_sigterm_ends_a_serve() {
     // The output's folder does not exist: the instance is drawn, then cannot be written.
@@ -401,21 +413,85 @@ fn a_failure_while_running_exits_1_and_sigterm_ends_a_serve() {
         "{stderr}"
     );
 
-    use std::os::unix::process::ExitStatusExt;
+    use std::time::{Duration, Instant};
+    /// How long a step of the test may take before it counts as hung.
+    const HANG: Duration = Duration::from_secs(180);
+    let tmp = scratch("term");
+    let record = tmp.path().join("record.jsonl");
     let run = format!("ws-cli-term-{}", std::process::id());
-    // No robot comes: world-sim waits for its team until it is told to stop.
+    // No robot comes and none is waited for: world-sim plays step after step, every action
+    // missed, until it is told to stop.
     let mut serve = Command::new(env!("CARGO_BIN_EXE_world-sim"))
-        .args(["serve", "--run", &run, "--robots", "2", "--steps", "5"])
+        .args([
+            "serve", "--run", &run, "--robots", "2", "--steps", "1000000",
+        ])
+        .args(["--deadline-ms", "10", "--period-ms", "20"])
+        .args(["--startup-timeout-ms", "0", "--record"])
+        .arg(&record)
+        .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(500));
+    let complete = |text: &str| text[..text.rfind('\n').map_or(0, |i| i + 1)].to_owned();
+    // The signal lands mid-episode, a few steps in.
+    let start = Instant::now();
+    let before = loop {
+        let text = complete(&std::fs::read_to_string(&record).unwrap_or_default());
+        if text.lines().count() >= 3 {
+            break text;
+        }
+        if start.elapsed() > HANG || serve.try_wait().unwrap().is_some() {
+            let _ = serve.kill();
+            let status = serve.wait().unwrap();
+            panic!(
+                "world-sim recorded {} steps, not 3, before it ended or {HANG:?} passed \
+                 ({status})",
+                text.lines().count()
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
     let kill = Command::new("kill")
         .args(["-TERM", &serve.id().to_string()])
         .status()
         .unwrap();
     assert!(kill.success());
-    let status = serve.wait().unwrap();
-    let _ = wire::cleanup_run(&wire::RunName::new(&run).unwrap());
-    assert_eq!(status.signal(), Some(15), "{status:?}");
+    let signalled = Instant::now();
+    let status = loop {
+        if let Some(status) = serve.try_wait().unwrap() {
+            break status;
+        }
+        if signalled.elapsed() > HANG {
+            let _ = serve.kill();
+            let _ = serve.wait();
+            panic!("world-sim still ran {HANG:?} after SIGTERM");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let after = std::fs::read_to_string(&record).unwrap();
+    let run = wire::RunName::new(&run).unwrap();
+    let left = wire::leftover_files(&run).unwrap();
+    let _ = wire::cleanup_run(&run);
+    assert_eq!(status.code(), Some(143), "{status:?}");
+    assert!(
+        left.is_empty(),
+        "iceoryx2 files left after SIGTERM: {left:?}"
+    );
+    assert!(
+        after.starts_with(&before),
+        "the {} steps on file before the signal are not all there as they were",
+        before.lines().count()
+    );
+    assert!(after.ends_with('\n'), "the last step is cut: {after:?}");
+    let lines: Vec<world_sim::serve::StepRecord> = after
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            serde_json::from_str(l)
+                .unwrap_or_else(|e| panic!("record line {} is not a step ({e}): {l}", i + 1))
+        })
+        .collect();
+    for (i, line) in lines.iter().enumerate() {
+        assert_eq!(line.step, i as u64, "the record's steps, in order from 0");
+    }
 }

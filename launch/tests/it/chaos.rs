@@ -1,17 +1,20 @@
-//! The chaos run: a team with respawn on and, every 50 to 150 steps (seeded), one of: a
-//! random robot killed with SIGKILL, a random robot stopped for 0.5 s (SIGSTOP, then
-//! SIGCONT), a valid bundle pushed, a corrupt bundle pushed. Afterwards: every step played
-//! and recorded, each killed robot back within 2 steps of its death, every valid push
+//! The chaos run: a team with respawn on and, every 50 to 150 steps (seeded; a short run
+//! narrows the range, see [`gap_max`]), one of: a random robot killed with SIGKILL, a random
+//! robot stopped for 0.5 s (SIGSTOP, then SIGCONT), a valid bundle pushed, a corrupt bundle
+//! pushed. The first four events are the four kinds in a seeded order, so that every kind
+//! happens, and is checked, on every run, CI's short one included. Afterwards: every step
+//! played and recorded, each killed robot back within 2 steps of its death, every valid push
 //! adopted by the whole team (respawned robots included), every corrupt push rejected, no
 //! process or iceoryx2 file left, and memory flat (no process that lived through the run
 //! gained more private memory than a bound a per-step leak would cross).
 //!
 //! CI runs the short version. The documented one (`docs/reliability.md`):
-//! `CHAOS_ROBOTS=20 CHAOS_STEPS=2000 cargo test --release --workspace --test chaos -- --nocapture`.
+//! `CHAOS_ROBOTS=20 CHAOS_STEPS=2000 cargo test --release --workspace --test it -- chaos:: --nocapture`.
 
-mod common;
+use crate::common;
 
 use common::{pid_of, processes_naming, signal};
+use rand::seq::SliceRandom;
 use rand::{RngExt, SeedableRng};
 use serde_json::Value;
 use std::process::{Command, Stdio};
@@ -28,6 +31,20 @@ fn setting(name: &str, default: u64) -> u64 {
         .and_then(|v| v.parse().ok())
         .unwrap_or(default)
 }
+
+/// The longest gap between two events on a run of `steps` steps: 150, or less on a short
+/// run so that at least four events (one of each kind) fit before the last 20 steps with a
+/// gap to spare for the steps an event itself takes (a stop lasts 5 of them); never under
+/// the shortest gap, 50.
+fn gap_max(steps: u64) -> u64 {
+    (steps.saturating_sub(20) / 5).clamp(50, 150)
+}
+
+// The kinds of event, as drawn.
+const KILL: u32 = 0;
+const STOP: u32 = 1;
+const PUSH: u32 = 2;
+const CORRUPT: u32 = 3;
 
 #[derive(Debug)]
 enum Event {
@@ -108,7 +125,11 @@ fn a_team_under_chaos_plays_every_step_and_recovers() {
         })
         .expect("a push gets an answer")
     };
-    let mut next = rng.random_range(50..=150u64);
+    let max_gap = gap_max(steps);
+    // Every kind once first, in a seeded order; random kinds after that.
+    let mut kinds = vec![KILL, STOP, PUSH, CORRUPT];
+    kinds.shuffle(&mut rng);
+    let mut next = rng.random_range(50..=max_gap);
     let start = Instant::now();
     while next < steps.saturating_sub(20) {
         assert!(
@@ -120,19 +141,23 @@ fn a_team_under_chaos_plays_every_step_and_recovers() {
             continue;
         }
         let robot = rng.random_range(0..robots);
-        let event = match rng.random_range(0..4u32) {
-            0 => {
+        let kind = kinds
+            .get(events.len())
+            .copied()
+            .unwrap_or_else(|| rng.random_range(0..4u32));
+        let event = match kind {
+            KILL => {
                 signal(pid_of(&run, &[&format!("--id {robot}")]), "KILL");
                 Event::Killed { robot }
             }
-            1 => {
+            STOP => {
                 let pid = pid_of(&run, &[&format!("--id {robot}")]);
                 signal(pid, "STOP");
                 std::thread::sleep(Duration::from_millis(500));
                 signal(pid, "CONT");
                 Event::Stopped { robot, at: next }
             }
-            2 => match push(&valid) {
+            PUSH => match push(&valid) {
                 coordinator::push::PushOutcome::Switched { version, step } => {
                     Event::Pushed { version, step }
                 }
@@ -147,7 +172,7 @@ fn a_team_under_chaos_plays_every_step_and_recovers() {
         };
         eprintln!("step {}: {event:?}", recorded());
         events.push(event);
-        next = recorded() + rng.random_range(50..=150u64);
+        next = recorded() + rng.random_range(50..=max_gap);
     }
     let output = launcher.wait_with_output().unwrap();
     assert!(
@@ -155,6 +180,19 @@ fn a_team_under_chaos_plays_every_step_and_recovers() {
         "{}",
         String::from_utf8_lossy(&output.stderr)
     );
+    // A kind that never happened would have its checks below pass vacuously (no kill, no
+    // death to compare).
+    let happened = |kind: &str, is: fn(&Event) -> bool| {
+        assert!(
+            events.iter().any(is),
+            "no {kind} happened in {steps} steps (events {events:?}): every kind must happen \
+             at least once for its checks to mean anything"
+        );
+    };
+    happened("kill", |e| matches!(e, Event::Killed { .. }));
+    happened("stop and continue", |e| matches!(e, Event::Stopped { .. }));
+    happened("valid push", |e| matches!(e, Event::Pushed { .. }));
+    happened("corrupt push", |e| matches!(e, Event::Corrupt { .. }));
     let text = std::fs::read_to_string(&record).unwrap();
     let lines: Vec<Value> = text
         .lines()

@@ -1,22 +1,27 @@
-//! The graph neural network as a burn module: the batched path used to train and evaluate.
+//! The graph neural network as a burn module: the batched path that trains, and the batched
+//! forward of a whole team that the robots' staged inference must match.
+//!
+//! It lives apart from `models`, which holds everything a robot process runs (features,
+//! weights, bundles, the staged inference) without burn: a cargo feature that added burn to
+//! `models` would change `models` between a build of the launcher and one of the whole
+//! workspace, and every crate above it would be compiled twice.
 //!
 //! Per robot, an MLP (ReLU after every layer) turns features into a local vector; graph
 //! filters mix vectors over the communication graph, `y = relu(b + sum_{k<K} S^k x H_k)`;
 //! a linear head gives five logits. With `K = 2` taps a filter needs one exchange with the
 //! neighbours, which is the paper's one hop.
 //!
-//! The module computes exactly what the per-robot [`staged`](crate::staged) path computes
+//! The module computes exactly what the per-robot [`staged`](models::staged) path computes
 //! (the same order of operations up to floating-point summation order), which the tests
 //! check to 1e-4.
 
-use crate::ACTIONS;
-use crate::architecture::GnnConfig;
-use crate::gso::{ATTENTION_SLOPE, GsoRule};
-use crate::weights::{AttentionWeights, Dense, GraphFilterWeights, Weights, WeightsError};
 use burn::module::Param;
 use burn::nn::{Linear, LinearConfig};
 use burn::prelude::*;
 use burn::tensor::activation::{leaky_relu, relu};
+use models::gso::{ATTENTION_SLOPE, GsoRule};
+use models::weights::{AttentionWeights, Dense, GraphFilterWeights};
+use models::{ACTIONS, Bundle, BundleError, GnnConfig, Manifest, Weights, WeightsError};
 
 /// One graph filter: tap `k` is a bias-free linear map `H_k`, except tap 0 which carries `b`.
 #[derive(Module, Debug)]
@@ -111,6 +116,16 @@ impl Gnn {
         }
         let head = LinearConfig::new(width, ACTIONS).init(device);
         Ok(Gnn { mlp, filters, head })
+    }
+
+    /// The network holding `bundle`'s weights, on `device`.
+    pub fn from_bundle(bundle: &Bundle, device: &Device) -> Gnn {
+        Gnn::from_weights(bundle.weights(), device)
+    }
+
+    /// A bundle of the network's current parameters under `manifest`.
+    pub fn to_bundle(&self, manifest: Manifest) -> Result<Bundle, BundleError> {
+        Bundle::new(manifest, self.to_weights())
     }
 
     /// The network holding `weights`, on `device` (an autodiff device makes it trainable).

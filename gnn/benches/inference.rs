@@ -1,16 +1,18 @@
 //! Inference speed: feature extraction, one robot's staged compute, and the batched forward
-//! of a team of 100 on the flex and ndarray CPU backends.
+//! of a team of 100 on burn's flex CPU backend. (Its ndarray backend, measured beside flex
+//! in `docs/results.md`, is no longer built: it alone cost minutes of every cold build.)
 //!
-//! `cargo bench -p models --bench inference`
+//! `cargo bench --workspace --bench inference`
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/it/common/mod.rs"]
 mod common;
 
 use burn::prelude::*;
 use criterion::{Criterion, criterion_group, criterion_main};
+use gnn::{Gnn, feature_tensor, gso_tensor};
 use models::{
-    Bundle, FeatureConfig, FeatureSet, Gnn, GnnConfig, Manifest, RobotInference, StagedModel, Step,
-    Training, feature_tensor, gso_tensor,
+    Bundle, FeatureConfig, FeatureSet, GnnConfig, Manifest, RobotInference, StagedModel, Step,
+    Training,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -22,10 +24,11 @@ fn bundle(set: FeatureSet) -> Bundle {
     device.seed(1);
     let config = GnnConfig::for_features(set);
     let gnn = Gnn::new(&config, &device).unwrap();
-    Bundle::from_gnn(
-        Manifest::new(config, FeatureConfig::paper(set), Training::default()),
-        &gnn,
-    )
+    gnn.to_bundle(Manifest::new(
+        config,
+        FeatureConfig::paper(set),
+        Training::default(),
+    ))
     .unwrap()
 }
 
@@ -83,7 +86,6 @@ fn staged(c: &mut Criterion) {
     }
 }
 
-#[allow(deprecated)]
 fn batched(c: &mut Criterion) {
     let mut rng = ChaCha8Rng::seed_from_u64(4);
     let inst = common::instance(&mut rng, 100, 223, 2.0 / 99.0);
@@ -94,19 +96,18 @@ fn batched(c: &mut Criterion) {
         .iter()
         .flat_map(|o| config.extract(o))
         .collect();
-    for (name, device) in [("flex", Device::flex()), ("ndarray", Device::ndarray())] {
-        let gnn = bundle.gnn(&device);
-        let gso = bundle.manifest().architecture.gso;
-        c.bench_function(&format!("batched/{name} N=100 forward"), |b| {
-            b.iter(|| {
-                let logits = gnn.forward(
-                    feature_tensor(&rows, config.width(), &device),
-                    gso_tensor(gso, &inst.graph, &device),
-                );
-                black_box(logits.into_data())
-            })
-        });
-    }
+    let device = Device::flex();
+    let gnn = Gnn::from_bundle(&bundle, &device);
+    let gso = bundle.manifest().architecture.gso;
+    c.bench_function("batched/flex N=100 forward", |b| {
+        b.iter(|| {
+            let logits = gnn.forward(
+                feature_tensor(&rows, config.width(), &device),
+                gso_tensor(gso, &inst.graph, &device),
+            );
+            black_box(logits.into_data())
+        })
+    });
 }
 
 criterion_group!(benches, features, staged, batched);

@@ -1,0 +1,13 @@
+//! One test binary for the crate (each file under `tests/` would be a binary of its own,
+//! each linking the whole stack): every module below is what was one file.
+
+mod chaos;
+mod common;
+mod episode_eval;
+mod foxglove;
+mod hosts;
+mod launch_team;
+mod memory_soak;
+mod processes;
+mod record_and_figures;
+mod sensor_logs;
