@@ -127,7 +127,7 @@ fn a_team_under_chaos_plays_every_step_and_recovers() {
     };
     let max_gap = gap_max(steps);
     // Every kind once first, in a seeded order; random kinds after that.
-    let mut kinds = vec![KILL, STOP, PUSH, CORRUPT];
+    let mut kinds = [KILL, STOP, PUSH, CORRUPT];
     kinds.shuffle(&mut rng);
     let mut next = rng.random_range(50..=max_gap);
     let start = Instant::now();
