@@ -63,7 +63,7 @@ def main():
                     r = launch(d, n, a.steps, tmp)
                     lat[(b, n)].append(r)
                     cov.setdefault((b, n), set()).add(r["covered"])
-        planners = {"old": "opt,greedy,decent,myopic,random",
+        planners = {"old": "optimum,greedy,decent,myopic,random",
                     "new": "optimum,greedy,decent,myopic,random"}
         comp = {b: coverage_rows(compare(d, planners[b], a.trials, tmp)) for b, d in builds.items()}
         ev = {b: coverage_rows(evaluate(d, a.trials, tmp)) for b, d in builds.items()}
