@@ -41,7 +41,9 @@ fn the_launcher_and_the_workspace_build_every_shared_package_alike() {
     assert!(
         differing.is_empty(),
         "built with other features by `-p launch` than by `--workspace` (run \
-         `cargo hakari generate`, see docs/results.md, \"Build times\"): {differing:#?}"
+         `cargo hakari generate && cargo hakari manage-deps`, after \
+         `cargo install cargo-hakari --locked`; docs/results.md, \"Build times\"): \
+         {differing:#?}"
     );
     assert!(
         launch.iter().any(|p| p.starts_with("zenoh ")),
