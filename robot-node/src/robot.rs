@@ -122,12 +122,13 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
             let timing = self.hood.timing();
             let weights = self.policy.weights();
             let decision_time = received.elapsed();
-            // This robot's own clock, read before the action leaves: when its observation
-            // arrived and when it had decided, so that decisions of several robots can be laid
-            // side by side in time.
-            let decided_unix_ns = support::unix_time_ns();
-            let received_unix_ns = decided_unix_ns
-                .saturating_sub(u64::try_from(decision_time.as_nanos()).unwrap_or(u64::MAX));
+            // For the decision log, this robot's own clock, read before the action leaves: when
+            // its observation arrived and when it had decided, so that decisions of several
+            // robots can be laid side by side in time.
+            let decided_unix_ns = self.decisions.is_some().then(support::unix_time_ns);
+            let received_unix_ns = decided_unix_ns.map(|decided| {
+                decided.saturating_sub(u64::try_from(decision_time.as_nanos()).unwrap_or(u64::MAX))
+            });
             let report = ActionReport {
                 step: obs.step,
                 robot: self.id,

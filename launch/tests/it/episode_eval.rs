@@ -1,38 +1,12 @@
 //! `coordinator eval --episodes` plays the policies in one process; for a deterministic
 //! policy its episode must be the one the robot processes play under `launch`.
 
+use crate::common;
+
 use coordinator::eval::{Messages, Trials, compare_policies};
 use serde_json::Value;
 use std::process::Command;
 use tracking::PolicyKind;
-
-/// Fails, saying why, if any message of the launched run missed its deadline: an action
-/// its step's or a neighbour message its hop deadline (the default 50 ms here). Either
-/// changes what the robot processes do, and the in-process episode waits for nothing, so
-/// the exact comparison below holds only if none did; on a machine too slow for the
-/// deadlines the test then fails with that reason instead of a wrong number.
-fn assert_no_deadline_missed(record: &str) {
-    for line in record.lines() {
-        let line: Value = serde_json::from_str(line).expect("a record line");
-        let step = &line["step"];
-        assert_eq!(
-            line["missing"],
-            Value::Array(vec![]),
-            "an action missed the step deadline at step {step}: the machine was too slow for \
-             exact equality; rerun on a less loaded machine"
-        );
-        for robot in line["robots"].as_array().expect("the robots that answered") {
-            let count = |key: &str| robot[key].as_u64().unwrap_or(0);
-            assert!(
-                count("missed") == 0 && count("first_contacts_missed") == 0,
-                "a neighbour message missed its hop deadline at step {step} (robot {}): the \
-                 machine was too slow for exact equality; rerun on a less loaded machine \
-                 ({robot})",
-                robot["id"]
-            );
-        }
-    }
-}
 
 #[test]
 fn decent_played_in_process_covers_what_its_robot_processes_cover() {
@@ -63,7 +37,13 @@ fn decent_played_in_process_covers_what_its_robot_processes_cover() {
     );
     let record = std::fs::read_to_string(&record_path).unwrap();
     assert_eq!(record.lines().count() as u64, steps, "every step recorded");
-    assert_no_deadline_missed(&record);
+    // The in-process episode waits for nothing: the exact comparison below holds only if no
+    // message of the launched run missed its deadline (the default 50 ms hop deadline here).
+    let lines: Vec<world_sim::serve::StepRecord> = record
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a record line"))
+        .collect();
+    common::assert_no_deadline_missed(&lines);
     let launched: Value =
         serde_json::from_str(&std::fs::read_to_string(&report_path).unwrap()).unwrap();
 

@@ -6,16 +6,13 @@
 
 use crate::common;
 
-use common::{pid_of, processes_naming, signal};
+use common::{HANG, finish, pid_of, processes_naming, signal, spawn};
 use launch::report::latencies::{RELATIVE_PRECISION, nearest_rank};
 use serde_json::Value;
 use std::path::PathBuf;
-use std::process::{Child, Command, ExitStatus, Output, Stdio};
+use std::process::{Child, Command, ExitStatus, Output};
 use std::time::{Duration, Instant};
 use wire::{RunName, leftover_files};
-
-/// Generous bound against a hung test; never an assertion on speed.
-const HANG: Duration = Duration::from_secs(180);
 
 /// A run name, and a scratch folder, that no other test uses.
 struct Scratch {
@@ -92,10 +89,10 @@ impl Scratch {
         std::fs::write(&path, file).unwrap();
         let mut command = self.team(robots, steps);
         command.arg("--file").arg(&path);
-        let mut launcher = spawn(command);
+        let mut launcher = spawn(&mut command);
         self.wait_for_steps(3, &mut launcher);
         signal(pid_of(&self.run, &["--id 2"]), "KILL");
-        let output = finish(launcher);
+        let output = finish(launcher, "team");
         assert!(output.status.success(), "{}", show(&output));
         let report = self.report();
         assert_eq!(report["end"], "completed");
@@ -122,27 +119,6 @@ impl Drop for Scratch {
     }
 }
 
-/// Waits for `child` within [`HANG`], killing it (and failing) if it hangs.
-fn finish(mut child: Child) -> Output {
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > HANG {
-            let _ = child.kill();
-            panic!("launch did not end");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
-}
-
-fn spawn(mut command: Command) -> Child {
-    command
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("launch starts")
-}
-
 fn show(output: &Output) -> String {
     format!(
         "status {}\n--- stdout\n{}\n--- stderr\n{}",
@@ -159,7 +135,7 @@ fn code(status: ExitStatus) -> Option<i32> {
 #[test]
 fn a_team_of_four_runs_and_reports() {
     let s = Scratch::new("clean");
-    let output = finish(spawn(s.team(4, 6)));
+    let output = finish(spawn(&mut s.team(4, 6)), "team");
     assert!(output.status.success(), "{}", show(&output));
     let report = s.report();
     assert_eq!(report["robots"], 4);
@@ -239,7 +215,7 @@ fn a_team_of_four_runs_and_reports() {
 #[test]
 fn a_second_launch_of_a_running_run_is_refused_and_ctrl_c_stops_the_first() {
     let s = Scratch::new("twice");
-    let mut first = spawn(s.team(4, 1_000_000));
+    let mut first = spawn(&mut s.team(4, 1_000_000));
     s.wait_for_steps(2, &mut first);
 
     let second = s.team(4, 5).output().unwrap();
@@ -252,7 +228,7 @@ fn a_second_launch_of_a_running_run_is_refused_and_ctrl_c_stops_the_first() {
     assert!(s.recorded_steps() >= 2, "the first run's record is intact");
 
     signal(first.id(), "INT");
-    let output = finish(first);
+    let output = finish(first, "team");
     assert_eq!(code(output.status), Some(130), "{}", show(&output));
     let report = s.report();
     assert_eq!(report["end"], "interrupted");
@@ -307,7 +283,7 @@ fn a_robot_respawned_after_a_push_decides_with_the_teams_weights() {
         .arg(s.path("report.json"))
         .arg("--record")
         .arg(s.path("record.jsonl"));
-    let mut launcher = spawn(command);
+    let mut launcher = spawn(&mut command);
     s.wait_for_steps(5, &mut launcher);
     let outcome = coordinator::push::push(&coordinator::push::Push {
         run: &RunName::new(&s.run).unwrap(),
@@ -325,7 +301,7 @@ fn a_robot_respawned_after_a_push_decides_with_the_teams_weights() {
     // The pusher is gone; the robot killed now restarts on its --weights bundle (version 1).
     s.wait_for_steps(step as usize + 3, &mut launcher);
     signal(pid_of(&s.run, &["--id 3"]), "KILL");
-    let output = finish(launcher);
+    let output = finish(launcher, "team");
     assert!(output.status.success(), "{}", show(&output));
     let report = s.report();
     let deaths = report["deaths"].as_array().unwrap();
@@ -353,11 +329,11 @@ fn a_robot_respawned_after_a_push_decides_with_the_teams_weights() {
 #[test]
 fn a_dead_simulator_stops_the_team_and_fails_the_launch() {
     let s = Scratch::new("simdies");
-    let mut launcher = spawn(s.team(4, 1_000_000));
+    let mut launcher = spawn(&mut s.team(4, 1_000_000));
     s.wait_for_steps(2, &mut launcher);
     // Only the simulator is told the scenario.
     signal(pid_of(&s.run, &["--scenario paper"]), "KILL");
-    let output = finish(launcher);
+    let output = finish(launcher, "team");
     assert_eq!(code(output.status), Some(1), "{}", show(&output));
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(stderr.contains("world-sim died"), "{stderr}");
@@ -472,7 +448,7 @@ fn a_slow_robot_is_timed_out_per_hop_and_the_team_goes_on() {
         .arg(s.path("report.json"))
         .arg("--record")
         .arg(s.path("record.jsonl"));
-    let output = finish(spawn(command));
+    let output = finish(spawn(&mut command), "team");
     assert!(output.status.success(), "{}", show(&output));
     let report = s.report();
     assert_eq!(report["end"], "completed");

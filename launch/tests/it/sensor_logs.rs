@@ -5,19 +5,18 @@
 
 use crate::common;
 
+use common::{HANG, finish, spawn};
+
 use serde_json::Value;
 use std::cell::RefCell;
 use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Command, Output};
 use std::time::{Duration, Instant};
 use wire::{RunName, leftover_files};
 
 const ROBOTS: u32 = 8;
 const STEPS: u64 = 20;
-
-/// Generous bound against a hung test; never an assertion on speed.
-const HANG: Duration = Duration::from_secs(180);
 
 /// A scratch folder and run names no other test uses.
 struct Scratch {
@@ -73,30 +72,6 @@ impl Drop for Scratch {
         }
         let _ = std::fs::remove_dir_all(&self.dir);
     }
-}
-
-/// Starts `command` (a launch) with its output piped, for [`finish`].
-fn spawn(command: &mut Command) -> Child {
-    command
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("launch starts")
-}
-
-/// Waits for the `what` launch to end within [`HANG`] and returns its output; one that
-/// hangs is killed and fails the test (its team goes with [`Scratch`]'s drop).
-fn finish(mut launcher: Child, what: &str) -> Output {
-    let start = Instant::now();
-    while launcher.try_wait().unwrap().is_none() {
-        if start.elapsed() > HANG {
-            let _ = launcher.kill();
-            let _ = launcher.wait();
-            panic!("the {what} launch did not end within {HANG:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    launcher.wait_with_output().unwrap()
 }
 
 /// Waits within [`HANG`] until `ready` while the `what` launch runs; fails if it ends

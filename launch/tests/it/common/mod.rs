@@ -5,7 +5,7 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 use tracking::Primitive;
 use tracking::planner::decent;
@@ -18,6 +18,33 @@ use world_sim::serve::{Episode, StepRecord};
 pub fn complete_lines(text: &str) -> impl Iterator<Item = &str> {
     let end = text.rfind('\n').map_or(0, |i| i + 1);
     text[..end].lines()
+}
+
+/// Generous bound against a hung test; never an assertion on speed.
+pub const HANG: Duration = Duration::from_secs(180);
+
+/// Starts `command` (a launch) with its output piped, for [`finish`].
+pub fn spawn(command: &mut Command) -> Child {
+    command
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("launch starts")
+}
+
+/// Waits for the `what` launch to end within [`HANG`] and returns its output; one that
+/// hangs is killed and fails the test.
+pub fn finish(mut launcher: Child, what: &str) -> Output {
+    let start = Instant::now();
+    while launcher.try_wait().unwrap().is_none() {
+        if start.elapsed() > HANG {
+            let _ = launcher.kill();
+            let _ = launcher.wait();
+            panic!("the {what} launch did not end within {HANG:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    launcher.wait_with_output().unwrap()
 }
 
 /// The launcher's binary, which hosts `world-sim serve` (`launch __world-sim`) and
