@@ -10,6 +10,8 @@ use models::{
 };
 
 fn sample() -> Bundle {
+    // Until `to_bundle` has read (and so drawn) every parameter.
+    let _seeded = crate::seeded::lock();
     let device = Device::flex();
     device.seed(5);
     let config = GnnConfig::for_features(FeatureSet::Paper);

@@ -3,5 +3,6 @@
 
 mod bundle;
 mod common;
+mod seeded;
 mod staged_matches_batched;
 mod training;

@@ -16,6 +16,8 @@ use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
 
 fn bundle(set: FeatureSet, gso: GsoRule, taps: usize, seed: u64) -> Bundle {
+    // Until `to_bundle` has read (and so drawn) every parameter.
+    let _seeded = crate::seeded::lock();
     let device = Device::flex();
     device.seed(seed);
     let mut config = GnnConfig::for_features(set);

@@ -10,6 +10,8 @@ use models::{GnnConfig, GsoRule};
 
 #[test]
 fn adam_steps_reduce_the_loss() {
+    // Held to the end: the parameters are drawn at the first forward.
+    let _seeded = crate::seeded::lock();
     let device = Device::flex().autodiff();
     device.seed(42);
     let config = GnnConfig {
