@@ -1,20 +1,19 @@
-//! Removing what a run leaves behind in `/dev/shm` and the iceoryx2 root directory.
+//! Removing what a run leaves behind in `/dev/shm`.
 //!
 //! A process that exits normally removes its own ports; one that is killed leaves its node
 //! and port files. iceoryx2 removes a dead node's resources when asked
 //! ([`DeadNodeView::blocking_remove_stale_resources`]); whatever is left after that (a
-//! service whose last user died mid-creation, for instance) carries the run's file prefix,
-//! so it is removed by name. A run with live nodes is never touched.
+//! service whose last user died mid-creation, for instance, or the empty directories of a
+//! domain) carries the run's file prefix, or lies in a directory that does, so it is removed
+//! by name. A run with live nodes is never touched.
 
 use super::error::{WireError, iceoryx};
-use super::service::{Ipc, RunName};
+use super::service::{Ipc, ROOT_DIR_SUFFIX, RunName, SHM_DIR};
 use iceoryx2::node::{Node, NodeState, NodeView};
 use iceoryx2::prelude::{CallbackProgression, SemanticString};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-/// Where POSIX shared memory lives on Linux.
-pub(crate) const SHM_DIR: &str = "/dev/shm";
 /// How long to wait for another process already cleaning up a dead node.
 const CLEANUP_WAIT: Duration = Duration::from_secs(1);
 
@@ -25,7 +24,7 @@ pub struct CleanupReport {
     pub dead_nodes: usize,
     /// Dead nodes iceoryx2 could not clean (their files are removed by name instead).
     pub failed_nodes: usize,
-    /// Files removed by name.
+    /// Files and directories removed by name.
     pub files: Vec<PathBuf>,
 }
 
@@ -76,11 +75,19 @@ pub fn run_is_active(run: &RunName) -> Result<bool, WireError> {
 
 /// `run` in every host domain this machine has a root directory for (host 0 always).
 fn hosts(run: &RunName) -> Vec<RunName> {
-    let others = std::fs::read_dir(run.on_host(0).root_dir())
+    let others_prefix = format!("{}h", run.file_prefix());
+    let others = std::fs::read_dir(SHM_DIR)
         .into_iter()
         .flatten()
         .flatten()
-        .filter_map(|e| e.file_name().to_str()?.strip_prefix("host-")?.parse().ok())
+        .filter_map(|e| {
+            let name = e.file_name();
+            let rest = name.to_str()?.strip_prefix(&others_prefix)?;
+            rest.strip_suffix(ROOT_DIR_SUFFIX)?
+                .strip_suffix('.')?
+                .parse()
+                .ok()
+        })
         .filter(|&h: &u32| h > 0);
     std::iter::once(0)
         .chain(others)
@@ -103,7 +110,8 @@ pub fn cleanup_run(run: &RunName) -> Result<CleanupReport, WireError> {
             alive,
         });
     }
-    for path in leftover_files(run)? {
+    // Deepest first: a directory's contents before the directory.
+    for path in leftover_files(run)?.into_iter().rev() {
         match remove_leftover(&path) {
             Ok(true) => report.files.push(path),
             Ok(false) => {}
@@ -122,7 +130,7 @@ pub fn tidy_domain(run: &RunName) -> Result<Vec<PathBuf>, WireError> {
         return Ok(Vec::new());
     }
     let prefix = run.host_file_prefix();
-    // Host 0's prefix is also the start of the other hosts' (`tt.<run>.h1.`); its own files
+    // Host 0's prefix is also the start of the other hosts' (`tt.<run>-<hash>.h1.`); its own files
     // continue with a hex hash or the doorbells' name, never with `h` (a new file of a
     // domain must not either).
     let ours = |name: &str| {
@@ -130,10 +138,12 @@ pub fn tidy_domain(run: &RunName) -> Result<Vec<PathBuf>, WireError> {
             .is_some_and(|rest| run.host() > 0 || !rest.starts_with('h'))
     };
     let mut removed = Vec::new();
-    for path in leftover_files(run)? {
+    for path in leftover_files(run)?.into_iter().rev() {
         let name = path
-            .file_name()
-            .and_then(|n| n.to_str())
+            .strip_prefix(SHM_DIR)
+            .ok()
+            .and_then(|p| p.components().next())
+            .and_then(|c| c.as_os_str().to_str())
             .unwrap_or_default();
         if ours(name) && remove_leftover(&path).unwrap_or(false) {
             removed.push(path);
@@ -142,9 +152,17 @@ pub fn tidy_domain(run: &RunName) -> Result<Vec<PathBuf>, WireError> {
     Ok(removed)
 }
 
-/// Removes a file a run left; whether it did. The radio doorbells are removed only while no
-/// live robot maps them ([`crate::doorbells`]); a file that is gone is not an error.
+/// Removes a file or an emptied directory a run left; whether it did. The radio doorbells
+/// are removed only while no live robot maps them ([`crate::doorbells`]); a file that is gone
+/// is not an error.
 fn remove_leftover(path: &Path) -> std::io::Result<bool> {
+    if path.is_dir() {
+        return match std::fs::remove_dir(path) {
+            Ok(()) => Ok(true),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(false),
+            Err(e) => Err(e),
+        };
+    }
     let is_doorbells = path
         .file_name()
         .and_then(|n| n.to_str())
@@ -164,52 +182,74 @@ pub(crate) fn remove_present(path: &Path) -> std::io::Result<bool> {
     }
 }
 
-/// Every file in `/dev/shm` and under the iceoryx2 root (every host's) whose name has the
-/// run's prefix. A directory that cannot be read is an error, never an empty list: "nothing
-/// left" must mean that nothing was found. An iceoryx2 root that does not exist (no run has
-/// created it yet) holds nothing.
+/// Everything of `run` in `/dev/shm`, parents before their contents: the files named with the
+/// run's prefix, and the iceoryx2 root directory of each of its host domains with all it
+/// holds. A directory that cannot be read is an error, never an empty list: "nothing left"
+/// must mean that nothing was found.
 pub fn leftover_files(run: &RunName) -> Result<Vec<PathBuf>, WireError> {
-    let prefix = run.file_prefix();
-    let root = run.on_host(0).root_dir();
     let mut found = Vec::new();
-    collect_prefixed(Path::new(SHM_DIR), &prefix, &mut found)?;
-    match collect_prefixed(Path::new(&root), &prefix, &mut found) {
-        Err(WireError::Unreadable { source, .. })
-            if source.kind() == std::io::ErrorKind::NotFound => {}
-        other => other?,
-    }
+    collect_prefixed(Path::new(SHM_DIR), &run.file_prefix(), &mut found)?;
     found.sort();
     found.dedup();
     Ok(found)
 }
 
-/// Adds the files under `dir` named with `prefix` to `found`. A directory that vanishes
-/// while it is read (another run cleaning up) is skipped; one that cannot be read fails.
+/// Adds the entries of `dir` named with `prefix` to `found`, and everything inside those
+/// that are directories.
 fn collect_prefixed(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>) -> Result<(), WireError> {
+    each_entry(dir, false, |path, is_dir| {
+        let ours = path
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().starts_with(prefix));
+        if !ours {
+            return Ok(());
+        }
+        found.push(path.to_path_buf());
+        if is_dir {
+            collect_all(path, found)?;
+        }
+        Ok(())
+    })
+}
+
+/// Adds everything under `dir` to `found`.
+fn collect_all(dir: &Path, found: &mut Vec<PathBuf>) -> Result<(), WireError> {
+    each_entry(dir, true, |path, is_dir| {
+        found.push(path.to_path_buf());
+        if is_dir {
+            collect_all(path, found)?;
+        }
+        Ok(())
+    })
+}
+
+/// Calls `each` with the path of every entry of `dir` and whether it is a directory. An
+/// entry that vanishes while it is read (another process cleaning up) is skipped, and so is
+/// `dir` itself if it `may_vanish`; one that cannot be read fails.
+fn each_entry(
+    dir: &Path,
+    may_vanish: bool,
+    mut each: impl FnMut(&Path, bool) -> Result<(), WireError>,
+) -> Result<(), WireError> {
     let unreadable = |source: std::io::Error| WireError::Unreadable {
         path: dir.to_path_buf(),
         source,
     };
-    for entry in std::fs::read_dir(dir).map_err(unreadable)? {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(entries) => entries,
+        Err(e) if may_vanish && e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(unreadable(e)),
+    };
+    for entry in entries {
         let entry = match entry {
             Ok(entry) => entry,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
             Err(e) => return Err(unreadable(e)),
         };
-        let path = entry.path();
-        let kind = match entry.file_type() {
-            Ok(kind) => kind,
+        match entry.file_type() {
+            Ok(kind) => each(&entry.path(), kind.is_dir())?,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
             Err(e) => return Err(unreadable(e)),
-        };
-        if kind.is_dir() {
-            match collect_prefixed(&path, prefix, found) {
-                Err(WireError::Unreadable { source, .. })
-                    if source.kind() == std::io::ErrorKind::NotFound => {}
-                other => other?,
-            }
-        } else if entry.file_name().to_string_lossy().starts_with(prefix) {
-            found.push(path);
         }
     }
     Ok(())
@@ -268,12 +308,30 @@ mod tests {
         let missing = Path::new("/nonexistent/tt-shm");
         let e = collect_prefixed(missing, "tt.x.", &mut found).unwrap_err();
         assert!(e.to_string().contains("/nonexistent/tt-shm"), "{e}");
+    }
+
+    #[test]
+    fn a_run_owns_its_prefixed_entries_and_all_inside_its_directories() {
         let dir = std::env::temp_dir().join(format!("tt-collect-{}", std::process::id()));
-        std::fs::create_dir_all(dir.join("sub")).unwrap();
-        std::fs::write(dir.join("sub").join("tt.x.file"), b"").unwrap();
-        std::fs::write(dir.join("tt.y.file"), b"").unwrap();
+        let root = dir.join("tt.x.iceoryx2");
+        std::fs::create_dir_all(root.join("nodes").join("17")).unwrap();
+        std::fs::create_dir_all(dir.join("shared")).unwrap();
+        std::fs::write(root.join("nodes").join("17").join("node"), b"").unwrap();
+        std::fs::write(dir.join("tt.x.data"), b"").unwrap();
+        std::fs::write(dir.join("tt.y.data"), b"").unwrap();
+        std::fs::write(dir.join("shared").join("tt.x.elsewhere"), b"").unwrap();
+        let mut found = Vec::new();
         collect_prefixed(&dir, "tt.x.", &mut found).unwrap();
+        found.sort();
         std::fs::remove_dir_all(&dir).unwrap();
-        assert_eq!(found, [dir.join("sub").join("tt.x.file")]);
+        let nodes = root.join("nodes");
+        let want = [
+            dir.join("tt.x.data"),
+            root.clone(),
+            nodes.clone(),
+            nodes.join("17"),
+            nodes.join("17").join("node"),
+        ];
+        assert_eq!(found, want);
     }
 }

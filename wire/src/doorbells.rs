@@ -13,10 +13,11 @@
 //! starts while the last one leaves never maps a file that is then unlinked, which would
 //! leave it armed where no neighbour looks.
 
-use crate::cleanup::{SHM_DIR, remove_present};
+use crate::cleanup::remove_present;
 use crate::error::{WireError, os};
 use crate::payload::MAX_ROBOTS;
 use crate::service::RunName;
+use crate::service::SHM_DIR;
 use memmap2::{MmapOptions, MmapRaw};
 use std::fs::{File, OpenOptions};
 use std::io::ErrorKind;

@@ -1,14 +1,17 @@
 //! Service naming, isolation and limits: every process of a run opens its services here.
 //!
 //! A run is isolated twice: every service is named `tt/<run>/...`, and every node uses an
-//! iceoryx2 config whose `global.prefix` is `tt.<run>.`, so the files of two runs never share
-//! a name and one run's cleanup never touches another's (a run name has no `.`).
+//! iceoryx2 config whose `global.prefix` is the run's file prefix
+//! ([`RunName::file_prefix`], `tt.<run>-<hash>.`), so the files of two runs never share a
+//! name and one run's cleanup never touches another's.
 //!
 //! A run can span hosts ([`RunName::on_host`]): each host is its own iceoryx2 domain, with
 //! its own root directory and prefix, and the hosts are joined by zenoh (`crate::zenoh`).
-//! Host 0 is world-sim's and keeps the single-host names. iceoryx2 refuses an opener that
-//! asks for more ports than the creator reserved, so the limits are a function of the topic
-//! alone, decided once in [`Topic::limits`] and [`Wake::limits`].
+//! Host 0 is world-sim's and keeps the single-host names. A domain's iceoryx2 root directory
+//! carries its file prefix too ([`RunName::root_dir`]), so that everything a run creates is
+//! found, and removed, by name. iceoryx2 refuses an opener that asks for more ports than the
+//! creator reserved, so the limits are a function of the topic alone, decided once in
+//! [`Topic::limits`] and [`Wake::limits`].
 
 use super::payload::MAX_ROBOTS;
 use crate::error::{WireError, iceoryx};
@@ -26,8 +29,11 @@ pub type PubSub<T> = publish_subscribe::PortFactory<Ipc, T, ()>;
 /// An opened event service.
 pub type EventService = event::PortFactory<Ipc>;
 
-/// Where every run keeps its iceoryx2 node and service files: a memory file system.
-pub const ROOT_DIR: &str = "/dev/shm/iceoryx2/";
+/// Where POSIX shared memory lives on Linux; every run keeps its iceoryx2 node and service
+/// files here too, on a memory file system.
+pub(crate) const SHM_DIR: &str = "/dev/shm";
+/// How a domain's iceoryx2 root directory ends, after the domain's file prefix.
+pub(crate) const ROOT_DIR_SUFFIX: &str = "iox2";
 
 /// Sets iceoryx2's console log to errors only, unless `IOX2_LOG_LEVEL` says otherwise: the
 /// run's config is defined in code ([`RunName::config`]), yet iceoryx2 warns of a missing
@@ -50,8 +56,12 @@ pub fn robot_node_name(id: RobotId) -> String {
 
 /// Nodes a service admits: every robot, world-sim, the launcher, a coordinator, respawns.
 const MAX_NODES: usize = MAX_ROBOTS + 8;
-/// Longest run name: keeps every file name well under `NAME_MAX`.
+/// Longest run name.
 pub(crate) const MAX_RUN_NAME: usize = 48;
+/// How much of a run's name its file prefix shows: an event's Unix socket, at
+/// `<root dir>/<prefix><listener id, up to 39 digits>.event`, must fit the 107 bytes of a
+/// socket path, and the prefix is in that path twice.
+const PREFIX_NAME_CHARS: usize = 8;
 
 /// A validated run name and the host whose iceoryx2 domain a process uses, and everything
 /// derived from them.
@@ -83,7 +93,7 @@ impl RunName {
     }
 
     /// The same run in host `host`'s iceoryx2 domain: its own root directory
-    /// (`ROOT_DIR/host-<h>/`) and file prefix (`tt.<run>.h<h>.`), so that no shared-memory
+    /// (`/dev/shm/<prefix>h<h>.iox2/`) and file prefix (`<prefix>h<h>.`), so that no shared-memory
     /// resource is shared between hosts. Service names, the run's id and zenoh keys do not
     /// depend on the host.
     pub fn on_host(&self, host: u32) -> RunName {
@@ -105,9 +115,13 @@ impl RunName {
     }
 
     /// The prefix of every file the run's nodes and services create, on every host: host
-    /// `h`'s prefix is this one followed by `h<h>.`.
+    /// `h`'s prefix is this one followed by `h<h>.`. It is `tt.<name>-<hash>.`, the name cut to
+    /// its first 8 characters and the hash (6 hex digits of [`RunName::id`]) telling apart the
+    /// runs whose names begin alike. Neither part holds a `.`, so no run's prefix begins
+    /// another's.
     pub fn file_prefix(&self) -> String {
-        format!("tt.{}.", self.name)
+        let shown = &self.name[..self.name.len().min(PREFIX_NAME_CHARS)];
+        format!("tt.{shown}-{:06x}.", self.id() & 0xff_ffff)
     }
 
     /// The prefix of the files of this host's domain.
@@ -118,12 +132,11 @@ impl RunName {
         }
     }
 
-    /// The iceoryx2 root directory of this host's domain.
+    /// The iceoryx2 root directory of this host's domain, `/dev/shm/<host file
+    /// prefix>iox2/`: a run's own, named like its files, so that nothing of it is left in
+    /// a directory that other runs share.
     pub fn root_dir(&self) -> String {
-        match self.host {
-            0 => ROOT_DIR.to_owned(),
-            h => format!("{ROOT_DIR}host-{h}/"),
-        }
+        format!("{SHM_DIR}/{}{ROOT_DIR_SUFFIX}/", self.host_file_prefix())
     }
 
     /// The iceoryx2 config of the run: iceoryx2's defaults with the run's prefix. Defined in
@@ -135,7 +148,7 @@ impl RunName {
     /// `docs/results.md`). A restarted robot cleans them
     /// ([`remove_dead_nodes_of`](super::remove_dead_nodes_of)), the launcher at the end.
     ///
-    /// The node and service files live under [`ROOT_DIR`], in memory: iceoryx2's default
+    /// The node and service files live under [`RunName::root_dir`], in memory: iceoryx2's default
     /// (`/tmp/iceoryx2`) is on disk here, and every port opened syncs files there.
     pub fn config(&self) -> Result<Config, WireError> {
         let mut config = Config::default();
@@ -425,6 +438,22 @@ mod tests {
             RunName::new("a").unwrap().id(),
             RunName::new("b").unwrap().id()
         );
+    }
+
+    #[test]
+    fn prefixes_tell_long_names_apart_and_keep_sockets_within_their_path_limit() {
+        let long = "x".repeat(MAX_RUN_NAME);
+        let (a, b) = (format!("{long}a"), format!("{long}b"));
+        let a = RunName::new(&a[1..]).unwrap();
+        let b = RunName::new(&b[1..]).unwrap();
+        assert_ne!(a.file_prefix(), b.file_prefix());
+        assert!(!a.file_prefix().starts_with(&b.file_prefix()));
+        let far = a.on_host(crate::MAX_ROBOTS as u32 - 1);
+        // An event's socket: the root directory, the prefix, a listener id (a u128, up to 39
+        // digits) and `.event`.
+        let id = u128::MAX.to_string().len();
+        let socket = far.root_dir().len() + far.host_file_prefix().len() + id + ".event".len();
+        assert!(socket <= 107, "socket paths of {socket} bytes");
     }
 
     #[test]

@@ -8,6 +8,7 @@ mod foxglove;
 mod hosts;
 mod launch_team;
 mod memory_soak;
+mod namespaces;
 mod processes;
 mod record_and_figures;
 mod sensor_logs;
