@@ -46,6 +46,9 @@ pub enum Command {
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
         robots: u32,
     },
+    /// Make a team's certificate authority and each machine's certificate, key and zenoh
+    /// config, for zenoh over mutual TLS between machines (see docs/deployment.md).
+    Certs(crate::certs::CertsArgs),
     #[command(flatten)]
     Hosted(crate::supervise::hosted::Hosted),
 }

@@ -11,6 +11,7 @@
 //! The library holds every piece so that tests and other binaries can drive a launch; the
 //! `launch` binary is [`main`].
 
+pub mod certs;
 pub mod cli;
 pub mod config;
 pub mod launch_file;
@@ -64,6 +65,22 @@ pub fn main() -> ExitCode {
         Some(cli::Command::Report(args)) => {
             init_tracing("info");
             return report_figures(&args);
+        }
+        Some(cli::Command::Certs(args)) => {
+            return match certs::make_certs(&args) {
+                Ok(()) => {
+                    println!(
+                        "wrote the team's CA and the certificates of {} machines to {}",
+                        args.machines.len(),
+                        args.out.display()
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("launch certs: {}", support::error_line(&e));
+                    ExitCode::from(e.exit_code())
+                }
+            };
         }
         None => {}
     }

@@ -24,6 +24,11 @@
 //! the abstract socket namespace, not an iceoryx2 event), so that waking a new neighbour
 //! costs no port.
 
+// The runtime needs the patched iceoryx2 of `vendor/` (its README says why): this names
+// something only that copy has, so that a version bump that silently builds the registry's
+// copy instead fails here.
+const _: &str = iceoryx2::VENDORED_BY_TRACKING;
+
 mod cleanup;
 mod clock;
 mod convert;

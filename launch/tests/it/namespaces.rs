@@ -239,6 +239,48 @@ const EXACT: Pace = Pace {
     hop_deadline_us: 200_000,
 };
 
+/// How the machines talk: plain TCP, or mutual TLS with the certificates `launch certs` made
+/// in a folder (machine `k` named `m<k>`), as docs/deployment.md's "Encryption" does it.
+enum Transport {
+    Tcp,
+    Tls(PathBuf),
+}
+
+impl Transport {
+    /// Machine `k`'s flags for a process listening on `port` and joining the router.
+    fn flags(&self, machines: &Machines, machine: usize, listen: u16) -> Vec<String> {
+        let scheme = match self {
+            Transport::Tcp => "tcp",
+            Transport::Tls(_) => "tls",
+        };
+        let router_at = format!("{scheme}/{}:{ROUTER_PORT}", machines.address(0));
+        let listen = format!("{scheme}/0.0.0.0:{listen}");
+        let mut flags = strings(&["--zenoh-listen", &listen]);
+        if listen != format!("{scheme}/0.0.0.0:{ROUTER_PORT}") {
+            flags.extend(strings(&["--zenoh-connect", &router_at]));
+        }
+        if let Transport::Tls(dir) = self {
+            let config = dir.join(format!("m{machine}")).join("zenoh.json5");
+            flags.extend(["--zenoh-config".to_owned(), config.display().to_string()]);
+        }
+        flags
+    }
+
+    /// Makes the team's certificates for `machines` with `launch certs`, into `dir`.
+    fn tls(machines: &Machines, dir: &Path) -> Transport {
+        let mut certs = Command::new(HOST);
+        certs.arg("certs").arg("--out").arg(dir);
+        for (k, machine) in machines.machines.iter().enumerate() {
+            certs
+                .arg("--machine")
+                .arg(format!("m{k}={}", machine.address));
+        }
+        let out = certs.output().expect("launch certs runs");
+        assert!(out.status.success(), "launch certs: {out:?}");
+        Transport::Tls(dir.to_path_buf())
+    }
+}
+
 /// The doc's team over `hosts` machines, robot `j` on machine `j % hosts`, the router and
 /// world-sim on machine 0, started with the doc's commands.
 struct Deployment<'a> {
@@ -252,17 +294,22 @@ struct Deployment<'a> {
 }
 
 impl<'a> Deployment<'a> {
-    fn start(machines: &'a Machines, hosts: usize, record: &Path, pace: Pace) -> Deployment<'a> {
-        let router_at = format!("tcp/{}:{ROUTER_PORT}", machines.address(0));
-        let network = |listen: u16| {
-            let listen = format!("tcp/0.0.0.0:{listen}");
-            strings(&["--hosts", &hosts.to_string(), "--zenoh-connect", &router_at])
-                .into_iter()
-                .chain(strings(&["--zenoh-listen", &listen]))
+    fn start(
+        machines: &'a Machines,
+        hosts: usize,
+        record: &Path,
+        pace: Pace,
+        transport: &Transport,
+    ) -> Deployment<'a> {
+        let network = |machine: usize, listen: u16| {
+            let mut flags = strings(&["--hosts", &hosts.to_string()]);
+            flags.extend(transport.flags(machines, machine, listen));
+            flags
         };
-        let listen = format!("tcp/0.0.0.0:{ROUTER_PORT}");
+        let mut router_args = strings(&["router"]);
+        router_args.extend(transport.flags(machines, 0, ROUTER_PORT));
         let router = machines
-            .command(0, &strings(&["router", "--zenoh-listen", &listen]))
+            .command(0, &router_args)
             .stdout(Stdio::null())
             .spawn()
             .expect("the router starts");
@@ -281,7 +328,7 @@ impl<'a> Deployment<'a> {
         sim_args.extend(strings(&["--period-ms", &pace.period_ms.to_string()]));
         sim_args.extend(strings(&["--deadline-ms", &pace.deadline_ms.to_string()]));
         sim_args.extend(["--record".to_owned(), record.display().to_string()]);
-        sim_args.extend(network(7448));
+        sim_args.extend(network(0, 7448));
         let sim = machines
             .command(0, &sim_args)
             .stdout(Stdio::null())
@@ -301,7 +348,7 @@ impl<'a> Deployment<'a> {
             let hop = pace.hop_deadline_us.to_string();
             args.extend(strings(&["--hop-deadline-us", &hop]));
             args.extend(flags.split_whitespace().map(str::to_owned));
-            args.extend(network(7449 + id as u16));
+            args.extend(network(id as usize % hosts, 7449 + id as u16));
             let robot = deployment.start_robot(id as usize, &args);
             deployment.robots.push((args, robot));
         }
@@ -429,13 +476,18 @@ fn scratch(test: &str) -> PathBuf {
 }
 
 /// Plays the doc's team over `hosts` machines and checks it against one host.
-fn check_deployment(hosts: usize, test: &str) {
+fn check_deployment(hosts: usize, tls: bool, test: &str) {
     let Some(machines) = machines_or_skip(hosts, test) else {
         return;
     };
     let dir = scratch(test);
     let record = dir.join("field.jsonl");
-    let lines = Deployment::start(&machines, hosts, &record, EXACT).finish();
+    let transport = if tls {
+        Transport::tls(&machines, &dir.join("certs"))
+    } else {
+        Transport::Tcp
+    };
+    let lines = Deployment::start(&machines, hosts, &record, EXACT, &transport).finish();
     for machine in 0..hosts {
         let left = machines.files(machine);
         assert!(
@@ -465,12 +517,17 @@ fn check_deployment(hosts: usize, test: &str) {
 
 #[test]
 fn the_two_machine_team_of_the_deployment_doc_plays_as_on_one_host() {
-    check_deployment(2, "ns-two-machines");
+    check_deployment(2, false, "ns-two-machines");
 }
 
 #[test]
 fn one_robot_per_machine_plays_as_on_one_host() {
-    check_deployment(4, "ns-four-machines");
+    check_deployment(4, false, "ns-four-machines");
+}
+
+#[test]
+fn the_two_machine_team_over_mutual_tls_plays_as_on_one_host() {
+    check_deployment(2, true, "ns-two-machines-tls");
 }
 
 /// Robots of machine 1 (odd ids) a step's record misses; machine 0's must never be missing.
@@ -491,7 +548,13 @@ fn a_machine_lost_mid_episode_and_started_again_rejoins_the_team() {
         return;
     };
     let dir = scratch(test);
-    let mut team = Deployment::start(&machines, 2, &dir.join("field.jsonl"), FIELD);
+    let mut team = Deployment::start(
+        &machines,
+        2,
+        &dir.join("field.jsonl"),
+        FIELD,
+        &Transport::Tcp,
+    );
     team.wait_for_steps(60);
     team.kill_robots_of(1);
     let killed_at = team.lines().len();
@@ -546,7 +609,13 @@ fn a_link_between_machines_cut_for_three_seconds_heals() {
         return;
     };
     let dir = scratch(test);
-    let team = Deployment::start(&machines, 2, &dir.join("field.jsonl"), FIELD);
+    let team = Deployment::start(
+        &machines,
+        2,
+        &dir.join("field.jsonl"),
+        FIELD,
+        &Transport::Tcp,
+    );
     team.wait_for_steps(60);
     machines.set_link(1, false);
     std::thread::sleep(Duration::from_secs(3));

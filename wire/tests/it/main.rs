@@ -1,5 +1,4 @@
 //! One test binary for the crate (each file under `tests/` would be a binary of its own,
 //! each linking the whole stack): every module below is what was one file.
 
-mod zenoh_auth;
 mod zenoh_presence;
