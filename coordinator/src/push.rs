@@ -20,8 +20,8 @@ pub use tracking::rollout::PushOutcome;
 use tracking::rollout::{PushedWeights, holding, next_version, push_outcome};
 use wire::zenoh::{Mailbox, action_key, encode_weights, weights_key};
 use wire::{
-    COORDINATOR_NODE, Ipc, RunName, Topic, WireAction, WireError, decode_action,
-    encode_weights_header, open_topic, open_weights, run_is_active,
+    COORDINATOR_NODE, Ipc, Message, RunName, Topic, WireAction, WireError, encode_weights_header,
+    open_topic, open_weights, run_is_active,
 };
 use zenoh::Wait;
 
@@ -71,7 +71,7 @@ impl TeamView {
         network: Option<&zenoh::Session>,
     ) -> Result<TeamView, PushError> {
         Ok(TeamView {
-            subscriber: open_topic::<WireAction>(node, run, Topic::Action)?
+            subscriber: open_topic(node, run, Topic::ACTION)?
                 .subscriber_builder()
                 .create()
                 .map_err(|e| port("subscribe to actions", e))?,
@@ -89,7 +89,7 @@ impl TeamView {
             .receive()
             .map_err(|e| port("receive actions", e))?
         {
-            if let Ok(a) = decode_action(&sample, self.run_id) {
+            if let Ok(a) = ActionReport::from_payload(&sample, self.run_id) {
                 self.see(a);
             }
         }
@@ -98,7 +98,7 @@ impl TeamView {
             mailbox.take(&mut arrived);
         }
         for bytes in arrived {
-            if let Ok(a) = wire::zenoh::decode_action(&bytes.to_bytes(), self.run_id) {
+            if let Ok(a) = wire::zenoh::decode::<ActionReport>(&bytes.to_bytes(), self.run_id) {
                 self.see(a);
             }
         }

@@ -10,7 +10,7 @@ pub enum ActuatorError {
     #[error("writing actions: {0}")]
     Io(#[from] std::io::Error),
     #[error("actuator transport: {0}")]
-    Transport(String),
+    Transport(#[from] wire::WireError),
 }
 
 /// A sink for a robot's actions: world-sim ([`crate::ipc::IpcActuator`]), motors, a file.

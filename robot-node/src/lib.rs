@@ -21,6 +21,7 @@
 
 pub mod actuator;
 pub mod cli;
+pub mod decision_log;
 pub mod host_radio;
 pub mod ipc;
 pub mod neighbourhood;
@@ -34,6 +35,7 @@ pub mod weights;
 mod world_link;
 
 pub use actuator::{Actuator, ActuatorError};
+pub use decision_log::DecisionLog;
 pub use host_radio::HostRadio;
 pub use neighbourhood::{Neighbourhood, StepTiming};
 pub use policy::{Decision, Policy, PolicyError};

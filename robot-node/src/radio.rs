@@ -11,8 +11,13 @@ use tracking::{MessagesSent, NeighbourMessage, RobotId};
 
 /// A radio failure that the robot cannot work around (a lost transport, not a lost message).
 #[derive(Debug, thiserror::Error)]
-#[error("radio: {0}")]
-pub struct RadioError(pub String);
+pub enum RadioError {
+    #[error("radio: {0}")]
+    Transport(#[from] wire::WireError),
+    /// A robot of an [`InProcessNet`] panicked while it held the network.
+    #[error("radio: the in-process network was left poisoned by a panic")]
+    Poisoned,
+}
 
 /// A robot's link to its neighbours.
 pub trait Radio {
@@ -100,7 +105,7 @@ pub struct InProcessRadio {
 impl Radio for InProcessRadio {
     fn send(&mut self, to: &[RobotId], message: &NeighbourMessage) -> Result<(), RadioError> {
         let (lock, wake) = &*self.net.shared;
-        let mut inboxes = lock.lock().map_err(|e| RadioError(e.to_string()))?;
+        let mut inboxes = lock.lock().map_err(|_| RadioError::Poisoned)?;
         for id in to {
             if let Some(queue) = inboxes.queues.get_mut(id) {
                 queue.push_back(message.clone());
@@ -117,7 +122,7 @@ impl Radio for InProcessRadio {
         into: &mut Vec<NeighbourMessage>,
     ) -> Result<(), RadioError> {
         let (lock, wake) = &*self.net.shared;
-        let mut inboxes = lock.lock().map_err(|e| RadioError(e.to_string()))?;
+        let mut inboxes = lock.lock().map_err(|_| RadioError::Poisoned)?;
         loop {
             let queue = inboxes.queues.entry(self.id).or_default();
             if !queue.is_empty() {
@@ -130,7 +135,7 @@ impl Radio for InProcessRadio {
             }
             inboxes = wake
                 .wait_timeout(inboxes, deadline - now)
-                .map_err(|e| RadioError(e.to_string()))?
+                .map_err(|_| RadioError::Poisoned)?
                 .0;
         }
     }

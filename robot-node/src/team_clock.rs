@@ -205,7 +205,7 @@ impl<S: Sensor> Sensor for ClockedSensor<S> {
     fn next(&mut self) -> Result<Option<Sensed>, SensorError> {
         let mut skipped: Option<(MissedSlot, u64)> = None;
         while let Some(sensed) = self.sensor.next()? {
-            let slot = sensed.detections.step;
+            let slot = sensed.reading.detections.step;
             match self.clock.wait_for(slot) {
                 Ok(()) => {
                     self.last_slot = Some(slot);

@@ -6,7 +6,7 @@ pub use tracking::rollout::PushedWeights;
 /// A weights source that can no longer deliver.
 #[derive(Debug, thiserror::Error)]
 #[error("weights transport: {0}")]
-pub struct WeightsInboxError(pub String);
+pub struct WeightsInboxError(#[from] pub wire::WireError);
 
 /// A robot's inbox of pushed weights, polled once per step off the decision's critical path.
 pub trait WeightsInbox {

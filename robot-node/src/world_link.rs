@@ -8,8 +8,8 @@
 
 use crate::sensor::{Sensed, SensorError};
 use std::time::{Duration, Instant};
-use tracking::RobotId;
-use wire::DecodedDetections;
+use tracking::{Reading, RobotId};
+use wire::Discarded;
 
 /// The longest single wait, between looks at the stop and termination signals.
 pub(crate) const LIVENESS_PERIOD: Duration = Duration::from_millis(200);
@@ -35,34 +35,29 @@ pub(crate) trait WorldLink {
 }
 
 /// Makes `decoded`, received at `received`, robot `robot`'s newest observation: the one it
-/// replaces is a step the robot fell behind on and skips, and what the decoding repaired is
-/// said, both with a warning.
+/// replaces is a step the robot fell behind on and skips, and a discarded one is dropped,
+/// both with a warning.
 pub(crate) fn keep_newest(
     newest: &mut Option<Sensed>,
     robot: RobotId,
-    decoded: DecodedDetections,
+    decoded: Result<Reading, Discarded>,
     received: Instant,
 ) {
-    let detections = decoded.detections;
-    for repair in decoded.repairs {
-        tracing::warn!(
-            robot,
-            step = detections.step,
-            "detections repaired: {repair}"
-        );
-    }
+    let reading = match decoded {
+        Ok(reading) => reading,
+        Err(why) => {
+            tracing::warn!(robot, "detections dropped: {why}");
+            return;
+        }
+    };
     if let Some(old) = newest {
         tracing::warn!(
             robot,
-            step = old.detections.step,
+            step = old.reading.detections.step,
             "fell behind: step skipped"
         );
     }
-    *newest = Some(Sensed {
-        detections,
-        received,
-        weights_version: decoded.weights_version,
-    });
+    *newest = Some(Sensed::at(reading, received));
 }
 
 /// When world-sim was last seen, to tell a slow world from a gone one.

@@ -27,7 +27,9 @@ pub use action::{ActionReport, MessagesSent};
 pub use coverage::{CoverCounts, CoverageSet, CoverageTable, CoveredTargets};
 pub use geometry::{Cell, Geometry, Grid, Rect};
 pub use message::{Control, CoverageMessage, GnnMessage, MessageKind, NeighbourMessage, Tag};
-pub use observation::{DetectedTarget, Detections, Observation, SensedRobot, SensedTarget};
+pub use observation::{
+    DetectedTarget, Detections, Observation, Reading, SensedRobot, SensedTarget,
+};
 pub use policy::PolicyKind;
 pub use primitive::{Action, Primitive};
 pub use robot_config::RobotConfig;

@@ -1,8 +1,10 @@
 //! The one error type of the wire: naming, opening, waiting on and cleaning up a run's
 //! services, over iceoryx2 or zenoh.
 
-use crate::service::MAX_RUN_NAME;
 use std::fmt::Debug;
+
+/// Longest run name: keeps every file name well under `NAME_MAX`.
+pub(crate) const MAX_RUN_NAME: usize = 48;
 
 /// Errors of naming, opening and cleaning up a run's services.
 #[derive(Debug, thiserror::Error)]
@@ -45,6 +47,14 @@ pub(crate) fn os(what: impl Into<String>) -> impl FnOnce(std::io::Error) -> Wire
     move |source| WireError::Os {
         what: what.into(),
         source,
+    }
+}
+
+/// A zenoh failure to `what`: the one error every process's zenoh endpoints report.
+pub fn zenoh(what: impl Into<String>, e: impl std::fmt::Display) -> WireError {
+    WireError::Zenoh {
+        what: what.into(),
+        detail: e.to_string(),
     }
 }
 

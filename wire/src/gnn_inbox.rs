@@ -3,7 +3,8 @@
 
 use crate::error::{WireError, iceoryx};
 use crate::payload::WireGnnHeader;
-use crate::service::{Ipc, RunName, Topic, if_created, with_limits};
+use crate::service::{Ipc, RunName};
+use crate::topic::{TopicKind, if_created, with_limits};
 use iceoryx2::node::Node;
 use iceoryx2::service::port_factory::publish_subscribe;
 use tracking::RobotId;
@@ -20,7 +21,7 @@ fn gnn_inbox_builder(
     iceoryx2::service::builder::publish_subscribe::Builder<[f32], WireGnnHeader, Ipc>,
     WireError,
 > {
-    let topic = Topic::Gnn(robot);
+    let topic = TopicKind::Gnn(robot);
     Ok(with_limits!(
         node.service_builder(&topic.path(run)?)
             .publish_subscribe::<[f32]>()

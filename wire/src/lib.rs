@@ -7,6 +7,9 @@
 //! action report and neighbour messages) know nothing of it: they are converted here, at the
 //! boundary, and nowhere else.
 //!
+//! Every fixed-size message is a [`Message`]: a domain type bound to its payload, whose
+//! fields are also its bytes on zenoh, and opened on a [`Topic`] of that message only.
+//!
 //! The services of run `R` (`i` a robot id):
 //!
 //! | service | kind | from -> to |
@@ -27,14 +30,17 @@
 mod cleanup;
 mod clock;
 mod convert;
+mod discarded;
 mod doorbells;
 mod error;
+mod fields;
 mod gnn_inbox;
 mod hosts;
 mod payload;
 mod radio_wake;
 mod service;
 mod team_bundle;
+mod topic;
 mod wake;
 mod weights_port;
 pub mod zenoh;
@@ -45,20 +51,23 @@ pub use cleanup::{
 };
 pub use clock::monotonic_ns;
 pub use convert::{
-    DecodedDetections, Discarded, decode_action, decode_control, decode_coverage,
-    decode_detections, decode_gnn, decode_weights, encode_action, encode_control, encode_coverage,
-    encode_detections, encode_gnn, encode_weights_header,
+    Discarded, Message, decode_gnn, decode_weights, detections_payload, encode_gnn,
+    encode_weights_header,
 };
-pub use error::{WireError, iceoryx};
+pub use error::{WireError, iceoryx, zenoh as zenoh_error};
+pub use fields::{Capped, Fields, Pad, Reader, Writer};
 pub use gnn_inbox::{GNN_INITIAL_VECTOR, GnnInbox, open_existing_gnn_inbox, open_gnn_inbox};
 pub use hosts::{Hosts, SIM_HOST};
 pub use payload::*;
 pub use radio_wake::{RadioWaker, RadioWakes};
 pub use service::{
-    COORDINATOR_NODE, EventLimits, EventService, Ipc, PubSub, PubSubLimits, RECORDER_NODE, RunName,
-    SIM_NODE, Topic, Wake, open_existing_topic, open_existing_wake, open_topic, open_wake,
-    quiet_iceoryx_log, robot_node_name,
+    COORDINATOR_NODE, Ipc, PubSub, RECORDER_NODE, RunName, SIM_NODE, quiet_iceoryx_log,
+    robot_node_name,
 };
 pub use team_bundle::TeamBundle;
+pub use topic::{
+    EventLimits, EventService, PubSubLimits, Topic, Wake, open_existing_topic, open_existing_wake,
+    open_topic, open_wake,
+};
 pub use wake::{clear_wakes, listener_fd, termination_signal, wait_for_wake, wait_readable};
 pub use weights_port::{WeightsPublisher, WeightsService, open_weights, publish_weights};

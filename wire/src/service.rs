@@ -6,16 +6,15 @@
 //!
 //! A run can span hosts ([`RunName::on_host`]): each host is its own iceoryx2 domain, with
 //! its own root directory and prefix, and the hosts are joined by zenoh (`crate::zenoh`).
-//! Host 0 is world-sim's and keeps the single-host names. iceoryx2 refuses an opener that
-//! asks for more ports than the creator reserved, so the limits are a function of the topic
-//! alone, decided once in [`Topic::limits`] and [`Wake::limits`].
+//! Host 0 is world-sim's and keeps the single-host names. The topics and event services
+//! themselves, and their limits, are in `crate::topic`.
 
 use super::payload::MAX_ROBOTS;
-use crate::error::{WireError, iceoryx};
+use crate::error::{MAX_RUN_NAME, WireError, iceoryx};
 use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeBuilder};
-use iceoryx2::prelude::{FileName, NodeName, Path, SemanticString, ServiceName, ZeroCopySend};
-use iceoryx2::service::port_factory::{event, publish_subscribe};
+use iceoryx2::prelude::{FileName, NodeName, Path, SemanticString, ServiceName};
+use iceoryx2::service::port_factory::publish_subscribe;
 use std::fmt::{self, Debug};
 use tracking::RobotId;
 
@@ -23,8 +22,6 @@ use tracking::RobotId;
 pub type Ipc = iceoryx2::service::ipc::Service;
 /// An opened publish-subscribe service carrying `T`.
 pub type PubSub<T> = publish_subscribe::PortFactory<Ipc, T, ()>;
-/// An opened event service.
-pub type EventService = event::PortFactory<Ipc>;
 
 /// Where every run keeps its iceoryx2 node and service files: a memory file system.
 pub const ROOT_DIR: &str = "/dev/shm/iceoryx2/";
@@ -49,9 +46,7 @@ pub fn robot_node_name(id: RobotId) -> String {
 }
 
 /// Nodes a service admits: every robot, world-sim, the launcher, a coordinator, respawns.
-const MAX_NODES: usize = MAX_ROBOTS + 8;
-/// Longest run name: keeps every file name well under `NAME_MAX`.
-pub(crate) const MAX_RUN_NAME: usize = 48;
+pub(crate) const MAX_NODES: usize = MAX_ROBOTS + 8;
 
 /// A validated run name and the host whose iceoryx2 domain a process uses, and everything
 /// derived from them.
@@ -161,7 +156,7 @@ impl RunName {
             .map_err(|e| iceoryx(format!("create node `{name}`"), e))
     }
 
-    fn service_name(&self, path: fmt::Arguments<'_>) -> Result<ServiceName, WireError> {
+    pub(crate) fn service_name(&self, path: fmt::Arguments<'_>) -> Result<ServiceName, WireError> {
         let name = format!("tt/{}/{}", self.name, path);
         ServiceName::new(&name).map_err(|e| iceoryx(format!("name service `{name}`"), e))
     }
@@ -185,227 +180,6 @@ impl std::str::FromStr for RunName {
     fn from_str(s: &str) -> Result<RunName, WireError> {
         RunName::new(s)
     }
-}
-
-/// A publish-subscribe service of a run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Topic {
-    /// world-sim -> robot `i`: its [`WireDetections`](super::WireDetections)s.
-    Observation(RobotId),
-    /// Any neighbour -> robot `i`: GNN vectors under a
-    /// [`WireGnnHeader`](super::WireGnnHeader) (its inbox; see
-    /// [`open_gnn_inbox`](super::open_gnn_inbox)).
-    Gnn(RobotId),
-    /// Any neighbour -> robot `i`: [`WireCoverage`](super::WireCoverage)s (its inbox).
-    Coverage(RobotId),
-    /// Every robot -> world-sim (or a recorder): [`WireAction`](super::WireAction)s.
-    Action,
-    /// world-sim or the launcher -> every robot: [`WireControl`](super::WireControl).
-    Control,
-    /// A coordinator -> every robot: weights bundles.
-    Weights,
-}
-
-/// An event service of a run: how a process is woken after data was published for it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Wake {
-    /// Robot `i`'s sensor: a new observation or a control message.
-    Sensor(RobotId),
-    /// world-sim: an action.
-    Sim,
-}
-
-/// Port, node and buffer limits of a publish-subscribe service.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct PubSubLimits {
-    pub publishers: usize,
-    pub subscribers: usize,
-    pub nodes: usize,
-    /// Samples queued per publisher-subscriber connection.
-    pub buffer: usize,
-    pub history: usize,
-}
-
-/// Port and node limits of an event service.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct EventLimits {
-    pub notifiers: usize,
-    pub listeners: usize,
-    pub nodes: usize,
-}
-
-impl Topic {
-    /// The limits every process uses for this topic. Inboxes and the action topic admit a
-    /// publisher per robot; a subscriber's buffer holds a few steps of one sender.
-    pub fn limits(self) -> PubSubLimits {
-        let fan_in = PubSubLimits {
-            publishers: MAX_NODES,
-            subscribers: 2,
-            nodes: MAX_NODES,
-            buffer: 8,
-            history: 0,
-        };
-        let fan_out = PubSubLimits {
-            publishers: 4,
-            subscribers: MAX_NODES,
-            nodes: MAX_NODES,
-            buffer: 2,
-            history: 1,
-        };
-        match self {
-            Topic::Observation(_) => PubSubLimits {
-                publishers: 2,
-                subscribers: 2,
-                nodes: MAX_NODES,
-                buffer: 2,
-                history: 0,
-            },
-            Topic::Gnn(_) | Topic::Coverage(_) | Topic::Action => fan_in,
-            Topic::Control => fan_out,
-            Topic::Weights => PubSubLimits {
-                buffer: 1,
-                ..fan_out
-            },
-        }
-    }
-
-    pub(crate) fn path(self, run: &RunName) -> Result<ServiceName, WireError> {
-        match self {
-            Topic::Observation(i) => run.service_name(format_args!("robot/{i}/observation")),
-            Topic::Gnn(i) => run.service_name(format_args!("robot/{i}/gnn")),
-            Topic::Coverage(i) => run.service_name(format_args!("robot/{i}/coverage")),
-            Topic::Action => run.service_name(format_args!("action")),
-            Topic::Control => run.service_name(format_args!("control")),
-            Topic::Weights => run.service_name(format_args!("weights")),
-        }
-    }
-}
-
-impl Wake {
-    pub fn limits(self) -> EventLimits {
-        match self {
-            Wake::Sensor(_) => EventLimits {
-                notifiers: 4,
-                listeners: 2,
-                nodes: MAX_NODES,
-            },
-            Wake::Sim => EventLimits {
-                notifiers: MAX_NODES,
-                listeners: 2,
-                nodes: MAX_NODES,
-            },
-        }
-    }
-
-    fn path(self, run: &RunName) -> Result<ServiceName, WireError> {
-        match self {
-            Wake::Sensor(i) => run.service_name(format_args!("robot/{i}/wake-sensor")),
-            Wake::Sim => run.service_name(format_args!("wake-sim")),
-        }
-    }
-}
-
-/// A publish-subscribe service builder with `limits` applied: a macro, because iceoryx2's
-/// builder has `open` for both sized and slice payloads and a generic function cannot tell
-/// them apart.
-macro_rules! with_limits {
-    ($builder:expr, $limits:expr) => {{
-        let l: $crate::PubSubLimits = $limits;
-        $builder
-            .max_publishers(l.publishers)
-            .max_subscribers(l.subscribers)
-            .max_nodes(l.nodes)
-            .subscriber_max_buffer_size(l.buffer)
-            .history_size(l.history)
-            .enable_safe_overflow(true)
-    }};
-}
-pub(crate) use with_limits;
-
-/// The builder of `topic`, with the topic's limits.
-macro_rules! topic_builder {
-    ($node:expr, $run:expr, $topic:expr, $t:ty) => {
-        with_limits!(
-            $node
-                .service_builder(&$topic.path($run)?)
-                .publish_subscribe::<$t>(),
-            $topic.limits()
-        )
-    };
-}
-
-/// Opens (or creates) `topic` of `run` carrying `T`, with the topic's limits. The payload
-/// type must be the topic's; iceoryx2 refuses a mismatch by its `type_name`.
-pub fn open_topic<T: Debug + ZeroCopySend>(
-    node: &Node<Ipc>,
-    run: &RunName,
-    topic: Topic,
-) -> Result<PubSub<T>, WireError> {
-    topic_builder!(node, run, topic, T)
-        .open_or_create()
-        .map_err(|e| iceoryx(format!("open {topic:?} of run `{run}`"), e))
-}
-
-/// Opens `topic` if its owner has created it; `None` while it does not exist yet. Many
-/// processes creating one service at once contend in iceoryx2; waiting for the owner
-/// avoids that.
-pub fn open_existing_topic<T: Debug + ZeroCopySend>(
-    node: &Node<Ipc>,
-    run: &RunName,
-    topic: Topic,
-) -> Result<Option<PubSub<T>>, WireError> {
-    if_created(topic_builder!(node, run, topic, T).open(), || {
-        format!("open {topic:?} of run `{run}`")
-    })
-}
-
-/// The service that `opened` is, or `None` while its owner has not created it yet.
-pub(crate) fn if_created<S>(
-    opened: Result<S, iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError>,
-    what: impl FnOnce() -> String,
-) -> Result<Option<S>, WireError> {
-    use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError as E;
-    match opened {
-        Ok(service) => Ok(Some(service)),
-        Err(E::DoesNotExist | E::HangsInCreation | E::IsMarkedForDestruction) => Ok(None),
-        Err(e) => Err(iceoryx(what(), e)),
-    }
-}
-
-/// Opens (or creates) the event service `wake` of `run`, with its limits.
-pub fn open_wake(node: &Node<Ipc>, run: &RunName, wake: Wake) -> Result<EventService, WireError> {
-    wake_builder(node, run, wake)?
-        .open_or_create()
-        .map_err(|e| iceoryx(format!("open {wake:?} of run `{run}`"), e))
-}
-
-/// Opens `wake` if its owner has created it; `None` while it does not exist yet (see
-/// [`open_existing_topic`]).
-pub fn open_existing_wake(
-    node: &Node<Ipc>,
-    run: &RunName,
-    wake: Wake,
-) -> Result<Option<EventService>, WireError> {
-    use iceoryx2::service::builder::event::EventOpenError as E;
-    match wake_builder(node, run, wake)?.open() {
-        Ok(service) => Ok(Some(service)),
-        Err(E::DoesNotExist | E::HangsInCreation | E::IsMarkedForDestruction) => Ok(None),
-        Err(e) => Err(iceoryx(format!("open {wake:?} of run `{run}`"), e)),
-    }
-}
-
-fn wake_builder(
-    node: &Node<Ipc>,
-    run: &RunName,
-    wake: Wake,
-) -> Result<iceoryx2::service::builder::event::Builder<Ipc>, WireError> {
-    let l = wake.limits();
-    Ok(node
-        .service_builder(&wake.path(run)?)
-        .event()
-        .max_notifiers(l.notifiers)
-        .max_listeners(l.listeners)
-        .max_nodes(l.nodes))
 }
 
 #[cfg(test)]

@@ -1,7 +1,8 @@
 //! Publishing a weights bundle on a run's weights service: what a coordinator's push and
 //! world-sim's copy for late joiners both do.
 
-use crate::service::{RunName, Topic, with_limits};
+use crate::service::RunName;
+use crate::topic::{TopicKind, with_limits};
 use crate::{Ipc, WireError, WireWeightsHeader, iceoryx};
 use iceoryx2::node::Node;
 use iceoryx2::port::publisher::Publisher;
@@ -13,10 +14,10 @@ pub type WeightsService = publish_subscribe::PortFactory<Ipc, [u8], WireWeightsH
 /// Opens (or creates) the run's weights service: a byte slice per bundle.
 pub fn open_weights(node: &Node<Ipc>, run: &RunName) -> Result<WeightsService, WireError> {
     with_limits!(
-        node.service_builder(&Topic::Weights.path(run)?)
+        node.service_builder(&TopicKind::Weights.path(run)?)
             .publish_subscribe::<[u8]>()
             .user_header::<WireWeightsHeader>(),
-        Topic::Weights.limits()
+        TopicKind::Weights.limits()
     )
     .open_or_create()
     .map_err(|e| iceoryx(format!("open the weights of run `{run}`"), e))

@@ -176,8 +176,8 @@ fn last_step(path: &Path, id: u32) -> Result<u64, ReplayError> {
     })?;
     text.lines()
         .filter_map(|line| serde_json::from_str::<SensorLogLine>(line).ok())
-        .filter(|line| line.detections.robot == id)
-        .map(|line| line.detections.step)
+        .filter(|line| line.reading.detections.robot == id)
+        .map(|line| line.reading.detections.step)
         .max()
         .ok_or_else(|| ReplayError::Empty {
             path: path.to_owned(),

@@ -24,9 +24,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, SystemTime};
 use tracking::ActionReport;
 use tracking::rollout::INITIAL_VERSION;
-use wire::{
-    Ipc, RECORDER_NODE, RunName, TeamBundle, Topic, Wake, WireAction, WireError, decode_action,
-};
+use wire::{Ipc, Message, RECORDER_NODE, RunName, TeamBundle, Topic, Wake, WireAction, WireError};
 
 /// The longest wait for actions between looks at the clock and the stop flag.
 const POLL: Duration = Duration::from_millis(5);
@@ -102,7 +100,7 @@ impl ActionRecorder {
         path: &Path,
     ) -> Result<ActionRecorder, RecorderError> {
         let node = run.node(RECORDER_NODE)?;
-        let actions = wire::open_topic::<WireAction>(&node, run, Topic::Action)?
+        let actions = wire::open_topic(&node, run, Topic::ACTION)?
             .subscriber_builder()
             .create()
             .map_err(|e| wire::iceoryx("subscribe to actions", e))?;
@@ -152,7 +150,7 @@ impl ActionRecorder {
             .receive()
             .map_err(|e| wire::iceoryx("receive actions", e))?
         {
-            let action = match decode_action(&sample, self.run_id) {
+            let action = match ActionReport::from_payload(&sample, self.run_id) {
                 Ok(action) => action,
                 Err(why) => {
                     tracing::warn!("action dropped: {why}");

@@ -365,7 +365,7 @@ fn drive(
                     path: path.clone(),
                     source,
                 })?;
-            Some(Box::new(std::io::BufWriter::new(file)) as Box<dyn std::io::Write>)
+            Some(crate::DecisionLog::new(std::io::BufWriter::new(file)))
         }
         None => None,
     };

@@ -5,7 +5,7 @@ use crate::actuator::{Actuator, ActuatorError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use tracking::ActionReport;
-use wire::{Ipc, RunName, Topic, Wake, WireAction, encode_action, open_topic, open_wake};
+use wire::{Ipc, Message, RunName, Topic, Wake, WireAction, iceoryx, open_topic, open_wake};
 
 pub struct IpcActuator {
     run_id: u64,
@@ -18,7 +18,7 @@ impl IpcActuator {
         node: &iceoryx2::node::Node<Ipc>,
         run: &RunName,
     ) -> Result<IpcActuator, IpcError> {
-        let service = open_topic::<WireAction>(node, run, Topic::Action)?;
+        let service = open_topic(node, run, Topic::ACTION)?;
         let publisher = service
             .publisher_builder()
             .create()
@@ -37,13 +37,12 @@ impl IpcActuator {
 
 impl Actuator for IpcActuator {
     fn act(&mut self, r: &ActionReport) -> Result<(), ActuatorError> {
-        let action = encode_action(r, self.run_id);
         self.publisher
-            .send_copy(action)
-            .map_err(|e| ActuatorError::Transport(format!("send action: {e:?}")))?;
+            .send_copy(r.payload(self.run_id))
+            .map_err(|e| iceoryx("send the action", e))?;
         self.wake
             .notify()
-            .map_err(|e| ActuatorError::Transport(format!("wake world-sim: {e:?}")))?;
+            .map_err(|e| iceoryx("wake world-sim", e))?;
         Ok(())
     }
 }

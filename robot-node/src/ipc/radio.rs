@@ -21,10 +21,11 @@ use iceoryx2::port::subscriber::Subscriber;
 use std::collections::HashMap;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
+use tracking::CoverageMessage;
 use tracking::{MessageKind, MessagesSent, NeighbourMessage, RobotId};
 use wire::{
-    GNN_INITIAL_VECTOR, Ipc, RadioWaker, RadioWakes, RunName, Topic, WireCoverage, WireGnnHeader,
-    decode_coverage, decode_gnn, encode_coverage, encode_gnn, open_existing_gnn_inbox,
+    GNN_INITIAL_VECTOR, Ipc, Message, RadioWaker, RadioWakes, RunName, Topic, WireCoverage,
+    WireError, WireGnnHeader, decode_gnn, encode_gnn, iceoryx, open_existing_gnn_inbox,
     open_existing_topic, open_gnn_inbox, open_topic,
 };
 
@@ -95,7 +96,7 @@ impl IpcRadio {
         // First: a second process with this robot's id is refused here, before it touches
         // the inboxes.
         let wakes = RadioWakes::bind(run, me)?;
-        let coverage_in = open_topic::<WireCoverage>(&node, run, Topic::Coverage(me))?
+        let coverage_in = open_topic(&node, run, Topic::coverage(me))?
             .subscriber_builder()
             .create()
             .map_err(|e| port_error("subscribe to the coverage inbox", e))?;
@@ -113,7 +114,7 @@ impl IpcRadio {
             links: HashMap::new(),
             widest: GNN_INITIAL_VECTOR,
             step: 0,
-            coverage_out: Box::new(WireCoverage::empty()),
+            coverage_out: Box::default(),
             sent: MessagesSent::default(),
         })
     }
@@ -137,8 +138,8 @@ impl IpcRadio {
         match kind {
             MessageKind::Coverage => fill(&mut link.coverage, || {
                 let service = match opening {
-                    Opening::OrCreate => Some(open_topic(node, run, Topic::Coverage(to))?),
-                    Opening::Existing => open_existing_topic(node, run, Topic::Coverage(to))?,
+                    Opening::OrCreate => Some(open_topic(node, run, Topic::coverage(to))?),
+                    Opening::Existing => open_existing_topic(node, run, Topic::coverage(to))?,
                 };
                 service
                     .map(|s| s.publisher_builder().create())
@@ -219,7 +220,7 @@ impl IpcRadio {
 
     /// Consumes pending wake-ups without blocking (after a wait on [`Self::wake_fd`]).
     pub(crate) fn clear_wakes(&self) -> Result<(), RadioError> {
-        self.wakes.clear().map_err(radio_error)
+        Ok(self.wakes.clear()?)
     }
 
     /// Appends every message waiting in the inboxes to `into`. Arms the robot's doorbell
@@ -227,13 +228,13 @@ impl IpcRadio {
     pub(crate) fn drain(&self, into: &mut Vec<NeighbourMessage>) -> Result<(), RadioError> {
         self.wakes.arm();
         let run = self.run.id();
-        while let Some(s) = self.coverage_in.receive().map_err(radio_error)? {
-            match decode_coverage(&s, run) {
+        while let Some(s) = self.coverage_in.receive().map_err(receive_error)? {
+            match CoverageMessage::from_payload(&s, run) {
                 Ok(m) => into.push(NeighbourMessage::Coverage(m)),
                 Err(why) => tracing::warn!("coverage message dropped: {why}"),
             }
         }
-        while let Some(s) = self.gnn_in.receive().map_err(radio_error)? {
+        while let Some(s) = self.gnn_in.receive().map_err(receive_error)? {
             match decode_gnn(s.user_header(), s.payload(), run) {
                 Ok(m) => into.push(NeighbourMessage::Gnn(m)),
                 Err(why) => tracing::warn!("gnn message dropped: {why}"),
@@ -249,8 +250,7 @@ impl Inbox for IpcRadio {
     }
 
     fn wait(&mut self, deadline: Instant) -> Result<(), RadioError> {
-        wire::wait_readable([self.wakes.fd()], deadline, "wait for neighbours")
-            .map_err(radio_error)?;
+        wire::wait_readable([self.wakes.fd()], deadline, "wait for neighbours")?;
         self.clear_wakes()
     }
 }
@@ -260,20 +260,20 @@ fn send_gnn(
     publisher: &Publisher<Ipc, [f32], WireGnnHeader>,
     m: &tracking::GnnMessage,
     run: u64,
-) -> Result<(), String> {
+) -> Result<(), WireError> {
     let mut sample = publisher
         .loan_slice_uninit(m.vector.len())
-        .map_err(|e| format!("{e:?}"))?;
+        .map_err(|e| iceoryx("loan a gnn sample", e))?;
     *sample.user_header_mut() = encode_gnn(m, run);
     sample
         .write_from_slice(&m.vector)
         .send()
         .map(drop)
-        .map_err(|e| format!("{e:?}"))
+        .map_err(|e| iceoryx("send a gnn message", e))
 }
 
-fn radio_error(e: impl std::fmt::Debug) -> RadioError {
-    RadioError(format!("{e:?}"))
+fn receive_error(e: iceoryx2::port::ReceiveError) -> RadioError {
+    RadioError::Transport(iceoryx("receive a neighbour message", e))
 }
 
 impl Radio for IpcRadio {
@@ -281,7 +281,7 @@ impl Radio for IpcRadio {
         let run = self.run.id();
         let kind = message.kind();
         if let NeighbourMessage::Coverage(m) = message
-            && encode_coverage(m, run, &mut self.coverage_out)
+            && !m.to_payload(run, &mut self.coverage_out).is_empty()
         {
             tracing::warn!(kind = ?kind, "message clipped to the payload's capacity");
         }
@@ -303,7 +303,7 @@ impl Radio for IpcRadio {
                 NeighbourMessage::Coverage(_) => link.coverage.as_ref().map(|p| {
                     p.send_copy(coverage)
                         .map(drop)
-                        .map_err(|e| format!("{e:?}"))
+                        .map_err(|e| iceoryx("send a coverage message", e))
                 }),
                 NeighbourMessage::Gnn(m) => link.gnn.as_ref().map(|p| send_gnn(&p.port, m, run)),
             };

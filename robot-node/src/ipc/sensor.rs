@@ -12,10 +12,10 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::subscriber::Subscriber;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
-use tracking::{Control, RobotId};
+use tracking::{Control, Reading, RobotId};
 use wire::{
-    Ipc, RunName, SIM_NODE, Topic, Wake, WireControl, WireDetections, decode_control,
-    decode_detections, live_nodes, open_topic, open_wake,
+    Ipc, Message, RunName, SIM_NODE, Topic, Wake, WireControl, WireDetections, live_nodes,
+    open_topic, open_wake,
 };
 
 /// world-sim's observations and commands over iceoryx2, and when it was last seen.
@@ -41,11 +41,11 @@ impl IpcSensor {
         robot: RobotId,
         startup_grace: Duration,
     ) -> Result<IpcSensor, IpcError> {
-        let control = open_topic::<WireControl>(&node, run, Topic::Control)?
+        let control = open_topic(&node, run, Topic::CONTROL)?
             .subscriber_builder()
             .create()
             .map_err(|e| port_error("subscribe to control", e))?;
-        let observations = open_topic::<WireDetections>(&node, run, Topic::Observation(robot))?
+        let observations = open_topic(&node, run, Topic::observation(robot))?
             .subscriber_builder()
             .create()
             .map_err(|e| port_error("subscribe to observations", e))?;
@@ -67,17 +67,20 @@ impl IpcSensor {
     }
 }
 
-fn transport(e: impl std::fmt::Debug) -> SensorError {
-    SensorError::Transport(format!("{e:?}"))
+fn transport(what: &'static str) -> impl FnOnce(iceoryx2::port::ReceiveError) -> SensorError {
+    move |e| SensorError::Transport(wire::iceoryx(what, e))
 }
 
 impl WorldLink for Link {
     fn stop_requested(&mut self) -> Result<bool, SensorError> {
         let mut stop = false;
-        while let Some(sample) = self.control.receive().map_err(transport)? {
-            match decode_control(&sample, self.run.id()) {
-                Ok(Some(Control::Stop { .. })) => stop = true,
-                Ok(None) => tracing::warn!(robot = self.robot, "unknown control ignored"),
+        while let Some(sample) = self
+            .control
+            .receive()
+            .map_err(transport("receive control"))?
+        {
+            match Control::from_payload(&sample, self.run.id()) {
+                Ok(Control::Stop { .. }) => stop = true,
                 Err(why) => tracing::warn!(robot = self.robot, "control ignored: {why}"),
             }
         }
@@ -86,15 +89,13 @@ impl WorldLink for Link {
 
     fn newest(&mut self) -> Result<Option<Sensed>, SensorError> {
         let mut newest: Option<Sensed> = None;
-        while let Some(sample) = self.observations.receive().map_err(transport)? {
+        while let Some(sample) = self
+            .observations
+            .receive()
+            .map_err(transport("receive detections"))?
+        {
             let received = Instant::now();
-            let decoded = match decode_detections(&sample, self.run.id()) {
-                Ok(decoded) => decoded,
-                Err(why) => {
-                    tracing::warn!(robot = self.robot, "detections dropped: {why}");
-                    continue;
-                }
-            };
+            let decoded = Reading::from_payload(&sample, self.run.id());
             keep_newest(&mut newest, self.robot, decoded, received);
         }
         Ok(newest)
@@ -111,7 +112,11 @@ impl WorldLink for Link {
     }
 
     fn wait(&mut self, timeout: Duration) -> Result<(), SensorError> {
-        wire::wait_for_wake(&self.wake, timeout, "wait for detections").map_err(transport)
+        Ok(wire::wait_for_wake(
+            &self.wake,
+            timeout,
+            "wait for detections",
+        )?)
     }
 }
 

@@ -33,7 +33,7 @@ impl WeightsInbox for IpcWeights {
         while let Some(sample) = self
             .subscriber
             .receive()
-            .map_err(|e| WeightsInboxError(format!("{e:?}")))?
+            .map_err(|e| wire::iceoryx("receive weights", e))?
         {
             match decode_weights(sample.user_header(), sample.payload(), self.run_id) {
                 Ok(pushed) => newest = Some(pushed),

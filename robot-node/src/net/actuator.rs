@@ -3,7 +3,8 @@
 use crate::actuator::{Actuator, ActuatorError};
 use tracking::ActionReport;
 use wire::RunName;
-use wire::zenoh::{action_key, encode_action};
+use wire::zenoh::{action_key, encode};
+use wire::zenoh_error;
 use zenoh::Wait;
 use zenoh::pubsub::Publisher;
 
@@ -20,7 +21,7 @@ impl ZenohActuator {
         let publisher = session
             .declare_publisher(action_key(run))
             .wait()
-            .map_err(|e| ActuatorError::Transport(format!("declare the action publisher: {e}")))?;
+            .map_err(|e| zenoh_error("declare the action publisher", e))?;
         Ok(ZenohActuator {
             run_id: run.id(),
             publisher,
@@ -31,8 +32,8 @@ impl ZenohActuator {
 impl Actuator for ZenohActuator {
     fn act(&mut self, r: &ActionReport) -> Result<(), ActuatorError> {
         self.publisher
-            .put(encode_action(r, self.run_id))
+            .put(encode(r, self.run_id).0)
             .wait()
-            .map_err(|e| ActuatorError::Transport(format!("put the action: {e}")))
+            .map_err(|e| zenoh_error("put the action", e).into())
     }
 }

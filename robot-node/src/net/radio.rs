@@ -38,7 +38,7 @@ pub struct ZenohRadio {
 }
 
 pub(crate) fn radio_error(what: &str, e: impl std::fmt::Display) -> RadioError {
-    RadioError(format!("zenoh could not {what}: {e}"))
+    RadioError::Transport(wire::zenoh_error(what, e))
 }
 
 impl ZenohRadio {
@@ -50,10 +50,8 @@ impl ZenohRadio {
         run: &RunName,
         me: RobotId,
     ) -> Result<ZenohRadio, RadioError> {
-        let presence =
-            announce(&session, run, &robot_node_name(me)).map_err(|e| RadioError(e.to_string()))?;
-        let inbox = Mailbox::new(&session, &inbox_key(run, me), INBOX_CAPACITY)
-            .map_err(|e| RadioError(e.to_string()))?;
+        let presence = announce(&session, run, &robot_node_name(me))?;
+        let inbox = Mailbox::new(&session, &inbox_key(run, me), INBOX_CAPACITY)?;
         Ok(ZenohRadio {
             session,
             run: run.clone(),
@@ -143,9 +141,7 @@ impl ZenohRadio {
             .held
             .front()
             .map_or(deadline, |&(due, _)| due.min(deadline));
-        self.inbox
-            .wait(until, also)
-            .map_err(|e| RadioError(e.to_string()))
+        Ok(self.inbox.wait(until, also)?)
     }
 }
 
@@ -163,7 +159,11 @@ impl Inbox for ZenohRadio {
 impl Radio for ZenohRadio {
     fn send(&mut self, to: &[RobotId], message: &NeighbourMessage) -> Result<(), RadioError> {
         // Encoded once; each put shares the buffer (a ZBytes clone is a reference count).
-        let bytes = ZBytes::from(encode_message(message, self.run.id()));
+        let (bytes, clipped) = encode_message(message, self.run.id());
+        if !clipped.is_empty() {
+            tracing::warn!(kind = ?message.kind(), "message clipped to the payload's capacity");
+        }
+        let bytes = ZBytes::from(bytes);
         let len = bytes.len() as u32;
         let me = self.me;
         let step = message.tag().step;

@@ -7,10 +7,8 @@ use crate::world_link::{WorldLink, WorldWatch, keep_newest};
 use iceoryx2::node::Node;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
-use tracking::{Control, RobotId};
-use wire::zenoh::{
-    Mailbox, control_key, decode_control, decode_detections, members, observation_key,
-};
+use tracking::{Control, Reading, RobotId};
+use wire::zenoh::{Mailbox, control_key, decode, members, observation_key};
 use wire::{Ipc, RunName, SIM_NODE};
 use zenoh::bytes::ZBytes;
 
@@ -34,10 +32,6 @@ struct Link {
     arrived: Vec<ZBytes>,
 }
 
-fn transport(e: impl std::fmt::Display) -> SensorError {
-    SensorError::Transport(e.to_string())
-}
-
 impl ZenohSensor {
     /// Subscribes robot `robot` to its observations and the run's control; `node` is the
     /// robot's iceoryx2 node on its host, through which termination signals are seen.
@@ -48,9 +42,8 @@ impl ZenohSensor {
         robot: RobotId,
         startup_grace: Duration,
     ) -> Result<ZenohSensor, SensorError> {
-        let control = Mailbox::new(&session, &control_key(run), QUEUE).map_err(transport)?;
-        let observations =
-            Mailbox::new(&session, &observation_key(run, robot), QUEUE).map_err(transport)?;
+        let control = Mailbox::new(&session, &control_key(run), QUEUE)?;
+        let observations = Mailbox::new(&session, &observation_key(run, robot), QUEUE)?;
         Ok(ZenohSensor {
             link: Link {
                 node,
@@ -73,13 +66,7 @@ impl WorldLink for Link {
         let received = Instant::now();
         let mut newest: Option<Sensed> = None;
         for bytes in &self.arrived {
-            let decoded = match decode_detections(&bytes.to_bytes(), self.run.id()) {
-                Ok(decoded) => decoded,
-                Err(why) => {
-                    tracing::warn!(robot = self.robot, "detections dropped: {why}");
-                    continue;
-                }
-            };
+            let decoded = decode::<Reading>(&bytes.to_bytes(), self.run.id());
             keep_newest(&mut newest, self.robot, decoded, received);
         }
         Ok(newest)
@@ -90,9 +77,8 @@ impl WorldLink for Link {
         self.control.take(&mut self.arrived);
         let mut stop = false;
         for bytes in &self.arrived {
-            match decode_control(&bytes.to_bytes(), self.run.id()) {
-                Ok(Some(Control::Stop { .. })) => stop = true,
-                Ok(None) => tracing::warn!(robot = self.robot, "unknown control ignored"),
+            match decode::<Control>(&bytes.to_bytes(), self.run.id()) {
+                Ok(Control::Stop { .. }) => stop = true,
                 Err(why) => tracing::warn!(robot = self.robot, "control ignored: {why}"),
             }
         }
@@ -109,9 +95,9 @@ impl WorldLink for Link {
 
     fn wait(&mut self, timeout: Duration) -> Result<(), SensorError> {
         let control = self.control.fd();
-        self.observations
-            .wait(Instant::now() + timeout, Some(control))
-            .map_err(transport)
+        Ok(self
+            .observations
+            .wait(Instant::now() + timeout, Some(control))?)
     }
 }
 

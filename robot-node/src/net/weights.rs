@@ -22,8 +22,7 @@ impl ZenohWeights {
         session: &zenoh::Session,
         run: &RunName,
     ) -> Result<ZenohWeights, WeightsInboxError> {
-        let mailbox = Mailbox::new(session, &weights_key(run), QUEUE)
-            .map_err(|e| WeightsInboxError(e.to_string()))?;
+        let mailbox = Mailbox::new(session, &weights_key(run), QUEUE)?;
         let joined_on = ask_team(session, run);
         if let Some(team) = &joined_on {
             tracing::info!(version = team.version, "the team's weights handed over");

@@ -80,9 +80,7 @@ impl Policy for Gnn {
         let model = Arc::clone(inference.model());
         self.features.resize(model.features().width(), 0.0);
         model.features().extract_into(obs, &mut self.features);
-        let mut step = inference
-            .start(obs.step, obs.robot, &self.features, near.len() as u32)
-            .map_err(|e| PolicyError::Inference(e.to_string()))?;
+        let mut step = inference.start(obs.step, obs.robot, &self.features, near.len() as u32)?;
         loop {
             let sent = match step {
                 Step::Done { action, logits } => {
@@ -102,9 +100,7 @@ impl Policy for Gnn {
                     NeighbourMessage::Coverage(_) => None,
                 })
                 .collect();
-            step = inference
-                .absorb(&heard)
-                .map_err(|e| PolicyError::Inference(e.to_string()))?;
+            step = inference.absorb(&heard)?;
         }
     }
 

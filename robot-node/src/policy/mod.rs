@@ -46,7 +46,7 @@ pub enum PolicyError {
     #[error(transparent)]
     Radio(#[from] RadioError),
     #[error("inference: {0}")]
-    Inference(String),
+    Inference(#[from] models::staged::StagedError),
     #[error("weights version {0} ignored: this policy has no weights")]
     NoWeights(u32),
     #[error("weights: {0}")]

@@ -8,22 +8,18 @@
 //! whose bytes are a file beside the log (`<log stem>.weights-<version>.bundle`). The schema
 //! is in `docs/sensors.md`.
 
-use super::Sensed;
 use crate::weights::PushedWeights;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use tracking::Detections;
-use tracking::rollout::NO_VERSION;
+use tracking::Reading;
 
-/// One line of a sensor log.
+/// One line of a sensor log: the reading as received (its weights version absent when none
+/// was announced), and a push taken after it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SensorLogLine {
     #[serde(flatten)]
-    pub detections: Detections,
-    /// The weights version announced for this step; absent when none was.
-    #[serde(default, skip_serializing_if = "is_no_version")]
-    pub weights_version: u32,
+    pub reading: Reading,
     /// A bundle taken after this step's decision.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pushed: Option<LoggedPush>,
@@ -41,10 +37,6 @@ pub struct LoggedPush {
     /// The step the push said the team switches at, if it named one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub switch_at: Option<u64>,
-}
-
-fn is_no_version(v: &u32) -> bool {
-    *v == NO_VERSION
 }
 
 /// A sensor log that could not be written.
@@ -85,11 +77,11 @@ impl SensorLogWriter {
         })
     }
 
-    /// Appends the step of `sensed` (as received), and `pushed` if a bundle was taken after
-    /// it (its bytes go to their own file first).
+    /// Appends `reading` (as received), and `pushed` if a bundle was taken after it (its
+    /// bytes go to their own file first).
     pub fn write(
         &mut self,
-        sensed: &Sensed,
+        reading: Reading,
         pushed: Option<&PushedWeights>,
     ) -> Result<(), SensorLogError> {
         let error = |source| SensorLogError {
@@ -113,11 +105,7 @@ impl SensorLogWriter {
             }
             None => None,
         };
-        let line = SensorLogLine {
-            detections: sensed.detections.clone(),
-            weights_version: sensed.weights_version,
-            pushed,
-        };
+        let line = SensorLogLine { reading, pushed };
         let mut text = serde_json::to_string(&line).expect("a sensor log line serializes");
         text.push('\n');
         self.file.write_all(text.as_bytes()).map_err(error)
@@ -131,7 +119,9 @@ pub fn valid_lines(path: &Path, robot: tracking::RobotId) -> std::io::Result<usi
     let mut valid = 0;
     for line in std::io::BufRead::lines(file) {
         let line = line?;
-        if serde_json::from_str::<SensorLogLine>(&line).is_ok_and(|l| l.detections.robot == robot) {
+        if serde_json::from_str::<SensorLogLine>(&line)
+            .is_ok_and(|l| l.reading.detections.robot == robot)
+        {
             valid += 1;
         }
     }

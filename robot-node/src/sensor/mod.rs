@@ -18,28 +18,31 @@ use std::io::BufRead;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::time::Instant;
-use tracking::rollout::NO_VERSION;
-use tracking::{Detections, RobotId};
+use tracking::{Detections, Reading, RobotId};
 
-/// A robot's readings of one step and when this process received them (the start of its
+/// A robot's reading of one step and when this process received it (the start of its
 /// decision latency).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sensed {
-    pub detections: Detections,
+    pub reading: Reading,
     pub received: Instant,
-    /// The weights version the team decides with at this step; `NO_VERSION` when the source
-    /// announces none (the robot keeps its active weights).
-    pub weights_version: u32,
 }
 
 impl Sensed {
     /// `detections` received now, with no weights version announced.
     pub fn now(detections: Detections) -> Sensed {
-        Sensed {
-            detections,
-            received: Instant::now(),
-            weights_version: NO_VERSION,
-        }
+        Sensed::at(
+            Reading {
+                detections,
+                ..Reading::default()
+            },
+            Instant::now(),
+        )
+    }
+
+    /// `reading`, received at `received`.
+    pub fn at(reading: Reading, received: Instant) -> Sensed {
+        Sensed { reading, received }
     }
 }
 
@@ -52,7 +55,7 @@ pub enum SensorError {
         source: std::io::Error,
     },
     #[error("sensor transport: {0}")]
-    Transport(String),
+    Transport(#[from] wire::WireError),
     /// The process was asked to stop (SIGINT, SIGTERM): the robot ends, and the process
     /// exits 128 + `signal`, as the project's exit-code rule says.
     #[error("stopped by signal {signal}")]
@@ -173,13 +176,14 @@ impl<R: BufRead> Sensor for ReplaySensor<R> {
                     continue;
                 }
             };
-            if logged.detections.robot != self.robot {
+            let robot = logged.reading.detections.robot;
+            if robot != self.robot {
                 if self.other_robots == 0 {
                     tracing::warn!(
                         "{}:{}: a line of robot {}, this is robot {}: skipped (and any more)",
                         self.path.display(),
                         self.line,
-                        logged.detections.robot,
+                        robot,
                         self.robot
                     );
                 }
@@ -189,10 +193,7 @@ impl<R: BufRead> Sensor for ReplaySensor<R> {
             if let Some(pushed) = logged.pushed.as_ref().and_then(|p| self.load_push(p)) {
                 self.pushed.borrow_mut().push_back(pushed);
             }
-            return Ok(Some(Sensed {
-                weights_version: logged.weights_version,
-                ..Sensed::now(logged.detections)
-            }));
+            return Ok(Some(Sensed::at(logged.reading, Instant::now())));
         }
         Ok(None)
     }
@@ -265,7 +266,7 @@ mod tests {
         let mut sensor = ReplaySensor::new(2, path, std::io::Cursor::new(text));
         let mut steps = Vec::new();
         while let Some(s) = sensor.next().unwrap() {
-            steps.push((s.detections.step, s.weights_version));
+            steps.push((s.reading.detections.step, s.reading.weights_version));
         }
         // Old steps are the robot's to reject (see robot.rs); a version is replayed as told.
         assert_eq!(steps, vec![(0, 0), (2, 0), (1, 0), (5, 0), (6, 4)]);

@@ -121,7 +121,7 @@ fn run_logged(policy: Box<dyn Policy>) -> (Vec<ActionReport>, Vec<serde_json::Va
         config: tracking::RobotConfig::PAPER,
         slow: None,
         weights: None,
-        decisions: Some(Box::new(log.clone())),
+        decisions: Some(robot_node::DecisionLog::new(log.clone())),
         sensor_log: None,
     };
     let summary = robot.run().expect("bad readings never stop a robot");

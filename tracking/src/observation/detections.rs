@@ -40,6 +40,22 @@ pub struct Detections {
     pub targets: Vec<DetectedTarget>,
 }
 
+/// A sensor's detections of one step and the weights version the team decides with at that
+/// step, as every source delivers them: world-sim over either transport, a sensor log line.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Reading {
+    #[serde(flatten)]
+    pub detections: Detections,
+    /// [`NO_VERSION`](crate::rollout::NO_VERSION) when the source announces none (the robot
+    /// keeps its active weights); absent from a sensor log line then.
+    #[serde(default, skip_serializing_if = "is_no_version")]
+    pub weights_version: u32,
+}
+
+fn is_no_version(v: &u32) -> bool {
+    *v == crate::rollout::NO_VERSION
+}
+
 impl Detections {
     /// The observation these detections make for a robot configured as `config`: the cell it
     /// is in, the robots within its sensing range, and each target some primitive covers

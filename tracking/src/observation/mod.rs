@@ -11,7 +11,7 @@
 pub mod detections;
 pub mod validate;
 
-pub use detections::{DetectedTarget, Detections};
+pub use detections::{DetectedTarget, Detections, Reading};
 pub use validate::{ObservationGuard, Rejected, Repair};
 
 use crate::graph::in_range;

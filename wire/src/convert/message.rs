@@ -1,39 +1,51 @@
 //! Neighbour messages <-> [`WireCoverage`] and a [`WireGnnHeader`] over its vector.
 
-use super::{Discarded, same_run};
+use super::{Discarded, Message, same_run};
 use crate::payload::{MAX_SENSED_TARGETS, WireCoverage, WireCoverageEntry, WireGnnHeader};
+use tracking::observation::Repair;
 use tracking::observation::validate::PRIMITIVE_BITS;
 use tracking::{CoverageMessage, GnnMessage};
 
-/// Writes `m` into `out`; whether it had to be clipped to the payload's capacity.
-pub fn encode_coverage(m: &CoverageMessage, run: u64, out: &mut WireCoverage) -> bool {
-    out.run = run;
-    out.step = m.step;
-    out.sender = m.sender;
-    out.count = m.targets.len().min(MAX_SENSED_TARGETS) as u32;
-    for (slot, &(id, primitives)) in out.targets.iter_mut().zip(&m.targets) {
-        *slot = WireCoverageEntry {
-            id,
-            primitives,
-            _pad: [0; 3],
-        };
-    }
-    m.targets.len() > MAX_SENSED_TARGETS
-}
+impl Message for CoverageMessage {
+    type Payload = WireCoverage;
 
-/// Reads a coverage message of run `run`; entries whose mask names no primitive are left out.
-pub fn decode_coverage(wire: &WireCoverage, run: u64) -> Result<CoverageMessage, Discarded> {
-    same_run(run, wire.run)?;
-    let count = (wire.count as usize).min(MAX_SENSED_TARGETS);
-    Ok(CoverageMessage {
-        step: wire.step,
-        sender: wire.sender,
-        targets: wire.targets[..count]
-            .iter()
-            .map(|e| (e.id, e.primitives & PRIMITIVE_BITS))
-            .filter(|&(_, mask)| mask != 0)
-            .collect(),
-    })
+    fn to_payload(&self, run: u64, out: &mut WireCoverage) -> Vec<Repair> {
+        out.run = run;
+        out.step = self.step;
+        out.sender = self.sender;
+        out.targets.fill(
+            self.targets
+                .iter()
+                .map(|&(id, primitives)| WireCoverageEntry {
+                    id,
+                    primitives,
+                    ..WireCoverageEntry::default()
+                }),
+        );
+        if self.targets.len() <= MAX_SENSED_TARGETS {
+            return Vec::new();
+        }
+        vec![Repair::TooManyTargets {
+            found: self.targets.len(),
+            capacity: MAX_SENSED_TARGETS,
+        }]
+    }
+
+    /// Entries whose mask names no primitive are left out.
+    fn from_payload(wire: &WireCoverage, run: u64) -> Result<CoverageMessage, Discarded> {
+        same_run(run, wire.run)?;
+        Ok(CoverageMessage {
+            step: wire.step,
+            sender: wire.sender,
+            targets: wire
+                .targets
+                .as_slice()
+                .iter()
+                .map(|e| (e.id, e.primitives & PRIMITIVE_BITS))
+                .filter(|&(_, mask)| mask != 0)
+                .collect(),
+        })
+    }
 }
 
 /// The header of `m` in run `run`. Its vector travels as the sample's payload, as long as
@@ -110,9 +122,9 @@ mod tests {
             sender: 2,
             targets: vec![(7, 0x03), (8, 0xe0), (9, 0xe1)],
         };
-        let mut wire = WireCoverage::empty();
-        assert!(!encode_coverage(&coverage, 9, &mut wire));
-        let back = decode_coverage(&wire, 9).unwrap();
+        let mut wire = Box::<WireCoverage>::default();
+        assert!(coverage.to_payload(9, &mut wire).is_empty());
+        let back = CoverageMessage::from_payload(&wire, 9).unwrap();
         assert_eq!(back.targets, vec![(7, 0x03), (9, 0x01)]);
     }
 }

@@ -1,5 +1,6 @@
 //! Between the domain types of `tracking` and their payloads: the one place where each kind
-//! of message is encoded and decoded.
+//! of message is encoded and decoded, for both transports (zenoh carries a payload's fields,
+//! `crate::fields`, so what is decided here about a field holds on both).
 //!
 //! A payload is fixed-size but for a GNN vector (a slice as long as the network makes it), so
 //! encoding detections or a coverage message may clip (the nearest entries are kept, and the
@@ -7,6 +8,11 @@
 //! payload of another run is [`Discarded`], and so is a neighbour vector that is not finite.
 //! What is about the observation itself (non-finite offsets, bad masks, step order) is
 //! checked by the robot for every sensor alike (`tracking::observation::validate`).
+//!
+//! The one rule for a bad field: a field whose value names nothing (an action's primitive
+//! index, a control's kind) makes the payload [`Discarded::Malformed`]; the receiver drops it
+//! with a warning, as if it had not arrived (world-sim then counts the robot's action as
+//! missing). Counts beyond the capacity are clipped, saying so.
 
 mod action;
 mod control;
@@ -14,29 +20,38 @@ mod detections;
 mod message;
 mod weights;
 
-pub use action::{decode_action, encode_action};
-pub use control::{decode_control, encode_control};
-pub use detections::{DecodedDetections, decode_detections, encode_detections};
-pub use message::{decode_coverage, decode_gnn, encode_coverage, encode_gnn};
+pub use crate::discarded::Discarded;
+pub use detections::detections_payload;
+pub use message::{decode_gnn, encode_gnn};
 pub use weights::{decode_weights, encode_weights_header};
 
-use tracking::RobotId;
+use crate::fields::Fields;
+use iceoryx2::prelude::ZeroCopySend;
+use std::fmt::Debug;
+use tracking::observation::Repair;
 
-/// A payload that must not be used.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-pub enum Discarded {
-    #[error("payload of run {found:#x}, this process belongs to run {expected:#x}")]
-    ForeignRun { expected: u64, found: u64 },
-    #[error("gnn message of robot {sender} at step {step} has a non-finite vector")]
-    NonFiniteVector { sender: RobotId, step: u64 },
-    #[error("malformed message: {0}")]
-    Malformed(String),
-    #[error("weights version {version} states {stated} bytes, {received} arrived")]
-    WrongLength {
-        version: u32,
-        stated: u64,
-        received: usize,
-    },
+/// A message with a fixed-size payload: its domain type, bound to the payload that carries
+/// it on iceoryx2 and whose fields are its bytes on zenoh, and to its topic
+/// ([`crate::Topic`]). The conversions both ways exist once, here.
+pub trait Message: Sized {
+    /// The payload of this message.
+    type Payload: Fields + Default + Copy + Debug + ZeroCopySend + 'static;
+
+    /// Writes `self` into `out` as a payload of run `run`; what had to be clipped to fit the
+    /// payload's capacity (the nearest entries are kept).
+    fn to_payload(&self, run: u64, out: &mut Self::Payload) -> Vec<Repair>;
+
+    /// Reads a payload of run `run`: another run's, or one with a field that names nothing,
+    /// is [`Discarded`]; counts are clipped to the capacity with a warning.
+    fn from_payload(payload: &Self::Payload, run: u64) -> Result<Self, Discarded>;
+
+    /// The payload of `self` in run `run`, for a message whose payload is small enough to
+    /// build on the stack.
+    fn payload(&self, run: u64) -> Self::Payload {
+        let mut out = Self::Payload::default();
+        self.to_payload(run, &mut out);
+        out
+    }
 }
 
 /// Checks that a payload stamped `found` belongs to run `expected`.

@@ -13,8 +13,8 @@ pub fn encode_weights_header(pushed: &PushedWeights, run: u64) -> WireWeightsHea
         len: pushed.bytes.len() as u64,
         signature: pushed.signature.unwrap_or([0; 64]),
         has_switch: u32::from(pushed.switch_at.is_some()),
-        _pad: 0,
         switch_step: pushed.switch_at.unwrap_or(0),
+        ..WireWeightsHeader::default()
     }
 }
 
@@ -36,9 +36,18 @@ pub fn decode_weights(
     Ok(PushedWeights {
         version: header.version,
         bytes: bytes.to_vec(),
-        signature: (header.signed == 1).then_some(header.signature),
-        switch_at: (header.has_switch == 1).then_some(header.switch_step),
+        signature: flag(header.signed, "signed")?.then_some(header.signature),
+        switch_at: flag(header.has_switch, "switch")?.then_some(header.switch_step),
     })
+}
+
+/// A flag's value; anything but 0 and 1 is malformed (the crate's one rule for a bad field).
+fn flag(value: u32, what: &str) -> Result<bool, Discarded> {
+    match value {
+        0 => Ok(false),
+        1 => Ok(true),
+        other => Err(Discarded::Malformed(format!("{what} flag {other}"))),
+    }
 }
 
 #[cfg(test)]

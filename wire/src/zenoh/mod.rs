@@ -8,13 +8,13 @@
 //!
 //! | key | bytes | from -> to |
 //! |---|---|---|
-//! | `tt/R/v3/robot/i/inbox` | [`encode_message`] | neighbours on other hosts -> robot i |
-//! | `tt/R/v3/robot/i/observation` | [`encode_detections`] | world-sim -> robot i |
-//! | `tt/R/v3/action` | [`encode_action`] | robots on other hosts -> world-sim |
-//! | `tt/R/v3/control` | [`encode_control`] | world-sim -> robots on other hosts |
-//! | `tt/R/v3/weights` | [`encode_weights`] | a coordinator -> robots on other hosts |
-//! | `tt/R/v3/robot/i/team-weights` | [`encode_weights`], queried | robot i -> a robot joining late |
-//! | `tt/R/alive/<node>/v3` | liveliness token | every process, while it lives |
+//! | `tt/R/v4/robot/i/inbox` | [`encode_message`] | neighbours on other hosts -> robot i |
+//! | `tt/R/v4/robot/i/observation` | [`encode`] of a `tracking::Reading` | world-sim -> robot i |
+//! | `tt/R/v4/action` | [`encode`] of a `tracking::ActionReport` | robots on other hosts -> world-sim |
+//! | `tt/R/v4/control` | [`encode`] of a `tracking::Control` | world-sim -> robots on other hosts |
+//! | `tt/R/v4/weights` | [`encode_weights`] | a coordinator -> robots on other hosts |
+//! | `tt/R/v4/robot/i/team-weights` | [`encode_weights`], queried | robot i -> a robot joining late |
+//! | `tt/R/alive/<node>/v4` | liveliness token | every process, while it lives |
 
 mod bytes;
 mod mailbox;
@@ -22,8 +22,7 @@ mod presence;
 mod session;
 
 pub use bytes::{
-    decode_action, decode_control, decode_detections, decode_message, decode_weights,
-    encode_action, encode_control, encode_detections, encode_message, encode_weights,
+    decode, decode_message, decode_weights, encode, encode_message, encode_weights, payload_bytes,
 };
 pub use mailbox::Mailbox;
 pub use presence::{Presence, announce, members};
@@ -33,7 +32,7 @@ use crate::RunName;
 use tracking::RobotId;
 
 /// The version of the bytes on zenoh; part of every key.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 
 /// The key prefix of run `run`.
 pub fn run_prefix(run: &RunName) -> String {
@@ -84,8 +83,8 @@ mod tests {
     fn keys_are_isolated_per_run_and_format() {
         let a = RunName::new("a").unwrap();
         let ab = RunName::new("a_b").unwrap();
-        assert_eq!(inbox_key(&a, 3), "tt/a/v3/robot/3/inbox");
-        assert_eq!(observation_key(&a, 3), "tt/a/v3/robot/3/observation");
+        assert_eq!(inbox_key(&a, 3), "tt/a/v4/robot/3/inbox");
+        assert_eq!(observation_key(&a, 3), "tt/a/v4/robot/3/observation");
         for key in [
             inbox_key(&ab, 3),
             observation_key(&ab, 3),

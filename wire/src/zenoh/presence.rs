@@ -102,9 +102,4 @@ pub fn announce(
     Ok(Presence { _token: token })
 }
 
-fn zenoh_error(what: &str, e: impl std::fmt::Display) -> WireError {
-    WireError::Zenoh {
-        what: what.to_owned(),
-        detail: e.to_string(),
-    }
-}
+use crate::error::zenoh as zenoh_error;

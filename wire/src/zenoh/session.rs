@@ -23,12 +23,7 @@ pub struct ZenohEndpoints {
     pub config: Option<PathBuf>,
 }
 
-fn zenoh_error(what: &str, e: impl std::fmt::Display) -> WireError {
-    WireError::Zenoh {
-        what: what.to_owned(),
-        detail: e.to_string(),
-    }
-}
+use crate::error::zenoh as zenoh_error;
 
 impl ZenohEndpoints {
     /// The zenoh config of a session in `mode` (`peer` or `router`), unless the config file
@@ -38,7 +33,7 @@ impl ZenohEndpoints {
     fn config(&self, mode: &str) -> Result<zenoh::Config, WireError> {
         let mut config = match &self.config {
             Some(path) => zenoh::Config::from_file(path)
-                .map_err(|e| zenoh_error(&format!("read the config file {}", path.display()), e))?,
+                .map_err(|e| zenoh_error(format!("read the config file {}", path.display()), e))?,
             None => zenoh::Config::default(),
         };
         let list = |items: &[String]| serde_json::to_string(items).expect("strings serialize");
@@ -55,7 +50,7 @@ impl ZenohEndpoints {
         for (key, value) in settings {
             config
                 .insert_json5(key, &value)
-                .map_err(|e| zenoh_error(&format!("set `{key}` to {value}"), e))?;
+                .map_err(|e| zenoh_error(format!("set `{key}` to {value}"), e))?;
         }
         Ok(config)
     }

@@ -11,11 +11,10 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::PortFactory;
 use std::time::{Duration, Instant};
-use tracking::{Control, Detections, MessagesSent, RobotId};
+use tracking::{ActionReport, Control, Detections, MessagesSent, RobotId};
 use wire::{
-    EventService, Ipc, PubSub, RunName, SIM_NODE, TeamBundle, Topic, Wake, WireAction, WireControl,
-    WireDetections, decode_action, encode_control, encode_detections, live_nodes, monotonic_ns,
-    open_topic, open_wake,
+    EventService, Ipc, Message, PubSub, RunName, SIM_NODE, TeamBundle, Topic, Wake, WireAction,
+    WireControl, WireDetections, detections_payload, live_nodes, open_topic, open_wake,
 };
 
 /// Poll period while waiting for robots to connect (start-up only).
@@ -57,7 +56,7 @@ impl IpcTeam {
         // signal ends the episode after the step in progress (see `Team::terminated`),
         // with the record whole and the run's files removed, instead of killing the process.
         let _ = wire::termination_signal(&node);
-        let actions = open_topic::<WireAction>(&node, run, Topic::Action)?
+        let actions = open_topic(&node, run, Topic::ACTION)?
             .subscriber_builder()
             .create()
             .map_err(|e| port_error("subscribe to actions", e))?;
@@ -65,15 +64,14 @@ impl IpcTeam {
             .listener_builder()
             .create()
             .map_err(|e| port_error("listen for actions", e))?;
-        let control = open_topic::<WireControl>(&node, run, Topic::Control)?
+        let control = open_topic(&node, run, Topic::CONTROL)?
             .publisher_builder()
             .create()
             .map_err(|e| port_error("publish control", e))?;
         let robots = robots
             .iter()
             .map(|&i| {
-                let observation_service =
-                    open_topic::<WireDetections>(&node, run, Topic::Observation(i))?;
+                let observation_service = open_topic(&node, run, Topic::observation(i))?;
                 let observations = observation_service
                     .publisher_builder()
                     .create()
@@ -107,7 +105,7 @@ impl IpcTeam {
             actions,
             wake,
             control,
-            scratch: Box::new(WireDetections::empty(run.id(), 0, 0)),
+            scratch: Box::default(),
             sent: MessagesSent::default(),
         })
     }
@@ -212,7 +210,7 @@ impl ActionInbox for IpcTeam {
         {
             let at = Instant::now();
             self.sent.local += 1;
-            let action = match decode_action(&sample, self.run_id) {
+            let action = match ActionReport::from_payload(&sample, self.run_id) {
                 Ok(action) => action,
                 Err(why) => {
                     tracing::warn!("action dropped: {why}");
@@ -264,13 +262,7 @@ impl Team for IpcTeam {
                 continue;
             };
             let ports = &self.robots[slot];
-            let repairs = encode_detections(
-                obs,
-                self.run_id,
-                monotonic_ns(),
-                weights_version,
-                &mut self.scratch,
-            );
+            let repairs = detections_payload(obs, weights_version, self.run_id, &mut self.scratch);
             for repair in repairs {
                 tracing::warn!(
                     robot = obs.robot,
@@ -300,7 +292,7 @@ impl Team for IpcTeam {
 
     fn stop(&mut self, last_step: u64) -> Result<(), ServeError> {
         self.control
-            .send_copy(encode_control(Control::Stop { last_step }, self.run_id))
+            .send_copy(Control::Stop { last_step }.payload(self.run_id))
             .map_err(|e| port_error("publish stop", e))?;
         for ports in &self.robots {
             if let Err(e) = ports.wake.notify() {

@@ -5,12 +5,12 @@
 use super::ipc::{Filed, file_action};
 use super::{Received, ServeError};
 use std::time::Instant;
-use tracking::{Control, Detections, MessagesSent, RobotId};
+use tracking::{ActionReport, Control, Detections, MessagesSent, RobotId};
 use wire::zenoh::{
-    Mailbox, Presence, action_key, announce, control_key, decode_action, encode_control,
-    encode_detections, observation_key,
+    Mailbox, Presence, action_key, announce, control_key, decode, encode, observation_key,
+    payload_bytes,
 };
-use wire::{RunName, SIM_NODE, WireError};
+use wire::{RunName, SIM_NODE, WireDetections, WireError, detections_payload};
 use zenoh::Wait;
 use zenoh::bytes::ZBytes;
 use zenoh::pubsub::Publisher;
@@ -19,10 +19,7 @@ use zenoh::pubsub::Publisher;
 const ACTION_QUEUE: usize = 4096;
 
 fn zenoh_error(what: &str, e: impl std::fmt::Display) -> ServeError {
-    ServeError::Wire(WireError::Zenoh {
-        what: what.to_owned(),
-        detail: e.to_string(),
-    })
+    ServeError::Wire(wire::zenoh_error(what, e))
 }
 
 pub struct ZenohTeam {
@@ -31,6 +28,8 @@ pub struct ZenohTeam {
     actions: Mailbox,
     control: Publisher<'static>,
     arrived: Vec<ZBytes>,
+    /// Where each robot's observation is written before it is sent.
+    scratch: Box<WireDetections>,
     sent: MessagesSent,
     _presence: Presence,
 }
@@ -67,6 +66,7 @@ impl ZenohTeam {
             actions,
             control,
             arrived: Vec::new(),
+            scratch: Box::default(),
             sent: MessagesSent::default(),
             _presence: presence,
         })
@@ -92,7 +92,11 @@ impl ZenohTeam {
                 continue;
             };
             self.sent.network += 1;
-            let bytes = encode_detections(obs, self.run_id, weights_version);
+            let repairs = detections_payload(obs, weights_version, self.run_id, &mut self.scratch);
+            for repair in repairs {
+                tracing::warn!(robot = i, step = obs.step, "detections clipped: {repair}");
+            }
+            let bytes = payload_bytes(&*self.scratch);
             self.sent.network_bytes += bytes.len() as u32;
             if let Err(e) = publisher.put(bytes).wait() {
                 tracing::warn!(robot = i, "observation lost: {e}");
@@ -112,7 +116,7 @@ impl ZenohTeam {
         for bytes in &self.arrived {
             self.sent.network += 1;
             self.sent.network_bytes += bytes.len() as u32;
-            match decode_action(&bytes.to_bytes(), self.run_id) {
+            match decode::<ActionReport>(&bytes.to_bytes(), self.run_id) {
                 Ok(action) => {
                     late += u32::from(
                         file_action(step, Received { action, at }, actions) == Filed::Late,
@@ -135,7 +139,7 @@ impl ZenohTeam {
 
     pub(crate) fn stop(&mut self, last_step: u64) -> Result<(), ServeError> {
         self.control
-            .put(encode_control(Control::Stop { last_step }, self.run_id))
+            .put(encode(&Control::Stop { last_step }, self.run_id).0)
             .wait()
             .map_err(|e| zenoh_error("put stop", e))
     }

@@ -1,113 +1,199 @@
-//! The bytes on zenoh: a small little-endian header and the payload, sized to what each
-//! message holds (unlike a shared-memory payload, which has a fixed capacity). Every message
-//! starts with the run's id, so one that crossed runs is recognised; bytes that do not hold
+//! The bytes on zenoh: a message's payload, field by field as its one field list says
+//! (`crate::fields`), sized to what it holds (a capped list sends only its entries), then
+//! for a slice message its values. Every message starts with the run's id, so one that
+//! crossed runs is recognised, and is read into its payload and converted as on shared
+//! memory (`crate::convert`): the same rules hold on both transports. Bytes that do not hold
 //! a message are [`Discarded`], never misread.
 
 mod message;
-mod team;
 
 pub use message::{decode_message, encode_message};
-pub use team::{
-    decode_action, decode_control, decode_detections, decode_weights, encode_action,
-    encode_control, encode_detections, encode_weights,
-};
 
-use crate::convert::Discarded;
+use crate::convert::{Discarded, Message, decode_weights as weights_of, encode_weights_header};
+use crate::fields::{Fields, Writer, from_bytes, to_bytes};
+use crate::payload::WireWeightsHeader;
+use tracking::observation::Repair;
+use tracking::rollout::PushedWeights;
 
-/// Little-endian values appended to a buffer.
-#[derive(Default)]
-struct Writer(Vec<u8>);
-
-impl Writer {
-    fn u8(&mut self, v: u8) -> &mut Writer {
-        self.0.push(v);
-        self
-    }
-
-    fn u16(&mut self, v: u16) -> &mut Writer {
-        self.0.extend(v.to_le_bytes());
-        self
-    }
-
-    fn u32(&mut self, v: u32) -> &mut Writer {
-        self.0.extend(v.to_le_bytes());
-        self
-    }
-
-    fn u64(&mut self, v: u64) -> &mut Writer {
-        self.0.extend(v.to_le_bytes());
-        self
-    }
-
-    fn f32(&mut self, v: f32) -> &mut Writer {
-        self.0.extend(v.to_le_bytes());
-        self
-    }
+/// The bytes of `m` in run `run`, and what had to be clipped to fit its payload.
+pub fn encode<M: Message>(m: &M, run: u64) -> (Vec<u8>, Vec<Repair>) {
+    let mut payload = Box::<M::Payload>::default();
+    let repairs = m.to_payload(run, &mut payload);
+    (payload_bytes(&*payload), repairs)
 }
 
-/// Little-endian values off the front of a byte slice.
-struct Reader<'a>(&'a [u8]);
+/// The bytes of a payload already written (e.g. with [`crate::detections_payload`]).
+pub fn payload_bytes(payload: &impl Fields) -> Vec<u8> {
+    to_bytes(payload, &[])
+}
 
-impl Reader<'_> {
-    fn take<const N: usize>(&mut self) -> Result<[u8; N], Discarded> {
-        let (head, rest) = self
-            .0
-            .split_first_chunk::<N>()
-            .ok_or_else(|| Discarded::Malformed("the message is cut short".to_owned()))?;
-        self.0 = rest;
-        Ok(*head)
-    }
+/// Reads a message of run `run`.
+pub fn decode<M: Message>(bytes: &[u8], run: u64) -> Result<M, Discarded> {
+    let mut payload = Box::<M::Payload>::default();
+    let rest = from_bytes(bytes, &mut *payload)?;
+    ended(rest)?;
+    M::from_payload(&payload, run)
+}
 
-    fn u8(&mut self) -> Result<u8, Discarded> {
-        Ok(self.take::<1>()?[0])
-    }
+/// The bytes of `pushed` in run `run`: its header's fields, then the bundle.
+pub fn encode_weights(pushed: &PushedWeights, run: u64) -> Vec<u8> {
+    to_bytes(&encode_weights_header(pushed, run), &pushed.bytes)
+}
 
-    fn u16(&mut self) -> Result<u16, Discarded> {
-        self.take().map(u16::from_le_bytes)
-    }
+/// The bundle pushed to run `run`, not yet validated.
+pub fn decode_weights(bytes: &[u8], run: u64) -> Result<PushedWeights, Discarded> {
+    let mut header = WireWeightsHeader::default();
+    let bundle = from_bytes(bytes, &mut header)?;
+    weights_of(&header, bundle, run)
+}
 
-    fn u32(&mut self) -> Result<u32, Discarded> {
-        self.take().map(u32::from_le_bytes)
-    }
+/// Checks that nothing follows a message.
+fn ended(rest: &[u8]) -> Result<(), Discarded> {
+    crate::fields::Reader(rest).end()
+}
 
-    fn u64(&mut self) -> Result<u64, Discarded> {
-        self.take().map(u64::from_le_bytes)
-    }
+/// A buffer with the fields of `head` written, for a message that appends more.
+fn written(head: &impl Fields) -> Writer {
+    let mut w = Writer::default();
+    head.put(&mut w);
+    w
+}
 
-    fn f32(&mut self) -> Result<f32, Discarded> {
-        self.take().map(f32::from_le_bytes)
-    }
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector2;
+    use std::time::Duration;
+    use tracking::{
+        ActionReport, Control, DetectedTarget, Detections, MessagesSent, Primitive, Reading,
+        SensedRobot,
+    };
 
-    /// Reads the run's id and checks that it is `expected`.
-    fn run(&mut self, expected: u64) -> Result<(), Discarded> {
-        let found = self.u64()?;
-        if found == expected {
-            Ok(())
-        } else {
-            Err(Discarded::ForeignRun { expected, found })
+    fn reading() -> Reading {
+        Reading {
+            detections: Detections {
+                step: 4,
+                robot: 2,
+                pose: Vector2::new(40.25, 3.0),
+                robots: vec![SensedRobot {
+                    id: 7,
+                    offset: Vector2::new(1.5, -2.0),
+                }],
+                targets: vec![DetectedTarget {
+                    id: 30,
+                    offset: Vector2::new(0.5, 0.25),
+                }],
+            },
+            weights_version: 3,
         }
     }
 
-    /// A capacity for `count` entries of `size` bytes, never more than the bytes left hold:
-    /// a count read off the wire is not trusted to allocate.
-    fn capacity(&self, count: usize, size: usize) -> usize {
-        count.min(self.0.len() / size)
-    }
-
-    /// The rest, all of it.
-    fn rest(&mut self) -> &[u8] {
-        std::mem::take(&mut self.0)
-    }
-
-    /// Checks that nothing follows the message.
-    fn end(&self) -> Result<(), Discarded> {
-        if self.0.is_empty() {
-            Ok(())
-        } else {
-            Err(Discarded::Malformed(format!(
-                "{} bytes after the message",
-                self.0.len()
-            )))
+    /// Every cut of `bytes`, and `bytes` with one byte too many, is discarded.
+    pub(super) fn never_misread<T: std::fmt::Debug>(
+        bytes: &[u8],
+        decode: impl Fn(&[u8]) -> Result<T, Discarded>,
+    ) {
+        for cut in 0..bytes.len() {
+            assert!(decode(&bytes[..cut]).is_err(), "cut at {cut}");
         }
+        let mut long = bytes.to_vec();
+        long.push(0);
+        assert!(decode(&long).is_err());
+    }
+
+    #[test]
+    fn readings_round_trip_sized_to_what_they_hold() {
+        let (bytes, repairs) = encode(&reading(), 9);
+        assert!(repairs.is_empty());
+        // run, step, robot, version, pose, and two lists of one entry each.
+        assert_eq!(bytes.len(), 8 + 8 + 4 + 4 + 8 + 2 * (4 + 12));
+        assert_eq!(decode::<Reading>(&bytes, 9).unwrap(), reading());
+        assert!(matches!(
+            decode::<Reading>(&bytes, 8),
+            Err(Discarded::ForeignRun { .. })
+        ));
+        never_misread(&bytes, |b| decode::<Reading>(b, 9));
+    }
+
+    fn action() -> ActionReport {
+        ActionReport {
+            decision: Duration::from_nanos(1500),
+            compute: Duration::from_nanos(700),
+            wait: Duration::from_nanos(600),
+            weights_version: 2,
+            staged_version: 3,
+            rejected_version: 1,
+            neighbours: 4,
+            missed: 1,
+            first_contacts_missed: 2,
+            sent: MessagesSent {
+                local: 5,
+                network: 6,
+                network_dropped: 2,
+                network_bytes: 900,
+            },
+            ..ActionReport::of(5, 6, Primitive::Left)
+        }
+    }
+
+    #[test]
+    fn actions_round_trip_and_bad_bytes_are_discarded() {
+        let (bytes, _) = encode(&action(), 11);
+        assert_eq!(decode::<ActionReport>(&bytes, 11).unwrap(), action());
+        assert!(decode::<ActionReport>(&bytes, 12).is_err());
+        never_misread(&bytes, |b| decode::<ActionReport>(b, 11));
+    }
+
+    /// The one rule for a bad field, over iceoryx2: an action whose primitive index names no
+    /// primitive is malformed.
+    #[test]
+    fn a_bad_primitive_is_malformed_over_iceoryx2() {
+        let mut payload = action().payload(11);
+        payload.primitive = 200;
+        assert!(matches!(
+            ActionReport::from_payload(&payload, 11),
+            Err(Discarded::Malformed(_))
+        ));
+    }
+
+    /// The same rule over zenoh, whose bytes are the payload's fields.
+    #[test]
+    fn a_bad_primitive_is_malformed_over_zenoh() {
+        let (mut bytes, _) = encode(&action(), 11);
+        // After the run (8), the step (8) and the robot (4).
+        assert_eq!(bytes[20], Primitive::Left as u8);
+        bytes[20] = 200;
+        assert!(matches!(
+            decode::<ActionReport>(&bytes, 11),
+            Err(Discarded::Malformed(_))
+        ));
+    }
+
+    #[test]
+    fn control_and_weights_round_trip() {
+        let stop = Control::Stop { last_step: 41 };
+        let (bytes, _) = encode(&stop, 5);
+        assert_eq!(decode::<Control>(&bytes, 5), Ok(stop));
+        assert!(decode::<Control>(&bytes, 6).is_err());
+        never_misread(&bytes, |b| decode::<Control>(b, 5));
+        let plain = PushedWeights {
+            version: 3,
+            bytes: vec![1, 2, 3],
+            signature: None,
+            switch_at: None,
+        };
+        let bytes = encode_weights(&plain, 5);
+        assert_eq!(decode_weights(&bytes, 5).unwrap(), plain);
+        assert!(decode_weights(&bytes, 6).is_err());
+        never_misread(&bytes, |b| decode_weights(b, 5));
+        let scheduled = PushedWeights {
+            version: 4,
+            bytes: vec![1],
+            signature: Some([9; 64]),
+            switch_at: Some(77),
+        };
+        let bytes = encode_weights(&scheduled, 5);
+        assert_eq!(decode_weights(&bytes, 5).unwrap(), scheduled);
+        assert!(decode_weights(&bytes[..40], 5).is_err());
     }
 }

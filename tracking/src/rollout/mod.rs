@@ -10,8 +10,15 @@
 //!    activates it when told ([`Staging::switch_to`]).
 //! 4. The coordinator reads the outcome off the reports ([`push_outcome`]).
 //!
+//! A robot's side of steps 2 and 3, when it takes a push and which version it decides with
+//! at each step, is [`WeightsSchedule`].
+//!
 //! Versions are numbered from [`INITIAL_VERSION`], the weights every robot starts with;
 //! [`NO_VERSION`] means none (no weights at all, nothing staged, nothing rejected).
+
+mod schedule;
+
+pub use schedule::{SwitchPassed, WeightsSchedule};
 
 use crate::{ActionReport, RobotId};
 
