@@ -152,6 +152,9 @@ fn put_weights(
     Ok(publisher)
 }
 
+/// How often a push puts its bundle on the network again while robots do not hold it.
+const REPUT: Duration = Duration::from_millis(500);
+
 /// How long a push waits for a subscriber of another host to be known.
 const MATCH_WAIT: Duration = Duration::from_secs(2);
 
@@ -222,15 +225,13 @@ pub fn push(push: &Push<'_>) -> Result<PushOutcome, PushError> {
         encode_weights_header(&pushed, run.id()),
         bytes,
     )?;
-    let _network_publisher = match network {
-        Some(session) => Some(put_weights(
-            session,
-            run,
-            encode_weights(&pushed, run.id()),
-        )?),
-        None => None,
+    let network_payload = network.map(|_| encode_weights(&pushed, run.id()));
+    let network_publisher = match (network, &network_payload) {
+        (Some(session), Some(payload)) => Some(put_weights(session, run, payload.clone())?),
+        _ => None,
     };
     tracing::info!(%run, version, bytes = bytes.len(), "weights pushed");
+    let mut put_at = Instant::now();
     loop {
         std::thread::sleep(POLL);
         team.drain()?;
@@ -240,6 +241,17 @@ pub fn push(push: &Push<'_>) -> Result<PushOutcome, PushError> {
         // Let subscribers that connected after the send (a respawned robot) have it too.
         if let Err(e) = publisher.update_connections() {
             tracing::debug!("weights publisher connections: {e:?}");
+        }
+        // Over zenoh the same: a session learns of the other hosts' subscribers one by one,
+        // so a put made once the first was known misses those it learns of later. A robot
+        // that holds the version already takes it again without loading it.
+        if let (Some(publisher), Some(payload)) = (&network_publisher, &network_payload)
+            && put_at.elapsed() >= REPUT
+        {
+            put_at = Instant::now();
+            if let Err(e) = publisher.put(payload.clone()).wait() {
+                tracing::debug!("weights put again: {e}");
+            }
         }
         if start.elapsed() >= timeout {
             return Err(PushError::Timeout {

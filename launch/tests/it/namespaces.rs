@@ -232,11 +232,13 @@ const FIELD: Pace = Pace {
     hop_deadline_us: 50_000,
 };
 
-/// Fast, with deadlines no loaded machine misses: for exact equality.
+/// Fast, with deadlines no loaded machine misses: for exact equality. (A hop deadline of
+/// 200 ms was missed twice by the TLS team while the whole suite ran on 2 cores, with other
+/// builds beside it; a message that is only late costs nothing more with a longer one.)
 const EXACT: Pace = Pace {
     period_ms: 20,
     deadline_ms: 5_000,
-    hop_deadline_us: 200_000,
+    hop_deadline_us: 1_000_000,
 };
 
 /// How the machines talk: plain TCP, or mutual TLS with the certificates `launch certs` made

@@ -112,8 +112,9 @@ impl<T> Staging<T> {
     }
 
     /// Offers `version`; `load` validates the bytes and builds what the robot runs. A newer
-    /// valid version replaces whatever was staged; an invalid one is remembered as rejected,
-    /// and the active weights stay in use either way.
+    /// valid version replaces whatever was staged; the staged version offered again is kept
+    /// as it is, unloaded; an invalid one is remembered as rejected, and the active weights
+    /// stay in use either way.
     pub fn offer<E: std::fmt::Display>(
         &mut self,
         version: u32,
@@ -122,6 +123,14 @@ impl<T> Staging<T> {
         let active = self.active.0;
         if version <= active {
             return Err(RolloutError::NotNewer { version, active });
+        }
+        // The same push again (sent once more for robots that missed it): already held.
+        if self
+            .staged
+            .as_ref()
+            .is_some_and(|(staged, _)| *staged == version)
+        {
+            return Ok(());
         }
         match load() {
             Ok(loaded) => {
@@ -294,6 +303,10 @@ mod tests {
             Err(RolloutError::Invalid { version: 3, .. })
         ));
         s.offer(2, || Ok::<_, String>("v2")).unwrap();
+        s.offer(2, || -> Result<&str, String> {
+            panic!("a held version loaded again")
+        })
+        .unwrap();
         assert_eq!(
             s.state(),
             WeightsState {
