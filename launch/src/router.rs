@@ -3,7 +3,7 @@
 //! (`--zenoh-connect tcp/THIS_MACHINE:PORT`); it introduces them to each other and routes
 //! what cannot go directly. It runs until SIGINT or SIGTERM.
 
-use crate::interrupted_code;
+use crate::run::interrupted_code;
 use nix::sys::signal::Signal;
 use std::io::Write;
 use std::process::ExitCode;

@@ -2,11 +2,12 @@
 //! ([`logging::init`]) and how it shows an error ([`error_line`]), writing a file atomically
 //! ([`write_atomically`]), and the content hash stored in bundles and data sets
 //! ([`content_hash`]), the wall-clock time records store ([`unix_time_ns`]), and how many
-//! cores the machine has ([`cores`]).
+//! cores the machine has ([`cores`]), and a child's command line ([`CommandLine`]).
 //!
 //! It depends on no workspace crate, no transport and no learning library, so that any crate
 //! can use it.
 
+mod command_line;
 mod cores;
 mod error;
 mod fs;
@@ -14,6 +15,7 @@ mod hash;
 pub mod logging;
 mod time;
 
+pub use command_line::CommandLine;
 pub use cores::cores;
 pub use error::error_line;
 pub use fs::{WriteError, write_atomically, write_secret_atomically};

@@ -64,29 +64,31 @@ impl ReportFigures {
         };
         let older = "(a report of an older launch, or of a run with no step): run the launch again";
         let histogram = report
-            .decision_latency_histogram_us
+            .summary
+            .decision_histogram_us
             .clone()
             .ok_or_else(|| invalid(&format!("has no decision latency distribution {older}")))?;
         let latency = report
-            .decision_latency_us
+            .summary
+            .decision_us
             .ok_or_else(|| invalid(&format!("has no decision latency {older}")))?;
-        if report.per_step.is_empty() {
+        if report.summary.per_step.is_empty() {
             return Err(invalid(&format!("has no per-step coverage {older}")));
         }
         Ok(ReportFigures {
             robots: report.robots,
             policy: report.policies.join("+"),
-            steps: report.steps,
-            coverage_ratio: report.coverage_ratio,
+            steps: report.summary.steps,
+            coverage_ratio: report.summary.coverage_ratio,
             histogram,
             p50_us: latency.p50,
             p99_us: latency.p99,
             robot_p50_us: report
                 .per_robot
                 .iter()
-                .filter_map(|r| r.decision_p50_us)
+                .filter_map(|r| r.figures.decision_p50_us)
                 .collect(),
-            per_step: report.per_step.clone(),
+            per_step: report.summary.per_step.clone(),
         })
     }
 

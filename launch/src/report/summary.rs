@@ -15,10 +15,7 @@ use std::path::Path;
 use world_sim::recording::{Leniency, RecordLines, RecordingError};
 use world_sim::serve::StepRecord;
 
-/// The first step of a run's clean part. Step 0 is the team's first contact: every robot
-/// maps its neighbours' memory, and world-sim gives that step a longer deadline. The
-/// steady-state claims of a run (no missed deadline, no memory growth) are made from here.
-pub const CLEAN_FROM_STEP: u64 = 1;
+pub use crate::plan::CLEAN_FROM_STEP;
 
 /// The deadlines missed in the clean part of a run (steps from [`CLEAN_FROM_STEP`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -32,12 +29,12 @@ pub struct CleanPart {
     pub missed_neighbour_messages: u64,
 }
 
-/// The figures of a run.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// The figures of a run, as the report's JSON names them (the report embeds them whole).
+/// A report from an older launch lacks the fields marked `default`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
+    /// Steps recorded.
     pub steps: u64,
-    /// The last step number recorded, if any.
-    pub last_step: Option<u64>,
     pub covered: u64,
     pub greedy_covered: u64,
     /// `covered / greedy_covered` summed over steps; `None` if greedy covered nothing.
@@ -45,34 +42,52 @@ pub struct Summary {
     pub missed_actions: u64,
     /// Neighbour messages that missed their hop deadline, over every robot and step, first
     /// contacts apart.
+    #[serde(default)]
     pub missed_neighbour_messages: u64,
-    /// First contacts that missed their hop deadline (at most one per pair).
+    /// A pair's first message that missed its hop deadline: the sender may have opened its
+    /// link on the spot (at most one per pair).
+    #[serde(default)]
     pub first_contact_misses: u64,
-    /// When step 0's observations were published, in nanoseconds since the Unix epoch.
+    /// When step 0's observations were published, in nanoseconds since the Unix epoch: the
+    /// report gives the start-up it ends instead.
+    #[serde(skip)]
     pub first_step_unix_ns: Option<u64>,
-    /// What the clean part of the run missed.
+    /// The deadlines missed from the step after first contact on.
+    #[serde(default, rename = "clean_part")]
     pub clean: CleanPart,
+    #[serde(rename = "decision_latency_us")]
     pub decision_us: Option<Quantiles>,
-    /// The decisions of robots with a neighbour in range, which include the exchanges.
+    /// `decision_us` of the robot-steps with a neighbour in range, which exchange with it.
+    /// On a host with fewer cores than robots it differs from the steps alone by the
+    /// neighbours' queueing, and the share of each moves the overall median.
+    #[serde(default, rename = "decision_latency_with_neighbours_us")]
     pub decision_with_neighbours_us: Option<Quantiles>,
-    /// The decisions of robots alone: compute only.
+    /// `decision_us` of the robot-steps without a neighbour in range: no exchange.
+    #[serde(default, rename = "decision_latency_alone_us")]
     pub decision_alone_us: Option<Quantiles>,
     pub compute_us: Option<Quantiles>,
     pub wait_us: Option<Quantiles>,
+    #[serde(rename = "team_step_latency_us")]
     pub team_step_us: Option<Quantiles>,
-    /// Every decision of every robot, binned: the distribution the quantiles summarize.
+    /// Every decision of every robot, log-binned: the distribution `decision_us` summarizes.
+    #[serde(default, rename = "decision_latency_histogram_us")]
     pub decision_histogram_us: Option<LogHistogram>,
     /// What the team and the greedy covered, step by step.
+    #[serde(default)]
     pub per_step: Vec<StepCoverage>,
+    /// Each robot's figures; the report lists them with each robot's policy instead.
+    #[serde(skip)]
     pub per_robot: BTreeMap<u32, RobotFigures>,
     /// Distinct weights versions, in the order they first appear.
     pub weights_versions: Vec<u32>,
     /// Steps in which robots reported more than one weights version.
     pub mixed_version_steps: u64,
     /// Lines that were not a step record (a line cut by a crash, for instance).
+    #[serde(rename = "unreadable_record_lines")]
     pub unreadable_lines: u64,
     /// Every message of the run by transport: world-sim's observations and the actions it
     /// received, and the robots' neighbour messages.
+    #[serde(default)]
     pub messages: Messages,
 }
 
@@ -106,10 +121,11 @@ pub struct StepCoverage {
 }
 
 /// One robot's medians (and decision p99).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RobotFigures {
     pub steps: usize,
     pub decision_p50_us: Option<f64>,
+    #[serde(default)]
     pub decision_p99_us: Option<f64>,
     pub compute_p50_us: Option<f64>,
     pub wait_p50_us: Option<f64>,
@@ -193,7 +209,6 @@ impl Accumulator {
     fn add(&mut self, r: &StepRecord) {
         let s = &mut self.summary;
         s.steps += 1;
-        s.last_step = s.last_step.max(Some(r.step));
         if r.step == 0 && r.time_unix_ns > 0 {
             s.first_step_unix_ns = Some(r.time_unix_ns);
         }
@@ -287,48 +302,6 @@ impl Accumulator {
     }
 }
 
-/// The last step number in the record at `path`, read from its tail so that it stays cheap
-/// on a long run. Used to say at which step a robot died, and to tie memory samples to steps.
-///
-/// It reads a small tail first (a team of 20 writes lines of about 4 kB, one of 100 about
-/// 20 kB) and a larger one only if that holds no whole line. The small read, once a second
-/// for the memory samples, stays below glibc's mmap threshold: a 256 kB read raises the
-/// threshold and stays in the launcher's heap, which a soak then reports as growth.
-pub fn last_recorded_step(path: &Path) -> Option<u64> {
-    use std::io::{Read, Seek, SeekFrom};
-    const TAILS: [u64; 2] = [64 * 1024, 1024 * 1024];
-    let mut file = std::fs::File::open(path).ok()?;
-    let len = file.metadata().ok()?.len();
-    let origin = path.display().to_string();
-    let mut tail = Vec::new();
-    TAILS.iter().find_map(|&size| {
-        let start = len.saturating_sub(size);
-        file.seek(SeekFrom::Start(start)).ok()?;
-        tail.clear();
-        file.read_to_end(&mut tail).ok()?;
-        let lines = whole_lines(&tail, start == 0);
-        RecordLines::new(lines, origin.as_str(), Leniency::SkipBad)
-            .filter_map(Result::ok)
-            .last()
-            .map(|r| r.step)
-    })
-}
-
-/// The whole lines of a record's `tail`: from the first line that begins in it (all of it
-/// when it is the record's start) to its last newline (a line after that is still being
-/// written, or was cut).
-fn whole_lines(tail: &[u8], starts_the_record: bool) -> &[u8] {
-    let end = tail.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
-    let begin = match starts_the_record {
-        true => 0,
-        false => tail[..end]
-            .iter()
-            .position(|&b| b == b'\n')
-            .map_or(end, |i| i + 1),
-    };
-    &tail[begin..end]
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -350,7 +323,6 @@ mod tests {
     fn handwritten_record() {
         let s = summarize(RECORD);
         assert_eq!(s.steps, 3);
-        assert_eq!(s.last_step, Some(2));
         assert_eq!((s.covered, s.greedy_covered), (135, 150));
         assert_eq!(s.coverage_ratio, Some(0.9));
         assert_eq!(s.missed_actions, 1);
@@ -437,35 +409,11 @@ mod tests {
         assert_eq!(s.steps, 0);
         assert_eq!(s.coverage_ratio, None);
         assert_eq!(s.decision_us, None);
-        assert_eq!(s.last_step, None);
     }
 
     #[test]
     fn missing_file_is_an_empty_run() {
         let s = Summary::from_file(Path::new("/nonexistent/record.jsonl")).unwrap();
         assert_eq!(s, Summary::default());
-    }
-
-    #[test]
-    fn last_step_skips_a_cut_line() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("r.jsonl");
-        std::fs::write(&path, RECORD).unwrap();
-        assert_eq!(last_recorded_step(&path), Some(2));
-        assert_eq!(last_recorded_step(&dir.path().join("none")), None);
-    }
-
-    #[test]
-    fn last_step_of_lines_longer_than_the_small_tail() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("r.jsonl");
-        let padding = "x".repeat(100 * 1024);
-        let line = |step: u64| {
-            format!(
-                "{{\"step\": {step}, \"covered\": 1, \"greedy_covered\": 1, \"missing\": [], \"late\": 0, \"team_latency_us\": 1, \"robots\": [], \"actions\": [], \"pad\": \"{padding}\"}}\n"
-            )
-        };
-        std::fs::write(&path, format!("{}{}", line(7), line(8))).unwrap();
-        assert_eq!(last_recorded_step(&path), Some(8));
     }
 }

@@ -1,6 +1,7 @@
 //! The robot process's command line and entry point, in the library so that another binary
 //! (the launcher) can host a robot process without a separate executable.
 
+mod args;
 mod robot_config;
 
 pub use robot_config::RobotConfigArgs;
@@ -24,7 +25,7 @@ use wire::{Hosts, RunName};
 pub const DEFAULT_HOP_DEADLINE_US: u64 = 50_000;
 
 /// Arguments of `robot-node`.
-#[derive(clap::Args, Clone, Debug)]
+#[derive(clap::Args, Clone, Debug, PartialEq)]
 pub struct RobotArgs {
     /// The run this robot belongs to (isolates its iceoryx2 services).
     #[arg(long)]

@@ -58,23 +58,39 @@ impl RobotConfigArgs {
         "--area-height",
     ];
 
+    /// The flags that give a robot `config`.
+    pub fn of(config: &RobotConfig) -> RobotConfigArgs {
+        let g = &config.geometry;
+        RobotConfigArgs {
+            communication_range: config.communication_range,
+            sensing_range: config.sensing_range,
+            move_length: g.move_length,
+            half_width: g.half_width,
+            area_width: g.grid.width,
+            area_height: g.grid.height,
+        }
+    }
+
+    /// The command line of these flags, in the order of [`RobotConfigArgs::FLAGS`].
+    pub fn to_args(&self) -> Vec<String> {
+        let values = [
+            self.communication_range.to_string(),
+            self.sensing_range.to_string(),
+            self.move_length.to_string(),
+            self.half_width.to_string(),
+            self.area_width.to_string(),
+            self.area_height.to_string(),
+        ];
+        Self::FLAGS
+            .into_iter()
+            .zip(values)
+            .flat_map(|(flag, value)| [flag.to_owned(), value])
+            .collect()
+    }
+
     /// The command-line arguments that give a robot `config`.
     pub fn args_of(config: &RobotConfig) -> Vec<String> {
-        let g = &config.geometry;
-        [
-            (
-                "--communication-range",
-                config.communication_range.to_string(),
-            ),
-            ("--sensing-range", config.sensing_range.to_string()),
-            ("--move-length", g.move_length.to_string()),
-            ("--half-width", g.half_width.to_string()),
-            ("--area-width", g.grid.width.to_string()),
-            ("--area-height", g.grid.height.to_string()),
-        ]
-        .into_iter()
-        .flat_map(|(flag, value)| [flag.to_owned(), value])
-        .collect()
+        RobotConfigArgs::of(config).to_args()
     }
 }
 

@@ -8,6 +8,7 @@
 mod compare;
 mod episode;
 mod instance;
+mod serve_args;
 
 use crate::compare::Classical;
 use crate::compare::CompareError;

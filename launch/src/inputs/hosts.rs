@@ -1,9 +1,9 @@
 //! The simulated hosts of a launch and the faults on the links between them: flags over the
 //! launch file, checked before anything starts.
 
-use super::ConfigError;
-use crate::cli::LaunchArgs;
-use crate::launch_file::LaunchFile;
+use super::flags::LaunchArgs;
+use super::launch_file::LaunchFile;
+use crate::plan::ConfigError;
 
 /// The simulated hosts (1..=robots) and the faults between them, flags over the file.
 pub(super) fn hosts_and_faults(

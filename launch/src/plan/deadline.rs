@@ -14,7 +14,7 @@ const PER_ROBOT_ON_A_CORE_US: u64 = 1_000;
 
 /// The hop deadline for `robots` processes on `cores` cores, when it must exceed the robots'
 /// own default; `None` leaves that default.
-pub(super) fn crowded_hop_deadline_us(robots: u32, cores: usize) -> Option<u64> {
+pub fn crowded_hop_deadline_us(robots: u32, cores: usize) -> Option<u64> {
     let per_core = u64::from(robots).div_ceil(cores.max(1) as u64);
     let deadline = per_core * PER_ROBOT_ON_A_CORE_US;
     (deadline > DEFAULT_HOP_DEADLINE_US).then_some(deadline)

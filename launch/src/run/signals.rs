@@ -24,3 +24,8 @@ impl Signals {
         }
     }
 }
+
+/// The exit code of a process interrupted by `signal`, as a shell reports it.
+pub fn interrupted_code(signal: Signal) -> u8 {
+    128 + signal as u8
+}

@@ -2,8 +2,8 @@
 //! delivers what the supervisor asks of it (a signal, a memory sample), so neither can ever
 //! reach a pid that was already reaped and reused: `Child::id()` is `None` once reaped.
 
-use crate::report::memory::{MemorySample, Sampled};
-use crate::supervise::memory_usage::MemoryUsage;
+use super::memory::{MemorySample, Sampled};
+use super::memory_usage::MemoryUsage;
 use nix::sys::signal::Signal;
 use nix::unistd::Pid;
 use std::process::{ExitStatus, Stdio};

@@ -1,10 +1,10 @@
 //! What a replayed team did, as a table and a JSON report: the actions recorded, those
 //! missing or late, and the robots' decision times. There is no world, so no coverage.
 
-use super::RecorderSummary;
-use crate::config::TeamConfig;
+use crate::plan::TeamConfig;
 use crate::report::latencies::Quantiles;
-use crate::supervise::{Death, Outcome};
+use crate::run::recorder::RecorderSummary;
+use crate::run::{Death, Outcome};
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -38,7 +38,7 @@ impl ReplayReport {
         let replay = config.replay.as_ref().expect("a replay launch");
         ReplayReport {
             mode: "replay",
-            run: config.run.clone(),
+            run: config.run.to_string(),
             robots: config.robots,
             policies: config
                 .policies()
@@ -63,7 +63,7 @@ impl ReplayReport {
         let mut out = String::new();
         let _ = writeln!(
             out,
-            "run {}: {} robots, policy {}, replaying {} on a {} ms team clock, {} of {} steps, {}{}",
+            "run {}: {} robots, policy {}, replaying {} on a {} ms team clock, {} of {} steps, {}",
             self.run,
             self.robots,
             self.policies.join("+"),
@@ -71,11 +71,7 @@ impl ReplayReport {
             self.period_ms,
             self.steps,
             self.steps_requested,
-            self.end,
-            self.end_reason
-                .as_ref()
-                .map(|r| format!(" ({r})"))
-                .unwrap_or_default()
+            super::table::ended(&self.end, &self.end_reason)
         );
         let _ = writeln!(
             out,
@@ -89,7 +85,7 @@ impl ReplayReport {
                 q.p50, q.p90, q.p99, q.max
             );
         }
-        crate::report::write_deaths(&mut out, &self.deaths);
+        super::table::write_deaths(&mut out, &self.deaths);
         out
     }
 

@@ -4,8 +4,8 @@
 //! few that say whether a process grew.
 
 use super::child::{ChildSample, Running};
+use super::memory::{MemoryReport, MemorySample, Sampled};
 use super::memory_usage::{MemoryUsage, SUPPORTED};
-use crate::report::memory::{MemoryReport, MemorySample, Sampled};
 use std::time::Duration;
 use tokio::sync::mpsc;
 use tokio::time::{Instant, Interval, MissedTickBehavior, interval_at};

@@ -2,7 +2,7 @@
 //! and `launch __robot ...` take exactly the arguments of `world-sim serve` and `robot-node`,
 //! and end with the same exit codes (0 done, 2 bad input, 1 other failure).
 
-use crate::supervise::program::{ROBOT_SUBCOMMAND, SIMULATOR_SUBCOMMAND};
+use super::program::{ROBOT_SUBCOMMAND, SIMULATOR_SUBCOMMAND};
 use std::process::ExitCode;
 
 /// A program the launcher re-executes itself as.
@@ -44,17 +44,14 @@ impl Hosted {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cli::Cli;
-    use crate::config::{RobotSettings, TeamConfig};
-    use crate::launch_file::LaunchFile;
-    use crate::supervise::program::{robot_args, simulator_args};
+    use crate::command::{Cli, Command};
+    use crate::plan::{RobotSettings, TeamConfig};
     use clap::Parser;
     use std::ffi::OsString;
     use std::path::Path;
 
     fn config() -> TeamConfig {
-        let args = Cli::parse_from([
-            "launch",
+        let mut config = crate::inputs::team(&[
             "--run",
             "r",
             "--robots",
@@ -67,9 +64,7 @@ mod tests {
             "900",
             "--weights",
             "w.bin",
-        ])
-        .launch;
-        let mut config = TeamConfig::merge(&args, LaunchFile::default()).unwrap();
+        ]);
         config.overrides.insert(
             1,
             RobotSettings {
@@ -88,19 +83,18 @@ mod tests {
             .unwrap_or_else(|e| panic!("{e}"))
             .command
         {
-            Some(crate::cli::Command::Hosted(hosted)) => hosted,
+            Some(Command::Hosted(hosted)) => hosted,
             other => panic!("not a hosted program: {other:?}"),
         }
     }
 
     #[test]
     fn the_simulator_command_line_is_world_sims() {
-        let Hosted::WorldSim(args) = parse(
-            SIMULATOR_SUBCOMMAND,
-            simulator_args(&config(), Path::new("/tmp/r.jsonl")),
-        ) else {
+        let planned = config().simulator_args(Path::new("/tmp/r.jsonl"));
+        let Hosted::WorldSim(args) = parse(SIMULATOR_SUBCOMMAND, planned.to_args()) else {
             panic!("not the simulator");
         };
+        assert_eq!(format!("{args:?}"), format!("{planned:?}"));
         assert_eq!(args.run.as_str(), "r");
         assert_eq!((args.robots, args.steps, args.seed), (3, 200, 4));
         assert_eq!(args.deadline_ms, 7);
@@ -110,9 +104,11 @@ mod tests {
 
     #[test]
     fn the_robot_command_line_is_robot_nodes() {
-        let Hosted::Robot(args) = parse(ROBOT_SUBCOMMAND, robot_args(&config(), 1)) else {
+        let planned = config().robot_args(1).unwrap();
+        let Hosted::Robot(args) = parse(ROBOT_SUBCOMMAND, planned.to_args()) else {
             panic!("not a robot");
         };
+        assert_eq!(*args, planned);
         assert_eq!(args.run.as_str(), "r");
         assert_eq!(args.id, 1);
         assert_eq!(args.robot.communication_range, 10.0);

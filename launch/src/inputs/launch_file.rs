@@ -9,8 +9,9 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 use tracking::PolicyKind;
+use wire::RunName;
 
-/// A launch file as written; [`crate::config::TeamConfig`] merges it with flags.
+/// A launch file as written; [`crate::inputs`] merges it with the flags into the plan.
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LaunchFile {
@@ -21,7 +22,9 @@ pub struct LaunchFile {
     pub weights: Option<PathBuf>,
     pub team_key: Option<PathBuf>,
     pub scenario: Option<String>,
-    pub run: Option<Spanned<String>>,
+    /// Checked as it is read, so that a bad name is an error at its line.
+    #[serde(default, deserialize_with = "run_name")]
+    pub run: Option<RunName>,
     pub seed: Option<u64>,
     pub deadline_ms: Option<u64>,
     pub period_ms: Option<u64>,
@@ -151,17 +154,6 @@ impl LaunchFile {
                 "must be at least 1".into(),
             ));
         }
-        if let Some(run) = &self.run
-            && let Err(problem) = crate::config::check_run_name(run.get_ref())
-        {
-            return Err(invalid(
-                text,
-                origin,
-                run.span().start,
-                Some("run".into()),
-                problem,
-            ));
-        }
         let robots = self.robots.as_ref().map(|r| *r.get_ref());
         for (i, over) in self.robot.iter().enumerate() {
             let id = *over.id.get_ref();
@@ -207,6 +199,15 @@ impl LaunchFile {
             join(&mut over.weights);
         }
     }
+}
+
+/// A run name, by the wire protocol's one rule (it prefixes iceoryx2 files and names the
+/// lock file).
+fn run_name<'de, D: serde::Deserializer<'de>>(from: D) -> Result<Option<RunName>, D::Error> {
+    let name = String::deserialize(from)?;
+    RunName::new(&name)
+        .map(Some)
+        .map_err(serde::de::Error::custom)
 }
 
 fn invalid(

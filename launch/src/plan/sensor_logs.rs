@@ -1,17 +1,11 @@
-//! A team without world-sim: each robot replays its own sensor log on the team clock, and the
-//! launcher records the actions they send.
+//! The sensor logs of a team without world-sim: each robot replays its own log on the team
+//! clock, and the launcher records the actions they send (the run layer's `recorder`).
 //!
 //! `launch --record-sensors DIR` has every robot write `DIR/robot-<id>.jsonl`;
 //! `launch --replay-sensors DIR --period-ms P` plays such a directory back. Everything that
 //! can be checked is checked before any process starts ([`SensorLogs::scan`]): the files
 //! name the team (robots `0..N`, no gaps), each holds a valid line of its robot, and the
 //! period is above 0.
-
-mod recorder;
-mod report;
-
-pub use recorder::{ActionRecorder, RecorderError, RecorderSummary, ReplayStep};
-pub use report::ReplayReport;
 
 use std::path::{Path, PathBuf};
 

@@ -1,8 +1,8 @@
-//! Starting, supervising and stopping one run's processes: world-sim first, then the robots
-//! once it is ready; every child reaped; signals forwarded; a dead robot reported (and
-//! restarted if asked); a dead simulator stops the team. This is the launcher's one job
-//! beside reporting the run ([`crate::report`]), which reads what supervision saw
-//! ([`Outcome`]) and the record the simulator wrote.
+//! The run layer: starting, supervising and stopping one run's processes from the plan
+//! ([`crate::plan::TeamConfig`]): world-sim first, then the robots once it is ready; every
+//! child reaped; signals forwarded; a dead robot reported (and restarted if asked); a dead
+//! simulator stops the team. It reads the plan and nothing above it; the report layer reads
+//! what supervision saw ([`Outcome`]) and the record the simulator wrote.
 //!
 //! Each child is owned by one task ([`child`]) that both reaps it and delivers signals to it,
 //! so a signal can never reach a pid that was already reaped and reused. Children run in
@@ -17,19 +17,23 @@ mod child;
 pub mod cleanup;
 pub mod hosted;
 pub mod lock;
+pub mod memory;
 pub mod memory_usage;
 pub mod program;
+mod record_tail;
+pub mod recorder;
 mod sampling;
 mod signals;
 
 pub use child::describe;
+pub use signals::interrupted_code;
 
-use crate::config::TeamConfig;
-use crate::report::memory::MemoryReport;
-use crate::report::summary::{CLEAN_FROM_STEP, last_recorded_step};
+use crate::plan::{CLEAN_FROM_STEP, TeamConfig};
 use child::{Exited, Running, Who};
+use memory::MemoryReport;
 use nix::sys::signal::Signal;
 use program::Program;
+use record_tail::last_recorded_step;
 use sampling::Sampler;
 use serde::{Deserialize, Serialize};
 use signals::Signals;
@@ -102,7 +106,6 @@ pub struct Outcome {
 /// Supervises one run of `config`, the simulator writing its record to `record`.
 pub struct Supervisor {
     config: TeamConfig,
-    run: RunName,
     program: Program,
     record: PathBuf,
     running: BTreeMap<Who, Running>,
@@ -123,12 +126,11 @@ enum Ready {
 }
 
 impl Supervisor {
-    pub fn new(config: TeamConfig, run: RunName, program: Program, record: PathBuf) -> Supervisor {
+    pub fn new(config: TeamConfig, program: Program, record: PathBuf) -> Supervisor {
         let (exits_tx, exits) = mpsc::unbounded_channel();
         let memory = Sampler::new(config.memory_sample);
         Supervisor {
             config,
-            run,
             program,
             record,
             running: BTreeMap::new(),
@@ -226,7 +228,7 @@ impl Supervisor {
     }
 
     fn start_robot(&mut self, id: u32) -> Result<(), String> {
-        let mut command = self.program.robot(&self.config, id);
+        let mut command = self.program.robot(&self.config, id)?;
         command.stdout(Stdio::inherit());
         let child = child::spawn(Who::Robot(id), command)?;
         self.adopt(Who::Robot(id), child);
@@ -257,7 +259,7 @@ impl Supervisor {
     async fn wait_ready(&mut self, signals: &mut Signals) -> Ready {
         let deadline = Instant::now() + self.config.ready_timeout;
         loop {
-            if simulator_alive(&self.run) {
+            if simulator_alive(&self.config.run) {
                 return Ready::Yes;
             }
             tokio::select! {
