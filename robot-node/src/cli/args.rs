@@ -18,7 +18,7 @@ impl RobotArgs {
         args
     }
 
-    /// The command line that parses back to these arguments.
+    /// robot-node's command line for these arguments: it parses back to them.
     pub fn to_args(&self) -> Vec<OsString> {
         let mut line = CommandLine::default();
         line.flag("run", self.run.as_str());

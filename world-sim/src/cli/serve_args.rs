@@ -22,7 +22,8 @@ impl ServeArgs {
         args
     }
 
-    /// The command line that parses back to these arguments.
+    /// `world-sim serve`'s command line for these arguments (after `serve`): it parses back
+    /// to them.
     pub fn to_args(&self) -> Vec<OsString> {
         let mut line = CommandLine::default();
         line.flag("run", self.run.as_str());
