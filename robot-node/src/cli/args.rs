@@ -141,6 +141,8 @@ mod tests {
         let x = every_flag_set();
         let over = x.overridden_by(&["--seed".into(), "4".into()]).unwrap();
         assert_eq!((over.seed, over.slow_us), (4, Some(500)));
+        // Repeatable flags keep every value.
+        assert_eq!(over.zenoh.connect, x.zenoh.connect);
         assert!(x.overridden_by(&["--no-such-flag".into()]).is_err());
     }
 }
