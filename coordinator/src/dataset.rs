@@ -273,7 +273,7 @@ impl Dataset {
 }
 
 fn encode(ex: &Example, out: &mut Vec<u8>) {
-    let width = ex.world.geometry.grid.width as u64;
+    let width = ex.world.robot.geometry.grid.width as u64;
     let cell = |c: &Cell| c.y as u64 * width + c.x as u64;
     for r in &ex.world.robots {
         put_varint(out, cell(r));

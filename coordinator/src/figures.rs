@@ -79,7 +79,7 @@ pub fn draw_panel(
     path: &Path,
 ) -> Result<(), FigureError> {
     // plotters draws text with the bundled face (its `ab_glyph` text is enabled by world-sim).
-    world_sim::render::register_fonts();
+    episode::render::register_fonts();
     let fail = |e: &dyn std::fmt::Display| FigureError {
         path: path.display().to_string(),
         message: e.to_string(),

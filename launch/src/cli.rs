@@ -164,7 +164,7 @@ pub struct LaunchArgs {
     /// runs: world-sim hosts the WebSocket server and prints the address it bound; the report
     /// has it as `foxglove_address` (see docs/recording.md) [ADDR default: 127.0.0.1:8765].
     #[arg(long, value_name = "ADDR", num_args = 0..=1,
-          default_missing_value = world_sim::view::DEFAULT_ADDRESS)]
+          default_missing_value = episode::view::DEFAULT_ADDRESS)]
     pub foxglove: Option<std::net::SocketAddr>,
     /// Faults on the links between hosts (need --hosts above 1).
     #[command(flatten)]

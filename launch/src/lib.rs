@@ -22,12 +22,12 @@ pub mod supervise;
 use clap::Parser;
 use cli::LaunchArgs;
 use config::TeamConfig;
+use episode::recording::RecordingError;
 use nix::sys::signal::Signal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use supervise::{End, cleanup, lock, program};
 use wire::{RunName, WireError, run_is_active};
-use world_sim::recording::RecordingError;
 
 /// The `launch` command: parse, launch, report; errors end as one line on stderr.
 pub fn main() -> ExitCode {
@@ -325,7 +325,7 @@ impl RecordFile {
     fn new(config: &TeamConfig, lock: &lock::RunLock) -> Result<RecordFile, LaunchError> {
         let temporary_path = || lock.path().with_extension("record.jsonl");
         let (path, temporary, mcap) = match &config.record {
-            Some(path) if world_sim::recording::is_mcap_path(path) => {
+            Some(path) if episode::recording::is_mcap_path(path) => {
                 (temporary_path(), true, Some(path.clone()))
             }
             Some(path) => (path.clone(), false, None),
@@ -351,7 +351,7 @@ impl RecordFile {
             return Ok(());
         };
         let steps = match self.path.exists() {
-            true => world_sim::recording::read(&self.path)?,
+            true => episode::recording::read(&self.path)?,
             false => Vec::new(),
         };
         if steps.is_empty() {
@@ -359,7 +359,7 @@ impl RecordFile {
             tracing::warn!("no step was recorded: {} not written", mcap.display());
             return Ok(());
         }
-        world_sim::recording::write_mcap(&steps, mcap)?;
+        episode::recording::write_mcap(&steps, mcap)?;
         tracing::info!(
             steps = steps.len(),
             "MCAP record written to {}",

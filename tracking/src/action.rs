@@ -38,10 +38,23 @@ pub struct ActionReport {
 /// Messages handed to the transports, one per message and recipient: over shared memory to
 /// processes of the same host, over the network to other hosts. A message the network lost
 /// (an injected fault, a failed put) is counted in `network` and in `network_dropped`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
 pub struct MessagesSent {
+    /// Over shared memory, to processes of the same host.
     pub local: u32,
+    /// Over zenoh, to other hosts.
     pub network: u32,
+    /// Of those over zenoh, the ones lost.
     pub network_dropped: u32,
     /// The bytes of the messages handed to the network (zenoh's payloads, before its
     /// framing and TCP/IP headers).

@@ -4,9 +4,9 @@
 //! The record is the centralized greedy's episode, played in-process (`world-sim play`).
 
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
+use episode::render::{Outputs, RenderOptions, StepRange, render};
 use std::time::Duration;
 use world_sim::Scenario;
-use world_sim::render::{Outputs, RenderOptions, StepRange, render};
 use world_sim::serve::{Episode, greedy_record};
 
 fn rendering(c: &mut Criterion) {

@@ -45,7 +45,7 @@ pub enum InstanceError {
 impl Instance {
     /// The instance file of `world`, drawn from the scenario named `scenario`.
     pub fn from_world(scenario: &str, world: &World) -> Instance {
-        let grid = world.geometry.grid;
+        let grid = world.robot.geometry.grid;
         Instance {
             scenario: scenario.to_owned(),
             width: grid.width,

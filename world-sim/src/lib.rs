@@ -1,6 +1,6 @@
 //! The world of multi-robot target tracking: scenarios, instances, how the world moves, and
-//! what robots' sensors report of it; the episodes it serves, their records, and their
-//! pictures.
+//! what robots' sensors report of it; the episodes it serves, recorded in the `episode`
+//! crate's record.
 //!
 //! This crate is the truth that robots cannot see. It knows nothing of learning: the
 //! policies that consume its observations live elsewhere.
@@ -8,12 +8,9 @@
 pub mod cli;
 pub mod compare;
 pub mod instance;
-pub mod recording;
-pub mod render;
 pub mod scenario;
 mod sensing;
 pub mod serve;
-pub mod view;
 pub mod world;
 
 pub use instance::{Instance, InstanceError};

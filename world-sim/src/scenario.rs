@@ -256,8 +256,13 @@ impl Scenario {
 
     /// What each robot of a team of `robots` is configured with.
     pub fn robot_config(&self, robots: usize) -> RobotConfig {
+        self.robot_config_on(self.geometry(robots))
+    }
+
+    /// The scenario's robots with `geometry` (a map of another size, say).
+    pub fn robot_config_on(&self, geometry: Geometry) -> RobotConfig {
         RobotConfig {
-            geometry: self.geometry(robots),
+            geometry,
             sensing_range: self.robots.sensing_range,
             communication_range: self.robots.communication_range,
         }

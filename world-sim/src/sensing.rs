@@ -14,7 +14,7 @@ impl World {
     /// Robot `robot`'s detections at `step`, given the world's coverage table.
     pub fn detect(&self, table: &CoverageTable, robot: usize, step: u64) -> Detections {
         let me = self.robots[robot];
-        let r2 = f64::from(self.sensing_range) * f64::from(self.sensing_range);
+        let r2 = f64::from(self.robot.sensing_range) * f64::from(self.robot.sensing_range);
         let offset = |x: i32, y: i32| Vector2::new((x - me.x) as f32, (y - me.y) as f32);
         let robots = self
             .robots
@@ -62,10 +62,9 @@ impl World {
 
     /// Every robot's observation at `step`: its detections as the robot perceives them.
     pub fn observations(&self, step: u64) -> Vec<Observation> {
-        let config = self.robot_config();
         self.detections(step)
             .iter()
-            .map(|d| d.perceive(&config).0)
+            .map(|d| d.perceive(&self.robot).0)
             .collect()
     }
 }

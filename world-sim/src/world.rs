@@ -7,6 +7,7 @@
 //! removed, and with `require_link` a draw whose communication graph has no edge is redrawn.
 
 use crate::scenario::{Scenario, TargetMotion};
+use episode::WorldSnapshot;
 use rand::{Rng, RngExt};
 use tracking::coverage::TargetIndex;
 use tracking::graph::CommGraph;
@@ -15,12 +16,11 @@ use tracking::{Cell, CoverageTable, Geometry, Primitive, RobotConfig};
 /// Draws with `require_link` give up after this many graphs without an edge.
 const MAX_REDRAWS: usize = 10_000;
 
-/// One state of the world: the scenario's geometry on a concrete map, robots and targets.
+/// One state of the world: the scenario's robots on a concrete map, robots and targets.
 #[derive(Clone, Debug, PartialEq)]
 pub struct World {
-    pub geometry: Geometry,
-    pub sensing_range: f32,
-    pub communication_range: f32,
+    /// What every robot is configured with: the map's geometry and the ranges.
+    pub robot: RobotConfig,
     pub target_motion: TargetMotion,
     /// Largest target move per step along each axis, in cells.
     pub target_speed: u32,
@@ -42,9 +42,9 @@ impl World {
 
     /// A random instance, or `None` if `require_link` cannot be met within the redraw limit.
     pub fn try_generate(scenario: &Scenario, robots: usize, rng: &mut impl Rng) -> Option<World> {
-        let geometry = scenario.geometry(robots);
-        let grid = geometry.grid;
-        let range = scenario.robots.communication_range;
+        let robot = scenario.robot_config(robots);
+        let grid = robot.geometry.grid;
+        let range = robot.communication_range;
         let mut positions = Vec::with_capacity(robots);
         let mut drawn = 0;
         loop {
@@ -72,9 +72,7 @@ impl World {
             }
         });
         Some(World {
-            geometry,
-            sensing_range: scenario.robots.sensing_range,
-            communication_range: range,
+            robot,
             target_motion: scenario.targets.motion,
             target_speed: scenario.targets.speed,
             robots: positions,
@@ -90,9 +88,7 @@ impl World {
         targets: Vec<Cell>,
     ) -> World {
         World {
-            geometry,
-            sensing_range: scenario.robots.sensing_range,
-            communication_range: scenario.robots.communication_range,
+            robot: scenario.robot_config_on(geometry),
             target_motion: scenario.targets.motion,
             target_speed: scenario.targets.speed,
             robots,
@@ -100,24 +96,20 @@ impl World {
         }
     }
 
-    /// What each of its robots is configured with: the map's geometry and the ranges.
-    pub fn robot_config(&self) -> RobotConfig {
-        RobotConfig {
-            geometry: self.geometry,
-            sensing_range: self.sensing_range,
-            communication_range: self.communication_range,
-        }
+    /// The world as a record keeps it: the map and ranges, robots' and targets' cells.
+    pub fn snapshot(&self) -> WorldSnapshot {
+        WorldSnapshot::new(&self.robot, &self.robots, &self.targets)
     }
 
     /// Spatial index of the targets, for coverage queries.
     pub fn target_index(&self) -> TargetIndex {
-        TargetIndex::new(&self.targets, self.geometry.grid.height)
+        TargetIndex::new(&self.targets, self.robot.geometry.grid.height)
     }
 
     /// Every robot's five coverage sets.
     pub fn coverage_table(&self) -> CoverageTable {
         CoverageTable::build(
-            &self.geometry,
+            &self.robot.geometry,
             &self.robots,
             &self.target_index(),
             self.targets.len(),
@@ -126,13 +118,13 @@ impl World {
 
     /// The communication graph.
     pub fn graph(&self) -> CommGraph {
-        CommGraph::new(&self.robots, self.communication_range)
+        CommGraph::new(&self.robots, self.robot.communication_range)
     }
 
     /// Moves robot `i` by `actions[i]` and every target by the scenario's motion.
     pub fn advance(&mut self, actions: &[Primitive], rng: &mut impl Rng) {
         for (robot, &action) in self.robots.iter_mut().zip(actions) {
-            *robot = self.geometry.destination(*robot, action);
+            *robot = self.robot.geometry.destination(*robot, action);
         }
         if self.target_motion == TargetMotion::RandomWalk && self.target_speed > 0 {
             let s = self.target_speed as i32;
@@ -141,7 +133,7 @@ impl World {
                     x: target.x + rng.random_range(-s..=s),
                     y: target.y + rng.random_range(-s..=s),
                 };
-                *target = self.geometry.grid.clip(moved);
+                *target = self.robot.geometry.grid.clip(moved);
             }
         }
     }
@@ -207,8 +199,8 @@ mod tests {
         for _ in 0..200 {
             let w = World::generate(&s, 20, &mut rng);
             targets += w.targets.len();
-            cells += w.geometry.grid.area();
-            assert!(w.targets.iter().all(|&t| w.geometry.grid.contains(t)));
+            cells += w.robot.geometry.grid.area();
+            assert!(w.targets.iter().all(|&t| w.robot.geometry.grid.contains(t)));
             assert!(w.targets.iter().all(|t| !w.robots.contains(t)));
         }
         let density = targets as f64 / cells as f64;
@@ -256,6 +248,6 @@ mod tests {
                 Cell::new(20, 20)
             ]
         );
-        assert!(w.targets.iter().all(|&t| w.geometry.grid.contains(t)));
+        assert!(w.targets.iter().all(|&t| w.robot.geometry.grid.contains(t)));
     }
 }

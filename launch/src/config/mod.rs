@@ -340,7 +340,7 @@ impl TeamConfig {
             return Err(crate::replay::ReplayError::Both.into());
         }
         if let (Some(path), Some(_)) = (&config.record, &config.replay)
-            && world_sim::recording::is_mcap_path(path)
+            && episode::recording::is_mcap_path(path)
         {
             let path = path.clone();
             return Err(crate::replay::ReplayError::McapRecord { path }.into());

@@ -339,7 +339,7 @@ fn draw_coverage<DB: DrawingBackend>(
 /// Draws every figure of `reports` (sorted by team size, then policy) into `dir` as SVG and
 /// PNG, each through a temporary file and a rename, and returns the files written.
 pub fn draw_figures(reports: &[ReportFigures], dir: &Path) -> Result<Vec<PathBuf>, FigureError> {
-    world_sim::render::register_fonts();
+    episode::render::register_fonts();
     let mut sorted = reports.to_vec();
     sorted.sort_by(|a, b| (a.robots, &a.policy).cmp(&(b.robots, &b.policy)));
     std::fs::create_dir_all(dir).map_err(|source| FigureError::Write {
@@ -377,7 +377,7 @@ pub fn draw_figures(reports: &[ReportFigures], dir: &Path) -> Result<Vec<PathBuf
         };
         support::write_atomically(&svg_path, svg.as_bytes())
             .map_err(|e| write_error(&svg_path)(e.into()))?;
-        world_sim::render::write_png(&png_path, &rgb, size).map_err(write_error(&png_path))?;
+        episode::render::write_png(&png_path, &rgb, size).map_err(write_error(&png_path))?;
         written.extend([svg_path, png_path]);
     }
     Ok(written)

@@ -2,18 +2,18 @@
 //!
 //! The record is the single source of the figures: it is flushed per step, so the same code
 //! summarizes a finished run, an interrupted one and one whose simulator crashed. It is read
-//! with world-sim's own reader and type ([`world_sim::recording::RecordLines`],
+//! with the record's own reader and type ([`episode::recording::RecordLines`],
 //! [`StepRecord`]), leniently: a line that is not a step (the one a crash cut, say) is left
 //! out and counted, and one line at a time, so a long run's record is never all in memory.
 
 use crate::report::latencies::{Latencies, Quantiles};
 use crate::report::log_histogram::LogHistogram;
+use episode::StepRecord;
+use episode::recording::{Leniency, RecordLines, RecordingError};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::BufRead;
 use std::path::Path;
-use world_sim::recording::{Leniency, RecordLines, RecordingError};
-use world_sim::serve::StepRecord;
 
 /// The first step of a run's clean part. Step 0 is the team's first contact: every robot
 /// maps its neighbours' memory, and world-sim gives that step a longer deadline. The

@@ -39,7 +39,7 @@ fn decent_played_in_process_covers_what_its_robot_processes_cover() {
     assert_eq!(record.lines().count() as u64, steps, "every step recorded");
     // The in-process episode waits for nothing: the exact comparison below holds only if no
     // message of the launched run missed its deadline (the default 50 ms hop deadline here).
-    let lines: Vec<world_sim::serve::StepRecord> = record
+    let lines: Vec<episode::StepRecord> = record
         .lines()
         .map(|l| serde_json::from_str(l).expect("a record line"))
         .collect();

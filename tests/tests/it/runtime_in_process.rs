@@ -1,6 +1,8 @@
 //! The robot runtime without processes: robot-node's loop and policies over the in-process
 //! radio, and world-sim's episode loop driven by such a team, against the planners.
 
+use episode::StepRecord;
+use episode::recording::JsonLines;
 use robot_node::policy::Decent;
 use robot_node::{InProcessNet, Neighbourhood, Policy, Robot, ScriptedSensor};
 use std::time::{Duration, Instant};
@@ -8,9 +10,7 @@ use tracking::ActionReport;
 use tracking::planner::decent;
 use tracking::{Detections, Primitive, RobotConfig, RobotId};
 use world_sim::Scenario;
-use world_sim::serve::{
-    Episode, JsonLines, Pace, Received, ServeError, StepRecord, Team, run_episode,
-};
+use world_sim::serve::{Episode, Pace, Received, ServeError, Team, run_episode};
 
 /// Every robot, configured as `config`, decides on its detections, each in its own thread,
 /// over one in-process net.
@@ -69,7 +69,7 @@ fn decent_over_the_in_process_radio_equals_the_planner() {
             linked_steps += usize::from(graph.edge_count() > 0);
             let expected = decent(&table, &graph);
             let reports = decide_in_threads(
-                world.robot_config(),
+                world.robot,
                 &world.detections(episode.step()),
                 decent_policy,
             );
@@ -138,7 +138,7 @@ fn the_served_episode_records_what_the_team_did_and_replays() {
     let mut episode = Episode::new(&scenario, robots, seed).unwrap();
     let mut record = JsonLines(Vec::new());
     let mut team = ThreadTeam {
-        config: episode.world().robot_config(),
+        config: episode.world().robot,
         detections: Vec::new(),
     };
     let summary = run_episode(

@@ -2,9 +2,9 @@
 
 use super::{CliError, progress_bar};
 use crate::Scenario;
-use crate::recording;
-use crate::render::{Outputs, RenderOptions, StepRange};
 use crate::serve::{Episode, ServeArgs};
+use episode::recording;
+use episode::render::{Outputs, RenderOptions, StepRange};
 use std::path::Path;
 
 /// Serves an episode to robot processes and prints its summary.
@@ -65,7 +65,7 @@ pub(super) fn render(
 ) -> Result<(), CliError> {
     let steps = recording::read(record)?;
     let bar = progress_bar(0, "frames");
-    let rendered = crate::render::render(&steps, frames, outputs, options, |done, total| {
+    let rendered = episode::render::render(&steps, frames, outputs, options, |done, total| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     });

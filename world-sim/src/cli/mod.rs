@@ -11,10 +11,10 @@ mod instance;
 
 use crate::compare::Classical;
 use crate::compare::CompareError;
-use crate::recording::RecordingError;
-use crate::render::{RenderError, RenderOptions, StepRange};
 use crate::serve::ServeError;
 use crate::{InstanceError, ScenarioError};
+use ::episode::recording::RecordingError;
+use ::episode::render::{RenderError, RenderOptions, StepRange};
 use clap::Subcommand;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -250,7 +250,7 @@ pub fn run(command: Command) -> Result<(), CliError> {
             frame_ms,
         } => episode::render(
             &record,
-            crate::render::Outputs {
+            ::episode::render::Outputs {
                 gif: out.as_deref(),
                 png_dir: png.as_deref(),
             },

@@ -76,9 +76,9 @@ impl Team for GreedyTeam {
 pub fn greedy_record(
     episode: &mut super::Episode,
     steps: u64,
-) -> Result<Vec<super::StepRecord>, ServeError> {
-    let mut lines = super::JsonLines(Vec::new());
-    let mut team = GreedyTeam::new(episode.world().robot_config());
+) -> Result<Vec<episode::StepRecord>, ServeError> {
+    let mut lines = episode::recording::JsonLines(Vec::new());
+    let mut team = GreedyTeam::new(episode.world().robot);
     let pace = super::Pace {
         deadline: Duration::from_secs(1),
         period: Duration::ZERO,
@@ -87,7 +87,7 @@ pub fn greedy_record(
     super::run_episode(episode, steps, pace, &mut team, &mut [&mut lines])?;
     let text = String::from_utf8(lines.0).expect("the record is JSON");
     Ok(
-        crate::recording::parse_json_lines(&text, "<greedy episode>")
+        episode::recording::parse_json_lines(&text, "<greedy episode>")
             .expect("the record just written reads back"),
     )
 }

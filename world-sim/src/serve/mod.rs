@@ -14,22 +14,21 @@ mod hosts;
 mod ipc;
 mod net;
 mod outputs;
-mod record;
 mod team;
 mod wake_gate;
 
-pub use episode::Episode;
+pub use self::episode::Episode;
 pub use greedy_team::{GreedyTeam, greedy_record};
 pub use hosts::HostsTeam;
 pub use ipc::IpcTeam;
 pub use net::ZenohTeam;
-pub use outputs::{JsonLines, StepSink};
-pub use record::{RobotRecord, StepRecord, WorldSnapshot};
+pub use outputs::StepSink;
 pub(crate) use team::{ActionInbox, collect_until};
 pub use team::{Received, Team};
 
-use crate::view::{DEFAULT_ADDRESS, LiveView, LiveViewError};
 use crate::{Scenario, ScenarioError};
+use ::episode::view::{DEFAULT_ADDRESS, LiveView, LiveViewError};
+use ::episode::{RobotRecord, StepRecord};
 use outputs::RecordFile;
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -304,7 +303,7 @@ fn play_step(
             .collect(),
         actions: actions.iter().map(|&p| p as u8).collect(),
         time_unix_ns,
-        world: Some(WorldSnapshot::of(world)),
+        world: Some(world.snapshot()),
     };
     if !line.missing.is_empty() {
         tracing::warn!(step, missing = ?line.missing, "actions missed the deadline");

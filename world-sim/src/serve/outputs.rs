@@ -1,9 +1,10 @@
 //! Where a served episode's steps go as they are played: the record file (JSON lines, or
 //! MCAP for a name ending in `.mcap`) and the live view.
 
-use super::{ServeError, StepRecord};
-use crate::recording::{self, McapRecord};
-use crate::view::LiveView;
+use super::ServeError;
+use episode::StepRecord;
+use episode::recording::{self, JsonLines, McapRecord};
+use episode::view::LiveView;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -19,22 +20,9 @@ pub trait StepSink {
     }
 }
 
-/// The record as JSON lines on `W`: each line written whole, then flushed, so that a reader
-/// tailing the record never sees half a line and a crash loses at most the step in progress.
-pub struct JsonLines<W>(pub W);
-
-impl<W: Write> JsonLines<W> {
-    fn write(&mut self, line: &StepRecord) -> std::io::Result<()> {
-        let mut bytes = serde_json::to_vec(line)?;
-        bytes.push(b'\n');
-        self.0.write_all(&bytes)?;
-        self.0.flush()
-    }
-}
-
 impl<W: Write> StepSink for JsonLines<W> {
     fn step(&mut self, line: &StepRecord) -> Result<(), ServeError> {
-        Ok(self.write(line)?)
+        Ok(self.write_step(line)?)
     }
 }
 
@@ -82,7 +70,7 @@ impl RecordFile {
 impl StepSink for RecordFile {
     fn step(&mut self, line: &StepRecord) -> Result<(), ServeError> {
         let written = match &mut self.format {
-            Format::Lines(lines) => lines.write(line),
+            Format::Lines(lines) => lines.write_step(line),
             Format::Mcap(Some(record)) => record.write_step(line).map_err(std::io::Error::other),
             Format::Mcap(None) => Ok(()),
         };

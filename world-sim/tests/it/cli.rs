@@ -483,7 +483,7 @@ fn a_failure_while_running_exits_1_and_sigterm_ends_a_serve() {
         before.lines().count()
     );
     assert!(after.ends_with('\n'), "the last step is cut: {after:?}");
-    let lines: Vec<world_sim::serve::StepRecord> = after
+    let lines: Vec<episode::StepRecord> = after
         .lines()
         .enumerate()
         .map(|(i, l)| {

@@ -132,7 +132,7 @@ fn a_served_episode_is_written_as_mcap_directly_and_logs_the_robots_that_missed(
 fn the_shipped_layout_draws_topics_and_fields_the_view_has() {
     let layout: Value = serde_json::from_str(include_str!("../../../docs/foxglove-layout.json"))
         .expect("the layout is JSON");
-    let channels = world_sim::view::channels();
+    let channels = episode::view::channels();
     let schema_of = |topic: &str| {
         let c = channels
             .iter()

@@ -1,13 +1,14 @@
 //! Rendering and MCAP records, checked by decoding the files they produce.
 
+use episode::StepRecord;
+use episode::recording;
+use episode::render::{
+    COVERED, FrameLayout, Outputs, RenderOptions, Scene, StepRange, UNCOVERED, png_path, render,
+};
 use std::collections::BTreeMap;
 use std::path::Path;
 use world_sim::Scenario;
-use world_sim::recording;
-use world_sim::render::{
-    COVERED, FrameLayout, Outputs, RenderOptions, Scene, StepRange, UNCOVERED, png_path, render,
-};
-use world_sim::serve::{Episode, StepRecord, greedy_record};
+use world_sim::serve::{Episode, greedy_record};
 
 fn episode_record(robots: usize, steps: u64, seed: u64) -> Vec<StepRecord> {
     let scenario = Scenario::resolve("paper").unwrap();
@@ -206,9 +207,11 @@ fn mcap_has_one_channel_per_kind_with_the_record_counts_and_reads_back() {
     );
     assert_eq!(stats.message_count, 7 * 5 + logs + robots as u64);
 
-    // Every JSON message has the keys its channel's JSON Schema names; the Foxglove ones are
-    // protobuf (read by tests/python/foxglove_check.py).
-    let view = world_sim::view::channels();
+    // Every JSON message is valid against the JSON Schema its channel carries, and has no
+    // key the schema does not name; the Foxglove ones are protobuf (read by
+    // tests/python/foxglove_check.py).
+    let view = episode::view::channels();
+    let mut validators = BTreeMap::<String, jsonschema::Validator>::new();
     let mut seen = BTreeMap::<String, u64>::new();
     for message in mcap::MessageStream::new(&bytes).unwrap() {
         let message = message.unwrap();
@@ -236,6 +239,12 @@ fn mcap_has_one_channel_per_kind_with_the_record_counts_and_reads_back() {
         assert_eq!(schema["title"], schema_name);
         let properties = schema["properties"].as_object().unwrap();
         let value: serde_json::Value = serde_json::from_slice(&message.data).unwrap();
+        let validator = validators
+            .entry(channel.topic.clone())
+            .or_insert_with(|| jsonschema::validator_for(&schema).unwrap());
+        if let Err(e) = validator.validate(&value) {
+            panic!("{} message {value} is not valid: {e}", channel.topic);
+        }
         let object = value.as_object().unwrap();
         for key in object.keys() {
             assert!(
@@ -253,6 +262,7 @@ fn mcap_has_one_channel_per_kind_with_the_record_counts_and_reads_back() {
         }
     }
     assert_eq!(seen, by_topic);
+    assert_eq!(validators.len(), 5, "every JSON channel validated");
 
     assert_eq!(recording::read(&path).unwrap(), records);
 }
@@ -270,4 +280,20 @@ fn a_record_reads_back_from_json_lines_too() {
     let back = recording::read(&path).unwrap();
     assert_eq!(back, records);
     assert!(back.iter().all(|r| r.world.is_some() && r.time_unix_ns > 0));
+}
+
+#[test]
+fn every_line_of_a_record_is_valid_against_the_line_schema() {
+    let records = episode_record(4, 3, 7);
+    let line = recording::schemas()
+        .into_iter()
+        .find(|d| d.file_name == "record.schema.json")
+        .unwrap();
+    let validator = jsonschema::validator_for(line.schema.as_value()).unwrap();
+    for r in &records {
+        let value = serde_json::to_value(r).unwrap();
+        if let Err(e) = validator.validate(&value) {
+            panic!("step {} is not valid: {e}", r.step);
+        }
+    }
 }

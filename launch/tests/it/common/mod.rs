@@ -4,6 +4,7 @@
 
 #![allow(dead_code)]
 
+use episode::StepRecord;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -11,7 +12,7 @@ use tracking::Primitive;
 use tracking::planner::decent;
 use wire::{RunName, cleanup_run, leftover_files};
 use world_sim::Scenario;
-use world_sim::serve::{Episode, StepRecord};
+use world_sim::serve::Episode;
 
 /// The lines of `text` that end with a newline: a writer appending a line may be caught
 /// half-way by a reader of the file.

@@ -7,29 +7,35 @@
 //!   "rejected_version"?}],
 //!   "actions": [primitive index per robot, missing ones 0]}`
 //!
-//! The step's `weights_version` is the one world-sim told the team to use (from 1, the
-//! weights every robot starts with; records written before the redesign start at 0); each
-//! robot's is the one it decided with (0 for a policy without weights). See
-//! `tracking::rollout`.
+//! The step's `weights_version` is the one world-sim told the team to use (versions start
+//! at 1, the weights every robot starts with; 0 in records written before versions were
+//! recorded); each robot's is the one it decided with (0 for a policy without weights). See
+//! `tracking::rollout`. The JSON Schemas of the lines and of the MCAP channels are generated
+//! from these types ([`crate::schema`]): their doc comments are the schemas' descriptions.
 //!
 //! A line also carries `"time_unix_ns"` (when the observations went out) and `"world"`, the
 //! world at the start of the step with its geometry (see [`WorldSnapshot`]), so that a record
 //! is drawn and re-scored on its own, without the scenario: a record a real team wrote
 //! renders the same way. Both are absent from records written before they existed.
 
-use crate::World;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use tracking::coverage::TargetIndex;
 use tracking::graph::CommGraph;
-use tracking::{Cell, CoverageTable, Geometry, Grid, MessagesSent, Primitive};
+use tracking::{Cell, CoverageTable, Geometry, Grid, MessagesSent, Primitive, RobotConfig};
 
 /// What one robot reported at a step (times in microseconds).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct RobotRecord {
+    /// Robot id, 0..N.
     pub id: u32,
+    /// Observation received to action sent.
     pub decision_us: f64,
+    /// Time spent computing (features, network layers, planner).
     pub compute_us: f64,
+    /// Time spent waiting for neighbours' messages.
     pub wait_us: f64,
+    /// The weights version the robot decided with (0: a policy without weights).
     pub weights_version: u32,
     /// Neighbours within communication range.
     pub neighbours: u32,
@@ -38,10 +44,10 @@ pub struct RobotRecord {
     /// First contacts that missed their hop deadline (once per pair at most).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub first_contacts_missed: u32,
-    /// A pushed weights version the robot validated and holds for the switch.
+    /// A pushed weights version the robot validated and holds for the switch (absent: none).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub staged_version: u32,
-    /// The last pushed weights version the robot rejected.
+    /// The last pushed weights version the robot rejected (absent: none).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub rejected_version: u32,
     /// Neighbour messages the robot sent in the step, by transport.
@@ -53,11 +59,14 @@ fn is_zero(v: &u32) -> bool {
     *v == tracking::rollout::NO_VERSION
 }
 
-/// One line of the record.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// One step of an episode, one line of the record: what the team covered, what the
+/// centralized greedy covers on the same state, the executed actions, and the robots'
+/// reports.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct StepRecord {
+    /// Step number, from 0.
     pub step: u64,
-    /// `f(U)` of the executed actions.
+    /// Distinct targets covered by the executed actions, `f(U)`.
     pub covered: usize,
     /// What the centralized greedy covers on the same state.
     pub greedy_covered: usize,
@@ -65,9 +74,10 @@ pub struct StepRecord {
     pub missing: Vec<u32>,
     /// Actions of earlier steps that arrived during this one.
     pub late: u32,
-    /// Observations published -> last action received.
+    /// Observations published to the last action received, in microseconds.
     pub team_latency_us: f64,
-    /// The weights version the team was told to decide with (`tracking::rollout`).
+    /// The weights version the team was told to decide with: from 1, the weights every
+    /// robot starts with (0: a record from before versions were recorded).
     #[serde(default)]
     pub weights_version: u32,
     /// The robots that answered, ascending id.
@@ -75,7 +85,8 @@ pub struct StepRecord {
     /// Observations world-sim sent and actions it received in the step, by transport.
     #[serde(default)]
     pub messages: MessagesSent,
-    /// The executed primitive of every robot (index, see `tracking::Primitive`).
+    /// The executed primitive of robot `i`: 0 stay, 1 up (`y - d_m`), 2 down, 3 left
+    /// (`x - d_m`), 4 right (`tracking::Primitive`).
     pub actions: Vec<u8>,
     /// When the step's observations were published, in nanoseconds since the Unix epoch
     /// (0: not recorded).
@@ -135,10 +146,13 @@ impl StepRecord {
 }
 
 /// The world at the start of a step, with the geometry that turns it into coverage: the map,
-/// the sweep of a primitive, and the radio range.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// the sweep of a primitive, and the radio range. Flat, since it is the file's form; a
+/// simulator's world has its `tracking::RobotConfig`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct WorldSnapshot {
+    /// Width of the map, in cells.
     pub width: u32,
+    /// Height of the map, in cells.
     pub height: u32,
     /// Cells flown by a moving primitive (`d_m`).
     pub move_length: u32,
@@ -153,20 +167,22 @@ pub struct WorldSnapshot {
 }
 
 impl WorldSnapshot {
-    /// The snapshot of `world`.
-    pub fn of(world: &World) -> WorldSnapshot {
-        let g = world.geometry;
+    /// The snapshot of a world with `config`'s map and ranges, its robots and its targets
+    /// (target `i` has id `i`).
+    pub fn new(config: &RobotConfig, robots: &[Cell], targets: &[Cell]) -> WorldSnapshot {
+        let g = config.geometry;
         WorldSnapshot {
             width: g.grid.width,
             height: g.grid.height,
             move_length: g.move_length,
             half_width: g.half_width,
-            communication_range: world.communication_range,
-            robots: world.robots.iter().map(|c| [c.x, c.y]).collect(),
-            targets: world.targets.iter().map(|c| [c.x, c.y]).collect(),
+            communication_range: config.communication_range,
+            robots: robots.iter().map(|c| [c.x, c.y]).collect(),
+            targets: targets.iter().map(|c| [c.x, c.y]).collect(),
         }
     }
 
+    /// The map and the sweep of a primitive.
     pub fn geometry(&self) -> Geometry {
         Geometry {
             grid: Grid::new(self.width, self.height),
@@ -175,10 +191,12 @@ impl WorldSnapshot {
         }
     }
 
+    /// Robot `i`'s cell.
     pub fn robot_cells(&self) -> Vec<Cell> {
         self.robots.iter().map(|&[x, y]| Cell::new(x, y)).collect()
     }
 
+    /// Target `i`'s cell.
     pub fn target_cells(&self) -> Vec<Cell> {
         self.targets.iter().map(|&[x, y]| Cell::new(x, y)).collect()
     }

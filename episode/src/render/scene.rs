@@ -3,7 +3,7 @@
 //! from the communication graph.
 
 use super::RenderError;
-use crate::serve::StepRecord;
+use crate::StepRecord;
 use tracking::{Cell, Grid, Rect};
 
 /// One step, ready to draw.

@@ -10,26 +10,39 @@
 //! Beside them are the viewer's channels in Foxglove's standard schemas (`/scene`,
 //! `/coverage`, `/latency`, `/log`; see [`crate::view`]), so that Foxglove draws the episode.
 //!
-//! The schemas are in `world-sim/schemas/` (and `docs/recording.md`). A message's log and
-//! publish time is [`StepRecord::log_time_ns`]. Reading gives back exactly the JSON-lines
-//! steps the file was written from; the viewer's channels are not read back.
+//! The schemas are generated from the record's types ([`crate::schema`]; copies in
+//! `episode/schemas/`, described in `docs/recording.md`): `/step` is a [`StepRecord`]
+//! without the fields the other two carry (`ELSEWHERE`) and with `StepExtra`'s. A
+//! message's log and publish time is [`StepRecord::log_time_ns`]. Reading gives back exactly
+//! the JSON-lines steps the file was written from; the viewer's channels are not read back.
 
 use super::RecordingError;
-use crate::serve::{RobotRecord, StepRecord, WorldSnapshot};
 use crate::view::{self, StepView};
+use crate::{RobotRecord, StepRecord, WorldSnapshot, schema};
+use schemars::{JsonSchema, Schema};
 use serde::{Deserialize, Serialize};
+use serde_json::Value;
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
 use std::path::Path;
 
 /// One channel of the file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug)]
 pub struct ChannelSpec {
     pub topic: &'static str,
     /// The JSON Schema's name, as MCAP tools show it.
     pub schema_name: &'static str,
-    /// The JSON Schema document.
-    pub schema: &'static str,
+    /// What one message is, the schema's description.
+    pub description: &'static str,
+    /// The JSON Schema of the message's type, given its title.
+    schema: fn(&str) -> Schema,
+}
+
+impl ChannelSpec {
+    /// The channel's JSON Schema, titled with its name and described as its message.
+    pub fn schema(&self) -> Schema {
+        schema::described((self.schema)(self.schema_name), self.description)
+    }
 }
 
 /// The channels, in the order they are written.
@@ -37,17 +50,25 @@ pub const CHANNELS: [ChannelSpec; 3] = [
     ChannelSpec {
         topic: STEP_TOPIC,
         schema_name: "tracking.Step",
-        schema: include_str!("../../schemas/step.schema.json"),
+        description: "One step of an episode: what the team covered, what the centralized greedy \
+            covers on the same state, and the executed actions (its robots' reports are on \
+            /robot, its world on /world).",
+        schema: step_schema,
     },
     ChannelSpec {
         topic: ROBOT_TOPIC,
         schema_name: "tracking.RobotDecision",
-        schema: include_str!("../../schemas/robot.schema.json"),
+        description: "What one robot that answered in a step reported with its action (times in \
+            microseconds).",
+        schema: schema::of::<OfStep<RobotRecord>>,
     },
     ChannelSpec {
         topic: WORLD_TOPIC,
         schema_name: "tracking.World",
-        schema: include_str!("../../schemas/world.schema.json"),
+        description: "The world at the start of a step, with the geometry that turns it into \
+            coverage. Cells are [x, y], x the column and y the row (row 0 at the top); a \
+            primitive sweeps the closed rectangle within half_width of the segment it flies.",
+        schema: schema::of::<OfStep<WorldSnapshot>>,
     },
 ];
 
@@ -55,41 +76,57 @@ const STEP_TOPIC: &str = "/step";
 const ROBOT_TOPIC: &str = "/robot";
 const WORLD_TOPIC: &str = "/world";
 
-/// A `/step` message.
-#[derive(Serialize, Deserialize)]
-struct StepMessage {
-    step: u64,
-    #[serde(default)]
-    time_unix_ns: u64,
-    covered: usize,
-    greedy_covered: usize,
-    /// `covered / greedy_covered` (absent when greedy covered nothing); not read back.
-    #[serde(default, skip_deserializing, skip_serializing_if = "Option::is_none")]
+/// The fields of a [`StepRecord`] that `/step` leaves to the other channels: `robots` to
+/// `/robot`, `world` to `/world`.
+const ELSEWHERE: [&str; 2] = ["robots", "world"];
+
+/// What a `/step` message adds to its step's fields, for plots; not read back.
+#[derive(Serialize, JsonSchema)]
+struct StepExtra {
+    /// `covered / greedy_covered`; absent when greedy covered nothing.
+    #[serde(skip_serializing_if = "Option::is_none")]
     coverage_ratio: Option<f64>,
-    missing: Vec<u32>,
-    late: u32,
-    team_latency_us: f64,
-    #[serde(default)]
-    weights_version: u32,
-    #[serde(default)]
-    messages: tracking::MessagesSent,
-    actions: Vec<u8>,
 }
 
-/// A `/robot` message.
-#[derive(Serialize, Deserialize)]
-struct RobotMessage {
-    step: u64,
-    #[serde(flatten)]
-    robot: RobotRecord,
+/// The `/step` schema: a step's, without `ELSEWHERE`, with `StepExtra`'s fields.
+fn step_schema(title: &str) -> Schema {
+    let step = schema::without_properties(schema::of::<StepRecord>(title), &ELSEWHERE);
+    schema::with_properties_of(step, &schema::of::<StepExtra>(title))
 }
 
-/// A `/world` message.
-#[derive(Serialize, Deserialize)]
-struct WorldMessage {
+/// The `/step` message of `s`.
+fn step_message(s: &StepRecord) -> Result<Vec<u8>, serde_json::Error> {
+    let mut message = object(serde_json::to_value(s)?);
+    message.retain(|key, _| !ELSEWHERE.contains(&key.as_str()));
+    let extra = StepExtra {
+        coverage_ratio: (s.greedy_covered > 0).then(|| s.covered as f64 / s.greedy_covered as f64),
+    };
+    message.extend(object(serde_json::to_value(extra)?));
+    serde_json::to_vec(&message)
+}
+
+/// The step of a `/step` message, with no robots and no world yet.
+fn read_step_message(data: &[u8]) -> Result<StepRecord, serde_json::Error> {
+    let mut message: serde_json::Map<String, Value> = serde_json::from_slice(data)?;
+    message.insert(ELSEWHERE[0].to_owned(), Value::Array(Vec::new()));
+    message.remove(ELSEWHERE[1]);
+    serde_json::from_value(Value::Object(message))
+}
+
+fn object(value: Value) -> serde_json::Map<String, Value> {
+    match value {
+        Value::Object(o) => o,
+        _ => unreachable!("a struct serializes to an object"),
+    }
+}
+
+/// A `/robot` or `/world` message: a robot's report or the world, with its step.
+#[derive(Serialize, Deserialize, JsonSchema)]
+struct OfStep<T> {
+    /// Step number, from 0.
     step: u64,
     #[serde(flatten)]
-    world: WorldSnapshot,
+    item: T,
 }
 
 /// Writes `steps` as an MCAP file at `path`, through a temporary file and a rename so that a
@@ -139,8 +176,8 @@ impl<W: Write + Seek> McapRecord<W> {
             .create(out)?;
         let mut channels = Vec::new();
         for spec in &CHANNELS {
-            let schema =
-                writer.add_schema(spec.schema_name, "jsonschema", spec.schema.as_bytes())?;
+            let data = serde_json::to_vec(&spec.schema())?;
+            let schema = writer.add_schema(spec.schema_name, "jsonschema", &data)?;
             channels.push(writer.add_channel(schema, spec.topic, "json", &BTreeMap::new())?);
         }
         for c in view::channels() {
@@ -163,33 +200,13 @@ impl<W: Write + Seek> McapRecord<W> {
     /// Writes the messages of `s`, the episode's next step, and flushes them.
     pub fn write_step(&mut self, s: &StepRecord) -> Result<(), McapWriteError> {
         let time = s.log_time_ns();
-        let message = StepMessage {
-            step: s.step,
-            time_unix_ns: s.time_unix_ns,
-            covered: s.covered,
-            greedy_covered: s.greedy_covered,
-            coverage_ratio: (s.greedy_covered > 0)
-                .then(|| s.covered as f64 / s.greedy_covered as f64),
-            missing: s.missing.clone(),
-            late: s.late,
-            team_latency_us: s.team_latency_us,
-            weights_version: s.weights_version,
-            messages: s.messages,
-            actions: s.actions.clone(),
-        };
-        self.put(0, time, &serde_json::to_vec(&message)?)?;
-        for robot in &s.robots {
-            let message = RobotMessage {
-                step: s.step,
-                robot: robot.clone(),
-            };
+        self.put(0, time, &step_message(s)?)?;
+        for item in &s.robots {
+            let message = OfStep { step: s.step, item };
             self.put(1, time, &serde_json::to_vec(&message)?)?;
         }
-        if let Some(world) = &s.world {
-            let message = WorldMessage {
-                step: s.step,
-                world: world.clone(),
-            };
+        if let Some(item) = &s.world {
+            let message = OfStep { step: s.step, item };
             self.put(2, time, &serde_json::to_vec(&message)?)?;
         }
         for m in self.view.messages(s, |_| true) {
@@ -223,7 +240,7 @@ impl<W: Write + Seek> McapRecord<W> {
 /// The messages of one step, as they are read.
 #[derive(Default)]
 struct Parts {
-    step: Option<StepMessage>,
+    step: Option<StepRecord>,
     robots: Vec<RobotRecord>,
     world: Option<WorldSnapshot>,
 }
@@ -267,21 +284,21 @@ fn add_message(parts: &mut BTreeMap<u64, Parts>, message: &mcap::Message) -> Res
     };
     match topic {
         STEP_TOPIC => {
-            let m: StepMessage = serde_json::from_slice(&message.data).map_err(bad)?;
+            let m = read_step_message(&message.data).map_err(bad)?;
             let step = m.step;
             if parts.entry(step).or_default().step.replace(m).is_some() {
                 return Err(format!("step {step} has two {STEP_TOPIC} messages"));
             }
         }
         ROBOT_TOPIC => {
-            let m: RobotMessage = serde_json::from_slice(&message.data).map_err(bad)?;
-            parts.entry(m.step).or_default().robots.push(m.robot);
+            let m: OfStep<RobotRecord> = serde_json::from_slice(&message.data).map_err(bad)?;
+            parts.entry(m.step).or_default().robots.push(m.item);
         }
         _ => {
-            let m: WorldMessage = serde_json::from_slice(&message.data).map_err(bad)?;
+            let m: OfStep<WorldSnapshot> = serde_json::from_slice(&message.data).map_err(bad)?;
             let step = m.step;
             let world = &mut parts.entry(step).or_default().world;
-            if world.replace(m.world).is_some() {
+            if world.replace(m.item).is_some() {
                 return Err(format!("step {step} has two {WORLD_TOPIC} messages"));
             }
         }
@@ -298,18 +315,9 @@ fn step_record(number: u64, mut p: Parts) -> Result<StepRecord, String> {
     })?;
     p.robots.sort_by_key(|r| r.id);
     let record = StepRecord {
-        step: s.step,
-        covered: s.covered,
-        greedy_covered: s.greedy_covered,
-        missing: s.missing,
-        late: s.late,
-        team_latency_us: s.team_latency_us,
-        weights_version: s.weights_version,
-        messages: s.messages,
         robots: p.robots,
-        actions: s.actions,
-        time_unix_ns: s.time_unix_ns,
         world: p.world,
+        ..s
     };
     record
         .check()

@@ -20,10 +20,12 @@ pub use live::{LiveView, LiveViewError};
 /// Where the live view listens unless told otherwise: Foxglove's own default.
 pub const DEFAULT_ADDRESS: &str = "127.0.0.1:8765";
 
+use crate::StepRecord;
 use crate::render::Scene;
-use crate::serve::StepRecord;
+use crate::schema;
 use foxglove::messages::{Log, SceneUpdate, log::Level};
 use foxglove::{Encode, Schema};
+use schemars::JsonSchema;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -50,25 +52,38 @@ impl Topic {
 
 /// The view's channels, indexed by [`Topic`].
 pub fn channels() -> Vec<ViewChannel> {
-    let json = |topic, name: &str, schema: &'static str| ViewChannel {
-        topic,
-        schema: Schema::new(name, "jsonschema", schema.as_bytes()),
-        message_encoding: "json",
-    };
+    let [coverage, latency] = json_channels().map(json_channel);
     vec![
         protobuf_channel::<SceneUpdate>("/scene"),
-        json(
-            "/coverage",
-            "tracking.Coverage",
-            include_str!("../../schemas/coverage.schema.json"),
-        ),
-        json(
-            "/latency",
-            "tracking.Latency",
-            include_str!("../../schemas/latency.schema.json"),
-        ),
+        coverage,
+        latency,
         protobuf_channel::<Log>("/log"),
     ]
+}
+
+/// The view's JSON channels, `/coverage` and `/latency`: each topic with its schema,
+/// generated from its message type.
+pub fn json_channels() -> [(&'static str, schemars::Schema); 2] {
+    [
+        (
+            "/coverage",
+            schema::of::<CoverageMessage>("tracking.Coverage"),
+        ),
+        ("/latency", schema::of::<LatencyMessage>("tracking.Latency")),
+    ]
+}
+
+fn json_channel((topic, schema): (&'static str, schemars::Schema)) -> ViewChannel {
+    let name = schema
+        .get("title")
+        .and_then(|t| t.as_str())
+        .unwrap_or_default()
+        .to_owned();
+    ViewChannel {
+        topic,
+        schema: Schema::new(name, "jsonschema", json(&schema)),
+        message_encoding: "json",
+    }
 }
 
 fn protobuf_channel<T: Encode>(topic: &'static str) -> ViewChannel {
@@ -100,34 +115,50 @@ pub struct StepView {
     rejected: BTreeMap<u32, u32>,
 }
 
-/// A `/coverage` message.
-#[derive(Serialize)]
+/// One step's coverage, for plotting: what the team covered against what the centralized
+/// greedy covers on the same state (a `/coverage` message).
+#[derive(Serialize, JsonSchema)]
 struct CoverageMessage {
+    /// Step number, from 0.
     step: u64,
+    /// Distinct targets covered by the executed actions, `f(U)`.
     covered: usize,
+    /// Targets the centralized greedy covers on the same state.
     greedy_covered: usize,
+    /// `covered / greedy_covered` of this step; absent when greedy covered nothing.
     #[serde(skip_serializing_if = "Option::is_none")]
     ratio_to_greedy: Option<f64>,
+    /// The same ratio over the episode's steps up to and including this one.
     #[serde(skip_serializing_if = "Option::is_none")]
     episode_ratio_to_greedy: Option<f64>,
+    /// Robots whose action missed the deadline.
     missing: usize,
 }
 
-/// A `/latency` message.
-#[derive(Serialize)]
+/// One step's latencies, for plotting, in microseconds (a `/latency` message).
+#[derive(Serialize, JsonSchema)]
 struct LatencyMessage {
+    /// Step number, from 0.
     step: u64,
+    /// Observations published to the last action received.
     team_latency_us: f64,
+    /// The slowest robot's decision latency; absent when no robot answered.
     #[serde(skip_serializing_if = "Option::is_none")]
     decision_max_us: Option<f64>,
+    /// The robots that answered, ascending id.
     robots: Vec<RobotLatency>,
 }
 
-#[derive(Serialize)]
+/// One robot's latencies in a step, in microseconds.
+#[derive(Serialize, JsonSchema)]
 struct RobotLatency {
+    /// Robot id, 0..N.
     id: u32,
+    /// Observation received to action sent.
     decision_us: f64,
+    /// Time spent computing (features, network layers, planner).
     compute_us: f64,
+    /// Time spent waiting for neighbours' messages.
     wait_us: f64,
 }
 

@@ -9,7 +9,7 @@
 //! the team its time.
 
 use super::{StepView, Topic, channels};
-use crate::serve::StepRecord;
+use crate::StepRecord;
 use foxglove::{Context, PartialMetadata, RawChannel};
 use std::net::SocketAddr;
 use std::sync::Arc;

@@ -3,7 +3,7 @@
 //! Each frame shows the map, every target (covered this step or not), every robot with the
 //! sweep rectangle of its executed primitive, the communication links within `r_c`, and a
 //! caption with the step and its coverage against the centralized greedy. Everything is
-//! computed from the record's own world state ([`crate::serve::WorldSnapshot`]) by the
+//! computed from the record's own world state ([`crate::WorldSnapshot`]) by the
 //! domain's code, so a record of a real team draws the same way.
 
 mod font;
@@ -20,7 +20,7 @@ pub use gif_file::{GifEncoder, Palette};
 pub use png_file::{encode_png, write_png};
 pub use scene::Scene;
 
-use crate::serve::StepRecord;
+use crate::StepRecord;
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;

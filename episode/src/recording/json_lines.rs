@@ -1,4 +1,5 @@
-//! The JSON-lines record: one [`StepRecord`] per line, read one line at a time.
+//! The JSON-lines record: one [`StepRecord`] per line, written whole and flushed line by
+//! line ([`JsonLines`]), read one line at a time ([`RecordLines`]).
 //!
 //! This is the one reader of the format. world-sim's commands read a record strictly (a bad
 //! line is an error, since a picture or an MCAP file of a damaged record would be wrong);
@@ -7,8 +8,22 @@
 //! long run's record is never all in memory.
 
 use super::RecordingError;
-use crate::serve::StepRecord;
-use std::io::BufRead;
+use crate::StepRecord;
+use std::io::{BufRead, Write};
+
+/// The record as JSON lines on `W`: each line written whole, then flushed, so that a reader
+/// tailing the record never sees half a line and a crash loses at most the step in progress.
+pub struct JsonLines<W>(pub W);
+
+impl<W: Write> JsonLines<W> {
+    /// Appends `line`, the episode's next step.
+    pub fn write_step(&mut self, line: &StepRecord) -> std::io::Result<()> {
+        let mut bytes = serde_json::to_vec(line)?;
+        bytes.push(b'\n');
+        self.0.write_all(&bytes)?;
+        self.0.flush()
+    }
+}
 
 /// What a reader does with a line that is not a step record.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
