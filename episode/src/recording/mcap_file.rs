@@ -324,3 +324,34 @@ fn step_record(number: u64, mut p: Parts) -> Result<StepRecord, String> {
         .map_err(|message| format!("step {number}: {message}"))?;
     Ok(record)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A `/step` message as files written before the schemas were generated have it:
+    /// `time_unix_ns` always present, `coverage_ratio` beside the step's fields.
+    const EARLIER_STEP: &str = r#"{"step":3,"time_unix_ns":0,"covered":5,"greedy_covered":6,"coverage_ratio":0.8333333333333334,"missing":[1],"late":0,"team_latency_us":12.5,"weights_version":1,"messages":{"local":2,"network":0,"network_dropped":0,"network_bytes":0},"actions":[0,4]}"#;
+
+    #[test]
+    fn an_earlier_step_message_still_reads() {
+        let step = read_step_message(EARLIER_STEP.as_bytes()).unwrap();
+        assert_eq!((step.step, step.covered, step.greedy_covered), (3, 5, 6));
+        assert_eq!((step.missing, step.actions), (vec![1], vec![0, 4]));
+        assert_eq!((step.time_unix_ns, step.weights_version), (0, 1));
+        assert!(step.robots.is_empty() && step.world.is_none());
+    }
+
+    #[test]
+    fn a_step_message_holds_the_steps_fields_and_the_ratio_but_no_robots_or_world() {
+        let earlier = read_step_message(EARLIER_STEP.as_bytes()).unwrap();
+        let message: Value = serde_json::from_slice(&step_message(&earlier).unwrap()).unwrap();
+        let mut expected: Value = serde_json::from_str(EARLIER_STEP).unwrap();
+        expected.as_object_mut().unwrap().remove("time_unix_ns");
+        assert_eq!(message, expected, "only a zero time is left out");
+        assert_eq!(
+            read_step_message(&serde_json::to_vec(&message).unwrap()).unwrap(),
+            earlier
+        );
+    }
+}
