@@ -16,7 +16,7 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use wire::{RunName, WireError, run_is_active};
-use world_sim::recording::RecordingError;
+use episode::recording::RecordingError;
 
 /// Why a launch could not run or could not be reported.
 #[derive(Debug, thiserror::Error)]
@@ -245,7 +245,7 @@ impl RecordFile {
     fn new(config: &TeamConfig, lock: &lock::RunLock) -> Result<RecordFile, LaunchError> {
         let temporary_path = || lock.path().with_extension("record.jsonl");
         let (path, temporary, mcap) = match &config.record {
-            Some(path) if world_sim::recording::is_mcap_path(path) => {
+            Some(path) if episode::recording::is_mcap_path(path) => {
                 (temporary_path(), true, Some(path.clone()))
             }
             Some(path) => (path.clone(), false, None),
@@ -271,7 +271,7 @@ impl RecordFile {
             return Ok(());
         };
         let steps = match self.path.exists() {
-            true => world_sim::recording::read(&self.path)?,
+            true => episode::recording::read(&self.path)?,
             false => Vec::new(),
         };
         if steps.is_empty() {
@@ -279,7 +279,7 @@ impl RecordFile {
             tracing::warn!("no step was recorded: {} not written", mcap.display());
             return Ok(());
         }
-        world_sim::recording::write_mcap(&steps, mcap)?;
+        episode::recording::write_mcap(&steps, mcap)?;
         tracing::info!(
             steps = steps.len(),
             "MCAP record written to {}",

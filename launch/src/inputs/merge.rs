@@ -128,7 +128,7 @@ fn check_combinations(config: &TeamConfig) -> Result<(), ConfigError> {
         return Err(ReplayError::Both.into());
     }
     if let (Some(path), Some(_)) = (&config.record, &config.replay)
-        && world_sim::recording::is_mcap_path(path)
+        && episode::recording::is_mcap_path(path)
     {
         let path = path.clone();
         return Err(ReplayError::McapRecord { path }.into());

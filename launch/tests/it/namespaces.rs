@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
-use world_sim::serve::StepRecord;
+use episode::StepRecord;
 
 /// The team of the doc: 4 robots, the paper's scenario, 200 steps.
 const ROBOTS: u32 = 4;
