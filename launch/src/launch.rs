@@ -11,12 +11,12 @@ use crate::report::replay::ReplayReport;
 use crate::report::summary::Summary;
 use crate::run::program::Program;
 use crate::run::{self, End, Outcome, Supervisor, cleanup, interrupted_code, lock, recorder};
+use episode::recording::RecordingError;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use wire::{RunName, WireError, run_is_active};
-use episode::recording::RecordingError;
 
 /// Why a launch could not run or could not be reported.
 #[derive(Debug, thiserror::Error)]

@@ -1,7 +1,7 @@
 //! Where the episode is: the last step the simulator recorded, read while the team runs.
 
-use std::path::Path;
 use episode::recording::{Leniency, RecordLines};
+use std::path::Path;
 
 /// The last step number in the record at `path`, read from its tail so that it stays cheap
 /// on a long run. Used to say at which step a robot died, and to tie memory samples to steps.

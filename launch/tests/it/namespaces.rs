@@ -8,11 +8,11 @@
 //! run and pass; with `CI=true` they fail instead.
 
 use crate::common::{self, HOST, Setup, Team};
+use episode::StepRecord;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
-use episode::StepRecord;
 
 /// The team of the doc: 4 robots, the paper's scenario, 200 steps.
 const ROBOTS: u32 = 4;
