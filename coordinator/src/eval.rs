@@ -11,9 +11,10 @@ use models::{Bundle, BundleError, FeatureConfig, StagedModel, argmax, simulate_t
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
-use tracking::PolicyKind;
 use tracking::graph::CommGraph;
 use tracking::planner::PLANNERS;
+use tracking::safety::steer;
+use tracking::{PolicyKind, Primitive, Rules};
 use world_sim::compare::{
     Case, Classical, CompareError, CompareSpec, Decision, EpisodeSpec, Policy, Report, compare,
     compare_episodes,
@@ -30,6 +31,18 @@ pub struct GnnPolicy {
     model: Arc<StagedModel>,
     features: FeatureConfig,
     messages: Messages,
+    /// The safety rules between each robot's choice and its motors, with the scenario's
+    /// parameters: the geometric ones (`tracking::safety::steer`), as a robot-node flies them.
+    safety: Rules,
+}
+
+/// How the GNN's robots decide in an evaluation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct GnnSetup {
+    pub messages: Messages,
+    /// The safety rules applied to their choices (none: the network's choices as they are,
+    /// the paper's setting).
+    pub safety: Rules,
 }
 
 /// Whether the GNN's robots talk: the team's communication graph, or none at all.
@@ -50,6 +63,15 @@ impl GnnPolicy {
             model: Arc::new(StagedModel::new(bundle)),
             features: bundle.manifest().features,
             messages,
+            safety: Rules::NONE,
+        }
+    }
+
+    /// The same network, its choices passed through the safety rules `rules`.
+    pub fn with_safety(self, rules: Rules) -> GnnPolicy {
+        GnnPolicy {
+            safety: rules,
+            ..self
         }
     }
 }
@@ -69,10 +91,31 @@ impl Policy for GnnPolicy {
         let team = TeamInputs::from_observations(&observations, graph, &self.features);
         let logits = simulate_team(&self.model, &team.features, &team.graph)
             .expect("features have the model's width");
+        let world = case.world;
+        let actions = logits
+            .iter()
+            .zip(&observations)
+            .map(|(l, obs)| {
+                let chosen = argmax(l);
+                if self.safety.is_empty() {
+                    return chosen;
+                }
+                let scores: Option<[f32; Primitive::COUNT]> = l[..].try_into().ok();
+                let (safe, _) = steer(
+                    self.safety,
+                    &world.safety,
+                    &world.robot,
+                    obs,
+                    chosen,
+                    scores.as_ref(),
+                );
+                safe
+            })
+            .collect();
         let elapsed = start.elapsed();
         let robots = logits.len().max(1) as u32;
         Decision {
-            actions: logits.iter().map(|l| argmax(l)).collect(),
+            actions,
             time: elapsed / robots,
         }
     }
@@ -121,7 +164,7 @@ pub struct EvalSpec {
     pub trials: Trials,
     pub seed: u64,
     pub planners: Vec<PolicyKind>,
-    pub messages: Messages,
+    pub setup: GnnSetup,
     pub json: Option<PathBuf>,
 }
 
@@ -167,10 +210,10 @@ pub fn compare_with_gnn(
     seed: u64,
     planners: &[PolicyKind],
     gnn: &[(&str, &Bundle)],
-    messages: Messages,
+    setup: GnnSetup,
 ) -> Result<Report, EvalError> {
     let trials = Trials::Instances(trials);
-    compare_policies(scenario, robots, trials, seed, planners, gnn, messages)
+    compare_policies(scenario, robots, trials, seed, planners, gnn, setup)
 }
 
 /// `planners` and the GNN bundles `gnn` (named) played on `trials` of each team size of
@@ -182,7 +225,7 @@ pub fn compare_policies(
     seed: u64,
     planners: &[PolicyKind],
     gnn: &[(&str, &Bundle)],
-    messages: Messages,
+    setup: GnnSetup,
 ) -> Result<Report, EvalError> {
     match trials {
         Trials::Instances(0) => return Err(EvalError::NoTrials),
@@ -195,32 +238,14 @@ pub fn compare_policies(
         return Err(EvalError::NoTeamSizes);
     }
     let resolved = Scenario::resolve(scenario)?;
-    for (name, bundle) in gnn {
-        bundle
-            .manifest()
-            .features
-            .check_robots(&resolved.robot_config(1))
-            .map_err(|source| EvalError::OtherRobots {
-                name: (*name).to_owned(),
-                scenario: scenario.to_owned(),
-                source,
-            })?;
-        let training = &bundle.manifest().training;
-        if !training.trained_on(&resolved.name) {
-            tracing::warn!(
-                "`{name}` was trained on scenario `{}`, not `{}`",
-                training.scenario,
-                resolved.name
-            );
-        }
-    }
+    check_bundles(gnn, scenario, &resolved)?;
     let mut classical = planners
         .iter()
         .map(|&p| Classical::new(p))
         .collect::<Result<Vec<_>, _>>()?;
     let mut learned: Vec<GnnPolicy> = gnn
         .iter()
-        .map(|(name, b)| GnnPolicy::new(*name, b, messages))
+        .map(|(name, b)| GnnPolicy::new(*name, b, setup.messages).with_safety(setup.safety))
         .collect();
     let mut policies: Vec<&mut dyn Policy> = Vec::new();
     let mut learned_iter = learned.iter_mut();
@@ -236,17 +261,7 @@ pub fn compare_policies(
     for l in learned_iter {
         policies.push(l);
     }
-    let (total, unit) = match trials {
-        Trials::Instances(n) => (robots.len() * n, "instances"),
-        Trials::Episodes { episodes, .. } => (robots.len() * episodes * policies.len(), "episodes"),
-    };
-    let progress = indicatif::ProgressBar::new(total as u64).with_style(
-        indicatif::ProgressStyle::with_template(&format!(
-            "comparing [{{bar:40}}] {{pos}}/{{len}} {unit}, eta {{eta}}"
-        ))
-        .expect("a valid template")
-        .progress_chars("=> "),
-    );
+    let progress = progress_bar(trials, robots.len(), policies.len());
     let on_progress = |done: usize, _| progress.set_position(done as u64);
     let report = match trials {
         Trials::Instances(trials) => {
@@ -275,6 +290,50 @@ pub fn compare_policies(
     Ok(report)
 }
 
+/// Fails if a bundle's features were made for robots other than the scenario's; warns if it
+/// was trained on another scenario.
+fn check_bundles(
+    gnn: &[(&str, &Bundle)],
+    scenario: &str,
+    resolved: &Scenario,
+) -> Result<(), EvalError> {
+    for (name, bundle) in gnn {
+        bundle
+            .manifest()
+            .features
+            .check_robots(&resolved.robot_config(1))
+            .map_err(|source| EvalError::OtherRobots {
+                name: (*name).to_owned(),
+                scenario: scenario.to_owned(),
+                source,
+            })?;
+        let training = &bundle.manifest().training;
+        if !training.trained_on(&resolved.name) {
+            tracing::warn!(
+                "`{name}` was trained on scenario `{}`, not `{}`",
+                training.scenario,
+                resolved.name
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The progress of a comparison of `policies` policies over `sizes` team sizes.
+fn progress_bar(trials: Trials, sizes: usize, policies: usize) -> indicatif::ProgressBar {
+    let (total, unit) = match trials {
+        Trials::Instances(n) => (sizes * n, "instances"),
+        Trials::Episodes { episodes, .. } => (sizes * episodes * policies, "episodes"),
+    };
+    indicatif::ProgressBar::new(total as u64).with_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "comparing [{{bar:40}}] {{pos}}/{{len}} {unit}, eta {{eta}}"
+        ))
+        .expect("a valid template")
+        .progress_chars("=> "),
+    )
+}
+
 /// `coordinator eval`: the GNN against the classical planners, its JSON written to
 /// `spec.json`.
 pub fn eval(spec: &EvalSpec) -> Result<Report, EvalError> {
@@ -286,7 +345,7 @@ pub fn eval(spec: &EvalSpec) -> Result<Report, EvalError> {
         spec.seed,
         &spec.planners,
         &[("gnn", &bundle)],
-        spec.messages,
+        spec.setup,
     )?;
     if let Some(path) = &spec.json {
         write_file(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
@@ -308,7 +367,7 @@ mod tests {
             0,
             &[],
             &[("gnn", &bundle)],
-            Messages::Exchanged,
+            GnnSetup::default(),
         )
         .unwrap_err();
         assert!(
@@ -322,7 +381,11 @@ mod tests {
     fn cut_messages_decide_from_own_features_alone() {
         let bundle = models::default_bundle();
         let run = |messages| {
-            compare_with_gnn("paper", &[20], 20, 3, &[], &[("gnn", &bundle)], messages)
+            let setup = GnnSetup {
+                messages,
+                ..GnnSetup::default()
+            };
+            compare_with_gnn("paper", &[20], 20, 3, &[], &[("gnn", &bundle)], setup)
                 .unwrap()
                 .rows[0]
                 .mean_covered

@@ -1,7 +1,7 @@
 //! `coordinator figures`: the paper's Fig. 4 from fresh comparisons and its Table I from
 //! bundles trained on each team size, written as JSON, SVG and Markdown.
 
-use crate::eval::{EvalError, Messages, compare_with_gnn, load_bundle};
+use crate::eval::{EvalError, GnnSetup, compare_with_gnn, load_bundle};
 use crate::figures::{self, FigureError};
 use crate::{WriteFileError, write_file};
 use models::{Bundle, BundleError};
@@ -107,7 +107,7 @@ fn fig4(out: &Path, bundle: &Bundle, trials: usize, seed: u64) -> Result<(), Pap
             PolicyKind::Random,
         ],
         &gnn,
-        Messages::Exchanged,
+        GnnSetup::default(),
     )?;
     let large = compare_with_gnn(
         "paper",
@@ -116,7 +116,7 @@ fn fig4(out: &Path, bundle: &Bundle, trials: usize, seed: u64) -> Result<(), Pap
         seed,
         &[PolicyKind::Greedy, PolicyKind::Decent, PolicyKind::Random],
         &gnn,
-        Messages::Exchanged,
+        GnnSetup::default(),
     )?;
     for (name, report) in [("fig4-small.json", &small), ("fig4-large.json", &large)] {
         let text = serde_json::to_string_pretty(report)?;
@@ -147,7 +147,7 @@ fn table_one(out: &Path, trials: usize, seed: u64, table: &[String]) -> Result<(
             seed,
             &[],
             &[(PolicyKind::Gnn.name(), bundle)],
-            Messages::Exchanged,
+            GnnSetup::default(),
         )?;
         cells.push(gnn_ratios(&report, &sizes));
     }

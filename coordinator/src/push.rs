@@ -83,6 +83,22 @@ impl TeamView {
         })
     }
 
+    /// Waits up to `timeout` for the first actions of the team.
+    fn wait_for_actions(&mut self, run: &RunName, timeout: Duration) -> Result<(), PushError> {
+        let start = Instant::now();
+        while self.latest.is_empty() {
+            if start.elapsed() >= timeout {
+                return Err(PushError::NoActions {
+                    run: run.to_string(),
+                    waited: timeout,
+                });
+            }
+            std::thread::sleep(POLL);
+            self.drain()?;
+        }
+        Ok(())
+    }
+
     fn drain(&mut self) -> Result<(), PushError> {
         while let Some(sample) = self
             .subscriber
@@ -202,16 +218,7 @@ pub fn push(push: &Push<'_>) -> Result<PushOutcome, PushError> {
     let node = run.node(COORDINATOR_NODE)?;
     let mut team = TeamView::open(&node, run, network)?;
     let start = Instant::now();
-    while team.latest.is_empty() {
-        if start.elapsed() >= timeout {
-            return Err(PushError::NoActions {
-                run: run.to_string(),
-                waited: timeout,
-            });
-        }
-        std::thread::sleep(POLL);
-        team.drain()?;
-    }
+    team.wait_for_actions(run, timeout)?;
     let mut pushed = PushedWeights {
         version: version.unwrap_or_else(|| next_version(team.latest.values())),
         bytes: bytes.to_vec(),

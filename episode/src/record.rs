@@ -4,7 +4,7 @@
 //! `{"step", "covered", "greedy_covered", "missing": [ids], "late", "team_latency_us",
 //!   "weights_version", "robots": [{"id", "decision_us", "compute_us", "wait_us",
 //!   "weights_version", "neighbours", "missed", "first_contacts_missed"?, "staged_version"?,
-//!   "rejected_version"?}],
+//!   "rejected_version"?, "safety"?}], "closest_robots"?, "too_close"?, "outside"?,
 //!   "actions": [primitive index per robot, missing ones 0]}`
 //!
 //! The step's `weights_version` is the one world-sim told the team to use (versions start
@@ -22,7 +22,7 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use tracking::coverage::TargetIndex;
 use tracking::graph::CommGraph;
-use tracking::{Cell, CoverageTable, Geometry, Grid, MessagesSent, Primitive, RobotConfig};
+use tracking::{Cell, CoverageTable, Geometry, Grid, MessagesSent, Primitive, RobotConfig, Rule};
 
 /// What one robot reported at a step (times in microseconds).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -53,6 +53,10 @@ pub struct RobotRecord {
     /// Neighbour messages the robot sent in the step, by transport.
     #[serde(default)]
     pub sent: MessagesSent,
+    /// The safety rules that decided the robot's primitive instead of its policy (absent:
+    /// the policy's own choice; see docs/safety.md).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub safety: Vec<Rule>,
 }
 
 fn is_zero(v: &u32) -> bool {
@@ -85,6 +89,17 @@ pub struct StepRecord {
     /// Observations world-sim sent and actions it received in the step, by transport.
     #[serde(default)]
     pub messages: MessagesSent,
+    /// The smallest distance between two robots after the step's moves, in cells (absent:
+    /// fewer than two robots, or a record from before it was measured).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub closest_robots: Option<f32>,
+    /// Pairs of robots closer than the scenario's minimum separation after the step's moves.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub too_close: u32,
+    /// Robots whose move left the geofence (the area less its margin): the simulator stops
+    /// them at the map's edge, a real robot would have flown out.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub outside: u32,
     /// The executed primitive of robot `i`: 0 stay, 1 up (`y - d_m`), 2 down, 3 left
     /// (`x - d_m`), 4 right (`tracking::Primitive`).
     pub actions: Vec<u8>,

@@ -175,6 +175,7 @@ fn run_pair(run: &str, slots: u64, period: Duration) -> Vec<Vec<ActionReport>> {
                     hood: Neighbourhood::new(Box::new(radio), Duration::from_millis(20))
                         .with_first_hop_grace(grace),
                     config,
+                    safety: robot_node::SafetyStage::paper(config),
                     slow: None,
                     weights: None,
                     decisions: None,

@@ -10,6 +10,8 @@
 //! - [`radio`]: neighbour messaging (iceoryx2, zenoh, in-process).
 //! - [`neighbourhood`]: tagged exchanges with per-hop deadlines on top of a radio.
 //! - [`policy`]: `gnn` (staged inference hop by hop), `decent`, `myopic`, `random`.
+//! - [`safety`]: what stands between the policy and the actuator (geofence, separation,
+//!   stale readings, lost links, the decision deadline).
 //! - [`actuator`]: where the chosen primitive goes, with its timings.
 //! - [`robot`]: the loop, and what each step cost.
 //! - [`weights`]: pushed weights bundles, held until the team switches.
@@ -29,6 +31,7 @@ pub mod net;
 pub mod policy;
 pub mod radio;
 pub mod robot;
+pub mod safety;
 pub mod sensor;
 pub mod team_clock;
 pub mod weights;
@@ -41,6 +44,7 @@ pub use neighbourhood::{Neighbourhood, StepTiming};
 pub use policy::{Decision, Policy, PolicyError};
 pub use radio::{InProcessNet, InProcessRadio, Radio, RadioError};
 pub use robot::{Robot, RobotError, RunSummary};
+pub use safety::SafetyStage;
 pub use sensor::{ReplaySensor, ScriptedSensor, Sensed, Sensor, SensorError};
 pub use team_clock::{ClockedSensor, TeamClock};
 pub use weights::{PushedWeights, WeightsInbox, WeightsInboxError};

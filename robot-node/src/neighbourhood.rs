@@ -10,6 +10,11 @@
 //! spot, for a robot it had not sensed the step before. Such a miss is counted apart
 //! ([`StepTiming::first_contacts_missed`]), once per neighbour and episode; every other miss
 //! is a deadline missed.
+//!
+//! With every link lost (neighbours in range, none heard for several steps in a row), a
+//! robot decides alone ([`Neighbourhood::with_lost_links`]): it still sends, takes what has
+//! arrived, and waits for no deadline, until it hears a neighbour again. This is the safety
+//! layer's lost-links rule; without it each step would wait out one deadline per neighbour.
 
 use crate::radio::{Radio, RadioError};
 use std::collections::HashSet;
@@ -35,6 +40,9 @@ pub struct StepTiming {
     pub late: u32,
     /// Messages handed to the radio.
     pub sent: MessagesSent,
+    /// The step was decided alone: no neighbour heard for the lost-links bound, so none was
+    /// waited for.
+    pub alone: bool,
 }
 
 /// A robot's exchanges with its neighbours over a [`Radio`].
@@ -56,6 +64,20 @@ pub struct Neighbourhood {
     heard: HashSet<RobotId>,
     /// Neighbours never heard from whose first contact has missed once already.
     first_missed: HashSet<RobotId>,
+    /// Silent steps in a row after which the robot decides alone (`None`: never).
+    lost_after: Option<u32>,
+    links: Links,
+}
+
+/// Whether the robot hears its neighbours: what the lost-links rule counts.
+#[derive(Clone, Copy, Debug, Default)]
+struct Links {
+    /// Steps in a row in which neighbours were expected and none was heard.
+    silent_steps: u32,
+    alone: bool,
+    /// In the step in progress: a neighbour was expected, one was heard.
+    expected: bool,
+    heard: bool,
 }
 
 impl Neighbourhood {
@@ -74,6 +96,17 @@ impl Neighbourhood {
             sent_before: MessagesSent::default(),
             heard: HashSet::new(),
             first_missed: HashSet::new(),
+            lost_after: None,
+            links: Links::default(),
+        }
+    }
+
+    /// Decides alone after `steps` steps in a row with neighbours in range and none heard,
+    /// until one is heard again (`None`: always waits for the neighbours).
+    pub fn with_lost_links(self, steps: Option<u32>) -> Neighbourhood {
+        Neighbourhood {
+            lost_after: steps,
+            ..self
         }
     }
 
@@ -88,16 +121,53 @@ impl Neighbourhood {
 
     /// Starts step `step`: forgets older messages and the step's drop-outs and timings.
     pub fn begin_step(&mut self, step: u64) {
+        self.count_silence(step);
         self.step = step;
         self.exchanged = false;
         let before = self.early.len();
         self.early.retain(|m| m.tag().step >= step);
         self.timing = StepTiming {
             late: (before - self.early.len()) as u32,
+            alone: self.links.alone,
             ..StepTiming::default()
         };
         self.dropped.clear();
         self.sent_before = self.radio.sent();
+    }
+
+    /// Counts the step that ended in the lost-links rule's run of silent steps, and says
+    /// when the robot starts or stops deciding alone.
+    fn count_silence(&mut self, next: u64) {
+        let links = &mut self.links;
+        match (links.expected, links.heard) {
+            (true, true) => {
+                if links.alone {
+                    tracing::info!(
+                        step = next,
+                        "a neighbour heard again: deciding with the team"
+                    );
+                }
+                links.silent_steps = 0;
+                links.alone = false;
+            }
+            (true, false) => {
+                links.silent_steps += 1;
+                if let Some(after) = self.lost_after
+                    && links.silent_steps >= after
+                    && !links.alone
+                {
+                    tracing::warn!(
+                        step = next,
+                        "no neighbour heard for {} steps: deciding alone until one is",
+                        links.silent_steps
+                    );
+                    links.alone = true;
+                }
+            }
+            (false, _) => {}
+        }
+        links.expected = false;
+        links.heard = false;
     }
 
     pub fn timing(&self) -> StepTiming {
@@ -133,7 +203,18 @@ impl Neighbourhood {
             true => Duration::ZERO,
         };
         let deadline = Instant::now() + self.hop_deadline + grace;
-        while got.len() < expected.len() {
+        self.links.expected |= !expected.is_empty();
+        if self.links.alone && got.len() < expected.len() {
+            // Alone: what has arrived, without waiting.
+            self.inbox.clear();
+            self.radio.receive(Instant::now(), &mut self.inbox)?;
+            let inbox = std::mem::take(&mut self.inbox);
+            for m in inbox.iter().cloned() {
+                self.sort(m, tag, &expected, &mut got);
+            }
+            self.inbox = inbox;
+        }
+        while !self.links.alone && got.len() < expected.len() {
             let now = Instant::now();
             if now >= deadline {
                 break;
@@ -147,6 +228,7 @@ impl Neighbourhood {
             }
             self.inbox = inbox;
         }
+        self.links.heard |= !got.is_empty();
         for id in expected {
             if got.iter().any(|m| m.sender() == id) {
                 self.heard.insert(id);
@@ -222,6 +304,36 @@ mod tests {
         hood.begin_step(5);
         let got = hood.exchange(&[1], gnn(5, 1, 0, 0.0)).unwrap();
         assert_eq!(got, vec![gnn(5, 1, 1, 5.0)]);
+    }
+
+    #[test]
+    fn with_every_link_lost_the_robot_decides_alone_until_it_hears_again() {
+        let net = InProcessNet::new();
+        let mut other = net.radio(1);
+        let deadline = Duration::from_millis(30);
+        let mut hood =
+            Neighbourhood::new(Box::new(net.radio(0)), deadline).with_lost_links(Some(2));
+        // Two steps with robot 1 in range and silent: each waits out the deadline.
+        for step in 0..2 {
+            hood.begin_step(step);
+            assert!(!hood.timing().alone, "step {step}");
+            let waited = Instant::now();
+            hood.exchange(&[1], gnn(step, 1, 0, 0.0)).unwrap();
+            assert!(
+                waited.elapsed() >= deadline,
+                "step {step} waited for robot 1"
+            );
+        }
+        hood.begin_step(2);
+        assert!(hood.timing().alone);
+        // Alone, it takes what has arrived without waiting; a message heard ends it.
+        other.send(&[0], &gnn(2, 1, 1, 2.0)).unwrap();
+        assert_eq!(
+            hood.exchange(&[1], gnn(2, 1, 0, 0.0)).unwrap(),
+            vec![gnn(2, 1, 1, 2.0)]
+        );
+        hood.begin_step(3);
+        assert!(!hood.timing().alone);
     }
 
     #[test]

@@ -4,13 +4,17 @@ use crate::actuator::{Actuator, ActuatorError};
 use crate::decision_log::DecisionLog;
 use crate::neighbourhood::Neighbourhood;
 use crate::policy::{Decision, Policy, neighbours};
+use crate::safety::{SafetyStage, StepFacts};
 use crate::sensor::log::SensorLogWriter;
 use crate::sensor::{Sensor, SensorError};
 use crate::weights::{PushedWeights, WeightsInbox};
 use std::time::{Duration, Instant};
 use tracking::observation::ObservationGuard;
 use tracking::rollout::WeightsSchedule;
-use tracking::{ActionReport, Detections, Observation, Primitive, Reading, RobotConfig, RobotId};
+use tracking::{
+    ActionReport, Detections, Observation, Primitive, Reading, RobotConfig, RobotId, Rules,
+    SafetyCounts,
+};
 
 /// What ends a robot's loop early.
 #[derive(Debug, thiserror::Error)]
@@ -29,6 +33,8 @@ pub struct RunSummary {
     pub steps: u64,
     /// Steps where the policy failed and the robot stayed in place.
     pub policy_errors: u64,
+    /// The choices the safety layer replaced, by rule.
+    pub safety: SafetyCounts,
 }
 
 /// A robot: a sensor, a policy talking through a neighbourhood, and an actuator.
@@ -40,6 +46,8 @@ pub struct Robot<S, A> {
     pub hood: Neighbourhood,
     /// Its ranges, motion, camera and area.
     pub config: RobotConfig,
+    /// What stands between the policy's choice and the actuator.
+    pub safety: SafetyStage,
     /// Fault injection: an extra delay at the start of every decision.
     pub slow: Option<Duration>,
     /// Pushed weights, if this robot listens for them.
@@ -66,11 +74,13 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
             let Reading {
                 detections,
                 weights_version,
+                acquired_step,
             } = sensed.reading;
             let pushed = match admit(&mut guard, detections) {
                 Some(obs) => {
                     let step = Step {
                         announced: weights_version,
+                        acquired: acquired_step.unwrap_or(obs.step),
                         received: sensed.received,
                     };
                     self.step(&obs, step, &mut schedule, &mut summary)?
@@ -107,7 +117,15 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
             std::thread::sleep(delay);
         }
         let decision = self.decide(obs, summary);
-        let report = self.report(obs, &decision, step.received.elapsed());
+        let facts = StepFacts {
+            obs,
+            acquired: step.acquired,
+            elapsed: step.received.elapsed(),
+            alone: self.hood.timing().alone,
+        };
+        let (primitive, safety) = self.safety.check(&facts, &decision);
+        summary.safety.add(safety);
+        let report = self.report(obs, &decision, (primitive, safety), step.received.elapsed());
         // This robot's own clock, read before the action leaves.
         let decided_unix_ns = self.decisions.is_some().then(support::unix_time_ns);
         self.actuator.act(&report)?;
@@ -136,12 +154,13 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
         })
     }
 
-    /// The action report of `decision` on `obs`, `decision_time` after the observation
-    /// arrived.
+    /// The action report of `decision` on `obs`, flown as `flown` (the primitive and the
+    /// safety rules that chose it), `decision_time` after the observation arrived.
     fn report(
         &self,
         obs: &Observation,
         decision: &Decision,
+        flown: (Primitive, Rules),
         decision_time: Duration,
     ) -> ActionReport {
         let timing = self.hood.timing();
@@ -149,7 +168,8 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
         ActionReport {
             step: obs.step,
             robot: self.id,
-            primitive: decision.primitive,
+            primitive: flown.0,
+            safety: flown.1,
             decision: decision_time,
             compute: decision_time.saturating_sub(timing.wait + timing.send),
             wait: timing.wait,
@@ -230,6 +250,8 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
 struct Step {
     /// The weights version the source announced.
     announced: u32,
+    /// The step the sensor acquired the reading at.
+    acquired: u64,
     /// When the reading arrived: the start of the decision latency.
     received: Instant,
 }

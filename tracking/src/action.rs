@@ -1,7 +1,7 @@
 //! What a robot reports with each action: its choice and what the decision cost.
 
 use crate::rollout::NO_VERSION;
-use crate::{Primitive, RobotId};
+use crate::{Primitive, RobotId, Rules};
 use std::time::Duration;
 
 /// A robot's action at one step and its timings, as its actuator receives it and world-sim
@@ -11,6 +11,9 @@ pub struct ActionReport {
     pub step: u64,
     pub robot: RobotId,
     pub primitive: Primitive,
+    /// The safety rules that decided `primitive` instead of the policy (none: the policy's
+    /// own choice).
+    pub safety: Rules,
     /// Observation received -> action handed to the actuator.
     pub decision: Duration,
     /// The decision minus waiting on and sending to neighbours.
@@ -90,6 +93,7 @@ impl ActionReport {
             step,
             robot,
             primitive,
+            safety: Rules::NONE,
             decision: Duration::ZERO,
             compute: Duration::ZERO,
             wait: Duration::ZERO,

@@ -10,7 +10,7 @@ use crate::Primitive;
 use serde::{Deserialize, Serialize};
 
 /// A grid cell, `x` the column and `y` the row.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct Cell {
     pub x: i32,
     pub y: i32,

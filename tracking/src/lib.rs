@@ -22,6 +22,7 @@ pub mod policy;
 pub mod primitive;
 pub mod robot_config;
 pub mod rollout;
+pub mod safety;
 
 pub use action::{ActionReport, MessagesSent};
 pub use coverage::{CoverCounts, CoverageSet, CoverageTable, CoveredTargets};
@@ -33,6 +34,7 @@ pub use observation::{
 pub use policy::PolicyKind;
 pub use primitive::{Action, Primitive};
 pub use robot_config::RobotConfig;
+pub use safety::{Rule, Rules, SafetyConfig, SafetyCounts};
 
 /// Index of a robot in its team, `0..N`.
 pub type RobotId = u32;

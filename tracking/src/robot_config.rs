@@ -16,10 +16,14 @@ pub struct RobotConfig {
     pub sensing_range: f32,
     /// `r_c`: how far the radio reaches; the robots within it are the neighbours.
     pub communication_range: f32,
+    /// How far the robot knows other robots' positions for the safety layer (`r_p`, at
+    /// least `r_s`): a proximity sensor, or the positions robots broadcast. The robots
+    /// beyond `r_s` are kept apart from the policy's input ([`crate::Observation::far`]).
+    pub proximity_range: f32,
 }
 
 impl RobotConfig {
-    /// The paper's robots (`d_m = 20`, half width 6, `r_s = 20`, `r_c = 10`) on the map of a
+    /// The paper's robots (`d_m = 20`, half width 6, `r_s = 20`, `r_c = 10`, `r_p = 42`) on the map of a
     /// team of 20 (100 x 100 cells): the one place these values are written.
     pub const PAPER: RobotConfig = RobotConfig {
         geometry: Geometry {
@@ -29,6 +33,8 @@ impl RobotConfig {
         },
         sensing_range: 20.0,
         communication_range: 10.0,
+        // Two moves and the minimum separation: every robot that could meet this one.
+        proximity_range: 42.0,
     };
 
     /// The paper's robots over `area`.

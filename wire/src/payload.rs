@@ -108,14 +108,16 @@ payload! {
 payload! {
     /// A robot's decision at `step` and what it cost.
     #[derive(Default, PartialEq, Eq)]
-    #[type_name("tt::WireAction/6")]
+    #[type_name("tt::WireAction/7")]
     pub struct WireAction {
         pub run: u64,
         pub step: u64,
         pub robot: u32,
         /// [`tracking::Primitive::index`].
         pub primitive: u8,
-        pub _pad: Pad<3>,
+        /// The safety rules that decided the primitive ([`tracking::Rules::bits`]).
+        pub safety: u8,
+        pub _pad: Pad<2>,
         /// Observation received -> action sent.
         pub decision_ns: u64,
         /// Computation only: features, planner or network.

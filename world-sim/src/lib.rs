@@ -8,6 +8,7 @@
 pub mod cli;
 pub mod compare;
 pub mod instance;
+pub mod safety_truth;
 pub mod scenario;
 mod sensing;
 pub mod serve;

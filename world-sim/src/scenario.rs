@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-use tracking::{Geometry, Grid, RobotConfig};
+use tracking::{Geometry, Grid, RobotConfig, SafetyConfig};
 
 /// The shipped presets: `(name, TOML text)`.
 pub const PRESETS: [(&str, &str); 2] = [
@@ -24,6 +24,9 @@ pub struct Scenario {
     pub map: MapRule,
     pub targets: TargetSpec,
     pub robots: RobotSpec,
+    /// The safety layer's parameters (absent: the paper's, `tracking::SafetyConfig::PAPER`).
+    #[serde(default)]
+    pub safety: SafetyConfig,
 }
 
 /// How the map's size follows from the number of robots.
@@ -70,6 +73,11 @@ pub struct RobotSpec {
     pub sensing_range: f32,
     /// Range of the radio (`r_c`).
     pub communication_range: f32,
+    /// How far a robot knows other robots' positions for the safety layer (`r_p`; absent:
+    /// two moves and the minimum separation, every robot that could meet it, and at least
+    /// `r_s`).
+    #[serde(default)]
+    pub proximity_range: Option<f32>,
     /// Redraw instances whose communication graph has no edge (as the paper's code does).
     #[serde(default)]
     pub require_link: bool,
@@ -235,6 +243,17 @@ impl Scenario {
                 ),
             ));
         }
+        if let Some(p) = r.proximity_range
+            && !(p.is_finite() && p >= r.sensing_range)
+        {
+            return Err((
+                "robots.proximity_range",
+                format!(
+                    "must be a number of at least robots.sensing_range ({}), got {p}",
+                    r.sensing_range
+                ),
+            ));
+        }
         Ok(())
     }
 
@@ -265,11 +284,18 @@ impl Scenario {
             geometry,
             sensing_range: self.robots.sensing_range,
             communication_range: self.robots.communication_range,
+            proximity_range: self.robots.proximity_range.unwrap_or_else(|| {
+                let meeting = tracking::safety::separation::meeting_range(
+                    &geometry,
+                    self.safety.min_separation,
+                );
+                meeting.max(self.robots.sensing_range)
+            }),
         }
     }
 
     /// What a robot of a team of `robots` detects on average, robots placed uniformly: the
-    /// teammates within `r_s` and the targets within the union of its five sweeps (a plus
+    /// teammates within `r_s` (or the proximity range `r_p`, if further) and the targets within the union of its five sweeps (a plus
     /// of arms `d_m + h` long, `2h + 1` wide). A team that clusters detects more; the
     /// wire's capacities are checked against a margin over this (`serve`).
     pub fn expected_detections(&self, robots: usize) -> ExpectedDetections {
@@ -280,7 +306,11 @@ impl Scenario {
             f64::from(self.robots.half_width),
         );
         let plus = 2.0 * (2.0 * h + 1.0) * (2.0 * (d + h) + 1.0) - (2.0 * h + 1.0).powi(2);
-        let r_s = f64::from(self.robots.sensing_range);
+        let r_s = f64::from(
+            self.robot_config(robots)
+                .proximity_range
+                .max(self.robots.sensing_range),
+        );
         ExpectedDetections {
             robots: robots.saturating_sub(1) as f64 / area * std::f64::consts::PI * r_s * r_s,
             targets: self.targets.density * plus.min(area),
@@ -306,9 +336,9 @@ mod tests {
         let paper = Scenario::resolve("paper").unwrap();
         for robots in [16, 256] {
             let e = paper.expected_detections(robots);
-            // 1 robot per 500 cells within a disc of radius 20; 2/99 of the 1,209 cells of
-            // the plus of arms 26 and width 13.
-            assert!((e.robots - 2.5).abs() < 0.2, "{robots}: {e:?}");
+            // 1 robot per 500 cells within a disc of the proximity range, 42; 2/99 of the
+            // 1,209 cells of the plus of arms 26 and width 13.
+            assert!((e.robots - 11.1).abs() < 0.7, "{robots}: {e:?}");
             assert!(
                 (e.targets - 1209.0 * 2.0 / 99.0).abs() < 0.01,
                 "{robots}: {e:?}"

@@ -1,7 +1,8 @@
 //! The observation model: what each robot's sensors report of the world.
 //!
 //! Each robot is told its own cell (its pose); the range sensor returns every other robot
-//! within `r_s` (co-located ones included), with its id and relative position; the camera,
+//! within `r_s` (co-located ones included), with its id and relative position, and the
+//! proximity sensor those further out within `r_p`, for the safety layer; the camera,
 //! every target that at least one primitive would sweep, with its id and relative position.
 //! Which primitive covers which target is the robot's to compute
 //! ([`tracking::Detections::perceive`]), as a robot with real sensors does.
@@ -14,7 +15,10 @@ impl World {
     /// Robot `robot`'s detections at `step`, given the world's coverage table.
     pub fn detect(&self, table: &CoverageTable, robot: usize, step: u64) -> Detections {
         let me = self.robots[robot];
-        let r2 = f64::from(self.robot.sensing_range) * f64::from(self.robot.sensing_range);
+        // The range sensor reports r_s for the policy; the proximity sensor the robots
+        // beyond it that the safety layer must keep clear of.
+        let range = self.robot.sensing_range.max(self.robot.proximity_range);
+        let r2 = f64::from(range) * f64::from(range);
         let offset = |x: i32, y: i32| Vector2::new((x - me.x) as f32, (y - me.y) as f32);
         let robots = self
             .robots
@@ -107,20 +111,25 @@ mod tests {
     }
 
     #[test]
-    fn range_sensor_sees_robots_within_sensing_range_only() {
+    fn the_policy_sees_robots_within_sensing_range_and_safety_those_within_proximity() {
         let s = Scenario::resolve("paper").unwrap();
-        let mut w = World::generate(&s, 3, &mut ChaCha8Rng::seed_from_u64(2));
+        let mut w = World::generate(&s, 4, &mut ChaCha8Rng::seed_from_u64(2));
         w.robots = vec![
             tracking::Cell::new(10, 10),
             tracking::Cell::new(22, 26),
             tracking::Cell::new(22, 27),
+            tracking::Cell::new(10, 53),
         ];
         let o = w.detections(3);
-        // (12, 16) is exactly 20 away; (12, 17) is not.
-        assert_eq!(o[0].robots.len(), 1);
-        assert_eq!(o[0].robots[0].id, 1);
-        assert_eq!(o[0].robots[0].offset.x, 12.0);
         assert_eq!(o[0].step, 3);
-        assert_eq!(o[1].robots.len(), 2);
+        // (12, 16) is exactly r_s = 20 away; (12, 17) is not, but within r_p = 42; (0, 43)
+        // is beyond both.
+        assert_eq!(o[0].robots.iter().map(|r| r.id).collect::<Vec<_>>(), [1, 2]);
+        assert_eq!(o[0].robots[0].offset.x, 12.0);
+        let (obs, repairs) = o[0].perceive(&w.robot);
+        assert!(repairs.is_empty(), "{repairs:?}");
+        assert_eq!(obs.robots.iter().map(|r| r.id).collect::<Vec<_>>(), [1]);
+        assert_eq!(obs.far.iter().map(|r| r.id).collect::<Vec<_>>(), [2]);
+        assert_eq!(o[1].robots.len(), 3);
     }
 }

@@ -3,17 +3,21 @@
 //!
 //! Instance generation follows the paper's code: each cell independently holds a target
 //! with probability `density` (drawn by geometric skips, so the cost is per target, not per
-//! cell), robots take uniform random cells (two may share one), targets under a robot are
-//! removed, and with `require_link` a draw whose communication graph has no edge is redrawn.
+//! cell), robots take uniform random cells, targets under a robot are removed, and with
+//! `require_link` a draw whose communication graph has no edge is redrawn. Unlike the
+//! paper's code, where two robots may share a cell, a robot's cell is redrawn while it lies
+//! closer than the scenario's minimum separation to an earlier robot's: the safety layer
+//! keeps robots apart from a start that is.
 
 use crate::scenario::{Scenario, TargetMotion};
 use episode::WorldSnapshot;
 use rand::{Rng, RngExt};
 use tracking::coverage::TargetIndex;
 use tracking::graph::CommGraph;
-use tracking::{Cell, CoverageTable, Geometry, Primitive, RobotConfig};
+use tracking::{Cell, CoverageTable, Geometry, Primitive, RobotConfig, SafetyConfig};
 
-/// Draws with `require_link` give up after this many graphs without an edge.
+/// Draws give up after this many graphs without an edge (`require_link`), or this many
+/// cells too close to the robots placed before.
 const MAX_REDRAWS: usize = 10_000;
 
 /// One state of the world: the scenario's robots on a concrete map, robots and targets.
@@ -21,6 +25,9 @@ const MAX_REDRAWS: usize = 10_000;
 pub struct World {
     /// What every robot is configured with: the map's geometry and the ranges.
     pub robot: RobotConfig,
+    /// The safety layer's parameters, against which the world measures its truth
+    /// ([`World::safety_truth`]).
+    pub safety: SafetyConfig,
     pub target_motion: TargetMotion,
     /// Largest target move per step along each axis, in cells.
     pub target_speed: u32,
@@ -34,25 +41,33 @@ impl World {
     ///
     /// # Panics
     /// If `require_link` is set and `MAX_REDRAWS` draws in a row have no edge (a map far too
-    /// big for its communication range); check with [`World::try_generate`] instead.
+    /// big for its communication range), or a robot finds no cell apart from the others in
+    /// as many draws (a map too small for its team); check with [`World::try_generate`].
     pub fn generate(scenario: &Scenario, robots: usize, rng: &mut impl Rng) -> World {
         World::try_generate(scenario, robots, rng)
             .expect("a linked instance within the redraw limit")
     }
 
-    /// A random instance, or `None` if `require_link` cannot be met within the redraw limit.
+    /// A random instance, or `None` if `require_link` or the separation cannot be met within
+    /// the redraw limit.
     pub fn try_generate(scenario: &Scenario, robots: usize, rng: &mut impl Rng) -> Option<World> {
         let robot = scenario.robot_config(robots);
         let grid = robot.geometry.grid;
         let range = robot.communication_range;
-        let mut positions = Vec::with_capacity(robots);
+        let min2 = i64::from(scenario.safety.min_separation).pow(2);
+        let mut positions: Vec<Cell> = Vec::with_capacity(robots);
         let mut drawn = 0;
         loop {
             positions.clear();
-            positions.extend((0..robots).map(|_| Cell {
-                x: rng.random_range(0..grid.width) as i32,
-                y: rng.random_range(0..grid.height) as i32,
-            }));
+            for _ in 0..robots {
+                let cell = (0..MAX_REDRAWS)
+                    .map(|_| Cell {
+                        x: rng.random_range(0..grid.width) as i32,
+                        y: rng.random_range(0..grid.height) as i32,
+                    })
+                    .find(|c| positions.iter().all(|p| p.distance_squared(*c) >= min2))?;
+                positions.push(cell);
+            }
             if !scenario.robots.require_link || robots < 2 || has_edge(&positions, range) {
                 break;
             }
@@ -73,6 +88,7 @@ impl World {
         });
         Some(World {
             robot,
+            safety: scenario.safety,
             target_motion: scenario.targets.motion,
             target_speed: scenario.targets.speed,
             robots: positions,
@@ -89,6 +105,7 @@ impl World {
     ) -> World {
         World {
             robot: scenario.robot_config_on(geometry),
+            safety: scenario.safety,
             target_motion: scenario.targets.motion,
             target_speed: scenario.targets.speed,
             robots,

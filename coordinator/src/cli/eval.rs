@@ -1,8 +1,9 @@
 //! `coordinator eval`'s arguments, turned into what [`crate::eval`] compares.
 
 use super::CliError;
-use crate::eval::{EvalSpec, Messages, Trials, default_planners};
+use crate::eval::{EvalSpec, GnnSetup, Messages, Trials, default_planners};
 use std::path::PathBuf;
+use tracking::Rules;
 
 #[derive(clap::Args)]
 pub struct EvalArgs {
@@ -36,6 +37,11 @@ pub struct EvalArgs {
     /// measures what talking is worth (the classical planners are unchanged).
     #[arg(long)]
     cut_messages: bool,
+    /// Pass the GNN's choices through these safety rules, with the scenario's parameters, as
+    /// a robot-node flies them: on, off, or a list of geofence, separation (the rules that
+    /// need a clock, stale, lost-links and deadline, are the runtime's; see docs/safety.md).
+    #[arg(long, value_name = "RULES", default_value_t = Rules::NONE)]
+    safety: Rules,
     /// Also write the report as JSON (the schema of `world-sim compare --json`).
     #[arg(long)]
     json: Option<PathBuf>,
@@ -54,10 +60,13 @@ impl EvalArgs {
             weights: self.weights,
             scenario: self.scenario,
             robots: self.robots,
-            messages: if self.cut_messages {
-                Messages::Cut
-            } else {
-                Messages::Exchanged
+            setup: GnnSetup {
+                messages: if self.cut_messages {
+                    Messages::Cut
+                } else {
+                    Messages::Exchanged
+                },
+                safety: self.safety,
             },
             trials: match (self.episodes, self.steps) {
                 (Some(episodes), Some(steps)) => Trials::Episodes { episodes, steps },

@@ -39,29 +39,7 @@ pub fn scene_update(scene: &Scene, time_ns: u64) -> SceneUpdate {
         }],
         ..Default::default()
     };
-    let (width, height) = (scene.grid.width as f64, scene.grid.height as f64);
-    let area = SceneEntity {
-        cubes: vec![cube(
-            point(width / 2.0, height / 2.0, -0.05),
-            (width, height, 0.1),
-            GROUND,
-        )],
-        lines: vec![LinePrimitive {
-            r#type: line_primitive::Type::LineLoop as i32,
-            pose: Some(identity()),
-            thickness: 2.0,
-            scale_invariant: true,
-            points: vec![
-                point(0.0, 0.0, 0.0),
-                point(width, 0.0, 0.0),
-                point(width, height, 0.0),
-                point(0.0, height, 0.0),
-            ],
-            color: Some(BORDER),
-            ..Default::default()
-        }],
-        ..entity("area")
-    };
+    let height = scene.grid.height as f64;
     let targets = SceneEntity {
         cubes: scene
             .targets
@@ -94,7 +72,49 @@ pub fn scene_update(scene: &Scene, time_ns: u64) -> SceneUpdate {
         }],
         ..entity("links")
     };
-    let robots = SceneEntity {
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities: vec![
+            area(scene, entity("area")),
+            sweeps,
+            targets,
+            links,
+            robots(scene, entity("robots")),
+        ],
+    }
+}
+
+/// The map: its ground and its border, in `base`.
+fn area(scene: &Scene, base: SceneEntity) -> SceneEntity {
+    let (width, height) = (scene.grid.width as f64, scene.grid.height as f64);
+    SceneEntity {
+        cubes: vec![cube(
+            point(width / 2.0, height / 2.0, -0.05),
+            (width, height, 0.1),
+            GROUND,
+        )],
+        lines: vec![LinePrimitive {
+            r#type: line_primitive::Type::LineLoop as i32,
+            pose: Some(identity()),
+            thickness: 2.0,
+            scale_invariant: true,
+            points: vec![
+                point(0.0, 0.0, 0.0),
+                point(width, 0.0, 0.0),
+                point(width, height, 0.0),
+                point(0.0, height, 0.0),
+            ],
+            color: Some(BORDER),
+            ..Default::default()
+        }],
+        ..base
+    }
+}
+
+/// The robots, a sphere and its id each, in `base`.
+fn robots(scene: &Scene, base: SceneEntity) -> SceneEntity {
+    let height = scene.grid.height as f64;
+    SceneEntity {
         spheres: scene
             .robots
             .iter()
@@ -117,11 +137,7 @@ pub fn scene_update(scene: &Scene, time_ns: u64) -> SceneUpdate {
                 text: id.to_string(),
             })
             .collect(),
-        ..entity("robots")
-    };
-    SceneUpdate {
-        deletions: Vec::new(),
-        entities: vec![area, sweeps, targets, links, robots],
+        ..base
     }
 }
 

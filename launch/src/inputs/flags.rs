@@ -53,6 +53,11 @@ pub struct LaunchArgs {
     /// step grows.
     #[arg(long, value_name = "W")]
     pub wake_limit: Option<u32>,
+    /// The safety rules every robot applies: on (all), off (none), or a comma-separated
+    /// list of geofence, separation, stale, lost-links, deadline; the report names those
+    /// left off (see docs/safety.md) [default: on].
+    #[arg(long, value_name = "RULES")]
+    pub safety: Option<tracking::Rules>,
     /// Per-hop deadline of a robot waiting on its neighbours, in microseconds.
     #[arg(long, value_name = "D")]
     pub hop_deadline_us: Option<u64>,

@@ -31,6 +31,8 @@ pub struct LaunchFile {
     pub hop_deadline_us: Option<u64>,
     /// world-sim wakes the robots group by group (`--wake-limit`).
     pub wake_limit: Option<u32>,
+    /// The safety rules every robot applies (`--safety`).
+    pub safety: Option<tracking::Rules>,
     pub report: Option<PathBuf>,
     pub record: Option<PathBuf>,
     /// Every robot writes its sensor log in this directory.

@@ -45,6 +45,8 @@ pub fn merge(args: &LaunchArgs, mut file: LaunchFile) -> Result<TeamConfig, Conf
         policy: args.policy.or(file.policy).unwrap_or(DEFAULT_POLICY),
         weights: args.weights.clone().or(file.weights.take()),
         robot_config: resolved.robot_config(robots as usize),
+        safety_rules: args.safety.or(file.safety).unwrap_or(tracking::Rules::ALL),
+        safety: resolved.safety,
         scenario_name: resolved.name.clone(),
         scenario,
         run: run_name(args, &mut file)?,

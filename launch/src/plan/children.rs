@@ -5,7 +5,7 @@
 
 use super::sensor_logs::log_path;
 use super::{ConfigError, TeamConfig};
-use robot_node::cli::{RobotArgs, RobotConfigArgs};
+use robot_node::cli::{RobotArgs, RobotConfigArgs, SafetyArgs};
 use std::path::Path;
 use wire::zenoh::ZenohEndpoints;
 use world_sim::serve::ServeArgs;
@@ -58,6 +58,14 @@ impl TeamConfig {
             args.team = Some(self.robots);
         }
         args.robot = RobotConfigArgs::of(&self.robot_config);
+        args.safety = SafetyArgs::of(self.safety_rules, &self.safety);
+        // A decision is due when the step that asked for it ends: world-sim's deadline, or
+        // on the team clock the slot.
+        let step_ms = match &self.replay {
+            Some(_) => self.period_ms,
+            None => self.deadline_ms,
+        };
+        args.safety.decision_deadline_ms = step_ms.unwrap_or(args.safety.decision_deadline_ms);
         args.weights = self.weights_of(id).cloned();
         args.team_key = self.team_key.clone();
         let own_hop = self.overrides.get(&id).and_then(|o| o.hop_deadline_us);

@@ -52,6 +52,10 @@ pub struct TeamConfig {
     /// What every robot is told of itself and the area, read from the scenario so that the
     /// simulator, the robots and their bundles agree.
     pub robot_config: RobotConfig,
+    /// The safety rules every robot applies (`--safety`).
+    pub safety_rules: tracking::Rules,
+    /// Their parameters, the scenario's `[safety]` table.
+    pub safety: tracking::SafetyConfig,
     /// Steps of the episode (a replay's: those its logs hold).
     pub steps: u64,
     /// Seed of the episode's instance, and of the link faults.

@@ -8,6 +8,7 @@ pub mod latencies;
 pub mod log_histogram;
 mod memory;
 pub mod replay;
+pub mod safety;
 pub mod summary;
 mod table;
 
@@ -48,6 +49,9 @@ pub struct Report {
     /// are not queued behind unrelated robots.
     #[serde(default)]
     pub wake_limit: Option<u32>,
+    /// The safety rules the robots did not apply (`--safety`; `none`: every rule on).
+    #[serde(default)]
+    pub safety_rules_off: tracking::Rules,
     /// Start-up: from the launcher starting the first process to step 0's observations
     /// published (every process started, every robot connected to world-sim).
     #[serde(default)]
@@ -114,6 +118,7 @@ impl Report {
                     .unwrap_or(robot_node::cli::DEFAULT_HOP_DEADLINE_US),
             ),
             wake_limit: config.wake_limit,
+            safety_rules_off: config.safety_rules.missing(),
             startup_ms: summary
                 .first_step_unix_ns
                 .filter(|_| outcome.started_unix_ns > 0)

@@ -8,6 +8,7 @@
 
 use crate::report::latencies::{Latencies, Quantiles};
 use crate::report::log_histogram::LogHistogram;
+use crate::report::safety::SafetySummary;
 use episode::StepRecord;
 use episode::recording::{Leniency, RecordLines, RecordingError};
 use serde::{Deserialize, Serialize};
@@ -89,6 +90,9 @@ pub struct Summary {
     /// received, and the robots' neighbour messages.
     #[serde(default)]
     pub messages: Messages,
+    /// What the safety layer replaced, and how close robots came.
+    #[serde(default)]
+    pub safety: SafetySummary,
 }
 
 /// Messages by transport, one per message and recipient; a message the network lost is
@@ -235,6 +239,7 @@ impl Accumulator {
             s.clean.missed_neighbour_messages += missed_messages;
         }
         s.messages.add(r.messages);
+        s.safety.add(r);
         for robot in &r.robots {
             s.messages.add(robot.sent);
         }

@@ -84,6 +84,7 @@ impl Report {
             None => "n/a".into(),
         };
         let _ = writeln!(out, "coverage        {coverage}");
+        let _ = writeln!(out, "{}", s.safety.line(self.safety_rules_off));
         let _ = writeln!(
             out,
             "missed actions  {} ({} from step {} on; {} neighbour messages late, {} first contacts{})",

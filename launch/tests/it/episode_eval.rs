@@ -3,7 +3,7 @@
 
 use crate::common;
 
-use coordinator::eval::{Messages, Trials, compare_policies};
+use coordinator::eval::{GnnSetup, Trials, compare_policies};
 use serde_json::Value;
 use std::process::Command;
 use tracking::PolicyKind;
@@ -16,7 +16,9 @@ fn decent_played_in_process_covers_what_its_robot_processes_cover() {
     let record_path = dir.path().join("record.jsonl");
     let run = format!("episode-eval-{}", std::process::id());
     let out = Command::new(env!("CARGO_BIN_EXE_launch"))
-        .args(["--policy", "decent", "--run", &run])
+        // The classical planners play in process as the paper defines them, without the
+        // safety layer (docs/safety.md): so do the robots here.
+        .args(["--policy", "decent", "--run", &run, "--safety", "off"])
         .args([
             "--robots",
             &robots.to_string(),
@@ -55,7 +57,7 @@ fn decent_played_in_process_covers_what_its_robot_processes_cover() {
         seed,
         &[PolicyKind::Decent],
         &[],
-        Messages::Exchanged,
+        GnnSetup::default(),
     )
     .unwrap();
     let row = &report.rows[0];

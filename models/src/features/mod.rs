@@ -258,6 +258,8 @@ mod tests {
         let obs = Observation {
             step: 0,
             robot: 0,
+            pose: Default::default(),
+            far: Vec::new(),
             robots: vec![robot(5, 8.0, 0.0), robot(2, 0.0, 15.0), robot(7, -3.0, 4.0)],
             targets: vec![
                 target(1, 0.0, 2.0, &[Stay, Up, Down, Left, Right]),
@@ -297,6 +299,8 @@ mod tests {
         let obs = Observation {
             step: 3,
             robot: 1,
+            pose: Default::default(),
+            far: Vec::new(),
             // Robot 9 at (0, -16): its reach covers (0, -10) but not (13, 0).
             robots: vec![robot(9, 0.0, -16.0), robot(4, 30.0, 30.0)],
             targets: vec![
@@ -327,6 +331,8 @@ mod tests {
         let obs = Observation {
             step: 3,
             robot: 1,
+            pose: Default::default(),
+            far: Vec::new(),
             // Robot 6 at (8, 0) is within r_c = 10 and reaches targets 1 and 2; robot 9 at
             // (0, -16) is beyond it and reaches targets 1 and 3.
             robots: vec![robot(9, 0.0, -16.0), robot(6, 8.0, 0.0)],

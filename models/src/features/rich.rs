@@ -129,6 +129,14 @@ impl FeatureConfig {
             }
         }
 
+        self.robot_features(layout, obs, out);
+    }
+
+    /// The robots' part of the rich features: counts within r_c and r_s, then the nearest
+    /// robots, each with whether it is linked and (split layouts) the targets it shares.
+    fn robot_features(&self, layout: Layout, obs: &Observation, out: &mut [f32]) {
+        let range = self.communication_range;
+        let linked = |r: &tracking::SensedRobot| in_range(r.offset.x, r.offset.y, range);
         let mut robots = Nearest::<ROBOTS>::default();
         let mut in_comm = 0usize;
         for r in &obs.robots {

@@ -25,6 +25,7 @@ impl RobotArgs {
         line.flag("id", self.id.to_string());
         line.flag("policy", self.policy.name());
         line.extend(self.robot.to_args());
+        line.extend(self.safety.to_args());
         line.optional("team", self.team.map(|n| n.to_string()));
         line.flag("hop-deadline-us", self.hop_deadline_us.to_string());
         line.optional("slow-us", self.slow_us.map(|us| us.to_string()));

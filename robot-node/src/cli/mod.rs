@@ -3,8 +3,10 @@
 
 mod args;
 mod robot_config;
+mod safety_args;
 
 pub use robot_config::RobotConfigArgs;
+pub use safety_args::SafetyArgs;
 
 use crate::actuator::JsonLinesActuator;
 use crate::ipc::{self, IpcError, IpcRobot};
@@ -44,6 +46,8 @@ pub struct RobotArgs {
     pub team_key: Option<PathBuf>,
     #[command(flatten)]
     pub robot: RobotConfigArgs,
+    #[command(flatten)]
+    pub safety: SafetyArgs,
     /// Team size: links to robots 0..N are opened before the first step, so that none is
     /// opened during the episode (without it, links open as robots come into sensing range).
     #[arg(long, value_name = "N")]
@@ -375,8 +379,10 @@ fn drive(
         None => None,
     };
     let hop_grace = args.clock.clock()?.map_or(Duration::ZERO, |c| c.skew());
+    let safety = args.safety.stage(args.robot.config());
     let hood = Neighbourhood::new(Box::new(radio), Duration::from_micros(args.hop_deadline_us))
-        .with_first_hop_grace(hop_grace);
+        .with_first_hop_grace(hop_grace)
+        .with_lost_links(safety.lost_link_steps());
     let mut robot = Robot {
         id: args.id,
         sensor,
@@ -384,6 +390,7 @@ fn drive(
         policy,
         hood,
         config: args.robot.config(),
+        safety,
         slow: args.slow_us.map(Duration::from_micros),
         weights,
         decisions,

@@ -13,6 +13,9 @@ pub struct RobotConfigArgs {
     /// How far the robot-detecting sensor reaches (r_s).
     #[arg(long, default_value_t = RobotConfig::PAPER.sensing_range, value_parser = positive)]
     pub sensing_range: f32,
+    /// How far the robot knows other robots' positions for the safety layer (r_p).
+    #[arg(long, default_value_t = RobotConfig::PAPER.proximity_range, value_parser = positive)]
+    pub proximity_range: f32,
     /// Cells a moving primitive flies (d_m).
     #[arg(long, default_value_t = RobotConfig::PAPER.geometry.move_length)]
     pub move_length: u32,
@@ -45,13 +48,15 @@ impl RobotConfigArgs {
             },
             sensing_range: self.sensing_range,
             communication_range: self.communication_range,
+            proximity_range: self.proximity_range,
         }
     }
 
     /// The flags these arguments own, which nothing else may pass to a robot.
-    pub const FLAGS: [&'static str; 6] = [
+    pub const FLAGS: [&'static str; 7] = [
         "--communication-range",
         "--sensing-range",
+        "--proximity-range",
         "--move-length",
         "--half-width",
         "--area-width",
@@ -64,6 +69,7 @@ impl RobotConfigArgs {
         RobotConfigArgs {
             communication_range: config.communication_range,
             sensing_range: config.sensing_range,
+            proximity_range: config.proximity_range,
             move_length: g.move_length,
             half_width: g.half_width,
             area_width: g.grid.width,
@@ -76,6 +82,7 @@ impl RobotConfigArgs {
         let values = [
             self.communication_range.to_string(),
             self.sensing_range.to_string(),
+            self.proximity_range.to_string(),
             self.move_length.to_string(),
             self.half_width.to_string(),
             self.area_width.to_string(),
@@ -110,6 +117,7 @@ mod tests {
         let config = RobotConfig {
             sensing_range: 25.5,
             communication_range: 7.25,
+            proximity_range: 48.5,
             ..RobotConfig::paper(Grid::new(223, 150))
         };
         let args = RobotConfigArgs::args_of(&config);

@@ -3,5 +3,6 @@
 
 mod bad_sensor_data;
 mod exit_codes;
+mod safety;
 mod weights_without_world;
 mod zenoh_radio;

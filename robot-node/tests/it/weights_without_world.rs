@@ -48,6 +48,7 @@ fn versions(push: PushedWeights, key: Option<models::signing::TeamPublicKey>) ->
         policy,
         hood: Neighbourhood::new(Box::new(net.radio(0)), Duration::from_millis(1)),
         config: RobotConfig::PAPER,
+        safety: robot_node::SafetyStage::off(RobotConfig::PAPER),
         slow: None,
         weights: Some(Box::new(OnePush(Some(push)))),
         decisions: None,

@@ -35,6 +35,7 @@ fn decide_in_threads(
                         policy: policy(config),
                         hood: Neighbourhood::new(Box::new(radio), Duration::from_secs(10)),
                         config,
+                        safety: robot_node::SafetyStage::off(config),
                         slow: None,
                         weights: None,
                         decisions: None,

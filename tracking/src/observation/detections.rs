@@ -50,6 +50,11 @@ pub struct Reading {
     /// keeps its active weights); absent from a sensor log line then.
     #[serde(default, skip_serializing_if = "is_no_version")]
     pub weights_version: u32,
+    /// The step the detections were acquired at, when the sensor says it differs from their
+    /// step (a sensor that holds its last sample, a topic that stopped): what the safety
+    /// layer's stale rule judges. `None`: acquired at their step (absent from a log line).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acquired_step: Option<u64>,
 }
 
 fn is_no_version(v: &u32) -> bool {
@@ -81,18 +86,15 @@ impl Detections {
             Vector2::new(cell.x as f32, cell.y as f32)
         };
         let range2 = config.sensing_range * config.sensing_range;
-        let robots = self
-            .robots
-            .iter()
-            .filter(|r| {
-                let inside = r.offset.norm_squared() <= range2;
-                if !inside {
-                    repairs.push(Repair::RobotOutOfRange { id: r.id });
-                }
-                inside
-            })
-            .copied()
-            .collect();
+        let far2 = config.proximity_range.max(config.sensing_range).powi(2);
+        let (mut robots, mut far) = (Vec::new(), Vec::new());
+        for r in &self.robots {
+            match r.offset.norm_squared() {
+                d2 if d2 <= range2 => robots.push(*r),
+                d2 if d2 <= far2 => far.push(*r),
+                _ => repairs.push(Repair::RobotOutOfRange { id: r.id }),
+            }
+        }
         let reach = reach(geometry);
         let sweeps = Primitive::ALL.map(|p| geometry.sweep(cell, p));
         let targets = self
@@ -119,7 +121,9 @@ impl Detections {
         let observation = Observation {
             step: self.step,
             robot: self.robot,
+            pose: cell,
             robots,
+            far,
             targets,
         };
         (observation, repairs)
@@ -241,6 +245,10 @@ mod tests {
             },
             SensedRobot {
                 id: 2,
+                offset: Vector2::new(50.0, 4.0),
+            },
+            SensedRobot {
+                id: 3,
                 offset: Vector2::new(30.0, 4.0),
             },
         ];
@@ -254,6 +262,8 @@ mod tests {
             ]
         );
         assert_eq!(obs.robots.len(), 1);
+        // Beyond r_s but within the proximity range: the safety layer's, not the policy's.
+        assert_eq!(obs.far.iter().map(|r| r.id).collect::<Vec<_>>(), [3]);
         assert_eq!(obs.targets.iter().map(|t| t.id).collect::<Vec<_>>(), [4]);
     }
 }

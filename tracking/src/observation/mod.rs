@@ -15,7 +15,7 @@ pub use detections::{DetectedTarget, Detections, Reading};
 pub use validate::{ObservationGuard, Rejected, Repair};
 
 use crate::graph::in_range;
-use crate::{Primitive, RobotId, TargetId};
+use crate::{Cell, Primitive, RobotId, TargetId};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
@@ -50,8 +50,16 @@ impl SensedTarget {
 pub struct Observation {
     pub step: u64,
     pub robot: RobotId,
-    /// Robots within sensing range, the observer excluded.
+    /// The robot's own cell (its pose, moved onto the area if it was off it): what the
+    /// safety rules check moves from. The features use only relative positions.
+    #[serde(default)]
+    pub pose: Cell,
+    /// Robots within sensing range, the observer excluded: the policy's view.
     pub robots: Vec<SensedRobot>,
+    /// Robots beyond sensing range but within the proximity range: what the safety layer
+    /// keeps clear of, never the policy's input.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub far: Vec<SensedRobot>,
     /// Targets that at least one primitive would cover.
     pub targets: Vec<SensedTarget>,
 }

@@ -23,7 +23,7 @@ pub enum Repair {
     NonFiniteRobot { id: RobotId },
     #[error("sensed robot {id} is the observer itself or repeated: dropped")]
     DuplicateRobot { id: RobotId },
-    #[error("sensed robot {id} is beyond sensing range: dropped")]
+    #[error("sensed robot {id} is beyond the proximity range: dropped")]
     RobotOutOfRange { id: RobotId },
     #[error("target {id} has a non-finite offset: dropped")]
     NonFiniteTarget { id: TargetId },

@@ -4,7 +4,7 @@ use super::{Discarded, Message, same_run};
 use crate::payload::WireAction;
 use std::time::Duration;
 use tracking::observation::Repair;
-use tracking::{ActionReport, MessagesSent, Primitive};
+use tracking::{ActionReport, MessagesSent, Primitive, Rules};
 
 impl Message for ActionReport {
     type Payload = WireAction;
@@ -15,6 +15,7 @@ impl Message for ActionReport {
             step: self.step,
             robot: self.robot,
             primitive: self.primitive as u8,
+            safety: self.safety.bits(),
             decision_ns: nanos(self.decision),
             compute_ns: nanos(self.compute),
             wait_ns: nanos(self.wait),
@@ -33,7 +34,8 @@ impl Message for ActionReport {
         Vec::new()
     }
 
-    /// A primitive index that names no primitive is malformed: the robot answered, but
+    /// A primitive index that names no primitive, or a safety bit that names no rule, is
+    /// malformed: the robot answered, but
     /// nothing in its answer says how it moves (the crate's one rule for a bad field).
     fn from_payload(wire: &WireAction, run: u64) -> Result<ActionReport, Discarded> {
         same_run(run, wire.run)?;
@@ -43,10 +45,17 @@ impl Message for ActionReport {
                 wire.robot, wire.step, wire.primitive
             ))
         })?;
+        let safety = Rules::from_bits(wire.safety).ok_or_else(|| {
+            Discarded::Malformed(format!(
+                "robot {}'s action at step {} names safety rules {:#04x}",
+                wire.robot, wire.step, wire.safety
+            ))
+        })?;
         Ok(ActionReport {
             step: wire.step,
             robot: wire.robot,
             primitive,
+            safety,
             decision: Duration::from_nanos(wire.decision_ns),
             compute: Duration::from_nanos(wire.compute_ns),
             wait: Duration::from_nanos(wire.wait_ns),
@@ -91,10 +100,13 @@ mod tests {
                 network_dropped: 1,
                 network_bytes: 640,
             },
+            safety: "geofence,separation".parse().unwrap(),
             ..ActionReport::of(5, 6, Primitive::Left)
         };
-        let wire = report.payload(11);
+        let mut wire = report.payload(11);
         assert_eq!(ActionReport::from_payload(&wire, 11).unwrap(), report);
         assert!(ActionReport::from_payload(&wire, 12).is_err());
+        wire.safety = 0x80;
+        assert!(ActionReport::from_payload(&wire, 11).is_err());
     }
 }

@@ -51,9 +51,11 @@ impl Message for Reading {
                 })
                 .collect(),
         };
+        // world-sim, the one sender of readings, senses at the step it numbers.
         Ok(Reading {
             detections,
             weights_version: wire.weights_version,
+            acquired_step: None,
         })
     }
 }
@@ -167,6 +169,7 @@ mod tests {
                     .collect(),
             },
             weights_version: 3,
+            acquired_step: None,
         }
     }
 

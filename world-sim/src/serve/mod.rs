@@ -268,6 +268,7 @@ fn play_step(
         .iter()
         .map(|s| s.map_or(Primitive::Stay, |r| r.action.primitive))
         .collect();
+    let truth = world.safety_truth(&actions);
     let line = StepRecord {
         step,
         covered: table.objective(&actions),
@@ -299,8 +300,12 @@ fn play_step(
                 staged_version: r.action.staged_version,
                 rejected_version: r.action.rejected_version,
                 sent: r.action.sent,
+                safety: r.action.safety.iter().collect(),
             })
             .collect(),
+        closest_robots: truth.closest_robots,
+        too_close: truth.too_close,
+        outside: truth.outside,
         actions: actions.iter().map(|&p| p as u8).collect(),
         time_unix_ns,
         world: Some(world.snapshot()),

@@ -72,6 +72,8 @@ pub fn instance(rng: &mut impl Rng, n: usize, side: u32, density: f64) -> Instan
             Observation {
                 step: 0,
                 robot: i as u32,
+                pose: tracking::Cell::default(),
+                far: Vec::new(),
                 robots: sensed,
                 targets: seen,
             }

@@ -351,7 +351,13 @@ pub fn check_against_planner(lines: &[StepRecord], robots: usize, seed: u64) -> 
             .iter()
             .map(|&a| Primitive::from_index(a as usize).unwrap())
             .collect();
-        assert_eq!(actions, decent(&table, &graph), "step {}", line.step);
+        let chosen = decent(&table, &graph);
+        assert_eq!(
+            actions,
+            steered(world, line.step, &chosen, None),
+            "step {}",
+            line.step
+        );
         assert_eq!(line.covered, table.objective(&actions));
         episode.advance(&actions);
     }
@@ -361,6 +367,28 @@ pub fn check_against_planner(lines: &[StepRecord], robots: usize, seed: u64) -> 
 pub fn assert_no_files(run: &RunName) {
     let left = leftover_files(run).unwrap();
     assert!(left.is_empty(), "leftover iceoryx2 files: {left:?}");
+}
+
+/// What the robots fly for the team's choices `chosen` (with the network's `logits`, if it
+/// has them) on `world` at `step`: each through the safety layer's geometric rules with the
+/// scenario's parameters, as every robot-node runs them by default (docs/safety.md).
+pub fn steered(
+    world: &world_sim::World,
+    step: u64,
+    chosen: &[Primitive],
+    logits: Option<&[[f32; 5]]>,
+) -> Vec<Primitive> {
+    world
+        .observations(step)
+        .iter()
+        .zip(chosen)
+        .enumerate()
+        .map(|(i, (obs, &choice))| {
+            let scores = logits.map(|l| &l[i]);
+            let rules = tracking::Rules::ALL;
+            tracking::safety::steer(rules, &world.safety, &world.robot, obs, choice, scores).0
+        })
+        .collect()
 }
 
 /// The batched forward of `bundle` on every robot's observation of `world`: `[N][5]` logits.
@@ -450,10 +478,18 @@ pub fn assert_bundle_matches_batched(
             .map(|&a| Primitive::from_index(a as usize).unwrap())
             .collect();
         let batched: Vec<Primitive> = expected.iter().map(|l| models::argmax(l)).collect();
-        assert_eq!(actions, batched, "step {}", line.step);
+        let flown = steered(world, line.step, &batched, Some(&expected));
+        assert_eq!(actions, flown, "step {}", line.step);
         for (i, robot) in logged.iter().enumerate() {
             let d = &robot[line.step as usize];
             assert_eq!(d["step"], line.step);
+            // The policy's own choice is the batched forward's; the safety layer's is above.
+            assert_eq!(
+                d["primitive"],
+                batched[i].index(),
+                "step {} robot {i}",
+                line.step
+            );
             for (k, want) in expected[i].iter().enumerate() {
                 let got = d["logits"][k].as_f64().expect("a finite logit") as f32;
                 let gap = (got - want).abs();

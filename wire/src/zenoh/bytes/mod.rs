@@ -85,6 +85,7 @@ mod tests {
                 }],
             },
             weights_version: 3,
+            acquired_step: None,
         }
     }
 

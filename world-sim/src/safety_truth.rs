@@ -1,0 +1,81 @@
+//! What the safety layer is judged by: the world's truth after a step's moves, as no robot
+//! can see it (the smallest distance between two robots, the pairs closer than the minimum
+//! separation, the robots whose move left the geofence).
+
+use crate::world::World;
+use tracking::safety::{fence, keeps_to_fence};
+use tracking::{Cell, Primitive};
+
+/// The world's safety truth after one step's moves.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SafetyTruth {
+    /// The smallest distance between two robots, in cells (`None`: fewer than two).
+    pub closest_robots: Option<f32>,
+    /// Pairs of robots closer than the minimum separation.
+    pub too_close: u32,
+    /// Robots whose move left the geofence.
+    pub outside: u32,
+}
+
+impl World {
+    /// The truth after the robots fly `actions` from where they are now.
+    pub fn safety_truth(&self, actions: &[Primitive]) -> SafetyTruth {
+        let geometry = &self.robot.geometry;
+        let area = fence(geometry, self.safety.geofence_margin);
+        let outside = self
+            .robots
+            .iter()
+            .zip(actions)
+            .filter(|&(&at, &p)| !keeps_to_fence(geometry, area, at, p))
+            .count() as u32;
+        let ends: Vec<Cell> = self
+            .robots
+            .iter()
+            .zip(actions)
+            .map(|(&at, &p)| geometry.destination(at, p))
+            .collect();
+        let min2 = i64::from(self.safety.min_separation).pow(2);
+        let mut closest: Option<i64> = None;
+        let mut too_close = 0;
+        for (i, a) in ends.iter().enumerate() {
+            for b in &ends[i + 1..] {
+                let d2 = a.distance_squared(*b);
+                closest = Some(closest.map_or(d2, |c| c.min(d2)));
+                too_close += u32::from(d2 < min2);
+            }
+        }
+        SafetyTruth {
+            closest_robots: closest.map(|d2| (d2 as f64).sqrt() as f32),
+            too_close,
+            outside,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::scenario::Scenario;
+    use crate::world::World;
+    use tracking::{Cell, Geometry, Grid, Primitive};
+
+    #[test]
+    fn truth_counts_close_pairs_and_moves_out_of_the_fence() {
+        let scenario = Scenario::resolve("paper").unwrap();
+        let geometry = Geometry {
+            grid: Grid::new(100, 100),
+            ..scenario.robot_config(20).geometry
+        };
+        let robots = vec![Cell::new(10, 10), Cell::new(30, 10), Cell::new(95, 50)];
+        let world = World::from_positions(&scenario, geometry, robots, Vec::new());
+        // Robot 0 flies right onto robot 1's cell, robot 1 stays, and robot 2 flies out of
+        // the area's right edge.
+        let actions = [Primitive::Right, Primitive::Stay, Primitive::Right];
+        let truth = world.safety_truth(&actions);
+        assert_eq!(truth.too_close, 1);
+        assert_eq!(truth.closest_robots, Some(0.0));
+        assert_eq!(truth.outside, 1);
+        let apart = world.safety_truth(&[Primitive::Stay; 3]);
+        assert_eq!((apart.too_close, apart.outside), (0, 0));
+        assert_eq!(apart.closest_robots, Some(20.0));
+    }
+}
