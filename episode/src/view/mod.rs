@@ -252,6 +252,34 @@ impl StepView {
                 ),
             ));
         }
+        let overridden: Vec<String> = step
+            .robots
+            .iter()
+            .filter(|r| !r.safety.is_empty())
+            .map(|r| {
+                let rules: Vec<&str> = r.safety.iter().map(|rule| rule.name()).collect();
+                format!("robot {} ({})", r.id, rules.join(", "))
+            })
+            .collect();
+        if !overridden.is_empty() {
+            events.push((
+                Level::Info,
+                format!(
+                    "step {s}: the safety layer chose for {}",
+                    overridden.join("; ")
+                ),
+            ));
+        }
+        if step.too_close > 0 || step.outside > 0 {
+            events.push((
+                Level::Error,
+                format!(
+                    "step {s}: {} pairs of robots closer than the minimum separation, {} robots \
+                     out of the geofence",
+                    step.too_close, step.outside
+                ),
+            ));
+        }
         let before = self.weights_version.replace(step.weights_version);
         if before.is_some_and(|v| v != step.weights_version) {
             events.push((
@@ -291,4 +319,36 @@ fn protobuf(message: &impl Encode) -> Vec<u8> {
 
 fn json(message: &impl Serialize) -> Vec<u8> {
     serde_json::to_vec(message).unwrap_or_else(|_| unreachable!("plain structs serialize"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn safety_overrides_and_violations_reach_the_log() {
+        let step: StepRecord = serde_json::from_value(serde_json::json!({
+            "step": 3, "covered": 1, "greedy_covered": 1, "missing": [], "late": 0,
+            "team_latency_us": 1.0, "actions": [0, 0, 0], "too_close": 1,
+            "robots": [
+                {"id": 0, "decision_us": 1.0, "compute_us": 1.0, "wait_us": 0.0,
+                 "weights_version": 1, "neighbours": 0, "missed": 0},
+                {"id": 2, "decision_us": 1.0, "compute_us": 1.0, "wait_us": 0.0,
+                 "weights_version": 1, "neighbours": 0, "missed": 0,
+                 "safety": ["geofence", "separation"]}
+            ]
+        }))
+        .unwrap();
+        let events = StepView::default().events(&step);
+        let texts: Vec<&str> = events.iter().map(|(_, t)| t.as_str()).collect();
+        assert_eq!(
+            texts,
+            [
+                "step 3: the safety layer chose for robot 2 (geofence, separation)",
+                "step 3: 1 pairs of robots closer than the minimum separation, 0 robots out of \
+                 the geofence"
+            ]
+        );
+        assert_eq!(events[1].0, Level::Error);
+    }
 }

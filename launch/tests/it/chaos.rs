@@ -5,7 +5,8 @@
 //! happens, and is checked, on every run, CI's short one included. Afterwards: every step
 //! played and recorded, each killed robot back within 2 steps of its death, every valid push
 //! adopted by the whole team (respawned robots included), every corrupt push rejected, no
-//! process or iceoryx2 file left, and memory flat (no process that lived through the run
+//! robot out of the area and no two too close (the safety layer), no process or iceoryx2
+//! file left, and memory flat (no process that lived through the run
 //! gained more private memory than a bound a per-step leak would cross).
 //!
 //! CI runs the short version. The documented one (`docs/reliability.md`):
@@ -202,6 +203,11 @@ fn a_team_under_chaos_plays_every_step_and_recovers() {
     assert!(lines.iter().enumerate().all(|(i, l)| l["step"] == i as u64));
     let report: Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
     assert_eq!(report["end"], "completed");
+    // Through kills, stops and pushes, the safety layer (on by default) held: world-sim's
+    // truth has no robot out of the area and no two closer than the minimum separation.
+    let safety = &report["safety"];
+    assert_eq!(safety["outside"], 0, "{safety}");
+    assert_eq!(safety["too_close_pairs"], 0, "{safety}");
     let answered = |step: usize, robot: u32| {
         lines[step]["robots"]
             .as_array()

@@ -12,4 +12,5 @@ mod memory_soak;
 mod namespaces;
 mod processes;
 mod record_and_figures;
+mod safety;
 mod sensor_logs;

@@ -53,14 +53,29 @@ fn an_mcap_record_has_the_runs_steps_and_its_report_draws() {
     let bytes = std::fs::read(&mcap_path).unwrap();
     let mut counts = BTreeMap::<String, u64>::new();
     let mut covered = 0;
+    // The steps in which the safety layer chose for a robot: each says so on /log.
+    let mut overridden = std::collections::BTreeSet::new();
     for message in mcap::MessageStream::new(&bytes).unwrap() {
         let message = message.unwrap();
         *counts.entry(message.channel.topic.clone()).or_default() += 1;
-        if message.channel.topic == "/step" {
-            let step: serde_json::Value = serde_json::from_slice(&message.data).unwrap();
-            covered += step["covered"].as_u64().unwrap();
+        let value: serde_json::Value = match message.channel.topic.as_str() {
+            "/step" | "/robot" => serde_json::from_slice(&message.data).unwrap(),
+            _ => continue,
+        };
+        match message.channel.topic.as_str() {
+            "/step" => covered += value["covered"].as_u64().unwrap(),
+            _ if value["safety"].is_array() => {
+                overridden.insert(value["step"].as_u64().unwrap());
+            }
+            _ => {}
         }
     }
+    let logged = counts.remove("/log").unwrap_or(0);
+    assert_eq!(
+        logged,
+        overridden.len() as u64,
+        "a /log line per step the layer chose"
+    );
     let decisions: u64 = report["per_robot"]
         .as_array()
         .unwrap()
