@@ -77,11 +77,7 @@ impl Machines {
                     "ip addr add {address}/24 dev eth0 && ip link set eth0 up && ip link set lo up"
                 ),
             )?;
-            enter(
-                &pid,
-                &["--mount"],
-                "mount -t tmpfs tmpfs /dev/shm && mount -t tmpfs tmpfs /tmp",
-            )?;
+            enter(&pid, &["--mount"], &private_dirs_script())?;
         }
         Ok(machines)
     }
@@ -108,7 +104,8 @@ impl Machines {
         enter(&pid, &["--net"], &format!("ip link set eth0 {state}")).unwrap();
     }
 
-    /// What is in `machine`'s `/dev/shm` and `/tmp`.
+    /// What is in `machine`'s `/dev/shm` and `/tmp`, but for the folders that bring this
+    /// host's build in (see [`private_dirs_script`]).
     fn files(&self, machine: usize) -> String {
         let pid = self.machines[machine].holder.id().to_string();
         let out = Command::new("nsenter")
@@ -122,11 +119,17 @@ impl Machines {
                 "/tmp",
                 "-mindepth",
                 "1",
+                "-xdev",
             ])
             .output()
             .expect("find runs in the machine");
         assert!(out.status.success(), "{out:?}");
-        String::from_utf8_lossy(&out.stdout).into_owned()
+        let build = build_dir();
+        String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .filter(|line| !build.starts_with(line))
+            .map(|line| format!("{line}\n"))
+            .collect()
     }
 }
 
@@ -174,6 +177,33 @@ fn hold(kinds: &[&str]) -> Result<Child, String> {
 }
 
 /// Runs `script` in the namespaces `kinds` of process `pid`.
+/// The folder that holds both the binary the machines run and the tests' scratch folders
+/// (the build's target folder).
+fn build_dir() -> &'static Path {
+    Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .ancestors()
+        .find(|dir| Path::new(HOST).starts_with(dir))
+        .expect("the binary and the scratch folders share the root at least")
+}
+
+/// The shell script that gives a machine its own `/dev/shm` and `/tmp`. A build under
+/// `/tmp` (a checkout there, as CI's may be) stays reachable at its path: its target folder
+/// (the binary, the records' scratch folders) is held in the new `/dev/shm` while `/tmp` is
+/// replaced, then mounted back at its place; the folders that leads to are the only ones
+/// [`Machines::files`] leaves out.
+fn private_dirs_script() -> String {
+    let bin = build_dir().display().to_string();
+    if !build_dir().starts_with("/tmp") {
+        return "mount -t tmpfs tmpfs /dev/shm && mount -t tmpfs tmpfs /tmp".to_owned();
+    }
+    format!(
+        "set -e; mount -t tmpfs tmpfs /dev/shm; mkdir /dev/shm/.build; \
+         mount --bind '{bin}' /dev/shm/.build; mount -t tmpfs tmpfs /tmp; \
+         mkdir -p '{bin}'; mount --bind /dev/shm/.build '{bin}'; \
+         umount /dev/shm/.build; rmdir /dev/shm/.build"
+    )
+}
+
 fn enter(pid: &str, kinds: &[&str], script: &str) -> Result<(), String> {
     let args: Vec<&str> = ["-t", pid]
         .into_iter()
