@@ -12,7 +12,9 @@ BIN=$(cd "${1:-target/release}" && pwd)
 ROBOTS=${2:-10}
 STEPS=${3:-200}
 REPEATS=${4:-5}
-WORK=$(mktemp -d /tmp/tls-latency.XXXXXX)
+# Not under /tmp: each machine mounts its own /tmp, and the certificates and records must
+# be seen from every machine and from here.
+WORK=$(mktemp -d /var/tmp/tls-latency.XXXXXX)
 HOLDERS=()
 cleanup() {
   for pid in "${HOLDERS[@]}"; do kill "$pid" 2>/dev/null || true; done
@@ -36,7 +38,9 @@ B=${HOLDERS[-1]}
 ip link add eth0 netns "$A" type veth peer name eth0 netns "$B"
 nsenter -t "$A" --net sh -c 'ip addr add 10.77.0.1/24 dev eth0 && ip link set eth0 up && ip link set lo up'
 nsenter -t "$B" --net sh -c 'ip addr add 10.77.0.2/24 dev eth0 && ip link set eth0 up && ip link set lo up'
-on() { local pid=$1; shift; nsenter -t "$pid" --net --mount -- "$@"; }
+# Runs a command on a machine, in the background only: the subshell becomes the command
+# (exec), so that `$!` is its pid and a signal sent to it reaches it.
+on() { local pid=$1; shift; exec nsenter -t "$pid" --net --mount -- "$@"; }
 
 "$BIN/launch" certs --out "$WORK/certs" --machine a=10.77.0.1 --machine b=10.77.0.2 > /dev/null
 FLAGS=$("$BIN/launch" robot-flags --robots "$ROBOTS")
