@@ -32,12 +32,12 @@ impl Actuator for Vec<ActionReport> {
     }
 }
 
-/// Writes one JSON line per action.
+/// Writes one JSON line per action, with the safety rules that chose it if any did.
 pub struct JsonLinesActuator<W>(pub W);
 
 impl<W: Write> Actuator for JsonLinesActuator<W> {
     fn act(&mut self, r: &ActionReport) -> Result<(), ActuatorError> {
-        let line = serde_json::json!({
+        let mut line = serde_json::json!({
             "step": r.step,
             "robot": r.robot,
             "primitive": r.primitive.index(),
@@ -46,6 +46,10 @@ impl<W: Write> Actuator for JsonLinesActuator<W> {
             "wait_us": micros(r.wait),
             "weights_version": r.weights_version,
         });
+        if !r.safety.is_empty() {
+            let rules: Vec<&str> = r.safety.iter().map(|rule| rule.name()).collect();
+            line["safety"] = rules.into();
+        }
         writeln!(self.0, "{line}")?;
         self.0.flush()?;
         Ok(())
