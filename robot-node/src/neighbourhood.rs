@@ -228,7 +228,6 @@ impl Neighbourhood {
             }
             self.inbox = inbox;
         }
-        self.links.heard |= !got.is_empty();
         for id in expected {
             if got.iter().any(|m| m.sender() == id) {
                 self.heard.insert(id);
@@ -246,7 +245,9 @@ impl Neighbourhood {
         Ok(got)
     }
 
-    /// Files `m` as current (for `tag`), early, or late.
+    /// Files `m` as current (for `tag`), early, or late. Any message from a neighbour, late
+    /// or early, shows its link alive: a robot deciding alone, which waits for nobody, may
+    /// well hear its neighbours only after their exchange is over.
     fn sort(
         &mut self,
         m: NeighbourMessage,
@@ -254,6 +255,7 @@ impl Neighbourhood {
         expected: &[RobotId],
         got: &mut Vec<NeighbourMessage>,
     ) {
+        self.links.heard = true;
         let t = m.tag();
         if t == tag {
             let sender = m.sender();

@@ -8,6 +8,7 @@
 
 use crate::policy::Decision;
 use std::time::Duration;
+use tracking::safety::separation::meeting_range;
 use tracking::safety::steer;
 use tracking::{Observation, Primitive, RobotConfig, Rule, Rules, SafetyConfig};
 
@@ -49,6 +50,17 @@ impl SafetyStage {
         robot: RobotConfig,
         deadline: Duration,
     ) -> SafetyStage {
+        let meeting = meeting_range(&robot.geometry, config.min_separation);
+        if rules.contains(Rule::Separation)
+            && config.min_separation > 0
+            && robot.proximity_range < meeting
+        {
+            tracing::warn!(
+                "the proximity range {} is under the {meeting} cells within which robots can \
+                 meet this step: separation is not guaranteed",
+                robot.proximity_range
+            );
+        }
         SafetyStage {
             rules,
             config,

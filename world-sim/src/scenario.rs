@@ -164,7 +164,32 @@ impl Scenario {
         };
         self.validate_map().map_err(|(k, p)| invalid(k, p))?;
         self.validate_targets().map_err(|(k, p)| invalid(k, p))?;
-        self.validate_robots().map_err(|(k, p)| invalid(k, p))
+        self.validate_robots().map_err(|(k, p)| invalid(k, p))?;
+        self.validate_safety().map_err(|(k, p)| invalid(k, p))
+    }
+
+    /// The key and the problem of an invalid `[safety]`: the separation rule holds only if
+    /// a robot knows every robot that could meet it this step.
+    fn validate_safety(&self) -> Result<(), (&'static str, String)> {
+        let s = &self.safety;
+        if s.lost_link_steps == 0 {
+            return Err((
+                "safety.lost_link_steps",
+                "must be at least 1, got 0".to_owned(),
+            ));
+        }
+        let r = &self.robots;
+        let meeting = 2.0 * r.move_length as f32 + s.min_separation as f32;
+        match r.proximity_range {
+            Some(p) if s.min_separation > 0 && p < meeting => Err((
+                "robots.proximity_range",
+                format!(
+                    "must be at least two moves and the minimum separation ({meeting}) for the \
+                     separation rule to hold, got {p} (safety.min_separation = 0 turns the rule off)"
+                ),
+            )),
+            _ => Ok(()),
+        }
     }
 
     /// The key and the problem of an invalid `[map]`.
@@ -377,6 +402,24 @@ mod tests {
         let text = PRESETS[0].1.replace("speed = 1", "speed = 1\nsped = 2");
         let err = Scenario::parse(&text, "my.toml").unwrap_err().to_string();
         assert!(err.contains("my.toml") && err.contains("sped"), "{err}");
+    }
+
+    #[test]
+    fn a_proximity_range_too_short_for_the_separation_rule_is_refused() {
+        let robots = "communication_range = 10.0";
+        let short = PRESETS[0]
+            .1
+            .replace(robots, &format!("{robots}\nproximity_range = 30.0"));
+        let err = Scenario::parse(&short, "my.toml").unwrap_err().to_string();
+        assert!(
+            err.contains("robots.proximity_range") && err.contains("42"),
+            "{err}"
+        );
+        let off = format!("{short}\n[safety]\nmin_separation = 0\n");
+        assert!(Scenario::parse(&off, "my.toml").is_ok());
+        let never = format!("{}\n[safety]\nlost_link_steps = 0\n", PRESETS[0].1);
+        let err = Scenario::parse(&never, "my.toml").unwrap_err().to_string();
+        assert!(err.contains("safety.lost_link_steps"), "{err}");
     }
 
     #[test]

@@ -45,7 +45,7 @@ impl World {
     /// as many draws (a map too small for its team); check with [`World::try_generate`].
     pub fn generate(scenario: &Scenario, robots: usize, rng: &mut impl Rng) -> World {
         World::try_generate(scenario, robots, rng)
-            .expect("a linked instance within the redraw limit")
+            .expect("a linked instance with its robots apart within the redraw limit")
     }
 
     /// A random instance, or `None` if `require_link` or the separation cannot be met within

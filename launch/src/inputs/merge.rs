@@ -207,10 +207,13 @@ fn replay(
     }))
 }
 
-/// Whether a robot argument is one of the flags the scenario sets for every robot.
+/// Whether a robot argument is one of the flags the scenario sets for every robot: its
+/// geometry and ranges, and the safety layer's rules and parameters (one robot without the
+/// separation rule breaks the premise every other robot's rule relies on).
 fn owned_flag(arg: &str) -> bool {
     let flag = arg.split('=').next().unwrap_or(arg);
     robot_node::cli::RobotConfigArgs::FLAGS.contains(&flag)
+        || robot_node::cli::SafetyArgs::FLAGS.contains(&flag)
 }
 
 #[cfg(test)]
@@ -299,13 +302,15 @@ mod tests {
 
     #[test]
     fn a_robot_cannot_override_what_the_scenario_sets() {
-        let file = LaunchFile::parse(
-            "[[robot]]\nid = 1\nargs = [\"--communication-range=30\"]\n",
-            "team.toml",
-        )
-        .unwrap();
-        let e = merge(&args(&[]), file).unwrap_err();
-        assert!(matches!(e, ConfigError::ScenarioFlag { id: 1, .. }), "{e}");
+        for flag in ["--communication-range=30", "--safety", "--min-separation=0"] {
+            let text = format!("[[robot]]\nid = 1\nargs = [\"{flag}\", \"off\"]\n");
+            let file = LaunchFile::parse(&text, "team.toml").unwrap();
+            let e = merge(&args(&[]), file).unwrap_err();
+            assert!(
+                matches!(e, ConfigError::ScenarioFlag { id: 1, .. }),
+                "{flag}: {e}"
+            );
+        }
     }
 
     #[test]

@@ -30,6 +30,15 @@ pub struct SafetyArgs {
 }
 
 impl SafetyArgs {
+    /// The flags the team shares: what one robot may not set apart from the others.
+    pub const FLAGS: [&'static str; 5] = [
+        "--safety",
+        "--geofence-margin",
+        "--min-separation",
+        "--stale-steps",
+        "--lost-link-steps",
+    ];
+
     /// The parameters the flags give.
     pub fn config(&self) -> SafetyConfig {
         SafetyConfig {

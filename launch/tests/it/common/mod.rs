@@ -358,6 +358,11 @@ pub fn check_against_planner(lines: &[StepRecord], robots: usize, seed: u64) -> 
             "step {}",
             line.step
         );
+        // Where no rule acted, the flown primitive is the policy's own choice.
+        for robot in line.robots.iter().filter(|r| r.safety.is_empty()) {
+            let i = robot.id as usize;
+            assert_eq!(actions[i], chosen[i], "step {} robot {i}", line.step);
+        }
         assert_eq!(line.covered, table.objective(&actions));
         episode.advance(&actions);
     }
@@ -478,7 +483,16 @@ pub fn assert_bundle_matches_batched(
             .map(|&a| Primitive::from_index(a as usize).unwrap())
             .collect();
         let batched: Vec<Primitive> = expected.iter().map(|l| models::argmax(l)).collect();
-        let flown = steered(world, line.step, &batched, Some(&expected));
+        // The safety layer ranks the fallbacks by each robot's own logits (equal to the
+        // batched ones within 1e-4, checked below; a near tie could order them otherwise).
+        let own: Vec<[f32; 5]> = logged
+            .iter()
+            .map(|robot| {
+                let logits = &robot[line.step as usize]["logits"];
+                std::array::from_fn(|k| logits[k].as_f64().expect("a finite logit") as f32)
+            })
+            .collect();
+        let flown = steered(world, line.step, &batched, Some(&own));
         assert_eq!(actions, flown, "step {}", line.step);
         for (i, robot) in logged.iter().enumerate() {
             let d = &robot[line.step as usize];
