@@ -4,8 +4,9 @@
 //! [`Primitive`]s, the grid [`geometry`], the [`CoverageSet`]s a primitive sweeps, the
 //! [`Detections`] a robot's sensors report, the [`Observation`] a robot makes of them and
 //! their validation, the [`ActionReport`] a robot
-//! sends, the [`NeighbourMessage`]s neighbours exchange, the communication [`graph`], and the
-//! submodular [`planner`]s that choose one primitive per robot.
+//! sends, the [`NeighbourMessage`]s neighbours exchange, the communication [`graph`], the
+//! [`safety`] rules between a policy's choice and the motors, and the submodular
+//! [`planner`]s that choose one primitive per robot.
 //!
 //! The crate knows nothing about learning and nothing about transport: it is plain data and
 //! algorithms with no I/O, so that the simulator, the data set, the evaluation and the robot
