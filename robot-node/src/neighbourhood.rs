@@ -206,27 +206,15 @@ impl Neighbourhood {
         self.links.expected |= !expected.is_empty();
         if self.links.alone && got.len() < expected.len() {
             // Alone: what has arrived, without waiting.
-            self.inbox.clear();
-            self.radio.receive(Instant::now(), &mut self.inbox)?;
-            let inbox = std::mem::take(&mut self.inbox);
-            for m in inbox.iter().cloned() {
-                self.sort(m, tag, &expected, &mut got);
-            }
-            self.inbox = inbox;
+            self.receive(Instant::now(), tag, &expected, &mut got)?;
         }
         while !self.links.alone && got.len() < expected.len() {
             let now = Instant::now();
             if now >= deadline {
                 break;
             }
-            self.inbox.clear();
-            self.radio.receive(deadline, &mut self.inbox)?;
+            self.receive(deadline, tag, &expected, &mut got)?;
             self.timing.wait += now.elapsed();
-            let inbox = std::mem::take(&mut self.inbox);
-            for m in inbox.iter().cloned() {
-                self.sort(m, tag, &expected, &mut got);
-            }
-            self.inbox = inbox;
         }
         for id in expected {
             if got.iter().any(|m| m.sender() == id) {
@@ -243,6 +231,24 @@ impl Neighbourhood {
         }
         got.sort_by_key(NeighbourMessage::sender);
         Ok(got)
+    }
+
+    /// Takes what the radio has by `deadline` and files each message ([`Self::sort`]).
+    fn receive(
+        &mut self,
+        deadline: Instant,
+        tag: Tag,
+        expected: &[RobotId],
+        got: &mut Vec<NeighbourMessage>,
+    ) -> Result<(), RadioError> {
+        self.inbox.clear();
+        self.radio.receive(deadline, &mut self.inbox)?;
+        let inbox = std::mem::take(&mut self.inbox);
+        for m in inbox.iter().cloned() {
+            self.sort(m, tag, expected, got);
+        }
+        self.inbox = inbox;
+        Ok(())
     }
 
     /// Files `m` as current (for `tag`), early, or late. Any message from a neighbour, late

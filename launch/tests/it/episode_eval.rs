@@ -4,7 +4,6 @@
 use crate::common;
 
 use coordinator::eval::{GnnSetup, Trials, compare_policies};
-use serde_json::Value;
 use std::process::Command;
 use tracking::PolicyKind;
 
@@ -15,7 +14,8 @@ fn decent_played_in_process_covers_what_its_robot_processes_cover() {
     let report_path = dir.path().join("report.json");
     let record_path = dir.path().join("record.jsonl");
     let run = format!("episode-eval-{}", std::process::id());
-    let out = Command::new(env!("CARGO_BIN_EXE_launch"))
+    let mut launcher = Command::new(env!("CARGO_BIN_EXE_launch"));
+    launcher
         // The classical planners play in process as the paper defines them, without the
         // safety layer (docs/safety.md): so do the robots here.
         .args(["--policy", "decent", "--run", &run, "--safety", "off"])
@@ -28,15 +28,8 @@ fn decent_played_in_process_covers_what_its_robot_processes_cover() {
         .args(["--seed", &seed.to_string(), "--report"])
         .arg(&report_path)
         .arg("--record")
-        .arg(&record_path)
-        .env_remove("RUST_LOG")
-        .output()
-        .expect("the launcher runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+        .arg(&record_path);
+    let launched = common::run_for_report(&mut launcher, &report_path);
     let record = std::fs::read_to_string(&record_path).unwrap();
     assert_eq!(record.lines().count() as u64, steps, "every step recorded");
     // The in-process episode waits for nothing: the exact comparison below holds only if no
@@ -46,9 +39,6 @@ fn decent_played_in_process_covers_what_its_robot_processes_cover() {
         .map(|l| serde_json::from_str(l).expect("a record line"))
         .collect();
     common::assert_no_deadline_missed(&lines);
-    let launched: Value =
-        serde_json::from_str(&std::fs::read_to_string(&report_path).unwrap()).unwrap();
-
     let trials = Trials::Episodes { episodes: 1, steps };
     let report = compare_policies(
         "paper",

@@ -10,21 +10,14 @@ fn report(test: &str, rules: &str) -> Value {
     let run = format!("safety-{test}-{}", std::process::id());
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("report.json");
-    let out = Command::new(env!("CARGO_BIN_EXE_launch"))
+    let mut launcher = Command::new(env!("CARGO_BIN_EXE_launch"));
+    launcher
         .args([
             "--run", &run, "--robots", "12", "--steps", "150", "--seed", "4",
         ])
         .args(["--policy", "random", "--safety", rules, "--report"])
-        .arg(&path)
-        .env_remove("RUST_LOG")
-        .output()
-        .expect("the launcher runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
+        .arg(&path);
+    crate::common::run_for_report(&mut launcher, &path)
 }
 
 #[test]

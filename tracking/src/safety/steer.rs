@@ -20,7 +20,11 @@ pub fn steer(
     let mut acted = Rules::NONE;
     let geometry = &robot.geometry;
     let area = fence(geometry, config.geofence_margin);
-    let covered = obs.coverage_sets().map(|set| set.len());
+    // Targets covered per primitive rank the moves only of a policy without scores.
+    let covered = match logits {
+        Some(_) => [0; Primitive::COUNT],
+        None => Primitive::ALL.map(|p| obs.targets.iter().filter(|t| t.covered_by(p)).count()),
+    };
     let preferred: Vec<Primitive> = ranking(chosen, logits, covered)
         .into_iter()
         .filter(|&p| !rules.contains(Rule::Geofence) || keeps_to_fence(geometry, area, obs.pose, p))

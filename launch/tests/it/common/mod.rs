@@ -369,6 +369,21 @@ pub fn check_against_planner(lines: &[StepRecord], robots: usize, seed: u64) -> 
     linked
 }
 
+/// Runs `launcher` (whose `--report` is `report`) to its end, fails with its stderr unless
+/// it succeeded, and returns the report.
+pub fn run_for_report(launcher: &mut Command, report: &Path) -> serde_json::Value {
+    let out = launcher
+        .env_remove("RUST_LOG")
+        .output()
+        .expect("the launcher runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap()
+}
+
 pub fn assert_no_files(run: &RunName) {
     let left = leftover_files(run).unwrap();
     assert!(left.is_empty(), "leftover iceoryx2 files: {left:?}");
