@@ -43,6 +43,7 @@ mod gnn_inbox;
 mod hosts;
 mod payload;
 mod radio_wake;
+pub mod ros2;
 mod service;
 mod team_bundle;
 mod topic;
