@@ -24,6 +24,14 @@ impl<A: Actuator + ?Sized> Actuator for Box<A> {
     }
 }
 
+/// Both actuators, in order: a decision to the team's record and to the robot's motors.
+impl<A: Actuator, B: Actuator> Actuator for (A, B) {
+    fn act(&mut self, report: &ActionReport) -> Result<(), ActuatorError> {
+        self.0.act(report)?;
+        self.1.act(report)
+    }
+}
+
 /// Recording actuator: keeps every report.
 impl Actuator for Vec<ActionReport> {
     fn act(&mut self, report: &ActionReport) -> Result<(), ActuatorError> {

@@ -18,6 +18,8 @@
 //! - [`ipc`]: the iceoryx2 sensor, radio, actuator and weights inbox.
 //! - [`net`]: over zenoh, for a team spread over hosts: the radio to other hosts' robots,
 //!   and the sensor, actuator and weights inbox of a robot on another host than world-sim.
+//! - [`ros2`]: a robot inside a ROS 2 system: its pose and detections from ROS 2 topics, its
+//!   goal and diagnostics to them.
 //! - [`host_radio`]: iceoryx2 to the robot's own host, zenoh to the others, in one radio.
 //! - [`cli`]: the process's arguments and entry point, hostable by another binary.
 
@@ -31,6 +33,7 @@ pub mod net;
 pub mod policy;
 pub mod radio;
 pub mod robot;
+pub mod ros2;
 pub mod safety;
 pub mod sensor;
 pub mod team_clock;

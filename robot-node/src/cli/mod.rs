@@ -89,6 +89,8 @@ pub struct RobotArgs {
     pub zenoh: ZenohEndpoints,
     #[command(flatten)]
     pub faults: crate::net::LinkFaultArgs,
+    #[command(flatten)]
+    pub ros2: crate::ros2::Ros2Args,
 }
 
 /// Why a robot process could not run its episode.
@@ -238,6 +240,9 @@ fn play(args: &RobotArgs) -> Result<RunSummary, NodeError> {
             "the link faults (--link-loss, --link-delay-ms, --partition) act between hosts: they need --hosts above 1",
         ));
     }
+    if args.ros2.ros2 {
+        return ros2(args, policy);
+    }
     if args.clock.epoch_ms.is_some() && args.replay.is_none() {
         return Err(NodeError::ClockWithWorld);
     }
@@ -289,6 +294,41 @@ fn play(args: &RobotArgs) -> Result<RunSummary, NodeError> {
             )
         }
     }
+}
+
+/// Robot `args.id` as a ROS 2 node: readings from its ROS 2 topics on the team clock, each
+/// decision to the run's action service and to ROS 2, the team on this host's iceoryx2.
+fn ros2(args: &RobotArgs, policy: Box<dyn Policy>) -> Result<RunSummary, NodeError> {
+    let clock = args.clock.clock()?.ok_or(NodeError::Arguments(
+        "--ros2 numbers the steps with the team clock: it needs --clock-epoch-ms and --clock-period-ms",
+    ))?;
+    if args.replay.is_some() {
+        return Err(NodeError::Arguments(
+            "--ros2 and --replay are two sensors: give one",
+        ));
+    }
+    if args.hosts > 1 {
+        return Err(NodeError::Arguments(
+            "--ros2 runs the team on one host's iceoryx2: --hosts must be 1",
+        ));
+    }
+    if !args.zenoh.is_set() {
+        return Err(NodeError::Arguments(
+            "--ros2 meets ROS 2 on a zenoh network: give the router with --zenoh-connect (rmw_zenohd listens on tcp/localhost:7447)",
+        ));
+    }
+    let node = args.ros2.node(args.id).map_err(NodeError::Arguments)?;
+    let participant = wire::ros2::Participant::join(open_session(&args.zenoh)?, node)?;
+    let until_epoch = clock
+        .slot_start(0)
+        .and_then(|start| start.duration_since(std::time::SystemTime::now()).ok())
+        .unwrap_or_default();
+    let (sensor, to_ros) =
+        crate::ros2::connect(participant, args.id, args.robot.config(), &args.ros2, clock)?;
+    let links = links(args, policy.as_ref());
+    let (radio, to_team, live) =
+        ipc::connect_without_world(&args.run, args.id, links.as_ref(), until_epoch)?;
+    drive(args, sensor, radio, (to_team, to_ros), policy, Some(Box::new(live)))
 }
 
 /// Plays robot `args.id`'s sensor log `path`: on the team clock if one is given, else back

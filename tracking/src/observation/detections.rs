@@ -137,7 +137,7 @@ pub fn reach(geometry: &Geometry) -> f32 {
 }
 
 /// The area's cell nearest to `pose`.
-fn pose_cell(pose: Vector2<f32>, geometry: &Geometry) -> Cell {
+pub fn pose_cell(pose: Vector2<f32>, geometry: &Geometry) -> Cell {
     let grid = geometry.grid;
     let clamp = |v: f32, cells: u32| v.round().clamp(0.0, (cells - 1) as f32) as i32;
     Cell::new(clamp(pose.x, grid.width), clamp(pose.y, grid.height))

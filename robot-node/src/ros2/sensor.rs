@@ -1,0 +1,227 @@
+//! Readings from ROS 2 topics, one per slot of the team clock.
+//!
+//! A reading of slot k is the first pose and the first detections stamped within slot k.
+//! The robot starts slot k when it begins and waits for them until the clock's skew bound
+//! into the slot (its neighbours wait that long for its first message); without them it
+//! plays the slot on the latest older pair, marked acquired at their slot, so the safety
+//! layer's stale rule holds it, or skips the slot if it never had one. Every sample that
+//! cannot be used (malformed CDR, another type on the topic, another frame, a position that
+//! is not finite, a stamp from the future) is skipped; each kind is said once per topic.
+
+use super::LatestPosition;
+use crate::sensor::{Sensed, Sensor, SensorError};
+use crate::TeamClock;
+use std::collections::{BTreeMap, HashSet};
+use std::rc::Rc;
+use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use tracking::{Reading, RobotId};
+use wire::ros2::convert::{self, Detected, StampedPosition};
+use wire::ros2::message::{Detection3DArray, PoseStamped};
+use wire::ros2::{Participant, RosSample, RosSubscription};
+
+/// The topics read, relative to the node's namespace.
+const POSE_TOPIC: &str = "pose";
+const DETECTIONS_TOPIC: &str = "detections";
+
+/// What has arrived for one slot.
+#[derive(Clone, Debug, Default)]
+struct Partial {
+    pose: Option<StampedPosition>,
+    detected: Option<Detected>,
+}
+
+/// A robot's readings from its `pose` and `detections` topics.
+pub struct Ros2Sensor {
+    _participant: Rc<Participant>,
+    robot: RobotId,
+    frame: String,
+    clock: TeamClock,
+    steps: Option<u64>,
+    samples: Receiver<RosSample>,
+    _subscriptions: [RosSubscription; 2],
+    pose_topic: String,
+    next_slot: u64,
+    /// Samples of the slot being waited for and of later ones.
+    slots: BTreeMap<u64, Partial>,
+    /// The newest complete pair of an earlier slot, and that slot.
+    latest: Option<(u64, StampedPosition, Detected)>,
+    position: LatestPosition,
+    /// (topic, problem) pairs already said.
+    said: HashSet<(String, &'static str)>,
+}
+
+impl Ros2Sensor {
+    pub fn new(
+        participant: Rc<Participant>,
+        robot: RobotId,
+        frame: &str,
+        clock: TeamClock,
+        steps: Option<u64>,
+        position: LatestPosition,
+    ) -> Result<Ros2Sensor, wire::WireError> {
+        let (sink, samples) = channel();
+        let subscriptions = [
+            participant.subscribe::<PoseStamped>(POSE_TOPIC, sink.clone())?,
+            participant.subscribe::<Detection3DArray>(DETECTIONS_TOPIC, sink)?,
+        ];
+        // The first slot to play: the one in progress, or slot 0 before the epoch.
+        let next_slot = clock.slot_at(SystemTime::now()).unwrap_or(0);
+        Ok(Ros2Sensor {
+            pose_topic: participant.node().resolve(POSE_TOPIC),
+            _participant: participant,
+            robot,
+            frame: frame.to_owned(),
+            clock,
+            steps,
+            samples,
+            _subscriptions: subscriptions,
+            next_slot,
+            slots: BTreeMap::new(),
+            latest: None,
+            position,
+            said: HashSet::new(),
+        })
+    }
+
+    /// Warns about `problem` on `topic` the first time only.
+    fn say(&mut self, topic: &str, problem: &'static str, detail: impl std::fmt::Display) {
+        if self.said.insert((topic.to_owned(), problem)) {
+            tracing::warn!(
+                robot = self.robot,
+                "{topic}: {detail}: skipped (and any more {problem})"
+            );
+        }
+    }
+
+    /// Files one sample under the slot of its stamp.
+    fn file(&mut self, sample: RosSample, playing: u64) {
+        let topic = sample.topic.to_string();
+        let stamped = if topic == self.pose_topic {
+            sample
+                .decode::<PoseStamped>()
+                .map_err(|e| (e.to_string(), "bad samples"))
+                .and_then(|m| {
+                    convert::position(&m, &self.frame).map_err(|e| (e.to_string(), "unusable poses"))
+                })
+                .map(|p| (p.stamp_ns, Some(p), None))
+        } else {
+            sample
+                .decode::<Detection3DArray>()
+                .map_err(|e| (e.to_string(), "bad samples"))
+                .and_then(|m| {
+                    convert::detected(&m, &self.frame)
+                        .map_err(|e| (e.to_string(), "unusable detections"))
+                })
+                .map(|d| (d.stamp_ns, None, Some(d)))
+        };
+        let (stamp_ns, pose, detected) = match stamped {
+            Ok(stamped) => stamped,
+            Err((detail, problem)) => return self.say(&topic, problem, detail),
+        };
+        if let Some(d) = detected.as_ref().filter(|d| d.dropped > 0) {
+            let detail = format!("{} detection(s) neither a robot nor a target with a numeric id and a finite position", d.dropped);
+            self.say(&topic, "such detections", detail);
+        }
+        let stamp = UNIX_EPOCH + Duration::from_nanos(stamp_ns);
+        if stamp > SystemTime::now() + self.clock.skew() {
+            return self.say(&topic, "stamps from the future", format!("stamp {stamp_ns} ns lies ahead of this clock"));
+        }
+        let Some(slot) = self.clock.slot_at(stamp) else {
+            return self.say(&topic, "stamps before the epoch", "stamped before the team clock's epoch");
+        };
+        if slot < playing && self.latest.as_ref().is_some_and(|(s, _, _)| *s >= slot) {
+            return self.say(&topic, "late samples", format!("a sample of slot {slot} arrived in slot {playing}"));
+        }
+        let partial = self.slots.entry(slot).or_default();
+        if partial.pose.is_none() {
+            partial.pose = pose;
+        }
+        if partial.detected.is_none() {
+            partial.detected = detected;
+        }
+        // Complete pairs of earlier slots become the stale fallback.
+        let earlier: Vec<u64> = self.slots.range(..playing).map(|(s, _)| *s).collect();
+        for s in earlier {
+            if let Some(Partial {
+                pose: Some(pose),
+                detected: Some(detected),
+            }) = self.slots.remove(&s)
+            {
+                self.latest = Some((s, pose, detected));
+            }
+        }
+    }
+
+    fn reading(&self, slot: u64, acquired: u64, pose: &StampedPosition, seen: &Detected) -> Reading {
+        Reading {
+            detections: convert::detections(self.robot, slot, pose.position, seen),
+            acquired_step: (acquired != slot).then_some(acquired),
+            ..Reading::default()
+        }
+    }
+
+    /// The reading of `slot`, waiting for it until `until`; `None` if none came.
+    fn gather(&mut self, slot: u64, until: Instant) -> Option<Reading> {
+        loop {
+            while let Ok(sample) = self.samples.try_recv() {
+                self.file(sample, slot);
+            }
+            if let Some(Partial {
+                pose: Some(pose),
+                detected: Some(seen),
+            }) = self.slots.get(&slot)
+            {
+                let reading = self.reading(slot, slot, pose, seen);
+                let entry = self.slots.remove(&slot).expect("just read");
+                self.latest = Some((slot, entry.pose.expect("complete"), entry.detected.expect("complete")));
+                return Some(reading);
+            }
+            let left = until.saturating_duration_since(Instant::now());
+            match self.samples.recv_timeout(left) {
+                Ok(sample) => self.file(sample, slot),
+                Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => return None,
+            }
+        }
+    }
+}
+
+impl Sensor for Ros2Sensor {
+    fn next(&mut self) -> Result<Option<Sensed>, SensorError> {
+        loop {
+            let slot = self.next_slot;
+            if self.steps.is_some_and(|steps| slot >= steps) {
+                return Ok(None);
+            }
+            self.next_slot += 1;
+            if let Err(missed) = self.clock.wait_for(slot) {
+                tracing::warn!(robot = self.robot, "{missed}");
+                continue;
+            }
+            let since_start = self
+                .clock
+                .slot_start(slot)
+                .and_then(|start| SystemTime::now().duration_since(start).ok())
+                .unwrap_or_default();
+            let until = Instant::now() + self.clock.skew().saturating_sub(since_start);
+            let reading = match self.gather(slot, until) {
+                Some(reading) => Some(reading),
+                None => self.latest.as_ref().map(|(acquired, pose, seen)| {
+                    self.reading(slot, *acquired, pose, seen)
+                }),
+            };
+            // Slots older than the one just played are of no more use.
+            self.slots = self.slots.split_off(&(slot + 1));
+            match reading {
+                Some(reading) => {
+                    self.position.set(Some(reading.detections.pose));
+                    return Ok(Some(Sensed::at(reading, Instant::now())));
+                }
+                None => {
+                    let topic = self.pose_topic.clone();
+                    self.say(&topic, "slots without a reading", format!("no pose and detections by slot {slot}'s skew bound, and none before"));
+                }
+            }
+        }
+    }
+}
