@@ -187,12 +187,14 @@ fn start_team_clock(config: &mut TeamConfig) -> Result<robot_node::TeamClock, La
     let replay = config.replay.as_mut().expect("a replay launch");
     let now_ms = support::unix_time_ns() / 1_000_000;
     let start_ms = u64::try_from(replay.clock_start.as_millis()).unwrap_or(u64::MAX);
-    let epoch_ms = now_ms.saturating_add(start_ms);
-    replay.clock.epoch_ms = Some(epoch_ms);
-    replay.clock.period_ms = Some(replay.logs.period_ms);
+    let epoch_ms = *replay
+        .clock
+        .epoch_ms
+        .get_or_insert(now_ms.saturating_add(start_ms));
+    replay.clock.period_ms = Some(replay.period_ms);
     tracing::info!(
         epoch_ms,
-        period_ms = replay.logs.period_ms,
+        period_ms = replay.period_ms,
         "team clock: step k begins at epoch_ms + k * period_ms (ms since the Unix epoch)"
     );
     let clock = replay.clock.clock().map_err(ConfigError::from)?;

@@ -77,13 +77,30 @@ pub struct LaunchArgs {
     /// k; the team size is the number of logs. --record gets the actions the robots sent.
     #[arg(long, value_name = "DIR")]
     pub replay_sensors: Option<PathBuf>,
-    /// With --replay-sensors: how long after the launch step 0 of the team clock begins,
+    /// Drive the team over ROS 2 with no world-sim: each robot is a ROS 2 node reading its
+    /// pose and detections from ROS 2 topics on the team clock (period --period-ms, above 0)
+    /// and publishing its goal and diagnostics (see docs/ros2.md). --record gets the actions.
+    #[arg(long, conflicts_with = "replay_sensors")]
+    pub ros2: bool,
+    /// With --ros2: the ROS domain (`ROS_DOMAIN_ID`) [default: 0].
+    #[arg(long, value_name = "ID", requires = "ros2")]
+    pub ros_domain: Option<u32>,
+    /// With --ros2: the zenoh router of the ROS 2 system (`ros2 run rmw_zenoh_cpp rmw_zenohd`)
+    /// [default: tcp/127.0.0.1:7447].
+    #[arg(long, value_name = "ENDPOINT", requires = "ros2")]
+    pub ros_router: Option<String>,
+    /// With --replay-sensors or --ros2: when step 0 of the team clock begins, in
+    /// milliseconds since the Unix epoch (default: --clock-start-ms from now). Teams of
+    /// several launchers, and ROS 2 drivers that play recorded steps, share it.
+    #[arg(long, value_name = "MS", conflicts_with = "clock_start_ms")]
+    pub clock_epoch_ms: Option<u64>,
+    /// With --replay-sensors or --ros2: how long after the launch step 0 of the team clock begins,
     /// leaving the robots time to start [default: 1000 ms + 100 ms per robot].
-    #[arg(long, value_name = "MS", requires = "replay_sensors")]
+    #[arg(long, value_name = "MS")]
     pub clock_start_ms: Option<u64>,
-    /// With --replay-sensors: how far apart the robots' clocks may be, as a fraction of the
+    /// With --replay-sensors or --ros2: how far apart the robots' clocks may be, as a fraction of the
     /// period in (0, 0.5) [default: 0.1].
-    #[arg(long, value_name = "FRACTION", requires = "replay_sensors")]
+    #[arg(long, value_name = "FRACTION")]
     pub clock_skew: Option<f64>,
     /// Restart a robot that dies while the simulator runs.
     #[arg(long, overrides_with = "no_respawn")]

@@ -39,6 +39,10 @@ pub struct LaunchFile {
     pub record_sensors: Option<PathBuf>,
     /// The team replays the sensor logs of this directory, with no world-sim.
     pub replay_sensors: Option<PathBuf>,
+    /// The team is driven over ROS 2 (`--ros2`), in this domain, through this router.
+    pub ros2: Option<bool>,
+    pub ros_domain: Option<u32>,
+    pub ros_router: Option<String>,
     /// Restart a robot process that dies while the simulator still runs.
     pub respawn: Option<bool>,
     /// Bound on restarts per robot, so a robot that dies on start cannot loop forever.

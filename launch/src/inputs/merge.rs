@@ -6,8 +6,9 @@ use super::hosts::hosts_and_faults;
 use super::launch_file::{LaunchFile, RobotOverride};
 use crate::plan::sensor_logs::{ReplayError, SensorLogs};
 use crate::plan::{
-    ConfigError, DEFAULT_MAX_RESPAWNS, DEFAULT_MEMORY_SAMPLE_MS, DEFAULT_POLICY, DEFAULT_ROBOTS,
-    DEFAULT_SCENARIO, DEFAULT_STEPS, Replay, RobotSettings, TeamConfig, crowded_hop_deadline_us,
+    ClockedSensors, ConfigError, DEFAULT_MAX_RESPAWNS, DEFAULT_MEMORY_SAMPLE_MS, DEFAULT_POLICY,
+    DEFAULT_ROBOTS, DEFAULT_SCENARIO, DEFAULT_STEPS, Replay, RobotSettings, TeamConfig,
+    crowded_hop_deadline_us,
 };
 use robot_node::team_clock::{DEFAULT_SKEW, TeamClock, TeamClockArgs};
 use std::collections::BTreeMap;
@@ -36,12 +37,13 @@ pub fn merge(args: &LaunchArgs, mut file: LaunchFile) -> Result<TeamConfig, Conf
         team_key: args.team_key.clone().or(file.team_key.take()),
         faults,
         // A replay lasts as long as its logs.
-        steps: replay.as_ref().map_or(
-            args.steps
+        steps: match replay.as_ref().map(|r| &r.sensors) {
+            Some(ClockedSensors::Logs(logs)) => logs.steps,
+            _ => args
+                .steps
                 .or(file.steps.as_ref().map(|s| *s.get_ref()))
                 .unwrap_or(DEFAULT_STEPS),
-            |r| r.logs.steps,
-        ),
+        },
         policy: args.policy.or(file.policy).unwrap_or(DEFAULT_POLICY),
         weights: args.weights.clone().or(file.weights.take()),
         robot_config: resolved.robot_config(robots as usize),
@@ -91,9 +93,10 @@ fn team_size(
         .robots
         .or(file.robots.as_ref().map(|r| *r.get_ref() as u32));
     let replay = replay(args, file, asked, period_ms)?;
-    let robots = replay
-        .as_ref()
-        .map_or(asked.unwrap_or(DEFAULT_ROBOTS), |r| r.logs.robots());
+    let robots = match replay.as_ref().map(|r| &r.sensors) {
+        Some(ClockedSensors::Logs(logs)) => logs.robots(),
+        _ => asked.unwrap_or(DEFAULT_ROBOTS),
+    };
     if robots as usize > wire::MAX_ROBOTS {
         return Err(ConfigError::TeamTooLarge {
             robots,
@@ -168,40 +171,64 @@ fn overrides(
     Ok(overrides)
 }
 
-/// The sensor logs to replay, if `--replay-sensors` (or the file) names them: checked now,
-/// before any process starts.
+/// The rmw_zenoh router's endpoint unless told: `rmw_zenohd` on this machine.
+pub const DEFAULT_ROS_ROUTER: &str = "tcp/127.0.0.1:7447";
+
+/// The team clock's readings, if the team runs without world-sim: the sensor logs that
+/// `--replay-sensors` (or the file) names, or ROS 2 topics (`--ros2`); checked now, before
+/// any process starts.
 fn replay(
     args: &LaunchArgs,
     file: &LaunchFile,
     robots: Option<u32>,
     period_ms: Option<u64>,
 ) -> Result<Option<Replay>, ConfigError> {
-    let Some(dir) = args
+    let logs = args
         .replay_sensors
         .as_ref()
-        .or(file.replay_sensors.as_ref())
-    else {
-        return Ok(None);
+        .or(file.replay_sensors.as_ref());
+    let ros2 = args.ros2 || file.ros2.unwrap_or(false);
+    let clock_flags =
+        args.clock_start_ms.is_some() || args.clock_skew.is_some() || args.clock_epoch_ms.is_some();
+    let (sensors, period_ms, team) = match (logs, ros2) {
+        (Some(_), true) => return Err(ReplayError::LogsAndRos2.into()),
+        (None, false) if clock_flags => return Err(ReplayError::ClockWithWorld.into()),
+        (None, false) => return Ok(None),
+        (Some(dir), false) => {
+            if args
+                .steps
+                .or(file.steps.as_ref().map(|s| *s.get_ref()))
+                .is_some()
+            {
+                return Err(ReplayError::Steps.into());
+            }
+            let logs = SensorLogs::scan(dir, robots, period_ms)?;
+            let (period_ms, team) = (logs.period_ms, logs.robots());
+            (ClockedSensors::Logs(logs), period_ms, team)
+        }
+        (None, true) => {
+            let period_ms = period_ms.filter(|&p| p > 0).ok_or(ReplayError::Period)?;
+            let router = args
+                .ros_router
+                .clone()
+                .or(file.ros_router.clone())
+                .unwrap_or_else(|| DEFAULT_ROS_ROUTER.to_owned());
+            let domain = args.ros_domain.or(file.ros_domain).unwrap_or(0);
+            let team = robots.unwrap_or(DEFAULT_ROBOTS);
+            (ClockedSensors::Ros2 { router, domain }, period_ms, team)
+        }
     };
-    if args
-        .steps
-        .or(file.steps.as_ref().map(|s| *s.get_ref()))
-        .is_some()
-    {
-        return Err(ReplayError::Steps.into());
-    }
-    let logs = SensorLogs::scan(dir, robots, period_ms)?;
-    let start_ms = args
-        .clock_start_ms
-        .unwrap_or(1000 + 100 * u64::from(logs.robots()));
+    let start_ms = args.clock_start_ms.unwrap_or(1000 + 100 * u64::from(team));
     let clock = TeamClockArgs {
+        epoch_ms: args.clock_epoch_ms,
         skew: args.clock_skew.unwrap_or(DEFAULT_SKEW),
         ..Default::default()
     };
-    // Checked now, with a stand-in epoch and the logs' period: a bad skew is bad input.
-    TeamClock::new(0, Duration::from_millis(logs.period_ms), clock.skew)?;
+    // Checked now, with a stand-in epoch and the period: a bad skew is bad input.
+    TeamClock::new(0, Duration::from_millis(period_ms), clock.skew)?;
     Ok(Some(Replay {
-        logs,
+        sensors,
+        period_ms,
         clock_start: Duration::from_millis(start_ms),
         clock,
     }))

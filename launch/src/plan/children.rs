@@ -3,6 +3,7 @@
 //! lines ([`ServeArgs::to_args`], [`RobotArgs::to_args`]). A flag renamed in a child then
 //! breaks that child's round-trip test, not a launched team.
 
+use super::ClockedSensors;
 use super::sensor_logs::log_path;
 use super::{ConfigError, TeamConfig};
 use robot_node::cli::{RobotArgs, RobotConfigArgs, SafetyArgs};
@@ -82,7 +83,13 @@ impl TeamConfig {
         }
         args.record_sensors = self.record_sensors.as_ref().map(|dir| log_path(dir, id));
         if let Some(replay) = &self.replay {
-            args.replay = Some(log_path(&replay.logs.dir, id));
+            match &replay.sensors {
+                ClockedSensors::Logs(logs) => args.replay = Some(log_path(&logs.dir, id)),
+                ClockedSensors::Ros2 { router, domain } => {
+                    args.ros2 = robot_node::ros2::Ros2Args::on(*domain, Some(self.steps));
+                    args.zenoh.connect = vec![router.clone()];
+                }
+            }
             args.clock = replay.clock.clone();
         }
         args

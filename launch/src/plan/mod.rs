@@ -102,14 +102,27 @@ pub struct TeamConfig {
     pub ready_timeout: Duration,
 }
 
-/// A team replaying sensor logs on the team clock.
+/// A team on the team clock without world-sim: replaying sensor logs, or driven over ROS 2.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Replay {
-    pub logs: SensorLogs,
+    /// Where each robot's readings come from.
+    pub sensors: ClockedSensors,
+    /// The team clock's period.
+    pub period_ms: u64,
     /// How long after the launch step 0 begins.
     pub clock_start: Duration,
     /// The clock every robot is given, once the launch has fixed its epoch.
     pub clock: robot_node::team_clock::TeamClockArgs,
+}
+
+/// Where the readings of a team without world-sim come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ClockedSensors {
+    /// Each robot's sensor log (`--replay-sensors`).
+    Logs(SensorLogs),
+    /// ROS 2 topics (`--ros2`): each robot a ROS 2 node in `domain`, meeting ROS 2 at the
+    /// zenoh router `router`.
+    Ros2 { router: String, domain: u32 },
 }
 
 /// One robot's deviations from the team's settings.

@@ -27,7 +27,7 @@ pub enum ReplayError {
     },
     #[error("--robots {flag} disagrees with the {logs} sensor logs in {}", dir.display())]
     TeamSize { flag: u32, logs: u32, dir: PathBuf },
-    #[error("--replay-sensors needs --period-ms above 0: the team clock's period")]
+    #[error("--replay-sensors and --ros2 need --period-ms above 0: the team clock's period")]
     Period,
     #[error("the sensor log {}: {source}", path.display())]
     Unreadable {
@@ -36,6 +36,12 @@ pub enum ReplayError {
     },
     #[error("the sensor log {} holds no valid line of robot {robot}", path.display())]
     Empty { path: PathBuf, robot: u32 },
+    #[error("--replay-sensors and --ros2 are two sources of the robots' readings: give one")]
+    LogsAndRos2,
+    #[error(
+        "--clock-epoch-ms, --clock-start-ms and --clock-skew set the team clock of --replay-sensors or --ros2; a team served by world-sim has none"
+    )]
+    ClockWithWorld,
     #[error("--record-sensors and --replay-sensors cannot be given together")]
     Both,
     #[error("--replay-sensors runs on one host: --hosts must be 1")]

@@ -1,7 +1,7 @@
 //! What a replayed team did, as a table and a JSON report: the actions recorded, those
 //! missing or late, and the robots' decision times. There is no world, so no coverage.
 
-use crate::plan::TeamConfig;
+use crate::plan::{ClockedSensors, TeamConfig};
 use crate::report::latencies::Quantiles;
 use crate::run::recorder::RecorderSummary;
 use crate::run::{Death, Outcome};
@@ -16,8 +16,9 @@ pub struct ReplayReport {
     pub run: String,
     pub robots: u32,
     pub policies: Vec<String>,
-    /// The directory of sensor logs.
-    pub sensor_logs: String,
+    /// Where the readings came from: the directory of sensor logs, or `ros2 domain D at
+    /// ROUTER`.
+    pub sensors: String,
     pub period_ms: u64,
     /// Steps recorded, of the steps the logs hold.
     pub steps: u64,
@@ -37,7 +38,10 @@ impl ReplayReport {
         let (end, end_reason) = outcome.end.describe();
         let replay = config.replay.as_ref().expect("a replay launch");
         ReplayReport {
-            mode: "replay",
+            mode: match replay.sensors {
+                ClockedSensors::Logs(_) => "replay",
+                ClockedSensors::Ros2 { .. } => "ros2",
+            },
             run: config.run.to_string(),
             robots: config.robots,
             policies: config
@@ -45,8 +49,13 @@ impl ReplayReport {
                 .iter()
                 .map(|p| p.name().to_owned())
                 .collect(),
-            sensor_logs: replay.logs.dir.display().to_string(),
-            period_ms: replay.logs.period_ms,
+            sensors: match &replay.sensors {
+                ClockedSensors::Logs(logs) => logs.dir.display().to_string(),
+                ClockedSensors::Ros2 { router, domain } => {
+                    format!("ros2 domain {domain} at {router}")
+                }
+            },
+            period_ms: replay.period_ms,
             steps: seen.steps,
             steps_requested: config.steps,
             end: end.to_owned(),
@@ -67,7 +76,7 @@ impl ReplayReport {
             self.run,
             self.robots,
             self.policies.join("+"),
-            self.sensor_logs,
+            self.sensors,
             self.period_ms,
             self.steps,
             self.steps_requested,

@@ -26,6 +26,7 @@ impl RobotArgs {
         line.flag("policy", self.policy.name());
         line.extend(self.robot.to_args());
         line.extend(self.safety.to_args());
+        line.extend(self.ros2.to_args());
         line.optional("team", self.team.map(|n| n.to_string()));
         line.flag("hop-deadline-us", self.hop_deadline_us.to_string());
         line.optional("slow-us", self.slow_us.map(|us| us.to_string()));
@@ -117,6 +118,8 @@ mod tests {
         x.zenoh.listen = vec!["tcp/127.0.0.1:0".into()];
         x.zenoh.connect = vec!["tcp/127.0.0.1:7447".into(), "tcp/10.0.0.1:7447".into()];
         x.zenoh.config = Some("z.json5".into());
+        x.ros2 = crate::ros2::Ros2Args::on(7, Some(40));
+        x.ros2.ros_namespace = Some("/team/r7".into());
         x.faults.link_loss = Some(0.125);
         x.faults.link_delay_ms = Some(30);
         x.faults.partition = vec![Partition {

@@ -234,14 +234,14 @@ pub fn run_robot(args: &RobotArgs) -> Result<RunSummary, NodeError> {
 
 fn play(args: &RobotArgs) -> Result<RunSummary, NodeError> {
     let policy = policy(args)?;
+    if args.ros2.ros2 {
+        return ros2(args, policy);
+    }
     let hosts = Hosts::joined_by(args.hosts, &args.zenoh).map_err(NodeError::Arguments)?;
     if hosts.count() == 1 && !args.faults.faults().is_none() {
         return Err(NodeError::Arguments(
             "the link faults (--link-loss, --link-delay-ms, --partition) act between hosts: they need --hosts above 1",
         ));
-    }
-    if args.ros2.ros2 {
-        return ros2(args, policy);
     }
     if args.clock.epoch_ms.is_some() && args.replay.is_none() {
         return Err(NodeError::ClockWithWorld);
@@ -328,7 +328,14 @@ fn ros2(args: &RobotArgs, policy: Box<dyn Policy>) -> Result<RunSummary, NodeErr
     let links = links(args, policy.as_ref());
     let (radio, to_team, live) =
         ipc::connect_without_world(&args.run, args.id, links.as_ref(), until_epoch)?;
-    drive(args, sensor, radio, (to_team, to_ros), policy, Some(Box::new(live)))
+    drive(
+        args,
+        sensor,
+        radio,
+        (to_team, to_ros),
+        policy,
+        Some(Box::new(live)),
+    )
 }
 
 /// Plays robot `args.id`'s sensor log `path`: on the team clock if one is given, else back

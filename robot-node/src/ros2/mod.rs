@@ -28,6 +28,9 @@ use wire::ros2::{NodeName, Participant};
 /// The node name a robot-node takes in ROS 2, under its namespace.
 pub const NODE_NAME: &str = "target_tracker";
 
+/// The map frame unless told.
+pub const DEFAULT_FRAME: &str = "map";
+
 /// How a robot-node joins ROS 2 (`--ros2` and the flags beside it).
 #[derive(clap::Args, Clone, Debug, Default, PartialEq)]
 pub struct Ros2Args {
@@ -43,7 +46,7 @@ pub struct Ros2Args {
     #[arg(long, value_name = "NS", requires = "ros2")]
     pub ros_namespace: Option<String>,
     /// The map frame: poses, detections and goals are in it, one metre per cell.
-    #[arg(long, value_name = "FRAME", default_value = "map", requires = "ros2")]
+    #[arg(long, value_name = "FRAME", default_value = DEFAULT_FRAME, requires = "ros2")]
     pub ros_frame: String,
     /// Stop after this many steps of the team clock (default: run until stopped).
     #[arg(long, value_name = "T", requires = "ros2")]
@@ -51,6 +54,30 @@ pub struct Ros2Args {
 }
 
 impl Ros2Args {
+    /// A ROS 2 node in domain `domain`, in the default namespace and frame, for `steps`.
+    pub fn on(domain: u32, steps: Option<u64>) -> Ros2Args {
+        Ros2Args {
+            ros2: true,
+            ros_domain: domain,
+            ros_namespace: None,
+            ros_frame: DEFAULT_FRAME.to_owned(),
+            ros_steps: steps,
+        }
+    }
+
+    /// These flags as a command line (none unless `--ros2`).
+    pub fn to_args(&self) -> Vec<std::ffi::OsString> {
+        let mut line = support::CommandLine::default();
+        if self.ros2 {
+            line.extend(["--ros2"]);
+            line.flag("ros-domain", self.ros_domain.to_string());
+            line.optional("ros-namespace", self.ros_namespace.as_ref());
+            line.flag("ros-frame", &self.ros_frame);
+            line.optional("ros-steps", self.ros_steps.map(|t| t.to_string()));
+        }
+        line.into_args()
+    }
+
     /// The robot's node, its namespace checked as ROS names are.
     pub fn node(&self, robot: RobotId) -> Result<NodeName, &'static str> {
         let namespace = self

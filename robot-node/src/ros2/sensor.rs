@@ -1,16 +1,17 @@
 //! Readings from ROS 2 topics, one per slot of the team clock.
 //!
 //! A reading of slot k is the first pose and the first detections stamped within slot k.
-//! The robot starts slot k when it begins and waits for them until the clock's skew bound
-//! into the slot (its neighbours wait that long for its first message); without them it
-//! plays the slot on the latest older pair, marked acquired at their slot, so the safety
+//! The robot starts slot k when it begins and waits for them until the middle of the slot
+//! (every robot's readings come as late, so its neighbours, who start their exchange on
+//! theirs, wait for it as long; half the slot is left to decide); without them it plays the
+//! slot on the latest older pair, marked acquired at their slot, so the safety
 //! layer's stale rule holds it, or skips the slot if it never had one. Every sample that
 //! cannot be used (malformed CDR, another type on the topic, another frame, a position that
 //! is not finite, a stamp from the future) is skipped; each kind is said once per topic.
 
 use super::LatestPosition;
-use crate::sensor::{Sensed, Sensor, SensorError};
 use crate::TeamClock;
+use crate::sensor::{Sensed, Sensor, SensorError};
 use std::collections::{BTreeMap, HashSet};
 use std::rc::Rc;
 use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
@@ -102,7 +103,8 @@ impl Ros2Sensor {
                 .decode::<PoseStamped>()
                 .map_err(|e| (e.to_string(), "bad samples"))
                 .and_then(|m| {
-                    convert::position(&m, &self.frame).map_err(|e| (e.to_string(), "unusable poses"))
+                    convert::position(&m, &self.frame)
+                        .map_err(|e| (e.to_string(), "unusable poses"))
                 })
                 .map(|p| (p.stamp_ns, Some(p), None))
         } else {
@@ -120,19 +122,35 @@ impl Ros2Sensor {
             Err((detail, problem)) => return self.say(&topic, problem, detail),
         };
         if let Some(d) = detected.as_ref().filter(|d| d.dropped > 0) {
-            let detail = format!("{} detection(s) neither a robot nor a target with a numeric id and a finite position", d.dropped);
+            let detail = format!(
+                "{} detection(s) neither a robot nor a target with a numeric id and a finite position",
+                d.dropped
+            );
             self.say(&topic, "such detections", detail);
         }
         let stamp = UNIX_EPOCH + Duration::from_nanos(stamp_ns);
         if stamp > SystemTime::now() + self.clock.skew() {
-            return self.say(&topic, "stamps from the future", format!("stamp {stamp_ns} ns lies ahead of this clock"));
+            return self.say(
+                &topic,
+                "stamps from the future",
+                format!("stamp {stamp_ns} ns lies ahead of this clock"),
+            );
         }
         let Some(slot) = self.clock.slot_at(stamp) else {
-            return self.say(&topic, "stamps before the epoch", "stamped before the team clock's epoch");
+            return self.say(
+                &topic,
+                "stamps before the epoch",
+                "stamped before the team clock's epoch",
+            );
         };
         if slot < playing && self.latest.as_ref().is_some_and(|(s, _, _)| *s >= slot) {
-            return self.say(&topic, "late samples", format!("a sample of slot {slot} arrived in slot {playing}"));
+            return self.say(
+                &topic,
+                "late samples",
+                format!("a sample of slot {slot} arrived in slot {playing}"),
+            );
         }
+        tracing::debug!(robot = self.robot, topic, slot, playing, "sample filed");
         let partial = self.slots.entry(slot).or_default();
         if partial.pose.is_none() {
             partial.pose = pose;
@@ -153,7 +171,13 @@ impl Ros2Sensor {
         }
     }
 
-    fn reading(&self, slot: u64, acquired: u64, pose: &StampedPosition, seen: &Detected) -> Reading {
+    fn reading(
+        &self,
+        slot: u64,
+        acquired: u64,
+        pose: &StampedPosition,
+        seen: &Detected,
+    ) -> Reading {
         Reading {
             detections: convert::detections(self.robot, slot, pose.position, seen),
             acquired_step: (acquired != slot).then_some(acquired),
@@ -174,7 +198,11 @@ impl Ros2Sensor {
             {
                 let reading = self.reading(slot, slot, pose, seen);
                 let entry = self.slots.remove(&slot).expect("just read");
-                self.latest = Some((slot, entry.pose.expect("complete"), entry.detected.expect("complete")));
+                self.latest = Some((
+                    slot,
+                    entry.pose.expect("complete"),
+                    entry.detected.expect("complete"),
+                ));
                 return Some(reading);
             }
             let left = until.saturating_duration_since(Instant::now());
@@ -203,12 +231,14 @@ impl Sensor for Ros2Sensor {
                 .slot_start(slot)
                 .and_then(|start| SystemTime::now().duration_since(start).ok())
                 .unwrap_or_default();
-            let until = Instant::now() + self.clock.skew().saturating_sub(since_start);
+            let wait = (self.clock.period() / 2).saturating_sub(since_start);
+            let until = Instant::now() + wait;
             let reading = match self.gather(slot, until) {
                 Some(reading) => Some(reading),
-                None => self.latest.as_ref().map(|(acquired, pose, seen)| {
-                    self.reading(slot, *acquired, pose, seen)
-                }),
+                None => self
+                    .latest
+                    .as_ref()
+                    .map(|(acquired, pose, seen)| self.reading(slot, *acquired, pose, seen)),
             };
             // Slots older than the one just played are of no more use.
             self.slots = self.slots.split_off(&(slot + 1));
@@ -219,7 +249,13 @@ impl Sensor for Ros2Sensor {
                 }
                 None => {
                     let topic = self.pose_topic.clone();
-                    self.say(&topic, "slots without a reading", format!("no pose and detections by slot {slot}'s skew bound, and none before"));
+                    self.say(
+                        &topic,
+                        "slots without a reading",
+                        format!(
+                            "no pose and detections by the middle of slot {slot}, and none before"
+                        ),
+                    );
                 }
             }
         }

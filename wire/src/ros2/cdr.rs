@@ -86,7 +86,10 @@ mod tests {
 
     #[test]
     fn bad_payloads_are_errors_not_panics() {
-        assert!(matches!(decode::<PoseStamped>(&[0, 1]), Err(CdrError::NoHeader(2))));
+        assert!(matches!(
+            decode::<PoseStamped>(&[0, 1]),
+            Err(CdrError::NoHeader(2))
+        ));
         assert!(matches!(
             decode::<PoseStamped>(&[0, 7, 0, 0, 1, 2]),
             Err(CdrError::Encapsulation(0, 7))
@@ -97,7 +100,10 @@ mod tests {
         });
         truncated.truncate(truncated.len() - 5);
         let e = decode::<Detection3DArray>(&truncated).unwrap_err();
-        assert!(e.to_string().contains("vision_msgs/msg/Detection3DArray"), "{e}");
+        assert!(
+            e.to_string().contains("vision_msgs/msg/Detection3DArray"),
+            "{e}"
+        );
         // A sequence claiming four billion elements ends at the end of the bytes.
         let mut huge = encode(&Detection3DArray::default());
         let at = huge.len() - 4;
@@ -109,6 +115,9 @@ mod tests {
     fn big_endian_payloads_are_read() {
         let message = UInt8 { data: 3 };
         assert_eq!(decode::<UInt8>(&[0, 0, 0, 0, 3]).unwrap(), message);
-        assert_eq!(DiagnosticArray::dds_name(), "diagnostic_msgs::msg::dds_::DiagnosticArray_");
+        assert_eq!(
+            DiagnosticArray::dds_name(),
+            "diagnostic_msgs::msg::dds_::DiagnosticArray_"
+        );
     }
 }

@@ -205,7 +205,10 @@ mod tests {
 
     fn header(frame: &str) -> Header {
         Header {
-            stamp: Time { sec: 10, nanosec: 5 },
+            stamp: Time {
+                sec: 10,
+                nanosec: 5,
+            },
             frame_id: frame.to_owned(),
         }
     }
@@ -226,8 +229,20 @@ mod tests {
         let seen = detected(&array, "map").unwrap();
         assert_eq!((seen.stamp_ns, seen.dropped), (10_000_000_005, 3));
         let d = detections(3, 8, Vector2::new(10.0, 20.0), &seen);
-        assert_eq!(d.robots, vec![SensedRobot { id: 4, offset: Vector2::new(2.0, 0.0) }]);
-        assert_eq!(d.targets, vec![DetectedTarget { id: 17, offset: Vector2::new(-1.0, 5.0) }]);
+        assert_eq!(
+            d.robots,
+            vec![SensedRobot {
+                id: 4,
+                offset: Vector2::new(2.0, 0.0)
+            }]
+        );
+        assert_eq!(
+            d.targets,
+            vec![DetectedTarget {
+                id: 17,
+                offset: Vector2::new(-1.0, 5.0)
+            }]
+        );
         assert_eq!((d.step, d.robot, d.pose), (8, 3, Vector2::new(10.0, 20.0)));
     }
 
@@ -237,12 +252,21 @@ mod tests {
             header: header("odom"),
             ..Default::default()
         };
-        assert!(matches!(position(&pose, "map"), Err(Unusable::Frame { .. })));
+        assert!(matches!(
+            position(&pose, "map"),
+            Err(Unusable::Frame { .. })
+        ));
         pose.header.frame_id = "map".to_owned();
         pose.pose.position.x = f64::NAN;
-        assert!(matches!(position(&pose, "map"), Err(Unusable::NotFinite { .. })));
+        assert!(matches!(
+            position(&pose, "map"),
+            Err(Unusable::NotFinite { .. })
+        ));
         pose.pose.position.x = 1.0;
         pose.header.stamp.sec = -1;
-        assert!(matches!(position(&pose, "map"), Err(Unusable::BeforeEpoch { .. })));
+        assert!(matches!(
+            position(&pose, "map"),
+            Err(Unusable::BeforeEpoch { .. })
+        ));
     }
 }

@@ -2,9 +2,9 @@
 //! speak rmw_zenoh's keys, attachments and liveliness tokens, on the session the team
 //! already uses.
 
+use super::RosMessage;
 use super::cdr::{self, CdrError};
 use super::graph::{self, Attachment, EntityKind, NodeName};
-use super::RosMessage;
 use crate::WireError;
 use crate::error::zenoh as zenoh_error;
 use std::cell::Cell;
