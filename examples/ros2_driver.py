@@ -196,6 +196,36 @@ class Messages:
         return self.t[DETECTIONS](header=self.header(stamp_ns), detections=items)
 
 
+class Misbehaviour:
+    """One bad message a step, in turn, each before the step's good ones: what the robot-node
+    must skip with a warning naming the topic, and go on deciding."""
+
+    def __init__(self, pose, detections, wrong_type, messages, period_ms):
+        self.pose, self.detections, self.wrong_type = pose, detections, wrong_type
+        self.messages, self.period_ns = messages, period_ms * 10**6
+
+    def publish(self, step, now, reading):
+        x, y = reading["pose"]
+        kind = step % 6
+        if kind == 0:  # malformed CDR: a pose cut short
+            payload = bytes(self.pose.node.store.serialize_cdr(
+                self.messages.pose_stamped(now, x, y), POSE))[:30]
+            self.pose.publisher.put(payload, attachment=struct.pack("<qqB", 0, now, 16) + self.pose.gid)
+        elif kind == 1:  # another type on the pose topic
+            self.wrong_type.put(self.wrong_type.node.store.types[UINT8](data=7))
+        elif kind == 2:  # another frame
+            message = self.messages.pose_stamped(now, x + 5, y)
+            message.header.frame_id = "odom"
+            self.pose.put(message)
+        elif kind == 3:  # not a number
+            self.pose.put(self.messages.pose_stamped(now, float("nan"), y))
+        elif kind == 4:  # a stamp an hour ahead
+            self.detections.put(self.messages.detections(now + 3600 * 10**9, {
+                "pose": reading["pose"], "robots": [], "targets": []}))
+        else:  # an old stamp: three slots ago
+            self.pose.put(self.messages.pose_stamped(now - 3 * self.period_ns, x + 3, y))
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--log", required=True, help="the robot's sensor log")
@@ -209,8 +239,12 @@ def main():
     parser.add_argument("--domain", type=int, default=0)
     parser.add_argument("--namespace", help="default /robot_<id>")
     parser.add_argument("--frame", default="map")
+    parser.add_argument("--steps", type=int, help="play only the log's first STEPS steps")
     parser.add_argument("--out", required=True, help="what the robot-node published, JSON lines")
-    parser.add_argument("--graph", help="write the liveliness tokens of the ROS graph here at the end")
+    parser.add_argument("--graph", help="write the ROS graph's liveliness tokens here once the robot-node is in it")
+    parser.add_argument("--misbehave", action="store_true",
+                        help="also publish, from step 2 on, one bad message a step (malformed CDR, "
+                        "another type, another frame, NaN, a stamp from the future, an old stamp)")
     args = parser.parse_args()
     namespace = args.namespace or f"/robot_{args.robot}"
 
@@ -232,6 +266,9 @@ def main():
         node = Node(session, store, args.domain, namespace, "driver")
         pose = node.publisher("pose", POSE)
         detections = node.publisher("detections", DETECTIONS)
+        # A second node on the same topic with another type, as a misconfigured stack would.
+        wrong = Node(session, store, args.domain, namespace, "wrong").publisher("pose", UINT8)
+        bad = Misbehaviour(pose, detections, wrong, messages, args.period_ms)
         subscriptions = [
             node.subscribe("goal", POSE, keep("goal")),
             node.subscribe("primitive", UINT8, keep("primitive")),
@@ -252,9 +289,13 @@ def main():
         last = -1
         for reading in readings(args.log, args.robot):
             step = reading["step"]
+            if args.steps is not None and step >= args.steps:
+                break
             at = (args.epoch_ms + step * args.period_ms + args.offset_ms) / 1000.0
             time.sleep(max(0.0, at - time.time()))
             now = time.time_ns()
+            if args.misbehave and step >= 2:
+                bad.publish(step, now, reading)
             pose.put(messages.pose_stamped(now, *reading["pose"]))
             detections.put(messages.detections(now, reading))
             last = step

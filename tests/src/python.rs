@@ -13,6 +13,10 @@ use std::sync::Mutex;
 /// The packages the readers import, pinned.
 const REQUIREMENTS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/python/requirements.txt");
 
+/// The ROS 2 robot driver users adapt (`examples/ros2_driver.py`): eclipse-zenoh and
+/// rosbags publishing as rmw_zenoh does, the tests' ROS 2 robot.
+pub const ROS2_DRIVER: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/ros2_driver.py");
+
 /// The reader script.
 pub const FOXGLOVE_CHECK: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/python/foxglove_check.py");
 

@@ -12,5 +12,6 @@ mod memory_soak;
 mod namespaces;
 mod processes;
 mod record_and_figures;
+mod ros2;
 mod safety;
 mod sensor_logs;

@@ -15,11 +15,11 @@ use std::process::{Child, Command, Output};
 use std::time::{Duration, Instant};
 use wire::{RunName, leftover_files};
 
-const ROBOTS: u32 = 8;
+pub(crate) const ROBOTS: u32 = 8;
 const STEPS: u64 = 20;
 
 /// A scratch folder and run names no other test uses.
-struct Scratch {
+pub(crate) struct Scratch {
     name: String,
     dir: PathBuf,
     /// The runs launched, whose processes a failed or hung test must not leave running.
@@ -27,7 +27,7 @@ struct Scratch {
 }
 
 impl Scratch {
-    fn new(test: &str) -> Scratch {
+    pub(crate) fn new(test: &str) -> Scratch {
         let name = format!("sl-{test}-{}", std::process::id());
         let dir = std::env::temp_dir().join(&name);
         let _ = std::fs::remove_dir_all(&dir);
@@ -39,15 +39,15 @@ impl Scratch {
         }
     }
 
-    fn path(&self, name: &str) -> PathBuf {
+    pub(crate) fn path(&self, name: &str) -> PathBuf {
         self.dir.join(name)
     }
 
-    fn run(&self, what: &str) -> String {
+    pub(crate) fn run(&self, what: &str) -> String {
         format!("{}-{what}", self.name)
     }
 
-    fn launch(&self, what: &str) -> Command {
+    pub(crate) fn launch(&self, what: &str) -> Command {
         let run = self.run(what);
         let mut command = Command::new(env!("CARGO_BIN_EXE_launch"));
         command.args(["--run", &run]).env("RUST_LOG", "warn");
@@ -95,7 +95,7 @@ fn wait_until(launcher: &mut Child, what: &str, mut ready: impl FnMut() -> bool)
     }
 }
 
-fn succeeded(output: &Output) -> &Output {
+pub(crate) fn succeeded(output: &Output) -> &Output {
     assert!(
         output.status.success(),
         "launch failed: {}\n{}",
@@ -105,7 +105,7 @@ fn succeeded(output: &Output) -> &Output {
     output
 }
 
-fn lines(path: &Path) -> Vec<Value> {
+pub(crate) fn lines(path: &Path) -> Vec<Value> {
     std::fs::read_to_string(path)
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
         .lines()
@@ -149,6 +149,11 @@ fn record_and_replay(s: &Scratch, policy: &str, push: Option<&[u8]>) -> (Vec<Val
 /// Records a served episode of `policy` with every robot's sensor log, pushing `push` once
 /// a few steps are recorded; returns the logs' folder.
 fn record(s: &Scratch, policy: &str, push: Option<&[u8]>) -> PathBuf {
+    record_steps(s, policy, push, STEPS)
+}
+
+/// [`record`], `steps` long.
+pub(crate) fn record_steps(s: &Scratch, policy: &str, push: Option<&[u8]>, steps: u64) -> PathBuf {
     let logs = s.path("logs");
     let served = s.path("served.jsonl");
     let mut launcher = spawn(
@@ -157,7 +162,7 @@ fn record(s: &Scratch, policy: &str, push: Option<&[u8]>) -> PathBuf {
                 "--robots",
                 &ROBOTS.to_string(),
                 "--steps",
-                &STEPS.to_string(),
+                &steps.to_string(),
             ])
             .args(["--policy", policy, "--seed", "5", "--period-ms", "60"])
             .args(["--hop-deadline-us", "200000", "--deadline-ms", "5000"])
@@ -177,7 +182,7 @@ fn record(s: &Scratch, policy: &str, push: Option<&[u8]>) -> PathBuf {
         let log = lines(&logs.join(format!("robot-{id}.jsonl")));
         assert_eq!(
             log.len() as u64,
-            STEPS,
+            steps,
             "robot {id} logs every step it received"
         );
         assert!(log.iter().all(|l| l["robot"] == id && l["pose"].is_array()));
@@ -208,7 +213,7 @@ fn push_version_2(run: &str, bundle: &[u8], switch_at: Option<u64>) {
 }
 
 /// Step by step, the replayed team sent the actions the served team executed.
-fn assert_same_actions(served: &[Value], replayed: &[Value]) {
+pub(crate) fn assert_same_actions(served: &[Value], replayed: &[Value]) {
     assert_eq!(replayed.len(), served.len(), "a line per recorded step");
     for (s, r) in served.iter().zip(replayed) {
         assert_eq!(s["step"], r["step"]);

@@ -1,10 +1,11 @@
 //! Readings from ROS 2 topics, one per slot of the team clock.
 //!
 //! A reading of slot k is the first pose and the first detections stamped within slot k.
-//! The robot starts slot k when it begins and waits for them until the middle of the slot
-//! (every robot's readings come as late, so its neighbours, who start their exchange on
-//! theirs, wait for it as long; half the slot is left to decide); without them it plays the
-//! slot on the latest older pair, marked acquired at their slot, so the safety
+//! The robot starts slot k when it begins and waits for them until three quarters of the
+//! slot have passed (a loaded host's readings come late to every robot alike, and its
+//! neighbours, who start their exchange on theirs, wait for its messages by their hop
+//! deadline; a quarter of the slot is left to decide); without them it plays the slot on
+//! the latest older pair, marked acquired at their slot, so the safety
 //! layer's stale rule holds it, or skips the slot if it never had one. Every sample that
 //! cannot be used (malformed CDR, another type on the topic, another frame, a position that
 //! is not finite, a stamp from the future) is skipped; each kind is said once per topic.
@@ -101,19 +102,17 @@ impl Ros2Sensor {
         let stamped = if topic == self.pose_topic {
             sample
                 .decode::<PoseStamped>()
-                .map_err(|e| (e.to_string(), "bad samples"))
+                .map_err(|e| (e.to_string(), e.kind()))
                 .and_then(|m| {
-                    convert::position(&m, &self.frame)
-                        .map_err(|e| (e.to_string(), "unusable poses"))
+                    convert::position(&m, &self.frame).map_err(|e| (e.to_string(), e.kind()))
                 })
                 .map(|p| (p.stamp_ns, Some(p), None))
         } else {
             sample
                 .decode::<Detection3DArray>()
-                .map_err(|e| (e.to_string(), "bad samples"))
+                .map_err(|e| (e.to_string(), e.kind()))
                 .and_then(|m| {
-                    convert::detected(&m, &self.frame)
-                        .map_err(|e| (e.to_string(), "unusable detections"))
+                    convert::detected(&m, &self.frame).map_err(|e| (e.to_string(), e.kind()))
                 })
                 .map(|d| (d.stamp_ns, None, Some(d)))
         };
@@ -143,12 +142,12 @@ impl Ros2Sensor {
                 "stamped before the team clock's epoch",
             );
         };
-        if slot < playing && self.latest.as_ref().is_some_and(|(s, _, _)| *s >= slot) {
-            return self.say(
-                &topic,
-                "late samples",
-                format!("a sample of slot {slot} arrived in slot {playing}"),
-            );
+        if slot < playing {
+            let detail = format!("stamped in slot {slot}, arrived in slot {playing}");
+            self.say(&topic, "old stamps, kept only as a stale reading", detail);
+            if self.latest.as_ref().is_some_and(|(s, _, _)| *s >= slot) {
+                return;
+            }
         }
         tracing::debug!(robot = self.robot, topic, slot, playing, "sample filed");
         let partial = self.slots.entry(slot).or_default();
@@ -231,7 +230,7 @@ impl Sensor for Ros2Sensor {
                 .slot_start(slot)
                 .and_then(|start| SystemTime::now().duration_since(start).ok())
                 .unwrap_or_default();
-            let wait = (self.clock.period() / 2).saturating_sub(since_start);
+            let wait = (self.clock.period() * 3 / 4).saturating_sub(since_start);
             let until = Instant::now() + wait;
             let reading = match self.gather(slot, until) {
                 Some(reading) => Some(reading),
@@ -253,7 +252,7 @@ impl Sensor for Ros2Sensor {
                         &topic,
                         "slots without a reading",
                         format!(
-                            "no pose and detections by the middle of slot {slot}, and none before"
+                            "no pose and detections by three quarters of slot {slot}, and none before"
                         ),
                     );
                 }

@@ -31,6 +31,17 @@ pub enum Unusable {
     BeforeEpoch { sec: i32, nanosec: u32 },
 }
 
+impl Unusable {
+    /// The kind of problem, to say once per topic.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Unusable::Frame { .. } => "samples in another frame",
+            Unusable::NotFinite { .. } => "positions that are not finite",
+            Unusable::BeforeEpoch { .. } => "stamps before the Unix epoch",
+        }
+    }
+}
+
 /// A pose as the robot reads it: where, and when it was taken (Unix ns).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StampedPosition {

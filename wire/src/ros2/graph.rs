@@ -215,6 +215,7 @@ mod tests {
         assert_eq!(&bytes[..8], &5i64.to_le_bytes());
         assert_eq!(Attachment::decode(&bytes), Ok(a));
         assert_eq!(Attachment::decode(&bytes[..20]), Err(BadAttachment(20)));
-        assert_ne!(gid("a"), gid("b"));
+        // XXH3-128 of "a" as Python's `xxhash` (the C reference) gives it, low half first.
+        assert_eq!(hex::encode(gid("a")), "1f4e961eb632c6e63468f15a70af6fa9");
     }
 }

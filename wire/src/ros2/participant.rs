@@ -182,6 +182,17 @@ pub enum RosInputError {
     Cdr(#[from] CdrError),
 }
 
+impl RosInputError {
+    /// The kind of problem, to say once per topic.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            RosInputError::WrongType { .. } => "samples of another type",
+            RosInputError::WrongHash { .. } => "samples of another type hash",
+            RosInputError::Cdr(_) => "malformed samples",
+        }
+    }
+}
+
 /// What Humble's rmw_zenoh writes where later distributions put the type hash.
 pub const NO_TYPE_HASH: &str = "TypeHashNotSupported";
 
