@@ -6,7 +6,7 @@ on <ns>/pose) and its detections (vision_msgs/Detection3DArray on <ns>/detection
 taken from one robot's sensor log (`launch --record-sensors DIR` writes DIR/robot-<id>.jsonl),
 line k published in slot k of the team clock and stamped with the time it is published. It
 reads what the robot-node decides: the goal (<ns>/goal), the primitive (<ns>/primitive) and
-/diagnostics, written as JSON lines to --out.
+/diagnostics, written as JSON lines to --out with when each step was published.
 
 No ROS install is needed: eclipse-zenoh carries the bytes and rosbags writes the CDR. A real
 driver replaces `readings()` with its localization and detector. Keys, attachments and
@@ -298,6 +298,8 @@ def main():
                 bad.publish(step, now, reading)
             pose.put(messages.pose_stamped(now, *reading["pose"]))
             detections.put(messages.detections(now, reading))
+            with lock:
+                seen.append(("published", time.time_ns(), step))
             last = step
         # The last decisions arrive within their slot.
         end = (args.epoch_ms + (last + 2) * args.period_ms) / 1000.0
@@ -306,7 +308,9 @@ def main():
     with open(args.out, "w") as out:
         for topic, received_ns, message in seen:
             line = {"topic": topic, "received_ns": received_ns}
-            if topic == "goal":
+            if topic == "published":
+                line["step"] = message
+            elif topic == "goal":
                 p = message.pose.position
                 line.update(frame=message.header.frame_id, x=p.x, y=p.y,
                             stamp_ns=message.header.stamp.sec * 10**9 + message.header.stamp.nanosec)
