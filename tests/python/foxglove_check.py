@@ -1,8 +1,11 @@
 """Reads what the team wrote for Foxglove with tools that are not the writer's own.
 
     foxglove_check.py mcap FILE      the MCAP file, with the `mcap` package
-    foxglove_check.py live ADDR      the live view, as a Foxglove WebSocket client that
-                                     subscribes to every channel until the server closes
+    foxglove_check.py live ADDR [SECONDS [SUBPROTOCOL]]
+                                     the live view, as a Foxglove WebSocket client that
+                                     subscribes to every channel until the server closes,
+                                     offering SUBPROTOCOL (default foxglove.sdk.v1; the older
+                                     foxglove.websocket.v1 is what Lichtblick offers)
 
 Both decode the protobuf messages with the descriptors the file or the server carries, and
 print one JSON object on stdout for the Rust test that runs them to check.
@@ -112,7 +115,7 @@ def read_mcap(path):
     )
 
 
-async def watch_live(address, seconds):
+async def watch_live(address, seconds, subprotocol=SUBPROTOCOL):
     import websockets
 
     uri = f"ws://{address}"
@@ -122,7 +125,8 @@ async def watch_live(address, seconds):
     scene_steps = []
     coverage_steps = []
     counts = {}
-    async with websockets.connect(uri, subprotocols=[SUBPROTOCOL], max_size=None) as ws:
+    async with websockets.connect(uri, subprotocols=[subprotocol], max_size=None) as ws:
+        negotiated = ws.subprotocol
         try:
             async with asyncio.timeout(seconds):
                 async for frame in ws:
@@ -163,6 +167,7 @@ async def watch_live(address, seconds):
         json.dumps(
             {
                 "server": server_name,
+                "subprotocol": negotiated,
                 "channels": channels,
                 "counts": counts,
                 "scene_steps": scene_steps,
@@ -179,7 +184,8 @@ def main():
         read_mcap(sys.argv[2])
     else:
         seconds = float(sys.argv[3]) if len(sys.argv) > 3 else 120.0
-        asyncio.run(watch_live(sys.argv[2], seconds))
+        subprotocol = sys.argv[4] if len(sys.argv) > 4 else SUBPROTOCOL
+        asyncio.run(watch_live(sys.argv[2], seconds, subprotocol))
 
 
 if __name__ == "__main__":

@@ -82,10 +82,17 @@ pub fn read_mcap(target_tmp: &Path, file: &Path) -> serde_json::Value {
 /// subscribes to every channel and, once the server closes, prints what it got
 /// (see [`finish`]).
 pub fn watch_live(target_tmp: &Path, address: &str) -> Child {
+    watch_live_offering(target_tmp, address, "foxglove.sdk.v1")
+}
+
+/// [`watch_live`], the client offering `subprotocol` (the older `foxglove.websocket.v1`
+/// is what Lichtblick and the npm `@foxglove/ws-protocol` client offer).
+pub fn watch_live_offering(target_tmp: &Path, address: &str, subprotocol: &str) -> Child {
     Command::new(interpreter(target_tmp))
         .arg(FOXGLOVE_CHECK)
         .arg("live")
         .arg(address)
+        .args(["120", subprotocol])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()

@@ -152,21 +152,36 @@ fn serve(
                 return;
             }
         };
-        let server = context
-            .websocket_server()
-            .name("world-sim")
-            .bind(address.ip().to_string(), address.port())
-            .tokio_runtime(&tokio::runtime::Handle::current())
-            .start()
-            .await;
-        let server = match server {
-            Ok(server) => server,
+        // Viewers connect to the bridge, which speaks both subprotocols; the SDK's server
+        // listens on loopback behind it.
+        let listener = match tokio::net::TcpListener::bind(address).await {
+            Ok(listener) => listener,
             Err(e) => {
                 let _ = bound.send(Err(e.to_string()));
                 return;
             }
         };
-        let _ = bound.send(Ok(SocketAddr::new(address.ip(), server.port())));
+        let server = context
+            .websocket_server()
+            .name("world-sim")
+            .bind("127.0.0.1", 0)
+            .tokio_runtime(&tokio::runtime::Handle::current())
+            .start()
+            .await;
+        let (server, listening) = match (server, listener.local_addr()) {
+            (Ok(server), Ok(listening)) => (server, listening),
+            (Err(e), _) => {
+                let _ = bound.send(Err(e.to_string()));
+                return;
+            }
+            (_, Err(e)) => {
+                let _ = bound.send(Err(e.to_string()));
+                return;
+            }
+        };
+        let behind = SocketAddr::from(([127, 0, 0, 1], server.port()));
+        let bridge = tokio::spawn(super::subprotocol::bridge(listener, behind));
+        let _ = bound.send(Ok(listening));
         let mut view = StepView::default();
         while let Some(Queued {
             step,
@@ -186,6 +201,7 @@ fn serve(
         }
         // A client that stopped reading must not hold world-sim's exit.
         let _ = tokio::time::timeout(SHUTDOWN, server.stop().wait()).await;
+        bridge.abort();
     });
 }
 

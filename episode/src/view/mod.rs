@@ -14,6 +14,7 @@
 
 mod live;
 mod scene;
+mod subprotocol;
 
 pub use live::{LiveView, LiveViewError};
 

@@ -44,21 +44,35 @@ fn a_foxglove_client_of_the_live_view_gets_a_scene_for_every_step_it_watched() {
         text
     });
     let address = address_rx.recv();
-    let client = address
-        .as_ref()
-        .ok()
-        .map(|a| tests::python::watch_live(target_tmp(), a));
+    // Two viewers: one offering the SDK's subprotocol, one the older name Lichtblick offers.
+    let clients: Vec<_> = SUBPROTOCOLS
+        .iter()
+        .filter_map(|p| {
+            let a = address.as_ref().ok()?;
+            Some(tests::python::watch_live_offering(target_tmp(), a, p))
+        })
+        .collect();
     let status = launch.wait().unwrap();
     let stderr = reader.join().unwrap();
     assert!(status.success(), "{stderr}");
     let address = address.unwrap_or_else(|_| panic!("no address on stderr: {stderr}"));
-    let seen = tests::python::finish(client.unwrap());
+    for (client, subprotocol) in clients.into_iter().zip(SUBPROTOCOLS) {
+        let seen = tests::python::finish(client);
+        assert_eq!(seen["subprotocol"], subprotocol, "{seen}");
+        assert_watched_every_step(&seen, steps);
+    }
 
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&report_path).unwrap()).unwrap();
     assert_eq!(report["foxglove_address"], address.as_str());
     assert_eq!(report["steps"], steps);
+}
 
+/// The subprotocols a viewer may offer: the SDK's, and the older name of the same protocol.
+const SUBPROTOCOLS: [&str; 2] = ["foxglove.sdk.v1", "foxglove.websocket.v1"];
+
+/// What a viewer saw: every channel, and one scene a step from the step it subscribed at.
+fn assert_watched_every_step(seen: &serde_json::Value, steps: u64) {
     assert_eq!(seen["server"], "world-sim", "{seen}");
     for (topic, schema, encoding) in [
         ("/scene", "foxglove.SceneUpdate", "protobuf"),
