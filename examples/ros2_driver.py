@@ -104,7 +104,8 @@ class Node:
         self.next_id += 1
 
         def on_sample(sample):
-            callback(self.store.deserialize_cdr(sample.payload.to_bytes(), msgtype))
+            received_ns = time.time_ns()
+            callback(received_ns, self.store.deserialize_cdr(sample.payload.to_bytes(), msgtype))
 
         return self.session.declare_subscriber(self.key(topic, msgtype), on_sample)
 
@@ -257,9 +258,9 @@ def main():
     seen, lock = [], threading.Lock()
 
     def keep(topic):
-        def record(message):
+        def record(received_ns, message):
             with lock:
-                seen.append((topic, time.time_ns(), message))
+                seen.append((topic, received_ns, message))
         return record
 
     with zenoh.open(config) as session:

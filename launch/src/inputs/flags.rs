@@ -83,11 +83,11 @@ pub struct LaunchArgs {
     #[arg(long, conflicts_with = "replay_sensors")]
     pub ros2: bool,
     /// With --ros2: the ROS domain (`ROS_DOMAIN_ID`) [default: 0].
-    #[arg(long, value_name = "ID", requires = "ros2")]
+    #[arg(long, value_name = "ID")]
     pub ros_domain: Option<u32>,
     /// With --ros2: the zenoh router of the ROS 2 system (`ros2 run rmw_zenoh_cpp rmw_zenohd`)
     /// [default: tcp/127.0.0.1:7447].
-    #[arg(long, value_name = "ENDPOINT", requires = "ros2")]
+    #[arg(long, value_name = "ENDPOINT")]
     pub ros_router: Option<String>,
     /// With --replay-sensors or --ros2: when step 0 of the team clock begins, in
     /// milliseconds since the Unix epoch (default: --clock-start-ms from now). Teams of

@@ -193,6 +193,9 @@ fn replay(
     let (sensors, period_ms, team) = match (logs, ros2) {
         (Some(_), true) => return Err(ReplayError::LogsAndRos2.into()),
         (None, false) if clock_flags => return Err(ReplayError::ClockWithWorld.into()),
+        (None, false) if args.ros_domain.is_some() || args.ros_router.is_some() => {
+            return Err(ReplayError::RosWithoutRos2.into());
+        }
         (None, false) => return Ok(None),
         (Some(dir), false) => {
             if args
@@ -311,6 +314,28 @@ mod tests {
             e,
             ConfigError::OverrideOutOfTeam { id: 5, robots: 4 }
         ));
+    }
+
+    #[test]
+    fn a_ros2_team_is_set_by_file_or_flag_and_each_robot_is_told() {
+        let file = || {
+            let text = "ros2 = true\nros_domain = 3\nperiod_ms = 100\nrobots = 2\n";
+            LaunchFile::parse(text, "t.toml").unwrap()
+        };
+        let c = merge(&args(&["--steps", "40"]), file()).unwrap();
+        let replay = c.replay.as_ref().unwrap();
+        let router = DEFAULT_ROS_ROUTER.to_owned();
+        assert_eq!(replay.sensors, ClockedSensors::Ros2 { router, domain: 3 });
+        assert_eq!((c.robots, c.steps, replay.period_ms), (2, 40, 100));
+        let flags = ["--ros-router", "tcp/10.0.0.2:7447", "--clock-epoch-ms", "1000"];
+        let c = merge(&args(&flags), file()).unwrap();
+        let robot = c.robot_args(1).unwrap();
+        assert!(robot.ros2.ros2 && robot.ros2.ros_domain == 3);
+        assert_eq!(robot.ros2.ros_steps, Some(DEFAULT_STEPS));
+        assert_eq!(robot.zenoh.connect, ["tcp/10.0.0.2:7447"]);
+        assert_eq!(robot.clock.epoch_ms, Some(1000));
+        let bad = LaunchFile::parse("ros2 = true\n", "t.toml").unwrap();
+        assert!(merge(&args(&[]), bad).unwrap_err().to_string().contains("--period-ms"));
     }
 
     #[test]
