@@ -327,7 +327,12 @@ mod tests {
         let router = DEFAULT_ROS_ROUTER.to_owned();
         assert_eq!(replay.sensors, ClockedSensors::Ros2 { router, domain: 3 });
         assert_eq!((c.robots, c.steps, replay.period_ms), (2, 40, 100));
-        let flags = ["--ros-router", "tcp/10.0.0.2:7447", "--clock-epoch-ms", "1000"];
+        let flags = [
+            "--ros-router",
+            "tcp/10.0.0.2:7447",
+            "--clock-epoch-ms",
+            "1000",
+        ];
         let c = merge(&args(&flags), file()).unwrap();
         let robot = c.robot_args(1).unwrap();
         assert!(robot.ros2.ros2 && robot.ros2.ros_domain == 3);
@@ -335,7 +340,12 @@ mod tests {
         assert_eq!(robot.zenoh.connect, ["tcp/10.0.0.2:7447"]);
         assert_eq!(robot.clock.epoch_ms, Some(1000));
         let bad = LaunchFile::parse("ros2 = true\n", "t.toml").unwrap();
-        assert!(merge(&args(&[]), bad).unwrap_err().to_string().contains("--period-ms"));
+        assert!(
+            merge(&args(&[]), bad)
+                .unwrap_err()
+                .to_string()
+                .contains("--period-ms")
+        );
     }
 
     #[test]

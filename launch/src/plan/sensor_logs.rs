@@ -42,7 +42,9 @@ pub enum ReplayError {
         "--clock-epoch-ms, --clock-start-ms and --clock-skew set the team clock of --replay-sensors or --ros2; a team served by world-sim has none"
     )]
     ClockWithWorld,
-    #[error("--ros-domain and --ros-router set the ROS 2 system of --ros2 (or `ros2 = true` in the launch file)")]
+    #[error(
+        "--ros-domain and --ros-router set the ROS 2 system of --ros2 (or `ros2 = true` in the launch file)"
+    )]
     RosWithoutRos2,
     #[error("--record-sensors and --replay-sensors cannot be given together")]
     Both,

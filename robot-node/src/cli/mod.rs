@@ -2,20 +2,19 @@
 //! (the launcher) can host a robot process without a separate executable.
 
 mod args;
+mod clocked;
 mod robot_config;
 mod safety_args;
 
 pub use robot_config::RobotConfigArgs;
 pub use safety_args::SafetyArgs;
 
-use crate::actuator::JsonLinesActuator;
 use crate::ipc::{self, IpcError, IpcRobot};
 use crate::policy::{Decent, Gnn, Myopic, Random};
 use crate::sensor::log::SensorLogWriter;
 use crate::weights::WeightsInbox;
 use crate::{
-    Actuator, Neighbourhood, Policy, Radio, ReplaySensor, Robot, RobotError, RunSummary, Sensor,
-    SensorError,
+    Actuator, Neighbourhood, Policy, Radio, Robot, RobotError, RunSummary, Sensor, SensorError,
 };
 use std::path::PathBuf;
 use std::time::Duration;
@@ -235,7 +234,7 @@ pub fn run_robot(args: &RobotArgs) -> Result<RunSummary, NodeError> {
 fn play(args: &RobotArgs) -> Result<RunSummary, NodeError> {
     let policy = policy(args)?;
     if args.ros2.ros2 {
-        return ros2(args, policy);
+        return clocked::ros2(args, policy);
     }
     let hosts = Hosts::joined_by(args.hosts, &args.zenoh).map_err(NodeError::Arguments)?;
     if hosts.count() == 1 && !args.faults.faults().is_none() {
@@ -271,7 +270,7 @@ fn play(args: &RobotArgs) -> Result<RunSummary, NodeError> {
         );
     }
     match &args.replay {
-        Some(path) => replay(args, path, policy),
+        Some(path) => clocked::replay(args, path, policy),
         None => {
             let IpcRobot {
                 sensor,
@@ -291,109 +290,6 @@ fn play(args: &RobotArgs) -> Result<RunSummary, NodeError> {
                 actuator,
                 policy,
                 Some(Box::new(weights)),
-            )
-        }
-    }
-}
-
-/// Robot `args.id` as a ROS 2 node: readings from its ROS 2 topics on the team clock, each
-/// decision to the run's action service and to ROS 2, the team on this host's iceoryx2.
-fn ros2(args: &RobotArgs, policy: Box<dyn Policy>) -> Result<RunSummary, NodeError> {
-    let clock = args.clock.clock()?.ok_or(NodeError::Arguments(
-        "--ros2 numbers the steps with the team clock: it needs --clock-epoch-ms and --clock-period-ms",
-    ))?;
-    if args.replay.is_some() {
-        return Err(NodeError::Arguments(
-            "--ros2 and --replay are two sensors: give one",
-        ));
-    }
-    if args.hosts > 1 {
-        return Err(NodeError::Arguments(
-            "--ros2 runs the team on one host's iceoryx2: --hosts must be 1",
-        ));
-    }
-    if !args.zenoh.is_set() {
-        return Err(NodeError::Arguments(
-            "--ros2 meets ROS 2 on a zenoh network: give the router with --zenoh-connect (rmw_zenohd listens on tcp/localhost:7447)",
-        ));
-    }
-    let node = args.ros2.node(args.id).map_err(NodeError::Arguments)?;
-    let participant = wire::ros2::Participant::join(open_session(&args.zenoh)?, node)?;
-    let until_epoch = clock
-        .slot_start(0)
-        .and_then(|start| start.duration_since(std::time::SystemTime::now()).ok())
-        .unwrap_or_default();
-    let (sensor, to_ros) =
-        crate::ros2::connect(participant, args.id, args.robot.config(), &args.ros2, clock)?;
-    let links = links(args, policy.as_ref());
-    let (radio, to_team, live) =
-        ipc::connect_without_world(&args.run, args.id, links.as_ref(), until_epoch)?;
-    drive(
-        args,
-        sensor,
-        radio,
-        (to_team, to_ros),
-        policy,
-        Some(Box::new(live)),
-    )
-}
-
-/// Plays robot `args.id`'s sensor log `path`: on the team clock if one is given, else back
-/// to back with the actions on stdout. A log without a valid line of this robot is refused
-/// before anything starts.
-fn replay(
-    args: &RobotArgs,
-    path: &std::path::Path,
-    policy: Box<dyn Policy>,
-) -> Result<RunSummary, NodeError> {
-    let unreadable = |source| NodeError::Replay {
-        path: path.to_owned(),
-        source,
-    };
-    if args.record_sensors.as_deref() == Some(path) {
-        return Err(NodeError::Arguments(
-            "--record-sensors would overwrite the --replay log it reads",
-        ));
-    }
-    if args.hosts > 1 {
-        return Err(NodeError::Arguments(
-            "--replay runs on one host's iceoryx2: --hosts must be 1",
-        ));
-    }
-    if crate::sensor::log::valid_lines(path, args.id).map_err(unreadable)? == 0 {
-        return Err(NodeError::EmptyReplay {
-            path: path.to_owned(),
-            robot: args.id,
-        });
-    }
-    let file = std::fs::File::open(path).map_err(unreadable)?;
-    let sensor = ReplaySensor::new(args.id, path, std::io::BufReader::new(file));
-    let replayed = sensor.pushed_weights();
-    match args.clock.clock()? {
-        Some(clock) => {
-            // Link to the teammates while waiting for step 0, not beyond it.
-            let until_epoch = clock
-                .slot_start(0)
-                .and_then(|start| start.duration_since(std::time::SystemTime::now()).ok())
-                .unwrap_or_default();
-            let links = links(args, policy.as_ref());
-            let (radio, actuator, live) =
-                ipc::connect_without_world(&args.run, args.id, links.as_ref(), until_epoch)?;
-            let sensor = crate::team_clock::ClockedSensor::new(args.id, sensor, clock);
-            // On the team clock the robot also takes live pushes, which name their switch step.
-            let weights = Box::new(crate::weights::BothInboxes(replayed, live));
-            drive(args, sensor, radio, actuator, policy, Some(weights))
-        }
-        None => {
-            let radio = ipc::connect_radio(&args.run, args.id, None)?;
-            let actuator = JsonLinesActuator(std::io::stdout().lock());
-            drive(
-                args,
-                sensor,
-                radio,
-                actuator,
-                policy,
-                Some(Box::new(replayed)),
             )
         }
     }
