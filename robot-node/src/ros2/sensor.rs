@@ -260,3 +260,72 @@ impl Sensor for Ros2Sensor {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::UNIX_EPOCH;
+    use wire::ros2::NodeName;
+    use wire::ros2::message::{Header, Point, Pose, Time};
+
+    fn pose_at(stamp_ns: u64, x: f64) -> PoseStamped {
+        PoseStamped {
+            header: Header {
+                stamp: Time::from_unix_ns(stamp_ns),
+                frame_id: "map".to_owned(),
+            },
+            pose: Pose {
+                position: Point { x, y: 5.0, z: 0.0 },
+                ..Pose::default()
+            },
+        }
+    }
+
+    /// A sensor that stops updating: the slot after its last reading is played on that
+    /// reading, marked acquired a slot earlier (what the stale rule holds), and the shared
+    /// position follows what was delivered.
+    #[test]
+    fn a_slot_without_readings_plays_the_last_pair_as_stale() {
+        let session = wire::zenoh::open_session(&Default::default()).unwrap();
+        let node = NodeName {
+            domain: 0,
+            namespace: "/robot_1".to_owned(),
+            name: "t".to_owned(),
+        };
+        let participant = Rc::new(Participant::join(session, node).unwrap());
+        let now_ms = support::unix_time_ns() / 1_000_000;
+        let clock = TeamClock::new(now_ms + 300, Duration::from_millis(200), 0.1).unwrap();
+        let position = LatestPosition::default();
+        let mut sensor = Ros2Sensor::new(
+            Rc::clone(&participant),
+            1,
+            "map",
+            clock.clone(),
+            Some(2),
+            Rc::clone(&position),
+        )
+        .unwrap();
+        let mut pose = participant.publisher::<PoseStamped>("pose").unwrap();
+        let mut seen = participant
+            .publisher::<Detection3DArray>("detections")
+            .unwrap();
+        let slot_0 = clock.slot_start(0).unwrap();
+        let stamp = slot_0.duration_since(UNIX_EPOCH).unwrap().as_nanos() as u64 + 1_000_000;
+        // Queued until slot 0 begins, when the sensor files them: by then their stamp is
+        // not ahead of the clock.
+        pose.put(&pose_at(stamp, 4.0)).unwrap();
+        let mut array = Detection3DArray::default();
+        array.header = pose_at(stamp, 0.0).header;
+        seen.put(&array).unwrap();
+        let first = sensor.next().unwrap().unwrap().reading;
+        assert_eq!((first.detections.step, first.acquired_step), (0, None));
+        assert_eq!(first.detections.pose, nalgebra::Vector2::new(4.0, 5.0));
+        let second = sensor.next().unwrap().unwrap().reading;
+        assert_eq!((second.detections.step, second.acquired_step), (1, Some(0)));
+        assert_eq!(position.get(), Some(nalgebra::Vector2::new(4.0, 5.0)));
+        assert!(
+            sensor.next().unwrap().is_none(),
+            "--ros-steps 2 ends the stream"
+        );
+    }
+}
