@@ -314,8 +314,10 @@ mod tests {
         // Queued until slot 0 begins, when the sensor files them: by then their stamp is
         // not ahead of the clock.
         pose.put(&pose_at(stamp, 4.0)).unwrap();
-        let mut array = Detection3DArray::default();
-        array.header = pose_at(stamp, 0.0).header;
+        let array = Detection3DArray {
+            header: pose_at(stamp, 0.0).header,
+            ..Default::default()
+        };
         seen.put(&array).unwrap();
         let first = sensor.next().unwrap().unwrap().reading;
         assert_eq!((first.detections.step, first.acquired_step), (0, None));
