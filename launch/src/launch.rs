@@ -5,7 +5,7 @@
 use crate::inputs::{self, InputError, LaunchArgs};
 use crate::plan::children::LOOPBACK_ANY_PORT;
 use crate::plan::sensor_logs::prepare_log_dir;
-use crate::plan::{ConfigError, TeamConfig};
+use crate::plan::{ClockedSensors, ConfigError, TeamConfig};
 use crate::report::Report;
 use crate::report::replay::ReplayReport;
 use crate::report::summary::Summary;
@@ -142,6 +142,13 @@ fn launch_replay(
     record: &Path,
 ) -> Result<ExitCode, LaunchError> {
     let clock = start_team_clock(&mut config)?;
+    // A ROS 2 team over several hosts joins them on the ROS 2 system's zenoh network.
+    if let Some(ClockedSensors::Ros2 { router, .. }) = config.replay.as_ref().map(|r| &r.sensors)
+        && config.hosts > 1
+    {
+        config.zenoh_router = Some(router.clone());
+    }
+    let network = config.network();
     // iceoryx2 ports stay on the thread that made them: the recorder is opened on its own
     // thread, and the robots start once it listens.
     let stop = Arc::new(AtomicBool::new(false));
@@ -150,7 +157,15 @@ fn launch_replay(
         let (stop, run, record) = (Arc::clone(&stop), config.run.clone(), record.to_owned());
         let (robots, steps) = (config.robots, config.steps);
         std::thread::spawn(move || {
-            match recorder::ActionRecorder::open(&run, robots, steps, clock, &record) {
+            let opening = recorder::ActionRecorder::open(
+                &run,
+                robots,
+                steps,
+                clock,
+                &record,
+                network.as_ref(),
+            );
+            match opening {
                 Ok(recorder) => {
                     let _ = opened_tx.send(Ok(()));
                     recorder.run(stop)

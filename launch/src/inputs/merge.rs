@@ -20,7 +20,11 @@ pub fn merge(args: &LaunchArgs, mut file: LaunchFile) -> Result<TeamConfig, Conf
     let period_ms = args.period_ms.or(file.period_ms);
     let (robots, replay) = team_size(args, &file, period_ms)?;
     let (hosts, faults) = hosts_and_faults(args, &file, robots)?;
-    if replay.is_some() && hosts > 1 {
+    if replay
+        .as_ref()
+        .is_some_and(|r| matches!(r.sensors, ClockedSensors::Logs(_)))
+        && hosts > 1
+    {
         return Err(ReplayError::Hosts.into());
     }
     let scenario = args

@@ -105,7 +105,7 @@ impl TeamConfig {
     /// The zenoh network of a team spread over simulated hosts: every process joins the
     /// launcher's router, and listens on a loopback port of its own so that the processes
     /// of different hosts link directly once the router has introduced them.
-    fn network(&self) -> Option<ZenohEndpoints> {
+    pub(crate) fn network(&self) -> Option<ZenohEndpoints> {
         let router = self.zenoh_router.as_ref().filter(|_| self.hosts > 1)?;
         Some(ZenohEndpoints {
             listen: vec![LOOPBACK_ANY_PORT.to_owned()],

@@ -16,7 +16,7 @@ pub struct ReplayReport {
     pub run: String,
     pub robots: u32,
     pub policies: Vec<String>,
-    /// Where the readings came from: the directory of sensor logs, or `ros2 domain D at
+    /// Where the readings came from: the directory of sensor logs, or `ROS 2 domain D at
     /// ROUTER`.
     pub sensors: String,
     pub period_ms: u64,
@@ -52,7 +52,7 @@ impl ReplayReport {
             sensors: match &replay.sensors {
                 ClockedSensors::Logs(logs) => logs.dir.display().to_string(),
                 ClockedSensors::Ros2 { router, domain } => {
-                    format!("ros2 domain {domain} at {router}")
+                    format!("ROS 2 domain {domain} at {router}")
                 }
             },
             period_ms: replay.period_ms,
@@ -72,10 +72,15 @@ impl ReplayReport {
         let mut out = String::new();
         let _ = writeln!(
             out,
-            "run {}: {} robots, policy {}, replaying {} on a {} ms team clock, {} of {} steps, {}",
+            "run {}: {} robots, policy {}, {} {} on a {} ms team clock, {} of {} steps, {}",
             self.run,
             self.robots,
             self.policies.join("+"),
+            if self.mode == "ros2" {
+                "driven over"
+            } else {
+                "replaying"
+            },
             self.sensors,
             self.period_ms,
             self.steps,

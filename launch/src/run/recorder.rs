@@ -24,10 +24,14 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, SystemTime};
 use tracking::ActionReport;
 use tracking::rollout::INITIAL_VERSION;
+use wire::zenoh::{Mailbox, ZenohEndpoints, action_key, decode, open_session};
 use wire::{Ipc, Message, RECORDER_NODE, RunName, TeamBundle, Topic, Wake, WireAction, WireError};
 
 /// The longest wait for actions between looks at the clock and the stop flag.
 const POLL: Duration = Duration::from_millis(5);
+
+/// Actions of other hosts queued at most between two looks: a few steps of a full team.
+const REMOTE_QUEUE: usize = 4 * wire::MAX_ROBOTS;
 
 /// One line of the record of a replayed team.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -67,6 +71,8 @@ pub struct ActionRecorder {
     out: std::fs::File,
     _node: iceoryx2::node::Node<Ipc>,
     actions: Subscriber<Ipc, WireAction, ()>,
+    /// The actions of robots on other hosts than the first, over zenoh.
+    remote: Option<(zenoh::Session, Mailbox)>,
     wake: Listener<Ipc>,
     pending: BTreeMap<u64, Vec<Option<ActionReport>>>,
     next_step: u64,
@@ -90,15 +96,25 @@ pub enum RecorderError {
 
 impl ActionRecorder {
     /// Subscribes to run `run`'s actions of `robots` robots over `steps` slots of `clock`,
-    /// to be recorded at `path` (replaced). Created before the robots start, so that no
-    /// action is sent before anyone listens.
+    /// to be recorded at `path` (replaced); on the zenoh network `network` too, for a team
+    /// over several hosts. Created before the robots start, so that no action is sent
+    /// before anyone listens.
     pub fn open(
         run: &RunName,
         robots: u32,
         steps: u64,
         clock: TeamClock,
         path: &Path,
+        network: Option<&ZenohEndpoints>,
     ) -> Result<ActionRecorder, RecorderError> {
+        let remote = match network {
+            Some(endpoints) => {
+                let session = open_session(endpoints)?;
+                let actions = Mailbox::new(&session, &action_key(run), REMOTE_QUEUE)?;
+                Some((session, actions))
+            }
+            None => None,
+        };
         let node = run.node(RECORDER_NODE)?;
         let actions = wire::open_topic(&node, run, Topic::ACTION)?
             .subscriber_builder()
@@ -122,6 +138,7 @@ impl ActionRecorder {
             out,
             _node: node,
             actions,
+            remote,
             wake,
             pending: BTreeMap::new(),
             next_step: 0,
@@ -145,12 +162,25 @@ impl ActionRecorder {
     }
 
     fn take_actions(&mut self) -> Result<(), RecorderError> {
+        let mut received = Vec::new();
         while let Some(sample) = self
             .actions
             .receive()
             .map_err(|e| wire::iceoryx("receive actions", e))?
         {
-            let action = match ActionReport::from_payload(&sample, self.run_id) {
+            received.push(ActionReport::from_payload(&sample, self.run_id));
+        }
+        if let Some((_, mailbox)) = &self.remote {
+            let mut bytes = Vec::new();
+            mailbox.take(&mut bytes);
+            received.extend(
+                bytes
+                    .iter()
+                    .map(|b| decode::<ActionReport>(&b.to_bytes(), self.run_id)),
+            );
+        }
+        for action in received {
+            let action = match action {
                 Ok(action) => action,
                 Err(why) => {
                     tracing::warn!("action dropped: {why}");

@@ -69,9 +69,9 @@ struct Driven {
     graph: Value,
 }
 
-/// Runs the team of `logs` over ROS 2 for `steps` slots: `launch --ros2` and one driver
-/// process per robot, on one router and one team clock.
-fn drive(s: &Scratch, what: &str, logs: &Path, steps: u64, misbehave: bool) -> Driven {
+/// Runs the team of `logs` over ROS 2 for `steps` slots on `hosts` simulated hosts:
+/// `launch --ros2` and one driver process per robot, on one router and one team clock.
+fn drive(s: &Scratch, what: &str, logs: &Path, steps: u64, hosts: u32, misbehave: bool) -> Driven {
     let router = Router::start();
     let python = tests::python::interpreter(Path::new(env!("CARGO_TARGET_TMPDIR")));
     // Time for eight robot processes and eight Python interpreters to start.
@@ -83,6 +83,8 @@ fn drive(s: &Scratch, what: &str, logs: &Path, steps: u64, misbehave: bool) -> D
                 &ROBOTS.to_string(),
                 "--steps",
                 &steps.to_string(),
+                "--hosts",
+                &hosts.to_string(),
             ])
             .args(["--policy", "gnn", "--period-ms", &PERIOD_MS.to_string()])
             .args([
@@ -284,7 +286,7 @@ fn a_team_driven_over_ros2_makes_the_recorded_decisions_even_through_bad_input()
     let s = Scratch::new("ros2");
     let logs = record_steps(&s, "gnn", None, STEPS);
     let served = lines(&s.path("served.jsonl"));
-    let driven = drive(&s, "ros2", &logs, STEPS, false);
+    let driven = drive(&s, "ros2", &logs, STEPS, 1, false);
     assert_eq!(driven.report["mode"], "ros2");
     assert_eq!(driven.report["steps"], STEPS);
     assert_eq!(driven.report["missed_actions"], 0);
@@ -294,9 +296,10 @@ fn a_team_driven_over_ros2_makes_the_recorded_decisions_even_through_bad_input()
     let stderr = String::from_utf8_lossy(&driven.launch.stderr);
     assert!(!stderr.contains("WARN"), "{stderr}");
 
-    // Each driver also publishes one bad message a step, before the good ones.
+    // Over two hosts (robots on the second send their messages and actions over zenoh), each
+    // driver also publishing one bad message a step before the good ones.
     const BAD_STEPS: u64 = 20;
-    let driven = drive(&s, "ros2-bad", &logs, BAD_STEPS, true);
+    let driven = drive(&s, "ros2-bad", &logs, BAD_STEPS, 2, true);
     assert_same_actions(&served[..BAD_STEPS as usize], &driven.record);
     let stderr = String::from_utf8_lossy(&driven.launch.stderr);
     for (topic, problem) in [

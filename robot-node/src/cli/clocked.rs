@@ -17,7 +17,9 @@ fn until_epoch(clock: &TeamClock) -> std::time::Duration {
 }
 
 /// Robot `args.id` as a ROS 2 node: readings from its ROS 2 topics on the team clock, each
-/// decision to the run's action service and to ROS 2, the team on this host's iceoryx2.
+/// decision to the run's action service and to ROS 2; the team over this host's iceoryx2,
+/// and with `--hosts` above 1 over zenoh to the robots of other hosts (on the ROS 2 zenoh
+/// network: one session carries both).
 pub(super) fn ros2(args: &RobotArgs, policy: Box<dyn Policy>) -> Result<RunSummary, NodeError> {
     let clock = args.clock.clock()?.ok_or(NodeError::Arguments(
         "--ros2 numbers the steps with the team clock: it needs --clock-epoch-ms and --clock-period-ms",
@@ -27,22 +29,42 @@ pub(super) fn ros2(args: &RobotArgs, policy: Box<dyn Policy>) -> Result<RunSumma
             "--ros2 and --replay are two sensors: give one",
         ));
     }
-    if args.hosts > 1 {
-        return Err(NodeError::Arguments(
-            "--ros2 runs the team on one host's iceoryx2: --hosts must be 1",
-        ));
-    }
     if !args.zenoh.is_set() {
         return Err(NodeError::Arguments(
             "--ros2 meets ROS 2 on a zenoh network: give the router with --zenoh-connect (rmw_zenohd listens on tcp/localhost:7447)",
         ));
     }
     let node = args.ros2.node(args.id).map_err(NodeError::Arguments)?;
-    let participant = wire::ros2::Participant::join(open_session(&args.zenoh)?, node)?;
+    let session = open_session(&args.zenoh)?;
+    let participant = wire::ros2::Participant::join(session.clone(), node)?;
     let until_epoch = until_epoch(&clock);
     let (sensor, to_ros) =
         crate::ros2::connect(participant, args.id, args.robot.config(), &args.ros2, clock)?;
     let links = links(args, policy.as_ref());
+    let hosts = wire::Hosts::new(args.hosts).unwrap_or(wire::Hosts::ONE);
+    if hosts.count() > 1 {
+        let placement = crate::net::Placement {
+            hosts,
+            faults: args.faults.faults(),
+            seed: args.seed,
+        };
+        let (radio, to_team, weights) = crate::net::connect_without_world(
+            &args.run,
+            args.id,
+            placement,
+            session,
+            links.as_ref(),
+            until_epoch,
+        )?;
+        return drive(
+            args,
+            sensor,
+            radio,
+            (to_team, to_ros),
+            policy,
+            Some(weights),
+        );
+    }
     let (radio, to_team, live) =
         ipc::connect_without_world(&args.run, args.id, links.as_ref(), until_epoch)?;
     drive(

@@ -69,16 +69,17 @@ pub struct Placement {
     pub seed: u64,
 }
 
-/// Creates robot `id`'s endpoints in run `run` placed by `placement`, joined by `session`,
-/// and the radio links of `links`.
-pub fn connect(
+/// Robot `id`'s radio: its host's iceoryx2 domain to the robots there, zenoh to the others,
+/// faults injected between hosts if asked, and the links of `links` opened. Returns the
+/// robot's iceoryx2 node and domain too, for its other ports.
+fn host_radio(
     run: &RunName,
     id: RobotId,
     placement: Placement,
-    session: zenoh::Session,
+    session: &zenoh::Session,
     links: Option<&Links>,
-    startup_grace: Duration,
-) -> Result<HostedRobot, NetError> {
+    link_wait: Duration,
+) -> Result<(Rc<iceoryx2::node::Node<wire::Ipc>>, RunName, HostRadio), NetError> {
     let hosts = placement.hosts;
     let domain = hosts.domain_of(run, id);
     let node = Rc::new(crate::ipc::robot_node(&domain, id)?);
@@ -95,7 +96,7 @@ pub fn connect(
     }
     let mut radio = HostRadio::new(id, hosts, local, remote);
     if let Some(links) = links {
-        let deadline = Instant::now() + LINK_WAIT.min(startup_grace);
+        let deadline = Instant::now() + LINK_WAIT.min(link_wait);
         let (same, other): (Vec<RobotId>, Vec<RobotId>) =
             links.peers.iter().partition(|&&j| hosts.same_host(id, j));
         let mut absent = radio.local().open_links(&same, links.kind, deadline);
@@ -108,25 +109,74 @@ pub fn connect(
             );
         }
     }
+    Ok((node, domain, radio))
+}
+
+/// Robot `id`'s actuator to whoever records the run's actions and its inbox of pushed
+/// weights: over iceoryx2 on world-sim's host, over zenoh from the others.
+fn team_ports(
+    node: &iceoryx2::node::Node<wire::Ipc>,
+    domain: &RunName,
+    hosts: Hosts,
+    session: zenoh::Session,
+    run: &RunName,
+    id: RobotId,
+) -> Result<(Box<dyn Actuator>, Box<dyn WeightsInbox>), NetError> {
     if hosts.host_of(id) == SIM_HOST {
-        let actuator = IpcActuator::new(&node, &domain)?;
-        let weights = IpcWeights::new(&node, &domain)?;
-        let sensor = IpcSensor::new(Rc::clone(&node), &domain, id, startup_grace)?;
-        return Ok(HostedRobot {
-            sensor: Box::new(sensor),
-            radio,
-            actuator: Box::new(actuator),
-            weights: Box::new(HandOver::new(Box::new(weights), session, run, id)),
-        });
+        let actuator = IpcActuator::new(node, domain)?;
+        let weights = IpcWeights::new(node, domain)?;
+        let weights = HandOver::new(Box::new(weights), session, run, id);
+        return Ok((Box::new(actuator), Box::new(weights)));
     }
     let actuator = ZenohActuator::new(&session, run)?;
     let weights = ZenohWeights::new(&session, run)?;
-    let weights = HandOver::new(Box::new(weights), session.clone(), run, id);
-    let sensor = ZenohSensor::new(node, session, run, id, startup_grace)?;
+    let weights = HandOver::new(Box::new(weights), session, run, id);
+    Ok((Box::new(actuator), Box::new(weights)))
+}
+
+/// Robot `id` of a team spread over `placement`'s hosts, served by world-sim: its sensor
+/// over iceoryx2 on world-sim's host, over zenoh from the others.
+pub fn connect(
+    run: &RunName,
+    id: RobotId,
+    placement: Placement,
+    session: zenoh::Session,
+    links: Option<&Links>,
+    startup_grace: Duration,
+) -> Result<HostedRobot, NetError> {
+    let hosts = placement.hosts;
+    let (node, domain, radio) = host_radio(run, id, placement, &session, links, startup_grace)?;
+    let (actuator, weights) = team_ports(&node, &domain, hosts, session.clone(), run, id)?;
+    let sensor: Box<dyn Sensor> = match hosts.host_of(id) == SIM_HOST {
+        true => Box::new(IpcSensor::new(
+            Rc::clone(&node),
+            &domain,
+            id,
+            startup_grace,
+        )?),
+        false => Box::new(ZenohSensor::new(node, session, run, id, startup_grace)?),
+    };
     Ok(HostedRobot {
-        sensor: Box::new(sensor),
+        sensor,
         radio,
-        actuator: Box::new(actuator),
-        weights: Box::new(weights),
+        actuator,
+        weights,
     })
+}
+
+/// Robot `id` of a team spread over hosts whose readings are not world-sim's (ROS 2 topics on
+/// the team clock): its radio, its actuator to whoever records the run, and its weights
+/// inbox. It waits at most `link_wait` for its teammates (the time left before step 0).
+pub fn connect_without_world(
+    run: &RunName,
+    id: RobotId,
+    placement: Placement,
+    session: zenoh::Session,
+    links: Option<&Links>,
+    link_wait: Duration,
+) -> Result<(HostRadio, Box<dyn Actuator>, Box<dyn WeightsInbox>), NetError> {
+    let hosts = placement.hosts;
+    let (node, domain, radio) = host_radio(run, id, placement, &session, links, link_wait)?;
+    let (actuator, weights) = team_ports(&node, &domain, hosts, session, run, id)?;
+    Ok((radio, actuator, weights))
 }

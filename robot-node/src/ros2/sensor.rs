@@ -143,8 +143,12 @@ impl Ros2Sensor {
             );
         };
         if slot < playing {
-            let detail = format!("stamped in slot {slot}, arrived in slot {playing}");
-            self.say(&topic, "old stamps, kept only as a stale reading", detail);
+            // The previous slot's last samples of a fast publisher arrive in this one as a
+            // matter of course; older ones say the source is behind.
+            if slot + 1 < playing {
+                let detail = format!("stamped in slot {slot}, arrived in slot {playing}");
+                self.say(&topic, "old stamps, kept only as a stale reading", detail);
+            }
             if self.latest.as_ref().is_some_and(|(s, _, _)| *s >= slot) {
                 return;
             }
