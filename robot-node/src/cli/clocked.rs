@@ -48,7 +48,7 @@ pub(super) fn ros2(args: &RobotArgs, policy: Box<dyn Policy>) -> Result<RunSumma
             faults: args.faults.faults(),
             seed: args.seed,
         };
-        let (radio, to_team, weights) = crate::net::connect_without_world(
+        let (radio, team) = crate::net::connect_without_world(
             &args.run,
             args.id,
             placement,
@@ -56,14 +56,8 @@ pub(super) fn ros2(args: &RobotArgs, policy: Box<dyn Policy>) -> Result<RunSumma
             links.as_ref(),
             until_epoch,
         )?;
-        return drive(
-            args,
-            sensor,
-            radio,
-            (to_team, to_ros),
-            policy,
-            Some(weights),
-        );
+        let to_both = (team.actuator, to_ros);
+        return drive(args, sensor, radio, to_both, policy, Some(team.weights));
     }
     let (radio, to_team, live) =
         ipc::connect_without_world(&args.run, args.id, links.as_ref(), until_epoch)?;

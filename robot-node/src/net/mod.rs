@@ -112,8 +112,14 @@ fn host_radio(
     Ok((node, domain, radio))
 }
 
-/// Robot `id`'s actuator to whoever records the run's actions and its inbox of pushed
-/// weights: over iceoryx2 on world-sim's host, over zenoh from the others.
+/// A robot's ports to the team beside its radio and sensor: its actuator to whoever records
+/// the run's actions (world-sim, the launcher), and its inbox of pushed weights.
+pub struct TeamPorts {
+    pub actuator: Box<dyn Actuator>,
+    pub weights: Box<dyn WeightsInbox>,
+}
+
+/// Robot `id`'s [`TeamPorts`]: over iceoryx2 on world-sim's host, over zenoh from the others.
 fn team_ports(
     node: &iceoryx2::node::Node<wire::Ipc>,
     domain: &RunName,
@@ -121,17 +127,19 @@ fn team_ports(
     session: zenoh::Session,
     run: &RunName,
     id: RobotId,
-) -> Result<(Box<dyn Actuator>, Box<dyn WeightsInbox>), NetError> {
+) -> Result<TeamPorts, NetError> {
     if hosts.host_of(id) == SIM_HOST {
-        let actuator = IpcActuator::new(node, domain)?;
         let weights = IpcWeights::new(node, domain)?;
-        let weights = HandOver::new(Box::new(weights), session, run, id);
-        return Ok((Box::new(actuator), Box::new(weights)));
+        return Ok(TeamPorts {
+            actuator: Box::new(IpcActuator::new(node, domain)?),
+            weights: Box::new(HandOver::new(Box::new(weights), session, run, id)),
+        });
     }
-    let actuator = ZenohActuator::new(&session, run)?;
     let weights = ZenohWeights::new(&session, run)?;
-    let weights = HandOver::new(Box::new(weights), session, run, id);
-    Ok((Box::new(actuator), Box::new(weights)))
+    Ok(TeamPorts {
+        actuator: Box::new(ZenohActuator::new(&session, run)?),
+        weights: Box::new(HandOver::new(Box::new(weights), session, run, id)),
+    })
 }
 
 /// Robot `id` of a team spread over `placement`'s hosts, served by world-sim: its sensor
@@ -146,7 +154,8 @@ pub fn connect(
 ) -> Result<HostedRobot, NetError> {
     let hosts = placement.hosts;
     let (node, domain, radio) = host_radio(run, id, placement, &session, links, startup_grace)?;
-    let (actuator, weights) = team_ports(&node, &domain, hosts, session.clone(), run, id)?;
+    let TeamPorts { actuator, weights } =
+        team_ports(&node, &domain, hosts, session.clone(), run, id)?;
     let sensor: Box<dyn Sensor> = match hosts.host_of(id) == SIM_HOST {
         true => Box::new(IpcSensor::new(
             Rc::clone(&node),
@@ -174,9 +183,8 @@ pub fn connect_without_world(
     session: zenoh::Session,
     links: Option<&Links>,
     link_wait: Duration,
-) -> Result<(HostRadio, Box<dyn Actuator>, Box<dyn WeightsInbox>), NetError> {
+) -> Result<(HostRadio, TeamPorts), NetError> {
     let hosts = placement.hosts;
     let (node, domain, radio) = host_radio(run, id, placement, &session, links, link_wait)?;
-    let (actuator, weights) = team_ports(&node, &domain, hosts, session, run, id)?;
-    Ok((radio, actuator, weights))
+    Ok((radio, team_ports(&node, &domain, hosts, session, run, id)?))
 }
