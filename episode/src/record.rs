@@ -35,6 +35,10 @@ pub struct RobotRecord {
     pub compute_us: f64,
     /// Time spent waiting for neighbours' messages.
     pub wait_us: f64,
+    /// Of the decision, time the robot's thread was runnable but not running: queued for a
+    /// CPU behind this host's other processes (absent from records before it was measured).
+    #[serde(default)]
+    pub runnable_us: f64,
     /// The weights version the robot decided with (0: a policy without weights).
     pub weights_version: u32,
     /// Neighbours within communication range.

@@ -52,6 +52,7 @@ impl<W: Write> Actuator for JsonLinesActuator<W> {
             "decision_us": micros(r.decision),
             "compute_us": micros(r.compute),
             "wait_us": micros(r.wait),
+            "runnable_us": micros(r.runnable),
             "weights_version": r.weights_version,
         });
         if !r.safety.is_empty() {

@@ -69,6 +69,8 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
         let mut summary = RunSummary::default();
         let mut guard = ObservationGuard::new(self.id, self.config);
         let mut schedule = WeightsSchedule::default();
+        // Opened on the thread that decides, whose queueing for a CPU it reads.
+        let mut run_queue = support::RunQueueClock::of_this_thread();
         while let Some(sensed) = self.sensor.next()? {
             let logged = self.sensor_log.is_some().then(|| sensed.reading.clone());
             let Reading {
@@ -83,7 +85,8 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
                         acquired: acquired_step.unwrap_or(obs.step),
                         received: sensed.received,
                     };
-                    self.step(&obs, step, &mut schedule, &mut summary)?
+                    let queue = run_queue.as_mut();
+                    self.step(&obs, step, &mut schedule, &mut summary, queue)?
                 }
                 None => None,
             };
@@ -92,14 +95,17 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
         Ok(summary)
     }
 
-    /// Decides and acts on `obs`; returns the bundle taken at this step, if any.
+    /// Decides and acts on `obs`; returns the bundle taken at this step, if any. `run_queue`
+    /// says how long the decision queued for a CPU.
     fn step(
         &mut self,
         obs: &Observation,
         step: Step,
         schedule: &mut WeightsSchedule,
         summary: &mut RunSummary,
+        mut run_queue: Option<&mut support::RunQueueClock>,
     ) -> Result<Option<PushedWeights>, RobotError> {
+        let queued_before = run_queue.as_mut().and_then(|c| c.waited());
         self.hood.begin_step(obs.step);
         // A robot joining a running team takes the team's bundle before its first decision.
         let early = schedule
@@ -125,7 +131,10 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
         };
         let (primitive, safety) = self.safety.check(&facts, &decision);
         summary.safety.add(safety);
-        let report = self.report(obs, &decision, (primitive, safety), step.received.elapsed());
+        let mut report = self.report(obs, &decision, (primitive, safety), step.received.elapsed());
+        if let (Some(before), Some(now)) = (queued_before, run_queue.and_then(|c| c.waited())) {
+            report.runnable = now.saturating_sub(before);
+        }
         // This robot's own clock, read before the action leaves.
         let decided_unix_ns = self.decisions.is_some().then(support::unix_time_ns);
         self.actuator.act(&report)?;
@@ -173,6 +182,8 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
             decision: decision_time,
             compute: decision_time.saturating_sub(timing.wait + timing.send),
             wait: timing.wait,
+            // Set by the caller, who reads the thread's run-queue clock.
+            runnable: Duration::ZERO,
             weights_version: decision.weights_version,
             staged_version: weights.staged,
             rejected_version: weights.rejected,

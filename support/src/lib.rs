@@ -2,7 +2,8 @@
 //! ([`logging::init`]) and how it shows an error ([`error_line`]), writing a file atomically
 //! ([`write_atomically`]), and the content hash stored in bundles and data sets
 //! ([`content_hash`]), the wall-clock time records store ([`unix_time_ns`]), and how many
-//! cores the machine has ([`cores`]), and a child's command line ([`CommandLine`]).
+//! cores the machine has ([`cores`]), a child's command line ([`CommandLine`]), and how long
+//! a thread waited for a CPU ([`RunQueueClock`]).
 //!
 //! It depends on no workspace crate, no transport and no learning library, so that any crate
 //! can use it.
@@ -13,6 +14,7 @@ mod error;
 mod fs;
 mod hash;
 pub mod logging;
+mod run_queue;
 mod time;
 
 pub use command_line::CommandLine;
@@ -20,4 +22,5 @@ pub use cores::cores;
 pub use error::error_line;
 pub use fs::{WriteError, write_atomically, write_secret_atomically};
 pub use hash::content_hash;
+pub use run_queue::RunQueueClock;
 pub use time::unix_time_ns;

@@ -20,6 +20,10 @@ pub struct ActionReport {
     pub compute: Duration,
     /// Blocked waiting on neighbours.
     pub wait: Duration,
+    /// Of the decision, the time the robot's thread was runnable but not running: queued
+    /// for a CPU behind other processes of this host, which the robot's own computer would
+    /// not be (zero where the kernel does not say).
+    pub runnable: Duration,
     /// The weights version that made the decision (`NO_VERSION` for a policy without weights).
     pub weights_version: u32,
     /// A validated version held for the team's next switch (`NO_VERSION` if none).
@@ -97,6 +101,7 @@ impl ActionReport {
             decision: Duration::ZERO,
             compute: Duration::ZERO,
             wait: Duration::ZERO,
+            runnable: Duration::ZERO,
             weights_version: NO_VERSION,
             staged_version: NO_VERSION,
             rejected_version: NO_VERSION,

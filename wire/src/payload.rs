@@ -108,7 +108,7 @@ payload! {
 payload! {
     /// A robot's decision at `step` and what it cost.
     #[derive(Default, PartialEq, Eq)]
-    #[type_name("tt::WireAction/7")]
+    #[type_name("tt::WireAction/8")]
     pub struct WireAction {
         pub run: u64,
         pub step: u64,
@@ -124,6 +124,8 @@ payload! {
         pub compute_ns: u64,
         /// Blocked waiting on neighbours.
         pub wait_ns: u64,
+        /// Runnable but not running during the decision: queued for a CPU.
+        pub runnable_ns: u64,
         pub weights_version: u32,
         /// Neighbours within communication range this step.
         pub neighbours: u32,

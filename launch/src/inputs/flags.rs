@@ -53,6 +53,12 @@ pub struct LaunchArgs {
     /// step grows.
     #[arg(long, value_name = "W")]
     pub wake_limit: Option<u32>,
+    /// What the run measures: `team` (every robot woken at once, the team as this host runs
+    /// it) or `latency` (world-sim wakes at most this host's cores' worth of robots at a
+    /// time, --wake-limit CORES, so that a decision is not queued behind unrelated robots;
+    /// the team step grows) [default: team].
+    #[arg(long, value_name = "WHAT")]
+    pub measure: Option<crate::plan::Measure>,
     /// The safety rules every robot applies: on (all), off (none), or a comma-separated
     /// list of geofence, separation, stale, lost-links, deadline; the report names those
     /// left off (see docs/safety.md) [default: on].

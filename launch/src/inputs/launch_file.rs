@@ -31,6 +31,8 @@ pub struct LaunchFile {
     pub hop_deadline_us: Option<u64>,
     /// world-sim wakes the robots group by group (`--wake-limit`).
     pub wake_limit: Option<u32>,
+    /// What the run measures (`--measure`: team or latency).
+    pub measure: Option<crate::plan::Measure>,
     /// The safety rules every robot applies (`--safety`).
     pub safety: Option<tracking::Rules>,
     pub report: Option<PathBuf>,

@@ -7,7 +7,7 @@ use super::launch_file::{LaunchFile, RobotOverride};
 use crate::plan::sensor_logs::{ReplayError, SensorLogs};
 use crate::plan::{
     ClockedSensors, ConfigError, DEFAULT_MAX_RESPAWNS, DEFAULT_MEMORY_SAMPLE_MS, DEFAULT_POLICY,
-    DEFAULT_ROBOTS, DEFAULT_SCENARIO, DEFAULT_STEPS, Replay, RobotSettings, TeamConfig,
+    DEFAULT_ROBOTS, DEFAULT_SCENARIO, DEFAULT_STEPS, Measure, Replay, RobotSettings, TeamConfig,
     crowded_hop_deadline_us,
 };
 use robot_node::team_clock::{DEFAULT_SKEW, TeamClock, TeamClockArgs};
@@ -34,6 +34,9 @@ pub fn merge(args: &LaunchArgs, mut file: LaunchFile) -> Result<TeamConfig, Conf
         .unwrap_or_else(|| DEFAULT_SCENARIO.to_owned());
     let resolved = world_sim::Scenario::resolve(&scenario)?;
     let memory_ms = args.memory_sample_ms.or(file.memory_sample_ms);
+    let measure = args.measure.or(file.measure).unwrap_or_default();
+    // Measuring latency, world-sim wakes at most as many robots as this host has cores.
+    let latency_gate = (measure == Measure::Latency).then(|| support::cores() as u32);
     let config = TeamConfig {
         robots,
         hosts,
@@ -59,7 +62,8 @@ pub fn merge(args: &LaunchArgs, mut file: LaunchFile) -> Result<TeamConfig, Conf
         seed: args.seed.or(file.seed),
         deadline_ms: args.deadline_ms.or(file.deadline_ms),
         period_ms,
-        wake_limit: args.wake_limit.or(file.wake_limit),
+        wake_limit: args.wake_limit.or(file.wake_limit).or(latency_gate),
+        measure,
         hop_deadline_us: args
             .hop_deadline_us
             .or(file.hop_deadline_us)
@@ -350,6 +354,24 @@ mod tests {
                 .to_string()
                 .contains("--period-ms")
         );
+    }
+
+    #[test]
+    fn measuring_latency_gates_the_wakes_at_the_cores_unless_told() {
+        let c = merge(&args(&["--measure", "latency"]), LaunchFile::default()).unwrap();
+        assert_eq!(c.measure, Measure::Latency);
+        assert_eq!(c.wake_limit, Some(support::cores() as u32));
+        let told = ["--measure", "latency", "--wake-limit", "5"];
+        assert_eq!(
+            merge(&args(&told), LaunchFile::default())
+                .unwrap()
+                .wake_limit,
+            Some(5)
+        );
+        let c = merge(&args(&[]), LaunchFile::default()).unwrap();
+        assert_eq!((c.measure, c.wake_limit), (Measure::Team, None));
+        let file = LaunchFile::parse("measure = \"latency\"\n", "t.toml").unwrap();
+        assert_eq!(merge(&args(&[]), file).unwrap().measure, Measure::Latency);
     }
 
     #[test]

@@ -66,6 +66,8 @@ pub struct TeamConfig {
     pub period_ms: Option<u64>,
     /// world-sim's wake gate (`--wake-limit`; `None`: all robots woken at once).
     pub wake_limit: Option<u32>,
+    /// What the run is set up to measure; `Latency` sets the wake gate unless given.
+    pub measure: Measure,
     /// Where world-sim serves the team live to Foxglove (`--foxglove`).
     pub foxglove: Option<SocketAddr>,
     /// The team's policy, unless a robot's override says otherwise.
@@ -100,6 +102,28 @@ pub struct TeamConfig {
     pub stop_timeout: Duration,
     /// How long world-sim gets to become ready.
     pub ready_timeout: Duration,
+}
+
+/// What a run is set up to measure (`--measure`).
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Measure {
+    /// The team as it runs on this host: every robot woken at once.
+    #[default]
+    Team,
+    /// Decision latency: world-sim wakes at most as many robots as this host has cores, so
+    /// that a robot's decision is not queued behind unrelated robots (the team step grows).
+    Latency,
 }
 
 /// A team on the team clock without world-sim: replaying sensor logs, or driven over ROS 2.

@@ -49,6 +49,9 @@ pub struct Report {
     /// are not queued behind unrelated robots.
     #[serde(default)]
     pub wake_limit: Option<u32>,
+    /// What the run was set up to measure (`--measure`): `team` or `latency`.
+    #[serde(default)]
+    pub measure: crate::plan::Measure,
     /// The safety rules the robots did not apply (`--safety`; `none`: every rule on).
     #[serde(default)]
     pub safety_rules_off: tracking::Rules,
@@ -118,6 +121,7 @@ impl Report {
                     .unwrap_or(robot_node::cli::DEFAULT_HOP_DEADLINE_US),
             ),
             wake_limit: config.wake_limit,
+            measure: config.measure,
             safety_rules_off: config.safety_rules.missing(),
             startup_ms: summary
                 .first_step_unix_ns

@@ -68,6 +68,14 @@ pub struct Summary {
     pub decision_alone_us: Option<Quantiles>,
     pub compute_us: Option<Quantiles>,
     pub wait_us: Option<Quantiles>,
+    /// Of each decision, the time the robot's thread queued for a CPU behind this host's
+    /// other processes (Linux's schedstat): what a robot's own computer would not add.
+    #[serde(default)]
+    pub runnable_us: Option<Quantiles>,
+    /// Each decision less its queueing for a CPU: nearer what the robot would see on its own
+    /// computer (its neighbours' queueing still shows in its wait).
+    #[serde(default, rename = "decision_less_queueing_us")]
+    pub decision_less_queueing_us: Option<Quantiles>,
     #[serde(rename = "team_step_latency_us")]
     pub team_step_us: Option<Quantiles>,
     /// Every decision of every robot, log-binned: the distribution `decision_us` summarizes.
@@ -189,6 +197,8 @@ struct Accumulator {
     decision_alone: Latencies,
     compute: Latencies,
     wait: Latencies,
+    runnable: Latencies,
+    decision_less_queueing: Latencies,
     team: Latencies,
     /// Each robot's decision, compute and wait times.
     by_robot: BTreeMap<u32, [Latencies; 3]>,
@@ -260,6 +270,9 @@ impl Accumulator {
                 all.record(value);
                 mine[own].record(value);
             }
+            self.runnable.record(robot.runnable_us);
+            self.decision_less_queueing
+                .record((robot.decision_us - robot.runnable_us).max(0.0));
             match robot.neighbours {
                 0 => &mut self.decision_alone,
                 _ => &mut self.decision_with_neighbours,
@@ -288,6 +301,8 @@ impl Accumulator {
         s.decision_alone_us = self.decision_alone.quantiles();
         s.compute_us = self.compute.quantiles();
         s.wait_us = self.wait.quantiles();
+        s.runnable_us = self.runnable.quantiles();
+        s.decision_less_queueing_us = self.decision_less_queueing.quantiles();
         s.team_step_us = self.team.quantiles();
         s.per_robot = self
             .by_robot
@@ -317,7 +332,7 @@ mod tests {
     const RECORD: &str = r#"{"step": 0, "covered": 40, "greedy_covered": 50, "missing": [], "late": 0, "team_latency_us": 300, "actions": [1, 2], "robots": [{"id": 0, "decision_us": 10, "compute_us": 4, "wait_us": 6, "weights_version": 1, "neighbours": 1, "missed": 2}, {"id": 1, "decision_us": 20, "compute_us": 5, "wait_us": 15, "weights_version": 1, "neighbours": 1, "missed": 0}]}
 {"step": 1, "covered": 45, "greedy_covered": 50, "missing": [1], "late": 0, "team_latency_us": 900, "actions": [3, 0], "robots": [{"id": 0, "decision_us": 30, "compute_us": 6, "wait_us": 24, "weights_version": 1, "neighbours": 1, "missed": 3}]}
 
-{"step": 2, "covered": 50, "greedy_covered": 50, "missing": [], "late": 1, "team_latency_us": 600, "actions": [0, 0], "robots": [{"id": 0, "decision_us": 40, "compute_us": 7, "wait_us": 33, "weights_version": 2, "neighbours": 1, "missed": 0}, {"id": 1, "decision_us": 50, "compute_us": 8, "wait_us": 42, "weights_version": 2, "neighbours": 1, "missed": 0}]}
+{"step": 2, "covered": 50, "greedy_covered": 50, "missing": [], "late": 1, "team_latency_us": 600, "actions": [0, 0], "robots": [{"id": 0, "decision_us": 40, "compute_us": 7, "wait_us": 33, "runnable_us": 10, "weights_version": 2, "neighbours": 1, "missed": 0}, {"id": 1, "decision_us": 50, "compute_us": 8, "wait_us": 42, "runnable_us": 45, "weights_version": 2, "neighbours": 1, "missed": 0}]}
 {"step": 3, "covered": 4"#;
 
     fn summarize(text: &str) -> Summary {
@@ -352,6 +367,12 @@ mod tests {
         let w = s.wait_us.unwrap();
         assert_within_precision(&[w.p50], &[24.0]);
         assert_eq!(w.max, 42.0);
+        // Queued for a CPU 0 (unmeasured), 0, 0, 10, 45; less it, the decisions are 10, 20,
+        // 30, 30, 5.
+        let r = s.runnable_us.unwrap();
+        assert_eq!((r.p50, r.max), (0.0, 45.0));
+        let own = s.decision_less_queueing_us.unwrap();
+        assert_within_precision(&[own.p50, own.max], &[20.0, 30.0]);
         // team 300, 900, 600: p50 rank 2 of sorted 300, 600, 900.
         let t = s.team_step_us.unwrap();
         assert_within_precision(&[t.p50, t.p90], &[600.0, 900.0]);

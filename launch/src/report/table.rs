@@ -121,9 +121,15 @@ impl Report {
     /// The table's latency figures, one line per measure.
     fn write_latencies(&self, out: &mut String) {
         let s = &self.summary;
+        let measuring = match self.measure {
+            crate::plan::Measure::Latency => {
+                "measuring latency: at most one robot deciding per core"
+            }
+            crate::plan::Measure::Team => "measuring the team: every robot woken at once",
+        };
         let _ = writeln!(
             out,
-            "latency (us)            {:>10} {:>10} {:>10} {:>10}",
+            "latency (us)            {:>10} {:>10} {:>10} {:>10}   {measuring}",
             "p50", "p90", "p99", "max"
         );
         // The share of the robot-steps each kind of decision is: the overall median falls in
@@ -142,6 +148,8 @@ impl Report {
             (alone.as_str(), &s.decision_alone_us),
             ("compute", &s.compute_us),
             ("waiting on neighbours", &s.wait_us),
+            ("queued for a CPU", &s.runnable_us),
+            ("decision less queueing", &s.decision_less_queueing_us),
             ("team step", &s.team_step_us),
         ] {
             let _ = match q {

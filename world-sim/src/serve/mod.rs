@@ -293,6 +293,7 @@ fn play_step(
                 decision_us: micros(r.action.decision),
                 compute_us: micros(r.action.compute),
                 wait_us: micros(r.action.wait),
+                runnable_us: micros(r.action.runnable),
                 weights_version: r.action.weights_version,
                 neighbours: r.action.neighbours,
                 missed: r.action.missed,
