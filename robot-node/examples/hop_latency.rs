@@ -6,10 +6,12 @@
 //!
 //! ```sh
 //! cargo build --release --workspace --examples
-//! target/release/examples/hop_latency [--messages 2000] [--gap-us 500] [--out docs/hop-latency.json]
+//! target/release/examples/hop_latency [--messages 2000] [--rounds 10] [--gap-us 500] [--out docs/hop-latency.json]
 //! ```
 //!
-//! The parent sends, the child (this program again, `echo WAY RUN`) receives. Every message
+//! The ways take turns, `--rounds` rounds of each (the machine's load drifts over a run;
+//! turns share it alike). The parent sends, the child (this program again, `echo WAY RUN`)
+//! receives. Every message
 //! carries its send time on `CLOCK_MONOTONIC`, which both processes share; the child takes
 //! the difference when it has the message in hand and prints the samples. The receiver is
 //! idle between messages (`--gap-us` apart): this is the floor a hop costs, not a loaded
@@ -45,15 +47,21 @@ fn main() -> Result<()> {
             .unwrap_or_else(|| default.to_owned())
     };
     let messages: u64 = flag("--messages", "2000").parse()?;
+    let rounds: u64 = flag("--rounds", "10").parse::<u64>()?.max(1);
     let gap = Duration::from_micros(flag("--gap-us", "500").parse()?);
     let out = flag("--out", "docs/hop-latency.json");
     let mut report = serde_json::Map::new();
+    let mut pooled: Vec<Vec<u64>> = vec![Vec::new(); WAYS.len()];
+    for round in 0..rounds {
+        for (way, samples) in WAYS.iter().zip(&mut pooled) {
+            let run = RunName::new(&format!("hop{}{way}{round}", std::process::id()))?;
+            let measured = measure(way, &run, messages / rounds, gap);
+            cleanup_run(&run)?;
+            samples.extend(measured?);
+        }
+    }
     println!("way        p50 us   p99 us   max us   messages");
-    for way in WAYS {
-        let run = RunName::new(&format!("hop{}{way}", std::process::id()))?;
-        let samples = measure(way, &run, messages, gap);
-        cleanup_run(&run)?;
-        let samples = samples?;
+    for (way, samples) in WAYS.into_iter().zip(pooled) {
         let mut histogram = Histogram::<u64>::new(3)?;
         for ns in &samples {
             histogram.record(*ns)?;
