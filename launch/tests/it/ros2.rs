@@ -1,7 +1,8 @@
 //! A team of ROS 2 robots: every robot-node driven over ROS 2 topics, in rmw_zenoh's wire
 //! format, by its own Python driver (`examples/ros2_driver.py`: eclipse-zenoh and rosbags,
 //! no code of this project) playing that robot's recorded sensor log makes the recorded
-//! episode's decisions step by step, publishes them as goals, primitives and diagnostics,
+//! episode's decisions step by step (those of the same logs replayed without ROS 2 too),
+//! publishes them as goals, primitives and diagnostics,
 //! and shows in the ROS graph as rmw_zenoh's design says; bad ROS input is skipped with one
 //! warning a kind, and the team goes on deciding.
 
@@ -146,6 +147,22 @@ fn drive(s: &Scratch, what: &str, logs: &Path, steps: u64, hosts: u32, misbehave
         graph: serde_json::from_str(&graph).unwrap(),
         launch,
     }
+}
+
+/// The record of the team replaying `logs` on the same clock (`launch --replay-sensors`).
+fn replay(s: &Scratch, logs: &Path) -> Vec<Value> {
+    let record = s.path("replayed.jsonl");
+    let launcher = spawn(
+        s.launch("replayed")
+            .args(["--policy", "gnn", "--period-ms", &PERIOD_MS.to_string()])
+            .args(["--hop-deadline-us", "200000", "--clock-skew", CLOCK_SKEW])
+            .arg("--replay-sensors")
+            .arg(logs)
+            .arg("--record")
+            .arg(&record),
+    );
+    succeeded(&finish(launcher, "replayed"));
+    lines(&record)
 }
 
 /// What the drivers read matches the record: a goal, a primitive and a diagnostic a step,
@@ -293,6 +310,12 @@ fn a_team_driven_over_ros2_makes_the_recorded_decisions_even_through_bad_input()
     assert_same_actions(&served, &driven.record);
     assert_heard_the_decisions(&driven, &served, &logs);
     assert_graph(&driven.graph);
+    // The same readings replayed from the sensor logs, with no ROS 2: the same decisions.
+    let replayed = replay(&s, &logs);
+    assert_eq!(replayed.len(), driven.record.len());
+    for (r, d) in replayed.iter().zip(&driven.record) {
+        assert_eq!(r["actions"], d["actions"], "replayed {r}\ndriven {d}");
+    }
     let stderr = String::from_utf8_lossy(&driven.launch.stderr);
     assert!(!stderr.contains("WARN"), "{stderr}");
 
