@@ -293,6 +293,10 @@ def main():
             if args.steps is not None and step >= args.steps:
                 break
             at = (args.epoch_ms + step * args.period_ms + args.offset_ms) / 1000.0
+            if time.time() > at + (args.period_ms / 2 - args.offset_ms) / 1000.0:
+                # Too late for this step's slot: stamped now, it would play in a later one.
+                print(f"step {step}: its slot is half over, not published", file=sys.stderr)
+                continue
             time.sleep(max(0.0, at - time.time()))
             now = time.time_ns()
             if args.misbehave and step >= 2:

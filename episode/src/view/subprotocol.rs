@@ -10,6 +10,7 @@
 //! untouched. A client offering `foxglove.sdk.v1` goes through unchanged.
 
 use std::net::SocketAddr;
+use std::time::Duration;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::{TcpListener, TcpStream};
 
@@ -21,11 +22,18 @@ pub const WEBSOCKET_V1: &str = "foxglove.websocket.v1";
 /// Longest handshake head read: far above any browser's.
 const MAX_HEAD: usize = 64 * 1024;
 
+/// How long a connection may take to send its handshake (and the server to answer).
+const HANDSHAKE: Duration = Duration::from_secs(5);
+
+/// The pause after a failed accept (out of descriptors, say), so the view does not spin.
+const ACCEPT_BACKOFF: Duration = Duration::from_millis(100);
+
 /// Serves `listener`'s connections, each bridged to the SDK's server at `server`, until
 /// the task is dropped.
 pub async fn bridge(listener: TcpListener, server: SocketAddr) {
     loop {
         let Ok((client, _)) = listener.accept().await else {
+            tokio::time::sleep(ACCEPT_BACKOFF).await;
             continue;
         };
         tokio::spawn(async move {
@@ -37,12 +45,12 @@ pub async fn bridge(listener: TcpListener, server: SocketAddr) {
 }
 
 async fn connect(mut client: TcpStream, server: SocketAddr) -> std::io::Result<()> {
-    let (head, rest) = read_head(&mut client).await?;
+    let (head, rest) = timed(read_head(&mut client)).await?;
     let (head, renamed) = rename_offer(&head);
     let mut upstream = TcpStream::connect(server).await?;
     upstream.write_all(head.as_bytes()).await?;
     upstream.write_all(&rest).await?;
-    let (answer, rest) = read_head(&mut upstream).await?;
+    let (answer, rest) = timed(read_head(&mut upstream)).await?;
     let answer = match renamed {
         true => rename_choice(&answer),
         false => answer,
@@ -51,6 +59,15 @@ async fn connect(mut client: TcpStream, server: SocketAddr) -> std::io::Result<(
     client.write_all(&rest).await?;
     tokio::io::copy_bidirectional(&mut client, &mut upstream).await?;
     Ok(())
+}
+
+/// `reading`, given up after [`HANDSHAKE`].
+async fn timed<T>(
+    reading: impl std::future::Future<Output = std::io::Result<T>>,
+) -> std::io::Result<T> {
+    tokio::time::timeout(HANDSHAKE, reading)
+        .await
+        .unwrap_or_else(|_| Err(std::io::ErrorKind::TimedOut.into()))
 }
 
 /// An HTTP head up to its blank line, and what was read past it.

@@ -198,12 +198,17 @@ fn replay(
     let ros2 = args.ros2 || file.ros2.unwrap_or(false);
     let clock_flags =
         args.clock_start_ms.is_some() || args.clock_skew.is_some() || args.clock_epoch_ms.is_some();
+    let ros_settings = args.ros_domain.is_some()
+        || args.ros_router.is_some()
+        || file.ros_domain.is_some()
+        || file.ros_router.is_some();
+    if ros_settings && !ros2 {
+        return Err(ReplayError::RosWithoutRos2.into());
+    }
     let (sensors, period_ms, team) = match (logs, ros2) {
         (Some(_), true) => return Err(ReplayError::LogsAndRos2.into()),
         (None, false) if clock_flags => return Err(ReplayError::ClockWithWorld.into()),
-        (None, false) if args.ros_domain.is_some() || args.ros_router.is_some() => {
-            return Err(ReplayError::RosWithoutRos2.into());
-        }
+
         (None, false) => return Ok(None),
         (Some(dir), false) => {
             if args

@@ -61,7 +61,9 @@ impl TeamConfig {
         args.robot = RobotConfigArgs::of(&self.robot_config);
         args.safety = SafetyArgs::of(self.safety_rules, &self.safety);
         // A decision is due when the step that asked for it ends: world-sim's deadline, or
-        // on the team clock the slot.
+        // on the team clock a slot's length from the reading (a ROS 2 reading may come late
+        // in its slot: its decision may then end in the next one, which the recorder and
+        // the flight stack still take).
         let step_ms = match &self.replay {
             Some(_) => self.period_ms,
             None => self.deadline_ms,

@@ -196,6 +196,16 @@ impl ActionRecorder {
                 self.summary.late += 1;
                 continue;
             }
+            // Beyond the run (a process of another run's clock on a shared network): never
+            // written, so not kept.
+            if action.step >= self.steps {
+                tracing::debug!(
+                    robot,
+                    step = action.step,
+                    "an action beyond the run: dropped"
+                );
+                continue;
+            }
             let slots = self
                 .pending
                 .entry(action.step)

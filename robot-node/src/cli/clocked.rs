@@ -35,11 +35,19 @@ pub(super) fn ros2(args: &RobotArgs, policy: Box<dyn Policy>) -> Result<RunSumma
         ));
     }
     let node = args.ros2.node(args.id).map_err(NodeError::Arguments)?;
+    // Without --team, any id the wire can carry.
+    let team = args.team.unwrap_or(wire::MAX_ROBOTS as u32);
     let session = open_session(&args.zenoh)?;
     let participant = wire::ros2::Participant::join(session.clone(), node)?;
     let until_epoch = until_epoch(&clock);
-    let (sensor, to_ros) =
-        crate::ros2::connect(participant, args.id, args.robot.config(), &args.ros2, clock)?;
+    let (sensor, to_ros) = crate::ros2::connect(
+        participant,
+        args.id,
+        team,
+        args.robot.config(),
+        &args.ros2,
+        clock,
+    )?;
     let links = links(args, policy.as_ref());
     let hosts = wire::Hosts::new(args.hosts).unwrap_or(wire::Hosts::ONE);
     if hosts.count() > 1 {

@@ -48,7 +48,8 @@ pub struct Ros2Args {
     /// The map frame: poses, detections and goals are in it, one metre per cell.
     #[arg(long, value_name = "FRAME", default_value = DEFAULT_FRAME, requires = "ros2")]
     pub ros_frame: String,
-    /// Stop after this many steps of the team clock (default: run until stopped).
+    /// Stop at step T of the team clock, after slots 0..T (a robot started late plays fewer)
+    /// [default: run until stopped].
     #[arg(long, value_name = "T", requires = "ros2")]
     pub ros_steps: Option<u64>,
 }
@@ -114,10 +115,11 @@ impl Ros2Args {
 /// actuator's goal starts from.
 pub type LatestPosition = Rc<Cell<Option<nalgebra::Vector2<f32>>>>;
 
-/// The robot's ROS 2 sensor and actuator, sharing one participant.
+/// The robot's ROS 2 sensor and actuator, sharing one participant, in a team of `team`.
 pub fn connect(
     participant: Participant,
     robot: RobotId,
+    team: u32,
     config: tracking::RobotConfig,
     args: &Ros2Args,
     clock: crate::TeamClock,
@@ -127,6 +129,7 @@ pub fn connect(
     let sensor = Ros2Sensor::new(
         Rc::clone(&participant),
         robot,
+        team,
         &args.ros_frame,
         clock,
         args.ros_steps,

@@ -15,12 +15,16 @@ use crate::TeamClock;
 use crate::sensor::{Sensed, Sensor, SensorError};
 use std::collections::{BTreeMap, HashSet};
 use std::rc::Rc;
-use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, sync_channel};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use tracking::{Reading, RobotId};
 use wire::ros2::convert::{self, Detected, StampedPosition};
 use wire::ros2::message::{Detection3DArray, PoseStamped};
 use wire::ros2::{Participant, RosSample, RosSubscription};
+
+/// Samples queued at most between two looks; past it a flooding publisher's samples are
+/// dropped, not held.
+const QUEUE: usize = 1024;
 
 /// The topics read, relative to the node's namespace.
 const POSE_TOPIC: &str = "pose";
@@ -37,6 +41,8 @@ struct Partial {
 pub struct Ros2Sensor {
     _participant: Rc<Participant>,
     robot: RobotId,
+    /// Team size: a detected robot's id must be below it.
+    team: u32,
     frame: String,
     clock: TeamClock,
     steps: Option<u64>,
@@ -57,12 +63,13 @@ impl Ros2Sensor {
     pub fn new(
         participant: Rc<Participant>,
         robot: RobotId,
+        team: u32,
         frame: &str,
         clock: TeamClock,
         steps: Option<u64>,
         position: LatestPosition,
     ) -> Result<Ros2Sensor, wire::WireError> {
-        let (sink, samples) = channel();
+        let (sink, samples) = sync_channel(QUEUE);
         let subscriptions = [
             participant.subscribe::<PoseStamped>(POSE_TOPIC, sink.clone())?,
             participant.subscribe::<Detection3DArray>(DETECTIONS_TOPIC, sink)?,
@@ -73,6 +80,7 @@ impl Ros2Sensor {
             pose_topic: participant.node().resolve(POSE_TOPIC),
             _participant: participant,
             robot,
+            team,
             frame: frame.to_owned(),
             clock,
             steps,
@@ -112,7 +120,8 @@ impl Ros2Sensor {
                 .decode::<Detection3DArray>()
                 .map_err(|e| (e.to_string(), e.kind()))
                 .and_then(|m| {
-                    convert::detected(&m, &self.frame).map_err(|e| (e.to_string(), e.kind()))
+                    convert::detected(&m, &self.frame, self.team)
+                        .map_err(|e| (e.to_string(), e.kind()))
                 })
                 .map(|d| (d.stamp_ns, None, Some(d)))
         };
@@ -161,13 +170,22 @@ impl Ros2Sensor {
         if partial.detected.is_none() {
             partial.detected = detected;
         }
-        // Complete pairs of earlier slots become the stale fallback.
+        // Complete pairs of earlier slots become the stale fallback; the slot just played
+        // keeps its half pair a slot longer, for its other half to arrive late.
         let earlier: Vec<u64> = self.slots.range(..playing).map(|(s, _)| *s).collect();
         for s in earlier {
+            let complete = self.slots[&s].pose.is_some() && self.slots[&s].detected.is_some();
+            if !complete && s + 1 >= playing {
+                continue;
+            }
             if let Some(Partial {
                 pose: Some(pose),
                 detected: Some(detected),
             }) = self.slots.remove(&s)
+                && self
+                    .latest
+                    .as_ref()
+                    .is_none_or(|(newest, _, _)| *newest < s)
             {
                 self.latest = Some((s, pose, detected));
             }
@@ -191,7 +209,9 @@ impl Ros2Sensor {
     /// The reading of `slot`, waiting for it until `until`; `None` if none came.
     fn gather(&mut self, slot: u64, until: Instant) -> Option<Reading> {
         loop {
-            while let Ok(sample) = self.samples.try_recv() {
+            while Instant::now() < until
+                && let Ok(sample) = self.samples.try_recv()
+            {
                 self.file(sample, slot);
             }
             if let Some(Partial {
@@ -243,8 +263,9 @@ impl Sensor for Ros2Sensor {
                     .as_ref()
                     .map(|(acquired, pose, seen)| self.reading(slot, *acquired, pose, seen)),
             };
-            // Slots older than the one just played are of no more use.
-            self.slots = self.slots.split_off(&(slot + 1));
+            // Slots older than the one just played are of no more use; its own half pair
+            // may still be completed by a late sample (then it is a stale reading).
+            self.slots = self.slots.split_off(&slot);
             match reading {
                 Some(reading) => {
                     self.position.set(Some(reading.detections.pose));
@@ -303,6 +324,7 @@ mod tests {
         let mut sensor = Ros2Sensor::new(
             Rc::clone(&participant),
             1,
+            4,
             "map",
             clock.clone(),
             Some(2),

@@ -73,8 +73,11 @@ fn stamp_ns(header: &Header, frame: &str) -> Result<u64, Unusable> {
     })
 }
 
+/// The point's `x, y`, if finite as the robot keeps them (f32: 1e39 is finite in f64, not
+/// there).
 fn finite(point: &Point) -> Option<Vector2<f64>> {
-    (point.x.is_finite() && point.y.is_finite()).then(|| Vector2::new(point.x, point.y))
+    let fits = |v: f64| (v as f32).is_finite();
+    (fits(point.x) && fits(point.y)).then(|| Vector2::new(point.x, point.y))
 }
 
 /// The robot's position in `pose`, which must be in `frame`.
@@ -85,8 +88,15 @@ pub fn position(pose: &PoseStamped, frame: &str) -> Result<StampedPosition, Unus
     Ok(StampedPosition { position, stamp_ns })
 }
 
-/// The robots and targets in `detections`, which must be in `frame`.
-pub fn detected(detections: &Detection3DArray, frame: &str) -> Result<Detected, Unusable> {
+/// The robots and targets in `detections`, which must be in `frame`. A robot's id must be
+/// a team member's, below `team` (each would be a neighbour to link to); beyond the sensor
+/// capacities of the wire ([`crate::MAX_SENSED_ROBOTS`], [`crate::MAX_SENSED_TARGETS`]),
+/// detections are dropped.
+pub fn detected(
+    detections: &Detection3DArray,
+    frame: &str,
+    team: u32,
+) -> Result<Detected, Unusable> {
     let mut out = Detected {
         stamp_ns: stamp_ns(&detections.header, frame)?,
         ..Detected::default()
@@ -94,9 +104,13 @@ pub fn detected(detections: &Detection3DArray, frame: &str) -> Result<Detected, 
     for d in &detections.detections {
         let class = d.results.first().map(|r| r.hypothesis.class_id.as_str());
         let at = finite(&d.bbox.center.position);
+        let robots_full = out.robots.len() >= crate::MAX_SENSED_ROBOTS;
+        let targets_full = out.targets.len() >= crate::MAX_SENSED_TARGETS;
         match (class, d.id.parse::<u32>(), at) {
-            (Some(ROBOT_CLASS), Ok(id), Some(at)) => out.robots.push((id, at)),
-            (Some(TARGET_CLASS), Ok(id), Some(at)) => out.targets.push((id, at)),
+            (Some(ROBOT_CLASS), Ok(id), Some(at)) if id < team && !robots_full => {
+                out.robots.push((id, at));
+            }
+            (Some(TARGET_CLASS), Ok(id), Some(at)) if !targets_full => out.targets.push((id, at)),
             _ => out.dropped += 1,
         }
     }
@@ -237,8 +251,10 @@ mod tests {
                 detection(TARGET_CLASS, "2", f64::NAN, 25.0),
             ],
         };
-        let seen = detected(&array, "map").unwrap();
+        let seen = detected(&array, "map", 8).unwrap();
         assert_eq!((seen.stamp_ns, seen.dropped), (10_000_000_005, 3));
+        // A robot id outside the team would be a neighbour to link to: dropped.
+        assert_eq!(detected(&array, "map", 4).unwrap().dropped, 4);
         let d = detections(3, 8, Vector2::new(10.0, 20.0), &seen);
         assert_eq!(
             d.robots,
@@ -269,6 +285,11 @@ mod tests {
         ));
         pose.header.frame_id = "map".to_owned();
         pose.pose.position.x = f64::NAN;
+        assert!(matches!(
+            position(&pose, "map"),
+            Err(Unusable::NotFinite { .. })
+        ));
+        pose.pose.position.x = 1e39;
         assert!(matches!(
             position(&pose, "map"),
             Err(Unusable::NotFinite { .. })

@@ -9,10 +9,14 @@ use crate::WireError;
 use crate::error::zenoh as zenoh_error;
 use std::cell::Cell;
 use std::marker::PhantomData;
-use std::sync::mpsc::Sender;
+use std::sync::mpsc::SyncSender;
 use zenoh::Wait;
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
+
+/// The largest payload a subscription copies: far above a robot's pose and detections (a
+/// Detection3D is under 500 bytes).
+pub const MAX_PAYLOAD: usize = 1 << 20;
 
 /// A ROS 2 node on a zenoh session: `ros2 node list` sees it while it lives.
 pub struct Participant {
@@ -85,11 +89,13 @@ impl Participant {
     }
 
     /// A subscription to `topic` for `M`: every sample on the topic, of any type, goes to
-    /// `sink` (so that one of another type is noticed, see [`RosSample::decode`]).
+    /// `sink` (so that one of another type is noticed, see [`RosSample::decode`]), unless
+    /// `sink` is full: a flooding publisher loses samples, the robot no memory. A payload
+    /// past [`MAX_PAYLOAD`] goes on empty (and reads as malformed).
     pub fn subscribe<M: RosMessage>(
         &self,
         topic: &str,
-        sink: Sender<RosSample>,
+        sink: SyncSender<RosSample>,
     ) -> Result<RosSubscription, WireError> {
         let topic = self.node.resolve(topic);
         let token = self.entity_token::<M>(EntityKind::Subscription, &topic);
@@ -99,10 +105,14 @@ impl Participant {
             .session
             .declare_subscriber(key.clone())
             .callback(move |sample| {
-                let _ = sink.send(RosSample {
+                let payload = match sample.payload().len() <= MAX_PAYLOAD {
+                    true => sample.payload().to_bytes().into_owned(),
+                    false => Vec::new(),
+                };
+                let _ = sink.try_send(RosSample {
                     topic: std::sync::Arc::clone(&named),
                     key: sample.key_expr().as_str().to_owned(),
-                    payload: sample.payload().to_bytes().into_owned(),
+                    payload,
                     attachment: sample.attachment().map(|a| a.to_bytes().into_owned()),
                 });
             })
