@@ -118,11 +118,14 @@ class Publisher:
         self.sequence = 0
 
     def put(self, message):
+        self.put_bytes(bytes(self.node.store.serialize_cdr(message, self.msgtype)))
+
+    def put_bytes(self, payload):
+        """Puts `payload` as it is (a malformed one too), with rmw_zenoh's attachment."""
         self.sequence += 1
         # The attachment: sequence number, source timestamp (ns), then the GID as zenoh-ext
         # serializes a sequence (its length as one LEB128 byte).
         attachment = struct.pack("<qqB", self.sequence, time.time_ns(), 16) + self.gid
-        payload = bytes(self.node.store.serialize_cdr(message, self.msgtype))
         self.publisher.put(payload, attachment=attachment)
 
 
@@ -211,7 +214,7 @@ class Misbehaviour:
         if kind == 0:  # malformed CDR: a pose cut short
             payload = bytes(self.pose.node.store.serialize_cdr(
                 self.messages.pose_stamped(now, x, y), POSE))[:30]
-            self.pose.publisher.put(payload, attachment=struct.pack("<qqB", 0, now, 16) + self.pose.gid)
+            self.pose.put_bytes(payload)
         elif kind == 1:  # another type on the pose topic
             self.wrong_type.put(self.wrong_type.node.store.types[UINT8](data=7))
         elif kind == 2:  # another frame
