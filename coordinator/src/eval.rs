@@ -13,7 +13,7 @@ use std::sync::Arc;
 use std::time::Instant;
 use tracking::graph::CommGraph;
 use tracking::planner::PLANNERS;
-use tracking::safety::steer;
+use tracking::safety::{Steering, steer_team};
 use tracking::{PolicyKind, Primitive, Rules};
 use world_sim::compare::{
     Case, Classical, CompareError, CompareSpec, Decision, EpisodeSpec, Policy, Report, compare,
@@ -92,26 +92,25 @@ impl Policy for GnnPolicy {
         let logits = simulate_team(&self.model, &team.features, &team.graph)
             .expect("features have the model's width");
         let world = case.world;
-        let actions = logits
-            .iter()
-            .zip(&observations)
-            .map(|(l, obs)| {
-                let chosen = argmax(l);
-                if self.safety.is_empty() {
-                    return chosen;
-                }
-                let scores: Option<[f32; Primitive::COUNT]> = l[..].try_into().ok();
-                let (safe, _) = steer(
-                    self.safety,
-                    &world.safety,
-                    &world.robot,
-                    obs,
-                    chosen,
-                    scores.as_ref(),
-                );
-                safe
-            })
-            .collect();
+        let chosen: Vec<Primitive> = logits.iter().map(|l| argmax(l)).collect();
+        let actions = match self.safety.is_empty() {
+            true => chosen,
+            false => {
+                let scores: Vec<[f32; Primitive::COUNT]> = logits
+                    .iter()
+                    .map(|l| l[..].try_into().expect("a score per primitive"))
+                    .collect();
+                let steering = Steering {
+                    rules: self.safety,
+                    config: &world.safety,
+                    robot: &world.robot,
+                };
+                steer_team(steering, &observations, &chosen, Some(&scores))
+                    .into_iter()
+                    .map(|(primitive, _)| primitive)
+                    .collect()
+            }
+        };
         let elapsed = start.elapsed();
         let robots = logits.len().max(1) as u32;
         Decision {

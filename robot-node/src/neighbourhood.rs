@@ -11,6 +11,11 @@
 //! ([`StepTiming::first_contacts_missed`]), once per neighbour and episode; every other miss
 //! is a deadline missed.
 //!
+//! A step's intents ([`tracking::IntentMessage`]) come after the policy's exchanges: every
+//! robot tells them ([`Neighbourhood::tell`]), but only a robot whose choice they could
+//! change waits for them ([`Neighbourhood::gather`]), so an intent nobody took is dropped
+//! with its step and not counted late.
+//!
 //! With every link lost (neighbours in range, none heard for several steps in a row), a
 //! robot decides alone ([`Neighbourhood::with_lost_links`]): it still sends, takes what has
 //! arrived, and waits for no deadline, until it hears a neighbour again. This is the safety
@@ -124,10 +129,11 @@ impl Neighbourhood {
         self.count_silence(step);
         self.step = step;
         self.exchanged = false;
-        let before = self.early.len();
+        let before = self.early.iter().filter(|m| counts_late(m)).count();
         self.early.retain(|m| m.tag().step >= step);
+        let after = self.early.iter().filter(|m| counts_late(m)).count();
         self.timing = StepTiming {
-            late: (before - self.early.len()) as u32,
+            late: (before - after) as u32,
             alone: self.links.alone,
             ..StepTiming::default()
         };
@@ -185,9 +191,29 @@ impl Neighbourhood {
         message: NeighbourMessage,
     ) -> Result<Vec<NeighbourMessage>, RadioError> {
         let tag = message.tag();
+        self.tell(neighbours, &message)?;
+        self.gather(neighbours, tag)
+    }
+
+    /// Sends `message` to `neighbours`, waiting for nothing.
+    pub fn tell(
+        &mut self,
+        neighbours: &[RobotId],
+        message: &NeighbourMessage,
+    ) -> Result<(), RadioError> {
         let sent = Instant::now();
-        self.radio.send(neighbours, &message)?;
+        self.radio.send(neighbours, message)?;
         self.timing.send += sent.elapsed();
+        Ok(())
+    }
+
+    /// The messages of tag `tag` from `neighbours`, in ascending sender order, waiting for
+    /// them until the hop's deadline; neighbours silent by then are missing from it.
+    pub fn gather(
+        &mut self,
+        neighbours: &[RobotId],
+        tag: Tag,
+    ) -> Result<Vec<NeighbourMessage>, RadioError> {
         let expected: Vec<RobotId> = neighbours
             .iter()
             .copied()
@@ -273,10 +299,16 @@ impl Neighbourhood {
                 self.early.remove(0);
             }
             self.early.push(m);
-        } else {
+        } else if counts_late(&m) {
             self.timing.late += 1;
         }
     }
+}
+
+/// Whether `m`, dropped because its exchange was over, counts as late: an intent is told
+/// to every neighbour and waited for only by those it could help.
+fn counts_late(m: &NeighbourMessage) -> bool {
+    !matches!(m, NeighbourMessage::Intent(_))
 }
 
 #[cfg(test)]

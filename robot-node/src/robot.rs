@@ -129,7 +129,7 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
             elapsed: step.received.elapsed(),
             alone: self.hood.timing().alone,
         };
-        let (primitive, safety) = self.safety.check(&facts, &decision);
+        let (primitive, safety) = self.safety.check(&facts, &decision, &mut self.hood);
         summary.safety.add(safety);
         let mut report = self.report(obs, &decision, (primitive, safety), step.received.elapsed());
         if let (Some(before), Some(now)) = (queued_before, run_queue.and_then(|c| c.waited())) {

@@ -2,15 +2,23 @@
 //! policy's choice.
 //!
 //! The stage sits between [`crate::Policy`] and [`crate::Actuator`] for every policy and
-//! sensor. Each rule it applies can be turned off for experiments ([`Rules`]); each step
+//! sensor. Once the policy has chosen, the robot tells the neighbours within communication
+//! range that could come near it where it means to end (its intent, after the geofence),
+//! and waits for theirs only if they could let it keep a choice the separation rule would
+//! otherwise change: with them it keeps a move that a neighbour could have flown into, if
+//! that neighbour does not mean to. Each rule it applies can be turned off for experiments ([`Rules`]); each step
 //! it reports which rules decided the primitive ([`tracking::ActionReport::safety`]), and
 //! it says so in the log once per run of steps a rule holds the robot.
 
+use crate::neighbourhood::Neighbourhood;
 use crate::policy::Decision;
 use std::time::Duration;
 use tracking::safety::separation::meeting_range;
-use tracking::safety::steer;
-use tracking::{Observation, Primitive, RobotConfig, Rule, Rules, SafetyConfig};
+use tracking::safety::{Fenced, Steering};
+use tracking::{
+    IntentMessage, NeighbourMessage, Observation, Primitive, RobotConfig, Rule, Rules,
+    SafetyConfig, Tag,
+};
 
 /// The deadline a decision must meet unless told otherwise: world-sim's default wait for
 /// the team's actions (the launcher passes the run's own).
@@ -101,8 +109,81 @@ impl SafetyStage {
             .then_some(self.config.lost_link_steps)
     }
 
-    /// The primitive to fly for `decision`, and the rules that decided it.
-    pub fn check(&mut self, facts: &StepFacts<'_>, decision: &Decision) -> (Primitive, Rules) {
+    /// The primitive to fly for `decision`, and the rules that decided it; the intents are
+    /// exchanged through `hood`.
+    pub fn check(
+        &mut self,
+        facts: &StepFacts<'_>,
+        decision: &Decision,
+        hood: &mut Neighbourhood,
+    ) -> (Primitive, Rules) {
+        let obs = facts.obs;
+        let (held, fenced) = self.fence(facts, decision);
+        let intent = match &fenced {
+            Some(fenced) => self.steering().intent(obs, fenced),
+            None => IntentMessage {
+                step: obs.step,
+                sender: obs.robot,
+                endpoint: obs.pose,
+            },
+        };
+        let heard = self.exchange_intents(obs, intent, fenced.as_ref(), hood);
+        match fenced {
+            Some(fenced) => {
+                let (primitive, steered) = self.steering().separate(obs, &fenced, &heard);
+                (primitive, held | steered)
+            }
+            None => (Primitive::Stay, held),
+        }
+    }
+
+    fn steering(&self) -> Steering<'_> {
+        Steering {
+            rules: self.rules,
+            config: &self.config,
+            robot: &self.robot,
+        }
+    }
+
+    /// Tells `intent` to the robot's peers ([`Steering::intent_peers`]) and, if `fenced`'s
+    /// choice needs them, returns theirs. A radio that fails leaves the robot judging its
+    /// neighbours by their whole reach, which is always safe.
+    fn exchange_intents(
+        &self,
+        obs: &Observation,
+        intent: IntentMessage,
+        fenced: Option<&Fenced>,
+        hood: &mut Neighbourhood,
+    ) -> Vec<IntentMessage> {
+        let peers = self.steering().intent_peers(obs);
+        if peers.is_empty() {
+            return Vec::new();
+        }
+        let wanted = fenced.is_some_and(|f| self.steering().needs_intents(obs, f, &peers));
+        let heard = hood
+            .tell(&peers, &NeighbourMessage::Intent(intent))
+            .and_then(|()| match wanted {
+                true => hood.gather(&peers, Tag::intent(obs.step)),
+                false => Ok(Vec::new()),
+            });
+        match heard {
+            Ok(heard) => heard
+                .into_iter()
+                .filter_map(|m| match m {
+                    NeighbourMessage::Intent(i) => Some(i),
+                    _ => None,
+                })
+                .collect(),
+            Err(e) => {
+                tracing::warn!(robot = obs.robot, step = obs.step, "intents: {e}");
+                Vec::new()
+            }
+        }
+    }
+
+    /// The rules that hold the robot in place (stale reading, late decision) and the lost
+    /// links it decided with; unless one holds it, `decision` through the geofence.
+    fn fence(&mut self, facts: &StepFacts<'_>, decision: &Decision) -> (Rules, Option<Fenced>) {
         let mut acted = Rules::NONE;
         if facts.alone && self.rules.contains(Rule::LostLinks) {
             acted.insert(Rule::LostLinks);
@@ -133,17 +214,12 @@ impl SafetyStage {
         }
         if stale || late {
             acted.insert(if stale { Rule::Stale } else { Rule::Deadline });
-            return (Primitive::Stay, acted);
+            return (acted, None);
         }
-        let (primitive, steered) = steer(
-            self.rules,
-            &self.config,
-            &self.robot,
-            facts.obs,
-            decision.primitive,
-            decision.logits.as_ref(),
-        );
-        (primitive, acted | steered)
+        let fenced = self
+            .steering()
+            .fence(facts.obs, decision.primitive, decision.logits.as_ref());
+        (acted, Some(fenced))
     }
 }
 
@@ -182,6 +258,12 @@ mod tests {
         }
     }
 
+    /// A neighbourhood with nobody in it.
+    fn hood() -> Neighbourhood {
+        let radio = crate::radio::InProcessNet::new().radio(1);
+        Neighbourhood::new(Box::new(radio), Duration::from_millis(10))
+    }
+
     fn stage(rules: &str) -> SafetyStage {
         let rules = rules.parse().unwrap();
         SafetyStage::new(
@@ -200,9 +282,9 @@ mod tests {
             logits: Some(logits),
             ..Decision::of(Primitive::Right)
         };
-        let (p, acted) = stage("all").check(&facts(&obs), &decision);
+        let (p, acted) = stage("all").check(&facts(&obs), &decision, &mut hood());
         assert_eq!((p, acted), (Primitive::Left, "geofence".parse().unwrap()));
-        let (p, acted) = stage("separation").check(&facts(&obs), &decision);
+        let (p, acted) = stage("separation").check(&facts(&obs), &decision, &mut hood());
         assert_eq!((p, acted), (Primitive::Right, Rules::NONE));
     }
 
@@ -215,7 +297,7 @@ mod tests {
             ..facts(&obs)
         };
         assert_eq!(
-            s.check(&old, &Decision::of(Primitive::Up)),
+            s.check(&old, &Decision::of(Primitive::Up), &mut hood()),
             (Primitive::Stay, "stale".parse().unwrap())
         );
         let late = StepFacts {
@@ -224,11 +306,13 @@ mod tests {
         };
         // The first decision was the stale one above: this one is held to the deadline.
         assert_eq!(
-            s.check(&late, &Decision::of(Primitive::Up)),
+            s.check(&late, &Decision::of(Primitive::Up), &mut hood()),
             (Primitive::Stay, "deadline".parse().unwrap())
         );
         let mut first = stage("all");
-        let decided = first.check(&late, &Decision::of(Primitive::Up)).0;
+        let decided = first
+            .check(&late, &Decision::of(Primitive::Up), &mut hood())
+            .0;
         assert_eq!(
             decided,
             Primitive::Up,
@@ -236,7 +320,7 @@ mod tests {
         );
         let mut off = stage("geofence,separation");
         assert_eq!(
-            off.check(&old, &Decision::of(Primitive::Up)).0,
+            off.check(&old, &Decision::of(Primitive::Up), &mut hood()).0,
             Primitive::Up
         );
     }
@@ -249,7 +333,8 @@ mod tests {
             id: 7,
             offset: Vector2::new(40.0, 0.0),
         });
-        let (p, acted) = stage("all").check(&facts(&obs), &Decision::of(Primitive::Right));
+        let (p, acted) =
+            stage("all").check(&facts(&obs), &Decision::of(Primitive::Right), &mut hood());
         assert_ne!(p, Primitive::Right);
         assert_eq!(acted, "separation".parse().unwrap());
     }

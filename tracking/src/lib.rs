@@ -28,7 +28,9 @@ pub mod safety;
 pub use action::{ActionReport, MessagesSent};
 pub use coverage::{CoverCounts, CoverageSet, CoverageTable, CoveredTargets};
 pub use geometry::{Cell, Geometry, Grid, Rect};
-pub use message::{Control, CoverageMessage, GnnMessage, MessageKind, NeighbourMessage, Tag};
+pub use message::{
+    Control, CoverageMessage, GnnMessage, IntentMessage, MessageKind, NeighbourMessage, Tag,
+};
 pub use observation::{
     DetectedTarget, Detections, Observation, Reading, SensedRobot, SensedTarget,
 };

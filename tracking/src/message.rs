@@ -4,7 +4,7 @@
 //! Transports (iceoryx2, zenoh, an in-process hub) convert these types to their own at the
 //! boundary and nowhere else.
 
-use crate::{RobotId, TargetId};
+use crate::{Cell, RobotId, TargetId};
 
 /// When in a step a message belongs: its step, and for the GNN its layer and hop. Tags order
 /// the exchanges of an episode.
@@ -13,6 +13,20 @@ pub struct Tag {
     pub step: u64,
     pub layer: u16,
     pub hop: u16,
+}
+
+impl Tag {
+    /// The layer of a step's intents: after every exchange of the policy.
+    pub const INTENT_LAYER: u16 = u16::MAX;
+
+    /// The tag of step `step`'s intents.
+    pub fn intent(step: u64) -> Tag {
+        Tag {
+            step,
+            layer: Tag::INTENT_LAYER,
+            hop: 0,
+        }
+    }
 }
 
 /// The sender's coverage sets at a step, as `(target, primitive mask)` pairs: what the
@@ -37,11 +51,22 @@ pub struct GnnMessage {
     pub vector: Vec<f32>,
 }
 
+/// Where the sender means to end `step`: the endpoint of its choice after the geofence,
+/// told to its neighbours once it has decided, so that the separation rule can judge it by
+/// what it will do rather than by everywhere it could go (`crate::safety::separation`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct IntentMessage {
+    pub step: u64,
+    pub sender: RobotId,
+    pub endpoint: Cell,
+}
+
 /// A message between neighbours.
 #[derive(Clone, Debug, PartialEq)]
 pub enum NeighbourMessage {
     Coverage(CoverageMessage),
     Gnn(GnnMessage),
+    Intent(IntentMessage),
 }
 
 /// A command from the process that numbers the steps (world-sim) to every robot.
@@ -56,6 +81,7 @@ pub enum Control {
 pub enum MessageKind {
     Coverage,
     Gnn,
+    Intent,
 }
 
 impl NeighbourMessage {
@@ -63,6 +89,7 @@ impl NeighbourMessage {
         match self {
             NeighbourMessage::Coverage(_) => MessageKind::Coverage,
             NeighbourMessage::Gnn(_) => MessageKind::Gnn,
+            NeighbourMessage::Intent(_) => MessageKind::Intent,
         }
     }
 
@@ -70,10 +97,12 @@ impl NeighbourMessage {
         match self {
             NeighbourMessage::Coverage(m) => m.sender,
             NeighbourMessage::Gnn(m) => m.sender,
+            NeighbourMessage::Intent(m) => m.sender,
         }
     }
 
-    /// Coverage is exchanged once per step, at layer 0 hop 0; GNN hops start at 1.
+    /// Coverage is exchanged once per step, at layer 0 hop 0; GNN hops start at 1; intents
+    /// come last ([`Tag::intent`]).
     pub fn tag(&self) -> Tag {
         match self {
             NeighbourMessage::Coverage(m) => Tag {
@@ -82,6 +111,7 @@ impl NeighbourMessage {
                 hop: 0,
             },
             NeighbourMessage::Gnn(m) => m.tag(),
+            NeighbourMessage::Intent(m) => Tag::intent(m.step),
         }
     }
 }

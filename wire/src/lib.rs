@@ -17,7 +17,7 @@
 //! | `tt/R/robot/i/observation` | [`WireDetections`] | world-sim -> robot i |
 //! | `tt/R/robot/i/wake-sensor` | event | world-sim -> robot i, after an observation or stop |
 //! | `tt/R/robot/i/coverage` | [`WireCoverage`] | neighbours -> robot i (decent) |
-//! | `tt/R/robot/i/gnn` | `[f32]` + [`WireGnnHeader`] | neighbours -> robot i (gnn); the vector as wide as the network's layer |
+//! | `tt/R/robot/i/gnn` | `[f32]` + [`WireGnnHeader`] | neighbours -> robot i (gnn, and every policy's intents); the vector as wide as the network's layer |
 //! | `tt/R/action` | [`WireAction`] | robots -> world-sim |
 //! | `tt/R/wake-sim` | event | robots -> world-sim, after an action |
 //! | `tt/R/control` | [`WireControl`] | world-sim -> robots (stop) |
@@ -57,8 +57,8 @@ pub use cleanup::{
 };
 pub use clock::monotonic_ns;
 pub use convert::{
-    Discarded, Message, decode_gnn, decode_weights, detections_payload, encode_gnn,
-    encode_weights_header,
+    Discarded, Message, decode_vector, decode_weights, detections_payload, encode_gnn,
+    encode_intent, encode_weights_header,
 };
 pub use error::{WireError, iceoryx, zenoh as zenoh_error};
 pub use fields::{Capped, Fields, Pad, Reader, Writer};

@@ -70,7 +70,7 @@ payload! {
     /// follows as the sample's payload, a slice as long as the network's layer is wide (see
     /// [`crate::open_gnn_inbox`]).
     #[derive(Default)]
-    #[type_name("tt::WireGnnHeader/1")]
+    #[type_name("tt::WireGnnHeader/2")]
     pub struct WireGnnHeader {
         pub run: u64,
         pub step: u64,

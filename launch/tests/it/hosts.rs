@@ -191,6 +191,7 @@ fn a_robot_of_another_host_restarted_after_a_push_is_handed_the_teams_weights() 
         decisions: false,
         hosts: 2,
         wake_limit: 0,
+        scenario: "paper",
     };
     let mut team = Team::start(&run, &setup);
     team.wait_for_steps(10);

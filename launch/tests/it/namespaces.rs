@@ -491,6 +491,7 @@ fn one_host_reference() -> &'static [StepRecord] {
             decisions: false,
             hosts: 1,
             wake_limit: 0,
+            scenario: "paper",
         };
         let mut team = Team::start(&run, &setup);
         team.wait(common::HANG);

@@ -159,6 +159,7 @@ fn push_to_a_team(
         decisions: false,
         hosts,
         wake_limit: 0,
+        scenario: "paper",
     };
     let mut team = Team::start(&run, &setup);
     team.wait_for_steps(10);

@@ -3,6 +3,7 @@
 //! it for the episode, and rings the neighbour's [`RadioWakes`] after a message if the
 //! neighbour has looked at its inboxes since it was last rung; a GNN
 //! publisher is opened again, wider, the first time the network sends a wider vector.
+//! Intents travel in the GNN inbox (`wire::encode_intent`), on the same links.
 //!
 //! Opening a link costs 0.2-1 ms of CPU (iceoryx2 reads the service's static config,
 //! writes a service tag and port files, creates a data segment): more than a step's
@@ -25,8 +26,8 @@ use tracking::CoverageMessage;
 use tracking::{MessageKind, MessagesSent, NeighbourMessage, RobotId};
 use wire::{
     GNN_INITIAL_VECTOR, Ipc, Message, RadioWaker, RadioWakes, RunName, Topic, WireCoverage,
-    WireError, WireGnnHeader, decode_gnn, encode_gnn, iceoryx, open_existing_gnn_inbox,
-    open_existing_topic, open_gnn_inbox, open_topic,
+    WireError, WireGnnHeader, decode_vector, encode_gnn, encode_intent, iceoryx,
+    open_existing_gnn_inbox, open_existing_topic, open_gnn_inbox, open_topic,
 };
 
 /// How often [`IpcRadio::open_links`] looks again for inboxes that do not exist yet.
@@ -149,7 +150,7 @@ impl IpcRadio {
             // The vector is a slice: a publisher is opened with room for the widest vector sent
             // so far (rounded up to a power of two), and opened again, wider, when the network
             // sends a wider one.
-            MessageKind::Gnn => fill(&mut link.gnn, || {
+            MessageKind::Gnn | MessageKind::Intent => fill(&mut link.gnn, || {
                 let service = match opening {
                     Opening::OrCreate => Some(open_gnn_inbox(node, run, to)?),
                     Opening::Existing => open_existing_gnn_inbox(node, run, to)?,
@@ -235,8 +236,8 @@ impl IpcRadio {
             }
         }
         while let Some(s) = self.gnn_in.receive().map_err(receive_error)? {
-            match decode_gnn(s.user_header(), s.payload(), run) {
-                Ok(m) => into.push(NeighbourMessage::Gnn(m)),
+            match decode_vector(s.user_header(), s.payload(), run) {
+                Ok(m) => into.push(m),
                 Err(why) => tracing::warn!("gnn message dropped: {why}"),
             }
         }
@@ -255,18 +256,18 @@ impl Inbox for IpcRadio {
     }
 }
 
-/// Sends `m` of run `run` on `publisher`: its header, then its vector as the sample's slice.
-fn send_gnn(
+/// Sends `header` and `vector` on `publisher`, the vector as the sample's slice.
+fn send_vector(
     publisher: &Publisher<Ipc, [f32], WireGnnHeader>,
-    m: &tracking::GnnMessage,
-    run: u64,
+    header: WireGnnHeader,
+    vector: &[f32],
 ) -> Result<(), WireError> {
     let mut sample = publisher
-        .loan_slice_uninit(m.vector.len())
+        .loan_slice_uninit(vector.len())
         .map_err(|e| iceoryx("loan a gnn sample", e))?;
-    *sample.user_header_mut() = encode_gnn(m, run);
+    *sample.user_header_mut() = header;
     sample
-        .write_from_slice(&m.vector)
+        .write_from_slice(vector)
         .send()
         .map(drop)
         .map_err(|e| iceoryx("send a gnn message", e))
@@ -305,7 +306,14 @@ impl Radio for IpcRadio {
                         .map(drop)
                         .map_err(|e| iceoryx("send a coverage message", e))
                 }),
-                NeighbourMessage::Gnn(m) => link.gnn.as_ref().map(|p| send_gnn(&p.port, m, run)),
+                NeighbourMessage::Gnn(m) => link
+                    .gnn
+                    .as_ref()
+                    .map(|p| send_vector(&p.port, encode_gnn(m, run), &m.vector)),
+                NeighbourMessage::Intent(m) => link.gnn.as_ref().map(|p| {
+                    let (header, vector) = encode_intent(m, run);
+                    send_vector(&p.port, header, &vector)
+                }),
             };
             if let Some(Err(e)) = sent {
                 tracing::warn!(neighbour = j, "send failed: {e}");

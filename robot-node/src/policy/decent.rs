@@ -41,7 +41,7 @@ impl Policy for Decent {
             .iter()
             .filter_map(|m| match m {
                 NeighbourMessage::Coverage(c) => Some(sets_of_masks(c.targets.iter().copied())),
-                NeighbourMessage::Gnn(_) => None,
+                _ => None,
             })
             .collect();
         sets.push(obs.coverage_sets());

@@ -97,7 +97,7 @@ impl Policy for Gnn {
                 .into_iter()
                 .filter_map(|m| match m {
                     NeighbourMessage::Gnn(g) => Some(g),
-                    NeighbourMessage::Coverage(_) => None,
+                    _ => None,
                 })
                 .collect();
             step = inference.absorb(&heard)?;

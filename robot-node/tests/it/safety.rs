@@ -82,8 +82,18 @@ fn fresh(_: u64) -> Option<u64> {
 /// What `policy` on `sensor` sends its actuator with safety `rules` (deadline 20 ms, hop
 /// deadline 10 ms, lost links after 3 steps).
 fn fly(sensor: Script, policy: Always, rules: &str, net: &InProcessNet) -> Vec<ActionReport> {
+    fly_as(RobotConfig::PAPER, sensor, policy, rules, net)
+}
+
+/// [`fly`] with the robot configured as `config`.
+fn fly_as(
+    config: RobotConfig,
+    sensor: Script,
+    policy: Always,
+    rules: &str,
+    net: &InProcessNet,
+) -> Vec<ActionReport> {
     let rules: Rules = rules.parse().unwrap();
-    let config = RobotConfig::PAPER;
     let safety = SafetyStage::new(
         rules,
         SafetyConfig::PAPER,
@@ -182,6 +192,46 @@ fn two_robots_steered_at_the_same_cell_end_apart() {
         0,
         "without the rule both fly to the same cell"
     );
+}
+
+#[test]
+fn robots_in_radio_range_agree_by_their_intents() {
+    // Head on 40 cells apart, both steered at (50, 50), with radios reaching 45 cells or 10.
+    let team = |communication_range| {
+        let config = RobotConfig {
+            communication_range,
+            ..RobotConfig::PAPER
+        };
+        let net = InProcessNet::new();
+        // Both inboxes exist before either robot sends.
+        let _ = (net.radio(0), net.radio(1));
+        let sensor = |robot, x, dx| Script {
+            others: vec![SensedRobot {
+                id: 1 - robot,
+                offset: Vector2::new(dx, 0.0),
+            }],
+            ..lone(robot, x, 50.0, 3)
+        };
+        std::thread::scope(|s| {
+            let fly = |robot, x, dx, primitive| {
+                let net = &net;
+                s.spawn(move || fly_as(config, sensor(robot, x, dx), always(primitive), "all", net))
+            };
+            let a = fly(0, 30.0, 40.0, Primitive::Right);
+            let b = fly(1, 70.0, -40.0, Primitive::Left);
+            [a.join().unwrap(), b.join().unwrap()]
+        })
+    };
+    let [a, b] = team(45.0);
+    // Robot 0 heard robot 1 means to give way, and keeps its choice; robot 1 gives way.
+    assert_eq!(flown(&a), [Primitive::Right; 3]);
+    assert!(a.iter().all(|r| r.safety.is_empty() && r.sent.local == 1));
+    assert!(b.iter().all(|r| r.safety.contains(Rule::Separation)));
+    assert!(b.iter().all(|r| r.primitive != Primitive::Left));
+    // Out of radio range, robot 0 judges robot 1 by its whole reach: it does not keep it.
+    let [a, _] = team(10.0);
+    assert!(a.iter().all(|r| r.safety.contains(Rule::Separation)));
+    assert!(a.iter().all(|r| r.sent.local == 0));
 }
 
 #[test]

@@ -128,7 +128,7 @@ fn another_run_on_the_same_network_is_never_heard() {
     });
     let value = |m: &NeighbourMessage| match m {
         NeighbourMessage::Gnn(g) => g.vector[0],
-        NeighbourMessage::Coverage(_) => f32::NAN,
+        _ => f32::NAN,
     };
     for (robot, steps) in heard.iter().enumerate() {
         let ours = robot < 2;

@@ -24,7 +24,7 @@ pub mod separation;
 mod steer;
 
 pub use rules::{Rule, Rules, UnknownRules};
-pub use steer::steer;
+pub use steer::{Fenced, Steering, steer_team};
 
 use crate::geometry::{Geometry, Rect};
 use crate::{Cell, Primitive};

@@ -42,6 +42,16 @@ pub fn reach(geometry: &Geometry, from: Cell) -> [Cell; Primitive::COUNT] {
     Primitive::ALL.map(|p| geometry.destination(from, p))
 }
 
+/// Whether robots at `a` and `b` could end this step closer than `min_separation`: whether
+/// either could need the other's intent. The same both ways, so two robots agree on it.
+pub fn could_meet(geometry: &Geometry, min_separation: u32, a: Cell, b: Cell) -> bool {
+    let min2 = i64::from(min_separation) * i64::from(min_separation);
+    let theirs = reach(geometry, b);
+    reach(geometry, a)
+        .iter()
+        .any(|&x| theirs.iter().any(|&y| x.distance_squared(y) < min2))
+}
+
 /// The primitive robot `me` at `at` flies: `preferred[0]` (its choice) if it is clear,
 /// else the first of `preferred` whose endpoint is clear of every nearby robot's reach,
 /// else [`Primitive::Stay`] (the module's rule). `preferred` holds the moves the robot may

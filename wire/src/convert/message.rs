@@ -1,10 +1,14 @@
 //! Neighbour messages <-> [`WireCoverage`] and a [`WireGnnHeader`] over its vector.
+//!
+//! An intent travels as a vector message too, of layer [`Tag::INTENT_LAYER`], its vector
+//! the endpoint's two coordinates: it needs no inbox and no link of its own, so telling it
+//! opens nothing that the policy's exchange has not opened already.
 
 use super::{Discarded, Message, same_run};
 use crate::payload::{MAX_SENSED_TARGETS, WireCoverage, WireCoverageEntry, WireGnnHeader};
 use tracking::observation::Repair;
 use tracking::observation::validate::PRIMITIVE_BITS;
-use tracking::{CoverageMessage, GnnMessage};
+use tracking::{Cell, CoverageMessage, GnnMessage, IntentMessage, NeighbourMessage, Tag};
 
 impl Message for CoverageMessage {
     type Payload = WireCoverage;
@@ -61,13 +65,28 @@ pub fn encode_gnn(m: &GnnMessage, run: u64) -> WireGnnHeader {
     }
 }
 
-/// Reads a GNN message of run `run` from a sample's header and payload; a vector with a
-/// non-finite value is discarded.
-pub fn decode_gnn(
+/// The header and vector of intent `m` in run `run`.
+pub fn encode_intent(m: &IntentMessage, run: u64) -> (WireGnnHeader, [f32; 2]) {
+    let header = WireGnnHeader {
+        run,
+        step: m.step,
+        layer: Tag::INTENT_LAYER,
+        hop: 0,
+        sender: m.sender,
+        degree: 0,
+    };
+    // Cells are far inside f32's exact integers (2^24).
+    (header, [m.endpoint.x as f32, m.endpoint.y as f32])
+}
+
+/// Reads the message of run `run` in a sample's header and vector: a GNN exchange, or an
+/// intent. A vector with a non-finite value is discarded, as is an intent whose vector is
+/// not a cell.
+pub fn decode_vector(
     header: &WireGnnHeader,
     vector: &[f32],
     run: u64,
-) -> Result<GnnMessage, Discarded> {
+) -> Result<NeighbourMessage, Discarded> {
     same_run(run, header.run)?;
     if vector.iter().any(|v| !v.is_finite()) {
         return Err(Discarded::NonFiniteVector {
@@ -75,14 +94,40 @@ pub fn decode_gnn(
             step: header.step,
         });
     }
-    Ok(GnnMessage {
+    if header.layer != Tag::INTENT_LAYER {
+        return Ok(NeighbourMessage::Gnn(gnn_of(header, vector)));
+    }
+    let coordinate = |v: f32| (v.fract() == 0.0 && v.abs() <= (1 << 24) as f32).then_some(v as i32);
+    match vector {
+        &[x, y] => match (coordinate(x), coordinate(y)) {
+            (Some(x), Some(y)) => Ok(NeighbourMessage::Intent(IntentMessage {
+                step: header.step,
+                sender: header.sender,
+                endpoint: Cell::new(x, y),
+            })),
+            _ => Err(Discarded::Malformed(format!(
+                "robot {}'s intent at step {} is not a cell: {vector:?}",
+                header.sender, header.step
+            ))),
+        },
+        _ => Err(Discarded::Malformed(format!(
+            "robot {}'s intent at step {} has {} values, not 2",
+            header.sender,
+            header.step,
+            vector.len()
+        ))),
+    }
+}
+
+fn gnn_of(header: &WireGnnHeader, vector: &[f32]) -> GnnMessage {
+    GnnMessage {
         step: header.step,
         layer: header.layer,
         hop: header.hop,
         sender: header.sender,
         degree: header.degree,
         vector: vector.to_vec(),
-    })
+    }
 }
 
 #[cfg(test)]
@@ -100,13 +145,14 @@ mod tests {
             vector: vec![0.5, -1.0, 2.0],
         };
         let header = encode_gnn(&gnn, 9);
-        assert_eq!(decode_gnn(&header, &gnn.vector, 9).unwrap(), gnn);
+        let back = decode_vector(&header, &gnn.vector, 9).unwrap();
+        assert_eq!(back, NeighbourMessage::Gnn(gnn.clone()));
         assert!(matches!(
-            decode_gnn(&header, &gnn.vector, 8),
+            decode_vector(&header, &gnn.vector, 8),
             Err(Discarded::ForeignRun { .. })
         ));
         assert!(matches!(
-            decode_gnn(&header, &[0.5, f32::NAN], 9),
+            decode_vector(&header, &[0.5, f32::NAN], 9),
             Err(Discarded::NonFiniteVector { sender: 4, step: 3 })
         ));
         // However wide the layer: nothing is clipped.
@@ -115,7 +161,8 @@ mod tests {
             ..gnn
         };
         let header = encode_gnn(&wide, 9);
-        assert_eq!(decode_gnn(&header, &wide.vector, 9).unwrap(), wide);
+        let back = decode_vector(&header, &wide.vector, 9).unwrap();
+        assert_eq!(back, NeighbourMessage::Gnn(wide));
 
         let coverage = CoverageMessage {
             step: 1,
@@ -126,5 +173,23 @@ mod tests {
         assert!(coverage.to_payload(9, &mut wire).is_empty());
         let back = CoverageMessage::from_payload(&wire, 9).unwrap();
         assert_eq!(back.targets, vec![(7, 0x03), (9, 0x01)]);
+    }
+
+    #[test]
+    fn an_intent_travels_as_a_vector_and_one_that_is_not_a_cell_is_discarded() {
+        let intent = IntentMessage {
+            step: 5,
+            sender: 3,
+            endpoint: Cell::new(-4, 97),
+        };
+        let (header, vector) = encode_intent(&intent, 9);
+        let back = decode_vector(&header, &vector, 9).unwrap();
+        assert_eq!(back, NeighbourMessage::Intent(intent));
+        for bad in [&[1.5, 2.0][..], &[1.0], &[1.0, 2.0, 3.0], &[1e30, 0.0]] {
+            assert!(
+                matches!(decode_vector(&header, bad, 9), Err(Discarded::Malformed(_))),
+                "{bad:?}"
+            );
+        }
     }
 }

@@ -22,7 +22,7 @@ mod weights;
 
 pub use crate::discarded::Discarded;
 pub use detections::detections_payload;
-pub use message::{decode_gnn, encode_gnn};
+pub use message::{decode_vector, encode_gnn, encode_intent};
 pub use weights::{decode_weights, encode_weights_header};
 
 use crate::fields::Fields;

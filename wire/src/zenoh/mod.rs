@@ -8,13 +8,13 @@
 //!
 //! | key | bytes | from -> to |
 //! |---|---|---|
-//! | `tt/R/v6/robot/i/inbox` | [`encode_message`] | neighbours on other hosts -> robot i |
-//! | `tt/R/v6/robot/i/observation` | [`encode`] of a `tracking::Reading` | world-sim -> robot i |
-//! | `tt/R/v6/action` | [`encode`] of a `tracking::ActionReport` | robots on other hosts -> world-sim |
-//! | `tt/R/v6/control` | [`encode`] of a `tracking::Control` | world-sim -> robots on other hosts |
-//! | `tt/R/v6/weights` | [`encode_weights`] | a coordinator -> robots on other hosts |
-//! | `tt/R/v6/robot/i/team-weights` | [`encode_weights`], queried | robot i -> a robot joining late |
-//! | `tt/R/alive/<node>/v6` | liveliness token | every process, while it lives |
+//! | `tt/R/v7/robot/i/inbox` | [`encode_message`] | neighbours on other hosts -> robot i |
+//! | `tt/R/v7/robot/i/observation` | [`encode`] of a `tracking::Reading` | world-sim -> robot i |
+//! | `tt/R/v7/action` | [`encode`] of a `tracking::ActionReport` | robots on other hosts -> world-sim |
+//! | `tt/R/v7/control` | [`encode`] of a `tracking::Control` | world-sim -> robots on other hosts |
+//! | `tt/R/v7/weights` | [`encode_weights`] | a coordinator -> robots on other hosts |
+//! | `tt/R/v7/robot/i/team-weights` | [`encode_weights`], queried | robot i -> a robot joining late |
+//! | `tt/R/alive/<node>/v7` | liveliness token | every process, while it lives |
 
 mod bytes;
 mod mailbox;
@@ -32,7 +32,7 @@ use crate::RunName;
 use tracking::RobotId;
 
 /// The version of the bytes on zenoh; part of every key.
-pub const FORMAT_VERSION: u32 = 6;
+pub const FORMAT_VERSION: u32 = 7;
 
 /// The key prefix of run `run`.
 pub fn run_prefix(run: &RunName) -> String {
@@ -83,8 +83,8 @@ mod tests {
     fn keys_are_isolated_per_run_and_format() {
         let a = RunName::new("a").unwrap();
         let ab = RunName::new("a_b").unwrap();
-        assert_eq!(inbox_key(&a, 3), "tt/a/v6/robot/3/inbox");
-        assert_eq!(observation_key(&a, 3), "tt/a/v6/robot/3/observation");
+        assert_eq!(inbox_key(&a, 3), "tt/a/v7/robot/3/inbox");
+        assert_eq!(observation_key(&a, 3), "tt/a/v7/robot/3/observation");
         for key in [
             inbox_key(&ab, 3),
             observation_key(&ab, 3),

@@ -72,6 +72,8 @@ pub struct Setup<'a> {
     pub hosts: u32,
     /// world-sim's wake gate (`--wake-limit`); 0 wakes every robot at once.
     pub wake_limit: u32,
+    /// The scenario's preset or file, for world-sim and the robots' configuration.
+    pub scenario: &'a str,
 }
 
 impl Setup<'_> {
@@ -86,6 +88,7 @@ impl Setup<'_> {
             decisions: false,
             hosts: 1,
             wake_limit: 0,
+            scenario: "paper",
         }
     }
 }
@@ -153,6 +156,7 @@ impl Team {
             .args(["--deadline-ms", &deadline_ms.to_string()])
             .args(["--period-ms", &period_ms.to_string()])
             .args(["--wake-limit", &setup.wake_limit.to_string()])
+            .args(["--scenario", setup.scenario])
             .arg("--record")
             .arg(&record)
             .args(&network)
@@ -160,7 +164,7 @@ impl Team {
             .spawn()
             .expect("world-sim starts");
         let robot_config = robot_node::cli::RobotConfigArgs::args_of(
-            &Scenario::resolve("paper")
+            &Scenario::resolve(setup.scenario)
                 .unwrap()
                 .robot_config(robots as usize),
         );
@@ -391,23 +395,22 @@ pub fn assert_no_files(run: &RunName) {
 
 /// What the robots fly for the team's choices `chosen` (with the network's `logits`, if it
 /// has them) on `world` at `step`: each through the safety layer's geometric rules with the
-/// scenario's parameters, as every robot-node runs them by default (docs/safety.md).
+/// scenario's parameters, having heard its neighbours' intents, as every robot-node runs
+/// them by default (docs/safety.md).
 pub fn steered(
     world: &world_sim::World,
     step: u64,
     chosen: &[Primitive],
     logits: Option<&[[f32; 5]]>,
 ) -> Vec<Primitive> {
-    world
-        .observations(step)
-        .iter()
-        .zip(chosen)
-        .enumerate()
-        .map(|(i, (obs, &choice))| {
-            let scores = logits.map(|l| &l[i]);
-            let rules = tracking::Rules::ALL;
-            tracking::safety::steer(rules, &world.safety, &world.robot, obs, choice, scores).0
-        })
+    let steering = tracking::safety::Steering {
+        rules: tracking::Rules::ALL,
+        config: &world.safety,
+        robot: &world.robot,
+    };
+    tracking::safety::steer_team(steering, &world.observations(step), chosen, logits)
+        .into_iter()
+        .map(|(primitive, _)| primitive)
         .collect()
 }
 
@@ -472,6 +475,7 @@ pub fn assert_bundle_matches_batched(
         decisions: true,
         hosts,
         wake_limit: 0,
+        scenario: "paper",
     };
     let mut team = Team::start(&run, &setup);
     team.wait(Duration::from_secs(120));

@@ -1,16 +1,17 @@
-//! A neighbour message as bytes on zenoh: a kind `u8` (1 coverage, 2 gnn), then the fields of
-//! its payload ([`WireCoverage`](crate::WireCoverage), or
-//! [`WireGnnHeader`](crate::WireGnnHeader) followed by a length `u32` and that many `f32`).
+//! A neighbour message as bytes on zenoh: a kind `u8` (1 coverage, 2 vector), then the fields
+//! of its payload ([`WireCoverage`](crate::WireCoverage), or
+//! [`WireGnnHeader`](crate::WireGnnHeader) followed by a length `u32` and that many `f32`:
+//! a GNN exchange or an intent, as on shared memory).
 
 use super::{decode, encode, ended, written};
-use crate::convert::{Discarded, decode_gnn, encode_gnn};
+use crate::convert::{Discarded, decode_vector, encode_gnn, encode_intent};
 use crate::fields::{Fields, Reader, from_bytes};
 use crate::payload::WireGnnHeader;
 use tracking::observation::Repair;
 use tracking::{CoverageMessage, NeighbourMessage};
 
 const COVERAGE: u8 = 1;
-const GNN: u8 = 2;
+const VECTOR: u8 = 2;
 
 /// The bytes of `message` in run `run`, and what had to be clipped to fit its payload.
 pub fn encode_message(message: &NeighbourMessage, run: u64) -> (Vec<u8>, Vec<Repair>) {
@@ -19,16 +20,22 @@ pub fn encode_message(message: &NeighbourMessage, run: u64) -> (Vec<u8>, Vec<Rep
             let (bytes, repairs) = encode(m, run);
             ([&[COVERAGE][..], &bytes].concat(), repairs)
         }
-        NeighbourMessage::Gnn(m) => {
-            let mut w = written(&GNN);
-            encode_gnn(m, run).put(&mut w);
-            (m.vector.len() as u32).put(&mut w);
-            for v in &m.vector {
-                v.put(&mut w);
-            }
-            (w.0, Vec::new())
+        NeighbourMessage::Gnn(m) => (vector_bytes(encode_gnn(m, run), &m.vector), Vec::new()),
+        NeighbourMessage::Intent(m) => {
+            let (header, vector) = encode_intent(m, run);
+            (vector_bytes(header, &vector), Vec::new())
         }
     }
+}
+
+fn vector_bytes(header: WireGnnHeader, vector: &[f32]) -> Vec<u8> {
+    let mut w = written(&VECTOR);
+    header.put(&mut w);
+    (vector.len() as u32).put(&mut w);
+    for v in vector {
+        v.put(&mut w);
+    }
+    w.0
 }
 
 /// Reads a message of run `run`; bytes that do not hold one are [`Discarded::Malformed`], a
@@ -39,7 +46,7 @@ pub fn decode_message(bytes: &[u8], run: u64) -> Result<NeighbourMessage, Discar
         .ok_or_else(|| Discarded::Malformed("an empty message".to_owned()))?;
     match kind {
         COVERAGE => decode::<CoverageMessage>(rest, run).map(NeighbourMessage::Coverage),
-        GNN => {
+        VECTOR => {
             let mut header = WireGnnHeader::default();
             let mut r = Reader(from_bytes(rest, &mut header)?);
             let mut len = 0u32;
@@ -51,7 +58,7 @@ pub fn decode_message(bytes: &[u8], run: u64) -> Result<NeighbourMessage, Discar
                 vector.push(v);
             }
             ended(r.0)?;
-            decode_gnn(&header, &vector, run).map(NeighbourMessage::Gnn)
+            decode_vector(&header, &vector, run)
         }
         other => Err(Discarded::Malformed(format!(
             "unknown message kind {other}"
@@ -83,7 +90,12 @@ mod tests {
             sender: 5,
             targets: vec![(10, 0x03), (11, 0x10)],
         });
-        for m in [gnn(), coverage] {
+        let intent = NeighbourMessage::Intent(tracking::IntentMessage {
+            step: 2,
+            sender: 5,
+            endpoint: tracking::Cell::new(30, 71),
+        });
+        for m in [gnn(), coverage, intent] {
             assert_eq!(decode_message(&encode_message(&m, 9).0, 9).unwrap(), m);
         }
     }
