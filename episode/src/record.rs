@@ -93,11 +93,13 @@ pub struct StepRecord {
     /// Observations world-sim sent and actions it received in the step, by transport.
     #[serde(default)]
     pub messages: MessagesSent,
-    /// The smallest distance between two robots after the step's moves, in cells (absent:
-    /// fewer than two robots, or a record from before it was measured).
+    /// The smallest distance between two robots during the step's moves (flown together,
+    /// each straight at constant speed), in cells (absent: fewer than two robots, or a
+    /// record from before it was measured).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub closest_robots: Option<f32>,
-    /// Pairs of robots closer than the scenario's minimum separation after the step's moves.
+    /// Pairs of robots that came closer than the scenario's minimum separation during the
+    /// step's moves.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub too_close: u32,
     /// Robots whose move left the geofence (the area less its margin): the simulator stops

@@ -201,17 +201,22 @@ impl<S: Sensor, A: Actuator> Robot<S, A> {
         step: u64,
         schedule: &mut WeightsSchedule,
     ) -> Option<PushedWeights> {
-        let (pushed, taken) = self.poll_weights()?;
+        let (pushed, taken) = self.poll_weights(schedule.joining())?;
         if let Err(late) = schedule.offered(&pushed, taken, step) {
             tracing::warn!(robot = self.id, version = late.version, "{late}");
         }
         Some(pushed)
     }
 
-    /// Newly pushed weights offered to the policy, and whether it took them.
-    fn poll_weights(&mut self) -> Option<(PushedWeights, bool)> {
+    /// Newly pushed weights offered to the policy, and whether it took them; `joining`
+    /// before the robot's first decision.
+    fn poll_weights(&mut self, joining: bool) -> Option<(PushedWeights, bool)> {
         let inbox = self.weights.as_mut()?;
-        match inbox.poll() {
+        let polled = match joining {
+            true => inbox.poll_joining(),
+            false => inbox.poll(),
+        };
+        match polled {
             // The team's bundle republished for late joiners: this robot already runs it.
             Ok(Some(pushed)) if pushed.version == self.policy.weights().active => {
                 tracing::debug!(robot = self.id, version = pushed.version, "already active");

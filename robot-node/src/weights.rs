@@ -13,6 +13,13 @@ pub trait WeightsInbox {
     /// The newest bundle pushed since the last poll, if any (never blocks).
     fn poll(&mut self) -> Result<Option<PushedWeights>, WeightsInboxError>;
 
+    /// [`Self::poll`] before the robot's first decision: an inbox whose team holds a bundle
+    /// for late joiners waits a moment for it to arrive (a robot respawned in the middle of
+    /// a step would otherwise decide that step with the weights it started with).
+    fn poll_joining(&mut self) -> Result<Option<PushedWeights>, WeightsInboxError> {
+        self.poll()
+    }
+
     /// The bundle the robot now decides with, after the team switched to it: an inbox that
     /// hands the team's bundle over to robots joining late keeps it (see
     /// [`crate::net::HandOver`]); others ignore it.
@@ -28,6 +35,13 @@ impl<A: WeightsInbox, B: WeightsInbox> WeightsInbox for BothInboxes<A, B> {
         match self.0.poll()? {
             Some(pushed) => Ok(Some(pushed)),
             None => self.1.poll(),
+        }
+    }
+
+    fn poll_joining(&mut self) -> Result<Option<PushedWeights>, WeightsInboxError> {
+        match self.0.poll_joining()? {
+            Some(pushed) => Ok(Some(pushed)),
+            None => self.1.poll_joining(),
         }
     }
 

@@ -1,17 +1,20 @@
-//! What the safety layer is judged by: the world's truth after a step's moves, as no robot
-//! can see it (the smallest distance between two robots, the pairs closer than the minimum
-//! separation, the robots whose move left the geofence).
+//! What the safety layer is judged by: the world's truth over a step's moves, as no robot
+//! can see it (the smallest distance between two robots while they fly, the pairs that come
+//! closer than the minimum separation, the robots whose move left the geofence). Moves are
+//! flown together, each straight at constant speed (`tracking::safety::separation::Path`).
 
 use crate::world::World;
+use tracking::Primitive;
+use tracking::safety::separation::Path;
 use tracking::safety::{fence, keeps_to_fence};
-use tracking::{Cell, Primitive};
 
 /// The world's safety truth after one step's moves.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SafetyTruth {
-    /// The smallest distance between two robots, in cells (`None`: fewer than two).
+    /// The smallest distance between two robots during the moves, in cells (`None`: fewer
+    /// than two).
     pub closest_robots: Option<f32>,
-    /// Pairs of robots closer than the minimum separation.
+    /// Pairs of robots that came closer than the minimum separation.
     pub too_close: u32,
     /// Robots whose move left the geofence.
     pub outside: u32,
@@ -28,24 +31,26 @@ impl World {
             .zip(actions)
             .filter(|&(&at, &p)| !keeps_to_fence(geometry, area, at, p))
             .count() as u32;
-        let ends: Vec<Cell> = self
+        let paths: Vec<Path> = self
             .robots
             .iter()
             .zip(actions)
-            .map(|(&at, &p)| geometry.destination(at, p))
+            .map(|(&from, &p)| Path {
+                from,
+                to: geometry.destination(from, p),
+            })
             .collect();
-        let min2 = i64::from(self.safety.min_separation).pow(2);
-        let mut closest: Option<i64> = None;
+        let mut closest: Option<f64> = None;
         let mut too_close = 0;
-        for (i, a) in ends.iter().enumerate() {
-            for b in &ends[i + 1..] {
-                let d2 = a.distance_squared(*b);
-                closest = Some(closest.map_or(d2, |c| c.min(d2)));
-                too_close += u32::from(d2 < min2);
+        for (i, a) in paths.iter().enumerate() {
+            for &b in &paths[i + 1..] {
+                let d = a.closest(b);
+                closest = Some(closest.map_or(d, |c| c.min(d)));
+                too_close += u32::from(!a.clear_of(b, self.safety.min_separation));
             }
         }
         SafetyTruth {
-            closest_robots: closest.map(|d2| (d2 as f64).sqrt() as f32),
+            closest_robots: closest.map(|d| d as f32),
             too_close,
             outside,
         }
@@ -77,5 +82,10 @@ mod tests {
         let apart = world.safety_truth(&[Primitive::Stay; 3]);
         assert_eq!((apart.too_close, apart.outside), (0, 0));
         assert_eq!(apart.closest_robots, Some(20.0));
+        // Paths that cross mid-step count, their ends 14 cells apart.
+        let crossing = vec![Cell::new(30, 50), Cell::new(40, 40)];
+        let world = World::from_positions(&scenario, geometry, crossing, Vec::new());
+        let truth = world.safety_truth(&[Primitive::Right, Primitive::Down]);
+        assert_eq!((truth.too_close, truth.closest_robots), (1, Some(0.0)));
     }
 }

@@ -10,9 +10,9 @@ use tracking::{Rules, SafetyCounts};
 pub struct SafetySummary {
     /// Robot-steps whose primitive a rule decided instead of the policy, by rule.
     pub overrides: SafetyCounts,
-    /// The smallest distance between two robots after any step's moves, in cells.
+    /// The smallest distance between two robots during any step's moves, in cells.
     pub closest_robots: Option<f32>,
-    /// Pairs of robots closer than the minimum separation, summed over steps.
+    /// Pairs of robots that came closer than the minimum separation, summed over steps.
     pub too_close_pairs: u64,
     /// Robot-steps whose move left the geofence.
     pub outside: u64,

@@ -206,6 +206,9 @@ impl ActionRecorder {
                 );
                 continue;
             }
+            // The team's bundle is held for late joiners from its first decision, not from
+            // the first step closed with it: a robot respawned in the switch's step finds it.
+            self.team_version = self.team_version.max(action.weights_version);
             let slots = self
                 .pending
                 .entry(action.step)
@@ -274,8 +277,6 @@ impl ActionRecorder {
                 .map(|a| a.decision.as_secs_f64() * 1e6),
         );
         self.summary.steps += 1;
-        let newest = slots.iter().flatten().map(|a| a.weights_version).max();
-        self.team_version = self.team_version.max(newest.unwrap_or(INITIAL_VERSION));
         let mut text = serde_json::to_string(&line).expect("a record line serializes");
         text.push('\n');
         self.out

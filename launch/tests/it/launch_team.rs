@@ -546,13 +546,13 @@ fn a_partitioned_host_is_cut_off_then_rejoins_and_nothing_crashes() {
 fn lost_links_drop_about_the_asked_share_and_the_episode_completes() {
     let s = Scratch::new("loss");
     let output = s
-        .team(8, 30)
+        .team(8, 60)
         .args(["--hosts", "2", "--link-loss", "0.5", "--seed", "4"])
         .output()
         .unwrap();
     assert!(output.status.success(), "{}", show(&output));
     let lines = record_lines(&s);
-    assert_eq!(lines.len(), 30);
+    assert_eq!(lines.len(), 60);
     assert!(lines.iter().all(|l| l["missing"] == serde_json::json!([])));
     let (sent, dropped) = lines
         .iter()

@@ -360,15 +360,26 @@ fn a_robot_respawned_in_a_replay_after_a_live_push_decides_with_the_teams_weight
     assert_eq!(deaths[0]["respawned"], true, "{report}");
     let died = deaths[0]["step"].as_u64().unwrap();
     // From the step after its death on, robot 3 is the respawned process.
-    let back: Vec<Value> = lines(&replayed)
+    // Back before the switch, it decides with version 1 as the team does; from the switch
+    // on, with the version it never saw pushed.
+    let back: Vec<(u64, Value)> = lines(&replayed)
         .into_iter()
-        .filter(|l| l["step"].as_u64().unwrap() > died)
-        .map(|l| l["weights_versions"][3].clone())
-        .filter(|v| !v.is_null())
+        .map(|l| {
+            (
+                l["step"].as_u64().unwrap(),
+                l["weights_versions"][3].clone(),
+            )
+        })
+        .filter(|(step, v)| *step > died && !v.is_null())
         .collect();
-    assert!(!back.is_empty(), "robot 3 came back after step {died}");
     assert!(
-        back.iter().all(|v| *v == 2),
-        "robot 3 after its respawn: {back:?}"
+        back.iter().any(|(step, _)| *step >= switch_at),
+        "robot 3 came back after step {died} and decided after the switch at {switch_at}: \
+         {back:?}"
+    );
+    assert!(
+        back.iter()
+            .all(|(step, v)| *v == if *step >= switch_at { 2 } else { 1 }),
+        "robot 3 after its respawn at step {died}, the switch at {switch_at}: {back:?}"
     );
 }

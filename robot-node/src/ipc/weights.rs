@@ -3,11 +3,19 @@
 use super::{IpcError, port_error};
 use crate::weights::{PushedWeights, WeightsInbox, WeightsInboxError};
 use iceoryx2::port::subscriber::Subscriber;
-use wire::{Ipc, RunName, WireWeightsHeader, decode_weights, open_weights};
+use iceoryx2::prelude::PortFactory;
+use std::time::{Duration, Instant};
+use wire::{Ipc, RunName, WeightsService, WireWeightsHeader, decode_weights, open_weights};
+
+/// How long a joining robot waits for a bundle that a publisher holds: the holder (world-sim
+/// or the launcher) connects new subscribers, and so hands them its bundle, every few
+/// milliseconds while it waits for actions.
+const JOINING_WAIT: Duration = Duration::from_millis(30);
 
 /// Robot's subscription to the run's weights bundles.
 pub struct IpcWeights {
     run_id: u64,
+    service: WeightsService,
     subscriber: Subscriber<Ipc, [u8], WireWeightsHeader>,
 }
 
@@ -16,12 +24,14 @@ impl IpcWeights {
         node: &iceoryx2::node::Node<Ipc>,
         run: &RunName,
     ) -> Result<IpcWeights, IpcError> {
-        let subscriber = open_weights(node, run)?
+        let service = open_weights(node, run)?;
+        let subscriber = service
             .subscriber_builder()
             .create()
             .map_err(|e| port_error("subscribe to weights", e))?;
         Ok(IpcWeights {
             run_id: run.id(),
+            service,
             subscriber,
         })
     }
@@ -41,5 +51,19 @@ impl WeightsInbox for IpcWeights {
             }
         }
         Ok(newest)
+    }
+
+    /// Waits up to [`JOINING_WAIT`] while a publisher of the weights exists and nothing has
+    /// come from it.
+    fn poll_joining(&mut self) -> Result<Option<PushedWeights>, WeightsInboxError> {
+        let until = Instant::now() + JOINING_WAIT;
+        loop {
+            let newest = self.poll()?;
+            let held = self.service.dynamic_config().number_of_publishers() > 0;
+            if newest.is_some() || !held || Instant::now() >= until {
+                return Ok(newest);
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
     }
 }

@@ -79,6 +79,10 @@ impl WeightsInbox for HandOver {
         self.inner.poll()
     }
 
+    fn poll_joining(&mut self) -> Result<Option<PushedWeights>, WeightsInboxError> {
+        self.inner.poll_joining()
+    }
+
     fn adopted(&mut self, team: &PushedWeights) {
         self.inner.adopted(team);
         if let Ok(mut held) = self.team.lock() {

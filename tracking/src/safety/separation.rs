@@ -1,25 +1,95 @@
-//! Separation: no two robots' endpoints closer than the minimum, agreed without a centre.
+//! Separation: no two robots closer than the minimum at any time of a step, agreed without a
+//! centre.
 //!
-//! Each robot decides, then tells the neighbours it can talk to where it is and where its
-//! choice would take it (its intent), and applies [`separate`] to what it heard:
+//! A step's moves are flown together: each robot straight from its cell to its endpoint, at
+//! constant speed, in the step's time ([`Path`]). Two moves are clear of each other when
+//! the robots flying them stay at least the minimum apart all along ([`Path::clear_of`]),
+//! which covers their endpoints and paths that cross. Each robot decides, then tells the
+//! neighbours it can talk to where its choice would take it (its intent), and applies
+//! [`separate`] to what it heard:
 //!
-//! 1. it keeps its choice if the endpoint is clear of every nearby robot's cell, of every
-//!    heard intent of a robot with a lower id (a higher id gives way), and of every cell a
-//!    robot it did not hear from could reach this step;
-//! 2. otherwise it takes its most preferred move whose endpoint is clear of every cell any
-//!    nearby robot could reach this step;
+//! 1. it keeps its choice if the move is clear of every nearby robot staying, of every
+//!    heard intent of a robot with a lower id (a higher id gives way), and of every move a
+//!    robot it did not hear from could fly this step;
+//! 2. otherwise it takes its most preferred move clear of every move any nearby robot
+//!    could fly this step;
 //! 3. otherwise it stays.
 //!
-//! Why any two robots `a` and `b` end apart, if their cells were apart when the step began
+//! Why any two robots `a` and `b` stay apart, if their cells were apart when the step began
 //! and each senses every robot that could meet it: if both kept their choices, each checked
 //! the other's intent or its whole reach (a conflict of two heard intents makes the higher
-//! id give way); if one kept and the other stayed, the keeper checked the stayer's cell; if
-//! one took a fallback move, it checked the other's whole reach, which holds wherever the
-//! other ends; if both stayed, their cells were apart. Distances are exact (integer cells),
-//! so two robots judge a pair alike.
+//! id give way); if one kept and the other stayed, the keeper checked the stayer staying;
+//! if one took a fallback move, it checked every move of the other, which holds whatever
+//! the other flies; if both stayed, their cells were apart. Distances are exact (integer
+//! cells, the closest approach as a fraction), and the same for both robots of a pair, so
+//! two robots judge a pair alike.
 
 use crate::geometry::Geometry;
 use crate::{Cell, Primitive, RobotId};
+
+/// A robot's move in one step: straight from `from` to `to` at constant speed, in the
+/// step's time, as every robot of the team flies its own.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Path {
+    pub from: Cell,
+    pub to: Cell,
+}
+
+impl Path {
+    /// Staying at `at` all step.
+    pub fn stay(at: Cell) -> Path {
+        Path { from: at, to: at }
+    }
+
+    /// The squared distance between robots flying `self` and `other` at their closest, as
+    /// an exact fraction `(numerator, denominator)`, the denominator positive. The same
+    /// either way round.
+    fn closest_squared(self, other: Path) -> (i128, i128) {
+        let (fx, fy) = (
+            i128::from(self.from.x - other.from.x),
+            i128::from(self.from.y - other.from.y),
+        );
+        // Where they are relative to each other: from + t d for t in [0, 1].
+        let dx = i128::from((self.to.x - self.from.x) - (other.to.x - other.from.x));
+        let dy = i128::from((self.to.y - self.from.y) - (other.to.y - other.from.y));
+        let (start, speed) = (fx * fx + fy * fy, dx * dx + dy * dy);
+        let closing = -(fx * dx + fy * dy);
+        if speed == 0 || closing <= 0 {
+            (start, 1)
+        } else if closing >= speed {
+            ((fx + dx).pow(2) + (fy + dy).pow(2), 1)
+        } else {
+            (start * speed - closing * closing, speed)
+        }
+    }
+
+    /// Whether robots flying `self` and `other` stay at least `min_separation` apart all
+    /// step.
+    pub fn clear_of(self, other: Path, min_separation: u32) -> bool {
+        // Most pairs are told apart by one coordinate that stays beyond the separation.
+        let m = i64::from(min_separation);
+        let beyond = |from: i32, to: i32, other_from: i32, other_to: i32| {
+            let (a, b) = (
+                i64::from(from) - i64::from(other_from),
+                i64::from(to) - i64::from(other_to),
+            );
+            (a >= m && b >= m) || (a <= -m && b <= -m)
+        };
+        let (s, o) = (self, other);
+        if beyond(s.from.x, s.to.x, o.from.x, o.to.x) || beyond(s.from.y, s.to.y, o.from.y, o.to.y)
+        {
+            return true;
+        }
+        let (num, den) = self.closest_squared(other);
+        num >= i128::from(min_separation).pow(2) * den
+    }
+
+    /// The distance between robots flying `self` and `other` at their closest, in cells.
+    pub fn closest(self, other: Path) -> f64 {
+        let (num, den) = self.closest_squared(other);
+        (num as f64 / den as f64).sqrt()
+    }
+}
 
 /// A robot near enough to meet this one this step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -42,18 +112,22 @@ pub fn reach(geometry: &Geometry, from: Cell) -> [Cell; Primitive::COUNT] {
     Primitive::ALL.map(|p| geometry.destination(from, p))
 }
 
-/// Whether robots at `a` and `b` could end this step closer than `min_separation`: whether
-/// either could need the other's intent. The same both ways, so two robots agree on it.
+/// Every move a robot at `from` can fly this step.
+pub fn moves(geometry: &Geometry, from: Cell) -> [Path; Primitive::COUNT] {
+    reach(geometry, from).map(|to| Path { from, to })
+}
+
+/// Whether robots at `a` and `b` could come closer than `min_separation` this step:
+/// whether either could need the other's intent. The same both ways, so two robots agree.
 pub fn could_meet(geometry: &Geometry, min_separation: u32, a: Cell, b: Cell) -> bool {
-    let min2 = i64::from(min_separation) * i64::from(min_separation);
-    let theirs = reach(geometry, b);
-    reach(geometry, a)
+    let theirs = moves(geometry, b);
+    moves(geometry, a)
         .iter()
-        .any(|&x| theirs.iter().any(|&y| x.distance_squared(y) < min2))
+        .any(|x| theirs.iter().any(|&y| !x.clear_of(y, min_separation)))
 }
 
 /// The primitive robot `me` at `at` flies: `preferred[0]` (its choice) if it is clear,
-/// else the first of `preferred` whose endpoint is clear of every nearby robot's reach,
+/// else the first of `preferred` whose move is clear of every move of every nearby robot,
 /// else [`Primitive::Stay`] (the module's rule). `preferred` holds the moves the robot may
 /// fly (those the geofence allows), most preferred first.
 pub fn separate(
@@ -67,19 +141,25 @@ pub fn separate(
     let Some(&choice) = preferred.first() else {
         return Primitive::Stay;
     };
-    let min2 = i64::from(min_separation) * i64::from(min_separation);
-    let apart = |a: Cell, b: Cell| a.distance_squared(b) >= min2;
-    let clear_of_reach =
-        |end: Cell, other: &Nearby| reach(geometry, other.at).iter().all(|&c| apart(end, c));
+    let flying = |p: Primitive| Path {
+        from: at,
+        to: geometry.destination(at, p),
+    };
+    let clear = |mine: Path, theirs: Path| mine.clear_of(theirs, min_separation);
+    let clear_of_reach = |mine: Path, other: &Nearby| {
+        moves(geometry, other.at)
+            .iter()
+            .all(|&theirs| clear(mine, theirs))
+    };
     if choice == Primitive::Stay {
         return Primitive::Stay;
     }
-    let end = geometry.destination(at, choice);
+    let mine = flying(choice);
     let keeps = nearby.iter().all(|o| {
-        apart(end, o.at)
+        clear(mine, Path::stay(o.at))
             && match o.intent {
-                Some(theirs) => o.id > me || apart(end, theirs),
-                None => clear_of_reach(end, o),
+                Some(to) => o.id > me || clear(mine, Path { from: o.at, to }),
+                None => clear_of_reach(mine, o),
             }
     });
     if keeps {
@@ -89,10 +169,7 @@ pub fn separate(
         .iter()
         .copied()
         .filter(|&p| p != Primitive::Stay)
-        .find(|&p| {
-            let end = geometry.destination(at, p);
-            nearby.iter().all(|o| clear_of_reach(end, o))
-        })
+        .find(|&p| nearby.iter().all(|o| clear_of_reach(flying(p), o)))
         .unwrap_or(Primitive::Stay)
 }
 
@@ -187,12 +264,63 @@ mod tests {
         kept
     }
 
+    /// The closest approach of two robots flying `a` and `b` together, in floating point:
+    /// a check of [`Path::clear_of`]'s exact arithmetic.
+    fn closest_in_floats(a: Path, b: Path) -> f64 {
+        let at = |p: Path, t: f64| {
+            let lerp = |u: i32, v: i32| f64::from(u) + t * f64::from(v - u);
+            (lerp(p.from.x, p.to.x), lerp(p.from.y, p.to.y))
+        };
+        let gap = |t: f64| {
+            let ((ax, ay), (bx, by)) = (at(a, t), at(b, t));
+            (ax - bx).hypot(ay - by)
+        };
+        let (r, v) = (
+            gap(0.0),
+            (at(a, 1.0).0 - at(b, 1.0).0, at(a, 1.0).1 - at(b, 1.0).1),
+        );
+        let r0 = (at(a, 0.0).0 - at(b, 0.0).0, at(a, 0.0).1 - at(b, 0.0).1);
+        let d = (v.0 - r0.0, v.1 - r0.1);
+        let speed = d.0 * d.0 + d.1 * d.1;
+        let t = match speed {
+            0.0 => 0.0,
+            _ => (-(r0.0 * d.0 + r0.1 * d.1) / speed).clamp(0.0, 1.0),
+        };
+        r.min(gap(t)).min(gap(1.0))
+    }
+
+    #[test]
+    fn paths_that_cross_are_not_clear_even_with_their_ends_apart() {
+        // One flies right through (40, 50) as the other flies down through it.
+        let across = Path {
+            from: Cell::new(30, 50),
+            to: Cell::new(50, 50),
+        };
+        let down = Path {
+            from: Cell::new(40, 40),
+            to: Cell::new(40, 60),
+        };
+        assert!(!across.clear_of(down, 2) && !down.clear_of(across, 2));
+        assert_eq!(across.closest(down), 0.0);
+        // The other 10 cells further back: they pass 7.07 cells apart.
+        let later = Path {
+            from: Cell::new(40, 30),
+            to: Cell::new(40, 50),
+        };
+        assert!(across.clear_of(later, 2));
+        assert!((across.closest(later) - closest_in_floats(across, later)).abs() < 1e-9);
+        assert_eq!(
+            Path::stay(Cell::new(0, 0)).closest(Path::stay(Cell::new(3, 4))),
+            5.0
+        );
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(400))]
 
-        /// After the geofence and separation, no endpoint leaves the area and no two
-        /// endpoints are closer than the minimum, whatever the policies chose and whichever
-        /// intents were lost.
+        /// After the geofence and separation, no endpoint leaves the area and no two robots
+        /// come closer than the minimum at any time of the step, whatever the policies chose
+        /// and whichever intents were lost.
         #[test]
         fn no_endpoint_outside_and_no_two_too_close(
             (drawn, orders, heard) in team(14, 60),
@@ -218,7 +346,7 @@ mod tests {
             let range2 = meeting_range(&g, min_separation).powi(2);
             let n = cells.len();
             let heard = |i: usize, j: usize| heard[i * drawn.len() + j];
-            let ends: Vec<Cell> = (0..n)
+            let paths: Vec<Path> = (0..n)
                 .map(|i| {
                     let nearby: Vec<Nearby> = (0..n)
                         .filter(|&j| j != i && (cells[i].distance_squared(cells[j]) as f32) <= range2)
@@ -229,15 +357,17 @@ mod tests {
                         })
                         .collect();
                     let p = separate(i as RobotId, cells[i], &preferred[i], &g, min_separation, &nearby);
-                    g.destination(cells[i], p)
+                    Path { from: cells[i], to: g.destination(cells[i], p) }
                 })
                 .collect();
-            for (i, a) in ends.iter().enumerate() {
-                prop_assert!(area.contains(*a), "robot {i} ends outside the fence at {a:?}");
-                for (j, b) in ends.iter().enumerate().skip(i + 1) {
+            for (i, a) in paths.iter().enumerate() {
+                prop_assert!(area.contains(a.to), "robot {i} ends outside the fence at {:?}", a.to);
+                for (j, b) in paths.iter().enumerate().skip(i + 1) {
+                    let closest = closest_in_floats(*a, *b);
                     prop_assert!(
-                        a.distance_squared(*b) >= min2,
-                        "robots {i} and {j} end at {a:?} and {b:?}, closer than {min_separation}"
+                        closest >= f64::from(min_separation) - 1e-9,
+                        "robots {i} and {j} fly {a:?} and {b:?}, {closest} apart at their \
+                         closest, under {min_separation}"
                     );
                 }
             }

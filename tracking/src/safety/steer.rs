@@ -273,18 +273,18 @@ mod tests {
         assert!(!steering.needs_intents(&team[0], &fenced, &[]));
         let staying = steering.fence(&team[0], Primitive::Stay, None);
         assert!(!steering.needs_intents(&team[0], &staying, &[1]));
-        // The paper's radio reaches 10 cells; robots that near never meet in a step of
-        // 20-cell moves, so the paper's team has no peers.
+        // Robots on a line may meet head on (40 apart) or one flying through the other's
+        // cell (10 apart); beyond two moves and the separation they cannot; off the axes and
+        // the diagonals' crossings they need to be near.
         let g = RobotConfig::PAPER.geometry;
         let a = Cell::new(50, 50);
-        for (dx, dy) in [(10, 0), (7, 7), (3, 0)] {
+        let meet = |dx, dy| {
             let b = Cell::new(50 + dx, 50 + dy);
-            assert!(
-                !could_meet(&g, 2, a, b) && !could_meet(&g, 2, b, a),
-                "{b:?}"
-            );
-        }
-        assert!(could_meet(&g, 2, a, Cell::new(90, 50)));
-        assert!(could_meet(&g, 2, a, Cell::new(70, 70)));
+            let both = could_meet(&g, 2, a, b);
+            assert_eq!(both, could_meet(&g, 2, b, a), "{b:?}");
+            both
+        };
+        assert!(meet(40, 0) && meet(10, 0) && meet(20, 20) && meet(10, 10));
+        assert!(!meet(43, 0) && !meet(30, 5) && !meet(13, 31));
     }
 }
