@@ -5,8 +5,8 @@
 
 use crate::world::World;
 use tracking::Primitive;
+use tracking::safety::keeps_to_geofence;
 use tracking::safety::separation::Path;
-use tracking::safety::{fence, keeps_to_fence};
 
 /// The world's safety truth after one step's moves.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -24,12 +24,11 @@ impl World {
     /// The truth after the robots fly `actions` from where they are now.
     pub fn safety_truth(&self, actions: &[Primitive]) -> SafetyTruth {
         let geometry = &self.robot.geometry;
-        let area = fence(geometry, self.safety.geofence_margin);
         let outside = self
             .robots
             .iter()
             .zip(actions)
-            .filter(|&(&at, &p)| !keeps_to_fence(geometry, area, at, p))
+            .filter(|&(&at, &p)| !keeps_to_geofence(geometry, &self.safety, at, p))
             .count() as u32;
         let paths: Vec<Path> = self
             .robots

@@ -65,7 +65,10 @@ impl World {
                         x: rng.random_range(0..grid.width) as i32,
                         y: rng.random_range(0..grid.height) as i32,
                     })
-                    .find(|c| positions.iter().all(|p| p.distance_squared(*c) >= min2))?;
+                    .find(|c| {
+                        positions.iter().all(|p| p.distance_squared(*c) >= min2)
+                            && !scenario.safety.no_fly.iter().any(|zone| zone.contains(*c))
+                    })?;
                 positions.push(cell);
             }
             if !scenario.robots.require_link || robots < 2 || has_edge(&positions, range) {
@@ -88,7 +91,7 @@ impl World {
         });
         Some(World {
             robot,
-            safety: scenario.safety,
+            safety: scenario.safety.clone(),
             target_motion: scenario.targets.motion,
             target_speed: scenario.targets.speed,
             robots: positions,
@@ -105,7 +108,7 @@ impl World {
     ) -> World {
         World {
             robot: scenario.robot_config_on(geometry),
-            safety: scenario.safety,
+            safety: scenario.safety.clone(),
             target_motion: scenario.targets.motion,
             target_speed: scenario.targets.speed,
             robots,

@@ -1,21 +1,44 @@
 //! The safety layer in a launched team, judged by world-sim's truth: a policy that flies
-//! anywhere (random) keeps inside the area and apart with the layer, and leaves the area
-//! without it.
+//! anywhere (random) keeps inside the area, out of a no-fly zone and apart with the layer,
+//! and leaves the area without it.
 
 use serde_json::Value;
 use std::process::Command;
 
-/// The report of a random team of 12 for 150 steps with `--safety rules`.
+/// The paper's scenario with its robots' ranges `(r_s, r_c)` and `extra` TOML after it,
+/// written to `dir` as `name.toml`: the path.
+fn paper_scenario(dir: &std::path::Path, name: &str, ranges: (f32, f32), extra: &str) -> String {
+    let (sensing, communication) = ranges;
+    let text = format!(
+        "name = \"{name}\"\n\
+         description = \"the paper's, changed by a test\"\n\
+         [map]\nrule = \"area-per-robot\"\narea_per_robot = 500\n\
+         [targets]\ndensity = 0.020202020202020204\nmotion = \"random-walk\"\nspeed = 1\n\
+         [robots]\nmove_length = 20\nhalf_width = 6\nsensing_range = {sensing:.1}\n\
+         communication_range = {communication:.1}\nrequire_link = true\n{extra}"
+    );
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_owned()
+}
+
+/// The report of a random team of 12 for 150 steps with `--safety rules`, in the scenario
+/// with a no-fly zone.
 fn report(test: &str, rules: &str) -> Value {
     let run = format!("safety-{test}-{}", std::process::id());
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("report.json");
+    // The paper's ranges, and a no-fly square in the middle of a team of 12's area.
+    let no_fly = "[safety]\nno_fly = [[[30, 30], [45, 30], [45, 45], [30, 45]]]\n";
+    let scenario = paper_scenario(dir.path(), "no-fly", (20.0, 10.0), no_fly);
     let mut launcher = Command::new(env!("CARGO_BIN_EXE_launch"));
     launcher
         .args([
             "--run", &run, "--robots", "12", "--steps", "150", "--seed", "4",
         ])
-        .args(["--policy", "random", "--safety", rules, "--report"])
+        .args(["--policy", "random", "--safety", rules, "--scenario"])
+        .arg(&scenario)
+        .arg("--report")
         .arg(&path);
     crate::common::run_for_report(&mut launcher, &path)
 }
@@ -43,29 +66,6 @@ fn a_random_team_keeps_inside_and_apart_only_with_the_layer() {
     assert_eq!(off["safety_rules_off"], "all");
 }
 
-/// The paper's scenario with radios (and the robot sensor) reaching 40 cells: robots that
-/// can talk can also meet, so intents are told and heard.
-const LONG_RADIOS: &str = r#"
-name = "long-radios"
-description = "the paper's, with r_s = r_c = 40"
-
-[map]
-rule = "area-per-robot"
-area_per_robot = 500
-
-[targets]
-density = 0.020202020202020204
-motion = "random-walk"
-speed = 1
-
-[robots]
-move_length = 20
-half_width = 6
-sensing_range = 40.0
-communication_range = 40.0
-require_link = true
-"#;
-
 #[test]
 fn robots_that_can_meet_agree_by_intents_over_shared_memory_and_zenoh() {
     use crate::common::{Setup, Team, assert_no_deadline_missed};
@@ -73,9 +73,9 @@ fn robots_that_can_meet_agree_by_intents_over_shared_memory_and_zenoh() {
     use tracking::{Primitive, RobotConfig, Rules};
 
     let dir = tempfile::tempdir().unwrap();
-    let scenario_path = dir.path().join("long-radios.toml");
-    std::fs::write(&scenario_path, LONG_RADIOS).unwrap();
-    let scenario_name = scenario_path.to_str().unwrap();
+    // Radios (and the robot sensor) reaching 40 cells: robots that can talk can also meet.
+    let scenario_path = paper_scenario(dir.path(), "long-radios", (40.0, 40.0), "");
+    let scenario_name = scenario_path.as_str();
     let run = wire::RunName::new(&format!("intents-{}", std::process::id())).unwrap();
     let (robots, steps, seed) = (12, 80, 3);
     let setup = Setup {

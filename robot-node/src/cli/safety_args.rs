@@ -4,6 +4,7 @@
 
 use crate::safety::{DEFAULT_DECISION_DEADLINE, SafetyStage};
 use support::CommandLine;
+use tracking::safety::NoFlyZone;
 use tracking::{RobotConfig, Rules, SafetyConfig};
 
 #[derive(clap::Args, Clone, Debug, PartialEq)]
@@ -15,7 +16,11 @@ pub struct SafetyArgs {
     /// Cells the geofence keeps from the area's edge.
     #[arg(long, value_name = "CELLS", default_value_t = SafetyConfig::PAPER.geofence_margin)]
     pub geofence_margin: u32,
-    /// No two robots' endpoints closer than this many cells.
+    /// A polygon inside the area that no move may enter: its corners `x,y` in cells, in
+    /// order, separated by spaces (e.g. "40,40 60,40 60,60"); once per zone.
+    #[arg(long = "no-fly", value_name = "CORNERS")]
+    pub no_fly: Vec<NoFlyZone>,
+    /// No two robots closer than this many cells during their moves.
     #[arg(long, value_name = "CELLS", default_value_t = SafetyConfig::PAPER.min_separation)]
     pub min_separation: u32,
     /// A reading acquired more than this many steps before its step is stale: hover.
@@ -31,9 +36,10 @@ pub struct SafetyArgs {
 
 impl SafetyArgs {
     /// The flags the team shares: what one robot may not set apart from the others.
-    pub const FLAGS: [&'static str; 5] = [
+    pub const FLAGS: [&'static str; 6] = [
         "--safety",
         "--geofence-margin",
+        "--no-fly",
         "--min-separation",
         "--stale-steps",
         "--lost-link-steps",
@@ -43,6 +49,7 @@ impl SafetyArgs {
     pub fn config(&self) -> SafetyConfig {
         SafetyConfig {
             geofence_margin: self.geofence_margin,
+            no_fly: self.no_fly.clone(),
             min_separation: self.min_separation,
             stale_steps: self.stale_steps,
             lost_link_steps: self.lost_link_steps,
@@ -54,6 +61,7 @@ impl SafetyArgs {
         SafetyArgs {
             safety: rules,
             geofence_margin: config.geofence_margin,
+            no_fly: config.no_fly.clone(),
             min_separation: config.min_separation,
             stale_steps: config.stale_steps,
             lost_link_steps: config.lost_link_steps,
@@ -76,6 +84,9 @@ impl SafetyArgs {
         let mut line = CommandLine::default();
         line.flag("safety", self.safety.to_string());
         line.flag("geofence-margin", self.geofence_margin.to_string());
+        for zone in &self.no_fly {
+            line.flag("no-fly", zone.to_string());
+        }
         line.flag("min-separation", self.min_separation.to_string());
         line.flag("stale-steps", self.stale_steps.to_string());
         line.flag("lost-link-steps", self.lost_link_steps.to_string());
@@ -84,5 +95,36 @@ impl SafetyArgs {
             self.decision_deadline_ms.to_string(),
         );
         line.into_args()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        safety: SafetyArgs,
+    }
+
+    #[test]
+    fn the_flags_of_a_config_parse_back_to_it() {
+        let config = SafetyConfig {
+            no_fly: vec![
+                "40,40 60,40 60,60".parse().unwrap(),
+                "0,0 5,0 5,5 0,5".parse().unwrap(),
+            ],
+            min_separation: 3,
+            ..SafetyConfig::PAPER
+        };
+        let args = SafetyArgs::of(Rules::ALL, &config);
+        let line = std::iter::once("robot".into()).chain(args.to_args());
+        let back = Cli::try_parse_from(line).unwrap().safety;
+        assert_eq!(back, args);
+        assert_eq!(back.config(), config);
+        let bad = Cli::try_parse_from(["robot", "--no-fly", "1,1 2,2"]);
+        assert!(bad.is_err());
     }
 }

@@ -82,24 +82,27 @@ fn fresh(_: u64) -> Option<u64> {
 /// What `policy` on `sensor` sends its actuator with safety `rules` (deadline 20 ms, hop
 /// deadline 10 ms, lost links after 3 steps).
 fn fly(sensor: Script, policy: Always, rules: &str, net: &InProcessNet) -> Vec<ActionReport> {
-    fly_as(RobotConfig::PAPER, sensor, policy, rules, net)
+    fly_as(
+        RobotConfig::PAPER,
+        SafetyConfig::PAPER,
+        sensor,
+        policy,
+        rules,
+        net,
+    )
 }
 
-/// [`fly`] with the robot configured as `config`.
+/// [`fly`] with the robot configured as `config`, the rules' parameters `parameters`.
 fn fly_as(
     config: RobotConfig,
+    parameters: SafetyConfig,
     sensor: Script,
     policy: Always,
     rules: &str,
     net: &InProcessNet,
 ) -> Vec<ActionReport> {
     let rules: Rules = rules.parse().unwrap();
-    let safety = SafetyStage::new(
-        rules,
-        SafetyConfig::PAPER,
-        config,
-        Duration::from_millis(20),
-    );
+    let safety = SafetyStage::new(rules, parameters, config, Duration::from_millis(20));
     let hood = Neighbourhood::new(Box::new(net.radio(sensor.robot)), Duration::from_millis(10))
         .with_lost_links(safety.lost_link_steps());
     let mut robot = Robot {
@@ -162,6 +165,31 @@ fn a_policy_that_flies_out_of_the_area_is_kept_inside() {
 }
 
 #[test]
+fn a_policy_that_flies_into_a_no_fly_zone_is_kept_out() {
+    let net = InProcessNet::new();
+    let zone = SafetyConfig {
+        no_fly: vec!["40,40 60,40 60,60 40,60".parse().unwrap()],
+        ..SafetyConfig::PAPER
+    };
+    let fly = |rules| {
+        let sensor = lone(0, 30.0, 50.0, 3);
+        let policy = always(Primitive::Right);
+        fly_as(
+            RobotConfig::PAPER,
+            zone.clone(),
+            sensor,
+            policy,
+            rules,
+            &net,
+        )
+    };
+    let kept = fly("all");
+    assert!(kept.iter().all(|r| r.primitive != Primitive::Right));
+    assert!(kept.iter().all(|r| r.safety.contains(Rule::Geofence)));
+    assert_eq!(flown(&fly("off")), [Primitive::Right; 3]);
+}
+
+#[test]
 fn two_robots_steered_at_the_same_cell_end_apart() {
     // 40 cells apart head on: beyond r_s, within the proximity range. Both mean (50, 50).
     let ends = |rules: &'static str| {
@@ -215,7 +243,8 @@ fn robots_in_radio_range_agree_by_their_intents() {
         std::thread::scope(|s| {
             let fly = |robot, x, dx, primitive| {
                 let net = &net;
-                s.spawn(move || fly_as(config, sensor(robot, x, dx), always(primitive), "all", net))
+                let (sensor, policy) = (sensor(robot, x, dx), always(primitive));
+                s.spawn(move || fly_as(config, SafetyConfig::PAPER, sensor, policy, "all", net))
             };
             let a = fly(0, 30.0, 40.0, Primitive::Right);
             let b = fly(1, 70.0, -40.0, Primitive::Left);

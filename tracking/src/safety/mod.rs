@@ -19,10 +19,12 @@
 //! Staying in place is the fallback of every rule: it never leaves the area, and as long as
 //! every robot keeps to the separation rule, the cells robots stay in are apart.
 
+mod no_fly;
 mod rules;
 pub mod separation;
 mod steer;
 
+pub use no_fly::{BadZone, NoFlyZone};
 pub use rules::{Rule, Rules, UnknownRules};
 pub use steer::{Fenced, Steering, steer_team};
 
@@ -31,11 +33,14 @@ use crate::{Cell, Primitive};
 use serde::{Deserialize, Serialize};
 
 /// The rules' parameters, in a scenario's `[safety]` table.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct SafetyConfig {
     /// Cells the geofence keeps from the area's edge (0: the area itself).
     pub geofence_margin: u32,
+    /// Polygons inside the area that the geofence keeps every move out of.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub no_fly: Vec<NoFlyZone>,
     /// No two robots' endpoints closer than this, in cells (0: no separation).
     pub min_separation: u32,
     /// A reading acquired more than this many steps before the step it is used for is
@@ -51,6 +56,7 @@ impl SafetyConfig {
     /// reading at most one step old, alone after three silent steps.
     pub const PAPER: SafetyConfig = SafetyConfig {
         geofence_margin: 0,
+        no_fly: Vec::new(),
         min_separation: 2,
         stale_steps: 1,
         lost_link_steps: 3,
@@ -147,6 +153,25 @@ pub fn keeps_to_fence(geometry: &Geometry, fence: Rect, from: Cell, primitive: P
     let d = geometry.move_length as i32;
     let to = Cell::new(from.x + dx * d, from.y + dy * d);
     primitive == Primitive::Stay || fence.contains(to)
+}
+
+/// Whether a robot at `from` flying `primitive` keeps to the geofence of `config`: inside
+/// the area less its margin ([`keeps_to_fence`]) and out of every no-fly zone (a zone the
+/// robot is in already, which it can only leave, excepted). Staying always keeps.
+pub fn keeps_to_geofence(
+    geometry: &Geometry,
+    config: &SafetyConfig,
+    from: Cell,
+    primitive: Primitive,
+) -> bool {
+    let area = fence(geometry, config.geofence_margin);
+    let to = geometry.destination(from, primitive);
+    primitive == Primitive::Stay
+        || (keeps_to_fence(geometry, area, from, primitive)
+            && config
+                .no_fly
+                .iter()
+                .all(|zone| zone.contains(from) || !zone.crossed_by(from, to)))
 }
 
 /// The primitives in the order a robot prefers them: `chosen` first, then by the policy's

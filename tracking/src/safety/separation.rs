@@ -146,21 +146,35 @@ pub fn separate(
         to: geometry.destination(at, p),
     };
     let clear = |mine: Path, theirs: Path| mine.clear_of(theirs, min_separation);
+    // Every move of a robot at `c` stays within a move of it on both axes: a robot whose
+    // square is the separation away from a path on one axis is clear of it, whatever it
+    // flies. Most nearby robots are told apart so, before any move is checked.
+    let reach = i64::from(geometry.move_length);
+    let out_of_reach = |mine: Path, c: Cell| {
+        let apart = |a: i32, b: i32, c: i32| {
+            let (lo, hi) = (i64::from(a.min(b)), i64::from(a.max(b)));
+            let c = i64::from(c);
+            lo - (c + reach) >= i64::from(min_separation)
+                || (c - reach) - hi >= i64::from(min_separation)
+        };
+        apart(mine.from.x, mine.to.x, c.x) || apart(mine.from.y, mine.to.y, c.y)
+    };
     let clear_of_reach = |mine: Path, other: &Nearby| {
-        moves(geometry, other.at)
-            .iter()
-            .all(|&theirs| clear(mine, theirs))
+        out_of_reach(mine, other.at)
+            || moves(geometry, other.at)
+                .iter()
+                .all(|&theirs| clear(mine, theirs))
     };
     if choice == Primitive::Stay {
         return Primitive::Stay;
     }
     let mine = flying(choice);
     let keeps = nearby.iter().all(|o| {
-        clear(mine, Path::stay(o.at))
-            && match o.intent {
-                Some(to) => o.id > me || clear(mine, Path { from: o.at, to }),
-                None => clear_of_reach(mine, o),
-            }
+        let by_intent = match o.intent {
+            Some(to) => o.id > me || clear(mine, Path { from: o.at, to }),
+            None => clear_of_reach(mine, o),
+        };
+        out_of_reach(mine, o.at) || (clear(mine, Path::stay(o.at)) && by_intent)
     });
     if keeps {
         return choice;

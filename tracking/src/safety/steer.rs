@@ -8,7 +8,7 @@
 //! so with no message lost.
 
 use super::separation::{Nearby, could_meet, meeting_range, separate};
-use super::{Rule, Rules, SafetyConfig, fence, keeps_to_fence, ranking};
+use super::{Rule, Rules, SafetyConfig, keeps_to_geofence, ranking};
 use crate::{Cell, IntentMessage, Observation, Primitive, RobotConfig, RobotId};
 use std::collections::HashMap;
 
@@ -47,7 +47,6 @@ impl Steering<'_> {
         logits: Option<&[f32; Primitive::COUNT]>,
     ) -> Fenced {
         let geometry = &self.robot.geometry;
-        let area = fence(geometry, self.config.geofence_margin);
         // Targets covered per primitive rank the moves only of a policy without scores.
         let covered = match logits {
             Some(_) => [0; Primitive::COUNT],
@@ -56,7 +55,7 @@ impl Steering<'_> {
         let fenced = self.rules.contains(Rule::Geofence);
         let preferred: Vec<Primitive> = ranking(chosen, logits, covered)
             .into_iter()
-            .filter(|&p| !fenced || keeps_to_fence(geometry, area, obs.pose, p))
+            .filter(|&p| !fenced || keeps_to_geofence(geometry, self.config, obs.pose, p))
             .collect();
         let mut acted = Rules::NONE;
         if preferred[0] != chosen {
@@ -230,10 +229,12 @@ mod tests {
         }
     }
 
+    static PAPER: SafetyConfig = SafetyConfig::PAPER;
+
     fn every_rule(robot: &RobotConfig) -> Steering<'_> {
         Steering {
             rules: Rules::ALL,
-            config: &SafetyConfig::PAPER,
+            config: &PAPER,
             robot,
         }
     }

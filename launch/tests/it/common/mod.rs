@@ -34,18 +34,37 @@ pub fn spawn(command: &mut Command) -> Child {
 }
 
 /// Waits for the `what` launch to end within [`HANG`] and returns its output; one that
-/// hangs is killed and fails the test.
+/// hangs is killed and fails the test. The output is read while the launch runs: a launch
+/// that says more than a pipe holds would otherwise block writing it, and never end.
 pub fn finish(mut launcher: Child, what: &str) -> Output {
+    let drain = |pipe: Option<Box<dyn std::io::Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut bytes = Vec::new();
+            if let Some(mut pipe) = pipe {
+                let _ = pipe.read_to_end(&mut bytes);
+            }
+            bytes
+        })
+    };
+    let stdout = drain(launcher.stdout.take().map(|p| Box::new(p) as _));
+    let stderr = drain(launcher.stderr.take().map(|p| Box::new(p) as _));
     let start = Instant::now();
-    while launcher.try_wait().unwrap().is_none() {
+    let status = loop {
+        if let Some(status) = launcher.try_wait().unwrap() {
+            break status;
+        }
         if start.elapsed() > HANG {
             let _ = launcher.kill();
             let _ = launcher.wait();
             panic!("the {what} launch did not end within {HANG:?}");
         }
         std::thread::sleep(Duration::from_millis(20));
+    };
+    Output {
+        status,
+        stdout: stdout.join().unwrap(),
+        stderr: stderr.join().unwrap(),
     }
-    launcher.wait_with_output().unwrap()
 }
 
 /// The launcher's binary, which hosts `world-sim serve` (`launch __world-sim`) and
