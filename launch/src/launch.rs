@@ -110,7 +110,12 @@ fn launch_served(
     let mut outcome = supervise(supervisor)?;
     let summary = Summary::from_file(&record.path)?;
     outcome.memory.launcher_peak_kb = run::memory_usage::own_peak_rss_kb();
-    let report = Report::new(&config, summary, &outcome);
+    let mut report = Report::new(&config, summary, &outcome);
+    // The floor's hop, measured on this host once the team is gone and the machine quiet.
+    if config.hosts == 1 {
+        report.floor = crate::report::floor::exchanges(config.policy, config.weights.as_deref())
+            .and_then(|n| crate::report::floor::measure(&config.run, n, &report.summary));
+    }
     print!("{}", report.table());
     if let Some(path) = &config.report {
         report

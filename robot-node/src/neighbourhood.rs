@@ -16,14 +16,20 @@
 //! change waits for them ([`Neighbourhood::gather`]), so an intent nobody took is dropped
 //! with its step and not counted late.
 //!
+//! On a team clock ([`Neighbourhood::with_team_clock`]) no exchange waits past the end of
+//! its step's slot: a neighbour that is late (or skipped the slot) costs this robot the rest
+//! of its own slot at most, never the next one's, so one late robot cannot make its
+//! neighbours late in turn.
+//!
 //! With every link lost (neighbours in range, none heard for several steps in a row), a
 //! robot decides alone ([`Neighbourhood::with_lost_links`]): it still sends, takes what has
 //! arrived, and waits for no deadline, until it hears a neighbour again. This is the safety
 //! layer's lost-links rule; without it each step would wait out one deadline per neighbour.
 
 use crate::radio::{Radio, RadioError};
+use crate::team_clock::TeamClock;
 use std::collections::HashSet;
-use std::time::{Duration, Instant};
+use std::time::{Duration, Instant, SystemTime};
 use tracking::RobotId;
 use tracking::{MessagesSent, NeighbourMessage, Tag};
 
@@ -58,6 +64,10 @@ pub struct Neighbourhood {
     first_hop_grace: Duration,
     /// Whether the step in progress has had its first exchange.
     exchanged: bool,
+    /// The team clock whose slots bound each step's exchanges, if the team runs on one.
+    clock: Option<TeamClock>,
+    /// When the step in progress's slot ends, on a team clock.
+    slot_end: Option<Instant>,
     step: u64,
     early: Vec<NeighbourMessage>,
     inbox: Vec<NeighbourMessage>,
@@ -93,6 +103,8 @@ impl Neighbourhood {
             hop_deadline,
             first_hop_grace: Duration::ZERO,
             exchanged: false,
+            clock: None,
+            slot_end: None,
             step: 0,
             early: Vec::new(),
             inbox: Vec::new(),
@@ -124,10 +136,26 @@ impl Neighbourhood {
         }
     }
 
+    /// On `clock`: the first exchange of a step waits the clock's skew longer (a neighbour
+    /// may begin the slot that much later), and no exchange waits past the slot's end.
+    pub fn with_team_clock(self, clock: TeamClock) -> Neighbourhood {
+        Neighbourhood {
+            first_hop_grace: clock.skew(),
+            clock: Some(clock),
+            ..self
+        }
+    }
+
     /// Starts step `step`: forgets older messages and the step's drop-outs and timings.
     pub fn begin_step(&mut self, step: u64) {
         self.count_silence(step);
         self.step = step;
+        self.slot_end = self.clock.as_ref().map(|clock| {
+            let left = clock
+                .slot_start(step + 1)
+                .and_then(|end| end.duration_since(SystemTime::now()).ok());
+            Instant::now() + left.unwrap_or_default()
+        });
         self.exchanged = false;
         let before = self.early.iter().filter(|m| counts_late(m)).count();
         self.early.retain(|m| m.tag().step >= step);
@@ -228,7 +256,10 @@ impl Neighbourhood {
             false => self.first_hop_grace,
             true => Duration::ZERO,
         };
-        let deadline = Instant::now() + self.hop_deadline + grace;
+        let mut deadline = Instant::now() + self.hop_deadline + grace;
+        if let Some(end) = self.slot_end {
+            deadline = deadline.min(end);
+        }
         self.links.expected |= !expected.is_empty();
         if self.links.alone && got.len() < expected.len() {
             // Alone: what has arrived, without waiting.
@@ -374,6 +405,38 @@ mod tests {
         );
         hood.begin_step(3);
         assert!(!hood.timing().alone);
+    }
+
+    #[test]
+    fn on_a_team_clock_no_exchange_waits_past_its_slot() {
+        let net = InProcessNet::new();
+        let _silent = net.radio(1);
+        let epoch = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_millis() as u64;
+        let clock = TeamClock::new(epoch, Duration::from_millis(40), 0.1).unwrap();
+        let slot = clock.slot_at(std::time::SystemTime::now()).unwrap();
+        let hop_deadline = Duration::from_secs(5);
+        let mut hood =
+            Neighbourhood::new(Box::new(net.radio(0)), hop_deadline).with_team_clock(clock);
+        hood.begin_step(slot);
+        let waited = Instant::now();
+        assert!(
+            hood.exchange(&[1], gnn(slot, 1, 0, 0.0))
+                .unwrap()
+                .is_empty()
+        );
+        assert!(
+            waited.elapsed() < hop_deadline,
+            "the exchange ended with its 40 ms slot, not at the hop deadline"
+        );
+        // A slot already over: nothing is waited for.
+        hood.begin_step(slot.saturating_sub(2));
+        let waited = Instant::now();
+        hood.exchange(&[1], gnn(slot.saturating_sub(2), 1, 0, 0.0))
+            .unwrap();
+        assert!(waited.elapsed() < hop_deadline);
     }
 
     #[test]

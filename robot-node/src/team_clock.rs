@@ -5,7 +5,8 @@
 //! in sync (chrony or PTP, see `docs/sensors.md`) start the same step together and their
 //! neighbour messages, tagged with it, match. Clocks are never exactly in sync: a robot may
 //! begin a slot up to the skew bound late and still play it (its neighbours wait that much
-//! longer for its first message, see [`crate::Neighbourhood::with_first_hop_grace`]); later
+//! longer for its first message, and never past the slot's end, see
+//! [`crate::Neighbourhood::with_team_clock`]); later
 //! than that, it skips the slot and says so, since its neighbours have moved on.
 
 use crate::sensor::{Sensed, Sensor, SensorError};

@@ -4,6 +4,7 @@
 //! and the figures drawn from reports ([`figures`]). Nothing here starts or stops a process.
 
 pub mod figures;
+pub mod floor;
 pub mod latencies;
 pub mod log_histogram;
 mod memory;
@@ -73,6 +74,10 @@ pub struct Report {
     /// Every process's memory while the team ran (see [`crate::run::memory`]).
     #[serde(default)]
     pub memory: MemoryReport,
+    /// The floor of the run's decisions on this host ([`floor`]); measured for a team on one
+    /// host.
+    #[serde(default)]
+    pub floor: Option<floor::Floor>,
 }
 
 fn one() -> u32 {
@@ -134,6 +139,7 @@ impl Report {
             respawns: outcome.deaths.iter().filter(|d| d.respawned).count(),
             unreaped: outcome.unreaped.clone(),
             memory: outcome.memory.clone(),
+            floor: None,
         }
     }
 

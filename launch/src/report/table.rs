@@ -161,5 +161,16 @@ impl Report {
                 None => writeln!(out, "  {name:<22}{:>10}", "n/a"),
             };
         }
+        if let Some(f) = &self.floor {
+            let over = f.with_neighbours_over_floor.map_or(String::new(), |r| {
+                format!("; with neighbours p50 {r:.2}x it")
+            });
+            let _ = writeln!(
+                out,
+                "  floor {:.1} us: compute {:.1} + {} exchanges x hop {:.1} (an idle receiver, \
+                 this host, after the run){over}",
+                f.floor_us, f.compute_us, f.exchanges, f.hop_us
+            );
+        }
     }
 }

@@ -178,6 +178,21 @@ fn a_team_of_four_runs_and_reports() {
                 .collect(),
         ),
     ];
+    // The floor: the run's compute and one hop per exchange of decent (one a decision).
+    let floor = &report["floor"];
+    assert_eq!(floor["exchanges"], 1, "{floor}");
+    assert_eq!(floor["compute_us"], report["compute_us"]["p50"], "{floor}");
+    let (hop, at) = (
+        floor["hop_us"].as_f64().unwrap(),
+        floor["floor_us"].as_f64().unwrap(),
+    );
+    assert!(hop > 0.0, "{floor}");
+    let compute = report["compute_us"]["p50"].as_f64().unwrap();
+    assert!((at - (compute + hop)).abs() < 1e-9, "{floor}");
+    assert!(
+        String::from_utf8_lossy(&output.stdout).contains("floor "),
+        "the table states the floor"
+    );
     for (key, mut values) in measured {
         values.sort_by(f64::total_cmp);
         let q = &report[key];

@@ -321,11 +321,12 @@ fn drive(
         Some(path) => Some(SensorLogWriter::create(path)?),
         None => None,
     };
-    let hop_grace = args.clock.clock()?.map_or(Duration::ZERO, |c| c.skew());
     let safety = args.safety.stage(args.robot.config());
-    let hood = Neighbourhood::new(Box::new(radio), Duration::from_micros(args.hop_deadline_us))
-        .with_first_hop_grace(hop_grace)
+    let mut hood = Neighbourhood::new(Box::new(radio), Duration::from_micros(args.hop_deadline_us))
         .with_lost_links(safety.lost_link_steps());
+    if let Some(clock) = args.clock.clock()? {
+        hood = hood.with_team_clock(clock);
+    }
     let mut robot = Robot {
         id: args.id,
         sensor,

@@ -7,6 +7,7 @@
 //! a neighbour rings after sending it a message.
 
 mod actuator;
+pub mod hop_probe;
 mod radio;
 mod sensor;
 mod weights;
