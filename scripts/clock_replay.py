@@ -50,12 +50,14 @@ def main():
                    "--record", replayed, "--report", report, "--run", f"clock-{run}")
             got = actions(replayed)
             same = sum(1 for step, a in expected.items() if got.get(step) == a)
+            with open(replayed) as f:
+                missing = {l["step"]: l["missing"] for l in map(json.loads, f) if l["missing"]}
             with open(report) as f:
                 missed = json.load(f)["missed_actions"]
             missed_total += missed
             exact_runs += same == len(expected)
             print(f"run {run + 1:2}: {same} of {len(expected)} steps with the recorded "
-                  f"actions, {missed} actions missed")
+                  f"actions, {missed} actions missed" + (f" (step: robots {missing})" if missing else ""))
         print(f"{exact_runs} of {args.runs} runs with the recorded actions on every step; "
               f"{missed_total} actions missed in all")
 

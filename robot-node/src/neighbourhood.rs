@@ -16,10 +16,11 @@
 //! change waits for them ([`Neighbourhood::gather`]), so an intent nobody took is dropped
 //! with its step and not counted late.
 //!
-//! On a team clock ([`Neighbourhood::with_team_clock`]) no exchange waits past the end of
-//! its step's slot: a neighbour that is late (or skipped the slot) costs this robot the rest
-//! of its own slot at most, never the next one's, so one late robot cannot make its
-//! neighbours late in turn.
+//! On a team clock ([`Neighbourhood::with_team_clock`]) no exchange waits past the slot's
+//! exchanges ([`TeamClock::exchanges_end`]): a neighbour that is late (or skipped the slot)
+//! costs this robot the rest of its own slot at most, never the next one's, and leaves it
+//! time to decide within the slot, so one late robot cannot make its neighbours late in
+//! turn.
 //!
 //! With every link lost (neighbours in range, none heard for several steps in a row), a
 //! robot decides alone ([`Neighbourhood::with_lost_links`]): it still sends, takes what has
@@ -66,7 +67,7 @@ pub struct Neighbourhood {
     exchanged: bool,
     /// The team clock whose slots bound each step's exchanges, if the team runs on one.
     clock: Option<TeamClock>,
-    /// When the step in progress's slot ends, on a team clock.
+    /// When the step in progress's exchanges end, on a team clock.
     slot_end: Option<Instant>,
     step: u64,
     early: Vec<NeighbourMessage>,
@@ -137,7 +138,8 @@ impl Neighbourhood {
     }
 
     /// On `clock`: the first exchange of a step waits the clock's skew longer (a neighbour
-    /// may begin the slot that much later), and no exchange waits past the slot's end.
+    /// may begin the slot that much later), and no exchange waits past the slot's
+    /// exchanges ([`TeamClock::exchanges_end`]).
     pub fn with_team_clock(self, clock: TeamClock) -> Neighbourhood {
         Neighbourhood {
             first_hop_grace: clock.skew(),
@@ -152,7 +154,7 @@ impl Neighbourhood {
         self.step = step;
         self.slot_end = self.clock.as_ref().map(|clock| {
             let left = clock
-                .slot_start(step + 1)
+                .exchanges_end(step)
                 .and_then(|end| end.duration_since(SystemTime::now()).ok());
             Instant::now() + left.unwrap_or_default()
         });

@@ -3,11 +3,12 @@
 //! Every robot is given the same epoch and period; step `k` is the slot that begins at
 //! `epoch + k * period` of the wall clock (`CLOCK_REALTIME`), so robots whose clocks are kept
 //! in sync (chrony or PTP, see `docs/sensors.md`) start the same step together and their
-//! neighbour messages, tagged with it, match. Clocks are never exactly in sync: a robot may
-//! begin a slot up to the skew bound late and still play it (its neighbours wait that much
-//! longer for its first message, and never past the slot's end, see
-//! [`crate::Neighbourhood::with_team_clock`]); later
-//! than that, it skips the slot and says so, since its neighbours have moved on.
+//! neighbour messages, tagged with it, match. Clocks are never exactly in sync, and a
+//! process is not always woken on time: a robot may begin a slot up to half of it late and
+//! still play it, since its neighbours wait for its messages until the slot's exchanges end,
+//! nine tenths into the slot ([`TeamClock::exchanges_end`],
+//! [`crate::Neighbourhood::with_team_clock`]); later than that, it skips the slot and says
+//! so, since its neighbours have moved on.
 
 use crate::sensor::{Sensed, Sensor, SensorError};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
@@ -35,7 +36,7 @@ pub struct TeamClock {
 /// A slot this robot cannot play.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum MissedSlot {
-    #[error("slot {slot} began {late:?} ago, beyond the skew bound: skipped")]
+    #[error("slot {slot} began {late:?} ago, past half the slot: skipped")]
     Late { slot: u64, late: Duration },
     #[error("slot {slot} lies beyond the wall clock's range: skipped")]
     OutOfRange { slot: u64 },
@@ -71,9 +72,21 @@ impl TeamClock {
         })
     }
 
-    /// How late a robot may begin a slot and still play it.
+    /// How far apart the team's clocks may be: how much longer a robot waits for its
+    /// neighbours' first message of a step.
     pub fn skew(&self) -> Duration {
         self.skew
+    }
+
+    /// How late a robot may begin a slot and still play it: half the slot.
+    pub fn latest_start(&self) -> Duration {
+        self.period / 2
+    }
+
+    /// When the exchanges of slot `slot` end: a tenth of the slot before its end, which is
+    /// left for deciding and acting within the slot. `None` beyond the wall clock's range.
+    pub fn exchanges_end(&self, slot: u64) -> Option<SystemTime> {
+        self.slot_start(slot)?.checked_add(self.period.mul_f64(0.9))
     }
 
     pub fn period(&self) -> Duration {
@@ -93,7 +106,7 @@ impl TeamClock {
         Some((since.as_nanos() / self.period.as_nanos()) as u64)
     }
 
-    /// Blocks until slot `slot` begins. A slot that began more than the skew bound ago is
+    /// Blocks until slot `slot` begins. A slot that began more than half a slot ago is
     /// missed; a wall clock that went back is said (the wait then lasts until the slot comes
     /// round again on the clock as it now reads).
     pub fn wait_for(&mut self, slot: u64) -> Result<(), MissedSlot> {
@@ -106,7 +119,7 @@ impl TeamClock {
                 Ok(left) if !left.is_zero() => std::thread::sleep(left),
                 _ => {
                     let late = now.duration_since(start).unwrap_or_default();
-                    return match late <= self.skew {
+                    return match late <= self.latest_start() {
                         true => Ok(()),
                         false => Err(MissedSlot::Late { slot, late }),
                     };
