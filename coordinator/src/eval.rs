@@ -32,7 +32,8 @@ pub struct GnnPolicy {
     features: FeatureConfig,
     messages: Messages,
     /// The safety rules between each robot's choice and its motors, with the scenario's
-    /// parameters: the geometric ones (`tracking::safety::steer`), as a robot-node flies them.
+    /// parameters: the geometric ones (`tracking::safety::steer_team`), as a team of
+    /// robot-nodes flies them.
     safety: Rules,
 }
 

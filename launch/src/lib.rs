@@ -86,10 +86,15 @@ fn robot_flags(scenario: &str, robots: u32) -> ExitCode {
     match world_sim::Scenario::resolve(scenario) {
         Ok(s) => {
             let config = s.robot_config(robots as usize);
-            println!(
-                "{}",
-                robot_node::cli::RobotConfigArgs::args_of(&config).join(" ")
+            let mut flags = robot_node::cli::RobotConfigArgs::args_of(&config);
+            let safety = robot_node::cli::SafetyArgs::of(tracking::Rules::ALL, &s.safety);
+            flags.extend(
+                safety
+                    .to_args()
+                    .iter()
+                    .map(|f| f.to_string_lossy().into_owned()),
             );
+            println!("{}", flags.join(" "));
             ExitCode::SUCCESS
         }
         Err(e) => {

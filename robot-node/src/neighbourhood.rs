@@ -263,8 +263,8 @@ impl Neighbourhood {
             deadline = deadline.min(end);
         }
         self.links.expected |= !expected.is_empty();
-        if self.links.alone && got.len() < expected.len() {
-            // Alone: what has arrived, without waiting.
+        if (self.links.alone || Instant::now() >= deadline) && got.len() < expected.len() {
+            // Alone, or out of time: what has arrived, without waiting.
             self.receive(Instant::now(), tag, &expected, &mut got)?;
         }
         while !self.links.alone && got.len() < expected.len() {

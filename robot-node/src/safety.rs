@@ -36,6 +36,8 @@ pub struct SafetyStage {
     /// Whether the robot has decided before: its first decision maps the links to its
     /// neighbours, which world-sim's first deadline allows for, so the deadline rule spares it.
     decided: bool,
+    /// Whether the decision being checked is the robot's first.
+    first: bool,
 }
 
 /// What one step's decision was made from.
@@ -77,6 +79,7 @@ impl SafetyStage {
             stale_run: 0,
             late_run: 0,
             decided: false,
+            first: true,
         }
     }
 
@@ -118,23 +121,48 @@ impl SafetyStage {
         hood: &mut Neighbourhood,
     ) -> (Primitive, Rules) {
         let obs = facts.obs;
+        let checking = std::time::Instant::now();
         let (held, fenced) = self.fence(facts, decision);
         let intent = match &fenced {
             Some(fenced) => self.steering().intent(obs, fenced),
             None => IntentMessage {
                 step: obs.step,
                 sender: obs.robot,
+                from: obs.pose,
                 endpoint: obs.pose,
             },
         };
         let heard = self.exchange_intents(obs, intent, fenced.as_ref(), hood);
+        // Late when the policy decided, or after waiting for intents: not flown either way
+        // (the peers checked this robot staying, so staying is safe).
+        let elapsed = facts.elapsed + checking.elapsed();
+        let late = !held.contains(Rule::Stale) && self.past_deadline(elapsed);
+        if hold(&mut self.late_run, late) {
+            tracing::warn!(
+                robot = obs.robot,
+                step = obs.step,
+                "decided in {elapsed:?}, past the {:?} deadline: hovering",
+                self.deadline
+            );
+        }
         match fenced {
+            _ if late => {
+                let mut acted = held;
+                acted.insert(Rule::Deadline);
+                (Primitive::Stay, acted)
+            }
             Some(fenced) => {
                 let (primitive, steered) = self.steering().separate(obs, &fenced, &heard);
                 (primitive, held | steered)
             }
             None => (Primitive::Stay, held),
         }
+    }
+
+    /// Whether a decision `elapsed` after its reading misses the deadline rule (the robot's
+    /// first decision, which maps its links, spared).
+    fn past_deadline(&self, elapsed: Duration) -> bool {
+        self.rules.contains(Rule::Deadline) && !self.first && elapsed > self.deadline
     }
 
     fn steering(&self) -> Steering<'_> {
@@ -198,20 +226,8 @@ impl SafetyStage {
                 facts.acquired
             );
         }
-        let first = !std::mem::replace(&mut self.decided, true);
-        let late = !stale
-            && !first
-            && self.rules.contains(Rule::Deadline)
-            && facts.elapsed > self.deadline;
-        if hold(&mut self.late_run, late) {
-            tracing::warn!(
-                robot = facts.obs.robot,
-                step,
-                "decided in {:?}, past the {:?} deadline: hovering",
-                facts.elapsed,
-                self.deadline
-            );
-        }
+        self.first = !std::mem::replace(&mut self.decided, true);
+        let late = !stale && self.past_deadline(facts.elapsed);
         if stale || late {
             acted.insert(if stale { Rule::Stale } else { Rule::Deadline });
             return (acted, None);

@@ -51,13 +51,15 @@ pub struct GnnMessage {
     pub vector: Vec<f32>,
 }
 
-/// Where the sender means to end `step`: the endpoint of its choice after the geofence,
-/// told to its neighbours once it has decided, so that the separation rule can judge it by
-/// what it will do rather than by everywhere it could go (`crate::safety::separation`).
+/// The move the sender means to fly at `step`: from its cell (as it knows it) to the
+/// endpoint of its choice after the geofence, told to its neighbours once it has decided, so
+/// that the separation rule can judge it by what it will do rather than by everywhere it
+/// could go (`crate::safety::separation`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct IntentMessage {
     pub step: u64,
     pub sender: RobotId,
+    pub from: Cell,
     pub endpoint: Cell,
 }
 

@@ -17,7 +17,7 @@ pub struct SafetyArgs {
     #[arg(long, value_name = "CELLS", default_value_t = SafetyConfig::PAPER.geofence_margin)]
     pub geofence_margin: u32,
     /// A polygon inside the area that no move may enter: its corners `x,y` in cells, in
-    /// order, separated by spaces (e.g. "40,40 60,40 60,60"); once per zone.
+    /// order, separated by colons (e.g. 40,40:60,40:60,60); once per zone.
     #[arg(long = "no-fly", value_name = "CORNERS")]
     pub no_fly: Vec<NoFlyZone>,
     /// No two robots closer than this many cells during their moves.
@@ -113,8 +113,8 @@ mod tests {
     fn the_flags_of_a_config_parse_back_to_it() {
         let config = SafetyConfig {
             no_fly: vec![
-                "40,40 60,40 60,60".parse().unwrap(),
-                "0,0 5,0 5,5 0,5".parse().unwrap(),
+                "40,40:60,40:60,60".parse().unwrap(),
+                "0,0:5,0:5,5:0,5".parse().unwrap(),
             ],
             min_separation: 3,
             ..SafetyConfig::PAPER
@@ -124,7 +124,7 @@ mod tests {
         let back = Cli::try_parse_from(line).unwrap().safety;
         assert_eq!(back, args);
         assert_eq!(back.config(), config);
-        let bad = Cli::try_parse_from(["robot", "--no-fly", "1,1 2,2"]);
+        let bad = Cli::try_parse_from(["robot", "--no-fly", "1,1:2,2"]);
         assert!(bad.is_err());
     }
 }

@@ -168,7 +168,7 @@ fn a_policy_that_flies_out_of_the_area_is_kept_inside() {
 fn a_policy_that_flies_into_a_no_fly_zone_is_kept_out() {
     let net = InProcessNet::new();
     let zone = SafetyConfig {
-        no_fly: vec!["40,40 60,40 60,60 40,60".parse().unwrap()],
+        no_fly: vec!["40,40:60,40:60,60:40,60".parse().unwrap()],
         ..SafetyConfig::PAPER
     };
     let fly = |rules| {

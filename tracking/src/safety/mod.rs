@@ -5,10 +5,10 @@
 //! neighbours said they mean to do), so the robot runtime, the tests and any evaluation
 //! apply the same rules:
 //!
-//! - [`Rule::Geofence`]: a move whose path leaves the area (less a margin) is replaced by the
-//!   best move that keeps inside ([`fence`], [`keeps_to_fence`]);
-//! - [`Rule::Separation`]: no two robots' endpoints closer than the minimum separation
-//!   ([`separation`]);
+//! - [`Rule::Geofence`]: a move whose path leaves the area (less a margin) or enters a no-fly
+//!   zone is replaced by the best move that keeps inside and out ([`keeps_to_geofence`]);
+//! - [`Rule::Separation`]: no two robots closer than the minimum separation at any time of
+//!   their moves ([`separation`]);
 //! - [`Rule::Stale`]: a reading older than the bound (or from the future) makes the robot
 //!   hover;
 //! - [`Rule::LostLinks`]: with no neighbour heard for several steps, a robot decides alone
@@ -41,7 +41,7 @@ pub struct SafetyConfig {
     /// Polygons inside the area that the geofence keeps every move out of.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub no_fly: Vec<NoFlyZone>,
-    /// No two robots' endpoints closer than this, in cells (0: no separation).
+    /// No two robots closer than this during their moves, in cells (0: no separation).
     pub min_separation: u32,
     /// A reading acquired more than this many steps before the step it is used for is
     /// stale.

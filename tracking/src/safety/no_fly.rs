@@ -12,7 +12,8 @@ use std::borrow::Cow;
 /// round), at least three, its edges not all on one line. Its boundary belongs to it.
 ///
 /// In a scenario: `[safety] no_fly = [[[x, y], [x, y], [x, y]], ...]`; on a robot's command
-/// line: `--no-fly "x,y x,y x,y"`, once per zone.
+/// line: `--no-fly x,y:x,y:x,y`, once per zone (no spaces, so a shell's word splitting of a
+/// flags variable keeps it whole).
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(try_from = "Vec<[i32; 2]>", into = "Vec<[i32; 2]>")]
 pub struct NoFlyZone {
@@ -58,13 +59,13 @@ impl NoFlyZone {
             return true;
         }
         // A ray from `cell` towards +x crosses the boundary an odd number of times.
-        let (px, py) = (i64::from(cell.x), i64::from(cell.y));
+        let (px, py) = (i128::from(cell.x), i128::from(cell.y));
         let crossings = self.edges().filter(|&(a, b)| {
             let (ax, ay, bx, by) = (
-                i64::from(a.x),
-                i64::from(a.y),
-                i64::from(b.x),
-                i64::from(b.y),
+                i128::from(a.x),
+                i128::from(a.y),
+                i128::from(b.x),
+                i128::from(b.y),
             );
             if (ay > py) == (by > py) {
                 return false;
@@ -102,7 +103,7 @@ impl From<NoFlyZone> for Vec<[i32; 2]> {
 impl std::str::FromStr for NoFlyZone {
     type Err = BadZone;
 
-    /// Corners `x,y` separated by spaces: `"40,40 60,40 60,60 40,60"`.
+    /// Corners `x,y` separated by spaces: `"40,40:60,40:60,60:40,60"`.
     fn from_str(text: &str) -> Result<NoFlyZone, BadZone> {
         let corner = |c: &str| {
             let bad = || BadZone::NotACorner(c.to_owned());
@@ -111,11 +112,7 @@ impl std::str::FromStr for NoFlyZone {
             let y = y.trim().parse().map_err(|_| bad())?;
             Ok(Cell::new(x, y))
         };
-        NoFlyZone::new(
-            text.split_whitespace()
-                .map(corner)
-                .collect::<Result<_, _>>()?,
-        )
+        NoFlyZone::new(text.split(':').map(corner).collect::<Result<_, _>>()?)
     }
 }
 
@@ -127,7 +124,7 @@ impl std::fmt::Display for NoFlyZone {
             .iter()
             .map(|c| format!("{},{}", c.x, c.y))
             .collect();
-        f.write_str(&corners.join(" "))
+        f.write_str(&corners.join(":"))
     }
 }
 
@@ -149,9 +146,10 @@ impl schemars::JsonSchema for NoFlyZone {
 }
 
 /// The sign of the turn `a -> b -> c`: positive counter-clockwise, 0 on one line.
-fn orientation(a: Cell, b: Cell, c: Cell) -> i64 {
-    let (abx, aby) = (i64::from(b.x - a.x), i64::from(b.y - a.y));
-    let (acx, acy) = (i64::from(c.x - a.x), i64::from(c.y - a.y));
+fn orientation(a: Cell, b: Cell, c: Cell) -> i128 {
+    let d = |u: i32, v: i32| i128::from(v) - i128::from(u);
+    let (abx, aby) = (d(a.x, b.x), d(a.y, b.y));
+    let (acx, acy) = (d(a.x, c.x), d(a.y, c.y));
     (abx * acy - aby * acx).signum()
 }
 
@@ -180,7 +178,7 @@ mod tests {
     use super::*;
 
     fn square() -> NoFlyZone {
-        "40,40 60,40 60,60 40,60".parse().unwrap()
+        "40,40:60,40:60,60:40,60".parse().unwrap()
     }
 
     #[test]
@@ -195,7 +193,7 @@ mod tests {
         assert!(!zone.crossed_by(Cell::new(30, 30), Cell::new(70, 30)));
         assert!(!zone.crossed_by(Cell::new(39, 30), Cell::new(39, 70)));
         // A concave zone: the notch of a U is outside it.
-        let u: NoFlyZone = "0,0 30,0 30,30 20,30 20,10 10,10 10,30 0,30"
+        let u: NoFlyZone = "0,0:30,0:30,30:20,30:20,10:10,10:10,30:0,30"
             .parse()
             .unwrap();
         assert!(!u.contains(Cell::new(15, 20)) && u.contains(Cell::new(5, 20)));
@@ -208,15 +206,21 @@ mod tests {
         let zone = square();
         assert_eq!(zone.to_string().parse::<NoFlyZone>().unwrap(), zone);
         assert_eq!(
-            "1,1 2,2".parse::<NoFlyZone>(),
+            "1,1:2,2".parse::<NoFlyZone>(),
             Err(BadZone::TooFewCorners(2))
         );
-        assert_eq!("0,0 1,1 2,2".parse::<NoFlyZone>(), Err(BadZone::Flat));
+        assert_eq!("0,0:1,1:2,2".parse::<NoFlyZone>(), Err(BadZone::Flat));
         assert!(matches!(
-            "0,0 1;1 2,0".parse::<NoFlyZone>(),
+            "0,0:1;1:2,0".parse::<NoFlyZone>(),
             Err(BadZone::NotACorner(_))
         ));
         let toml: Vec<[i32; 2]> = zone.clone().into();
         assert_eq!(NoFlyZone::try_from(toml).unwrap(), zone);
+        // Corners at the ends of i32 neither overflow nor misjudge: below the diagonal.
+        let (lo, hi) = (i32::MIN, i32::MAX);
+        let huge: NoFlyZone = format!("{lo},{lo}:{hi},{lo}:{hi},{hi}").parse().unwrap();
+        assert!(huge.contains(Cell::new(0, 0)) && huge.contains(Cell::new(hi, 0)));
+        assert!(!huge.contains(Cell::new(lo, hi)));
+        assert!(huge.crossed_by(Cell::new(lo, hi), Cell::new(hi, lo)));
     }
 }

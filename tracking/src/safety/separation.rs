@@ -98,7 +98,8 @@ pub struct Nearby {
     /// Its cell, as it said or as this robot senses it.
     pub at: Cell,
     /// The endpoint of its choice, if it said this step.
-    pub intent: Option<Cell>,
+    /// The move it said it means to fly this step, if it said.
+    pub intent: Option<Path>,
 }
 
 /// How far apart two robots may start a step and still meet within `min_separation`: each
@@ -170,11 +171,12 @@ pub fn separate(
     }
     let mine = flying(choice);
     let keeps = nearby.iter().all(|o| {
+        // A heard move is judged as its robot said it, from the cell it knows itself at.
         let by_intent = match o.intent {
-            Some(to) => o.id > me || clear(mine, Path { from: o.at, to }),
+            Some(theirs) => o.id > me || clear(mine, theirs),
             None => clear_of_reach(mine, o),
         };
-        out_of_reach(mine, o.at) || (clear(mine, Path::stay(o.at)) && by_intent)
+        by_intent && (out_of_reach(mine, o.at) || clear(mine, Path::stay(o.at)))
     });
     if keeps {
         return choice;
@@ -213,12 +215,12 @@ mod tests {
         let seen_by_a = [Nearby {
             id: 1,
             at: b,
-            intent: Some(meet),
+            intent: Some(Path { from: b, to: meet }),
         }];
         let seen_by_b = [Nearby {
             id: 0,
             at: a,
-            intent: Some(meet),
+            intent: Some(Path { from: a, to: meet }),
         }];
         assert_eq!(separate(0, a, &to_b, &g, 2, &seen_by_a), Primitive::Right);
         // Robot 1's fallback, down, ends clear of every cell robot 0 can reach.
@@ -352,10 +354,10 @@ mod tests {
                     order.iter().copied().filter(|&p| keeps_to_fence(&g, area, at, p)).collect()
                 })
                 .collect();
-            let intents: Vec<Cell> = cells
+            let intents: Vec<Path> = cells
                 .iter()
                 .zip(&preferred)
-                .map(|(&at, p)| g.destination(at, p[0]))
+                .map(|(&at, p)| Path { from: at, to: g.destination(at, p[0]) })
                 .collect();
             let range2 = meeting_range(&g, min_separation).powi(2);
             let n = cells.len();

@@ -7,7 +7,7 @@
 //! [`Steering::separate`] with the intents it heard. [`steer_team`] is a whole team doing
 //! so with no message lost.
 
-use super::separation::{Nearby, could_meet, meeting_range, separate};
+use super::separation::{Nearby, Path, could_meet, meeting_range, separate};
 use super::{Rule, Rules, SafetyConfig, keeps_to_geofence, ranking};
 use crate::{Cell, IntentMessage, Observation, Primitive, RobotConfig, RobotId};
 use std::collections::HashMap;
@@ -70,6 +70,7 @@ impl Steering<'_> {
         IntentMessage {
             step: obs.step,
             sender: obs.robot,
+            from: obs.pose,
             endpoint: self.robot.geometry.destination(obs.pose, fenced.choice()),
         }
     }
@@ -107,6 +108,7 @@ impl Steering<'_> {
             .map(|o| IntentMessage {
                 step: obs.step,
                 sender: o.id,
+                from: o.at,
                 endpoint: o.at,
             })
             .collect();
@@ -193,7 +195,10 @@ fn nearby(obs: &Observation, range: f32, heard: &[IntentMessage]) -> Vec<Nearby>
             intent: heard
                 .iter()
                 .find(|m| m.sender == r.id && m.step == obs.step)
-                .map(|m| m.endpoint),
+                .map(|m| Path {
+                    from: m.from,
+                    to: m.endpoint,
+                }),
         })
         .collect()
 }

@@ -1,8 +1,8 @@
 //! Neighbour messages <-> [`WireCoverage`] and a [`WireGnnHeader`] over its vector.
 //!
-//! An intent travels as a vector message too, of layer [`Tag::INTENT_LAYER`], its vector
-//! the endpoint's two coordinates: it needs no inbox and no link of its own, so telling it
-//! opens nothing that the policy's exchange has not opened already.
+//! An intent travels as a vector message too, of layer [`Tag::INTENT_LAYER`], its vector the
+//! move's four coordinates (from x, y, then to x, y): it needs no inbox of its own, and on
+//! the links a GNN team's exchange has opened already.
 
 use super::{Discarded, Message, same_run};
 use crate::payload::{MAX_SENSED_TARGETS, WireCoverage, WireCoverageEntry, WireGnnHeader};
@@ -66,7 +66,7 @@ pub fn encode_gnn(m: &GnnMessage, run: u64) -> WireGnnHeader {
 }
 
 /// The header and vector of intent `m` in run `run`.
-pub fn encode_intent(m: &IntentMessage, run: u64) -> (WireGnnHeader, [f32; 2]) {
+pub fn encode_intent(m: &IntentMessage, run: u64) -> (WireGnnHeader, [f32; 4]) {
     let header = WireGnnHeader {
         run,
         step: m.step,
@@ -76,12 +76,13 @@ pub fn encode_intent(m: &IntentMessage, run: u64) -> (WireGnnHeader, [f32; 2]) {
         degree: 0,
     };
     // Cells are far inside f32's exact integers (2^24).
-    (header, [m.endpoint.x as f32, m.endpoint.y as f32])
+    let (from, to) = (m.from, m.endpoint);
+    (header, [from.x, from.y, to.x, to.y].map(|v| v as f32))
 }
 
 /// Reads the message of run `run` in a sample's header and vector: a GNN exchange, or an
 /// intent. A vector with a non-finite value is discarded, as is an intent whose vector is
-/// not a cell.
+/// not two cells.
 pub fn decode_vector(
     header: &WireGnnHeader,
     vector: &[f32],
@@ -98,23 +99,17 @@ pub fn decode_vector(
         return Ok(NeighbourMessage::Gnn(gnn_of(header, vector)));
     }
     let coordinate = |v: f32| (v.fract() == 0.0 && v.abs() <= (1 << 24) as f32).then_some(v as i32);
-    match vector {
-        &[x, y] => match (coordinate(x), coordinate(y)) {
-            (Some(x), Some(y)) => Ok(NeighbourMessage::Intent(IntentMessage {
-                step: header.step,
-                sender: header.sender,
-                endpoint: Cell::new(x, y),
-            })),
-            _ => Err(Discarded::Malformed(format!(
-                "robot {}'s intent at step {} is not a cell: {vector:?}",
-                header.sender, header.step
-            ))),
-        },
+    let cells: Option<Vec<i32>> = vector.iter().map(|&v| coordinate(v)).collect();
+    match cells.as_deref() {
+        Some(&[fx, fy, x, y]) => Ok(NeighbourMessage::Intent(IntentMessage {
+            step: header.step,
+            sender: header.sender,
+            from: Cell::new(fx, fy),
+            endpoint: Cell::new(x, y),
+        })),
         _ => Err(Discarded::Malformed(format!(
-            "robot {}'s intent at step {} has {} values, not 2",
-            header.sender,
-            header.step,
-            vector.len()
+            "robot {}'s intent at step {} is not two cells: {vector:?}",
+            header.sender, header.step
         ))),
     }
 }
@@ -180,12 +175,18 @@ mod tests {
         let intent = IntentMessage {
             step: 5,
             sender: 3,
+            from: Cell::new(16, 97),
             endpoint: Cell::new(-4, 97),
         };
         let (header, vector) = encode_intent(&intent, 9);
         let back = decode_vector(&header, &vector, 9).unwrap();
         assert_eq!(back, NeighbourMessage::Intent(intent));
-        for bad in [&[1.5, 2.0][..], &[1.0], &[1.0, 2.0, 3.0], &[1e30, 0.0]] {
+        for bad in [
+            &[1.5, 2.0, 3.0, 4.0][..],
+            &[1.0, 2.0],
+            &[1.0; 5],
+            &[1e30, 0.0, 0.0, 0.0],
+        ] {
             assert!(
                 matches!(decode_vector(&header, bad, 9), Err(Discarded::Malformed(_))),
                 "{bad:?}"

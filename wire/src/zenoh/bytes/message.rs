@@ -93,6 +93,7 @@ mod tests {
         let intent = NeighbourMessage::Intent(tracking::IntentMessage {
             step: 2,
             sender: 5,
+            from: tracking::Cell::new(30, 51),
             endpoint: tracking::Cell::new(30, 71),
         });
         for m in [gnn(), coverage, intent] {
