@@ -11,7 +11,10 @@ use tracking::{Geometry, Grid, RobotConfig, SafetyConfig};
 /// The shipped presets: `(name, TOML text)`.
 pub const PRESETS: [(&str, &str); 2] = [
     ("paper", include_str!("../../scenarios/paper.toml")),
-    ("paper-text", include_str!("../../scenarios/paper-text.toml")),
+    (
+        "paper-text",
+        include_str!("../../scenarios/paper-text.toml"),
+    ),
 ];
 
 /// A tracking problem, without a team size: the map grows with the team.
