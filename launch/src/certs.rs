@@ -7,11 +7,11 @@
 //! process whose certificate the team's CA did not sign is refused by every listener, and a
 //! listener whose certificate it did not sign is refused by every process.
 
+//!
+//! Making them needs the `tls` feature (`cargo build --release -p launch --features tls`);
+//! without it the command says so and makes nothing.
+
 use clap::Args;
-use rcgen::{
-    BasicConstraints, CertificateParams, DistinguishedName, DnType, ExtendedKeyUsagePurpose, IsCa,
-    Issuer, KeyPair, KeyUsagePurpose,
-};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `launch certs`.
@@ -71,8 +71,13 @@ pub enum CertsError {
     DuplicateMachine(String),
     #[error("{0} already holds a team's CA: remove it or choose another --out")]
     CaExists(PathBuf),
+    #[cfg(feature = "tls")]
     #[error("cannot make the certificate of {what}: {source}")]
     Generate { what: String, source: rcgen::Error },
+    #[error(
+        "this launch was built without TLS: build it with `cargo build --release -p launch --features tls`"
+    )]
+    NoTls,
     #[error(transparent)]
     Write(#[from] support::WriteError),
     #[error("cannot create {path}: {source}")]
@@ -86,7 +91,7 @@ impl CertsError {
     /// 2 for what the arguments asked, 1 for a failure while making or writing.
     pub fn exit_code(&self) -> u8 {
         match self {
-            CertsError::DuplicateMachine(_) | CertsError::CaExists(_) => 2,
+            CertsError::DuplicateMachine(_) | CertsError::CaExists(_) | CertsError::NoTls => 2,
             _ => 1,
         }
     }
@@ -111,44 +116,7 @@ pub fn make_certs(args: &CertsArgs) -> Result<(), CertsError> {
     if args.out.join(CA_CERT).exists() {
         return Err(CertsError::CaExists(args.out.clone()));
     }
-    let generate = |what: &str| {
-        let what = what.to_owned();
-        move |source| CertsError::Generate { what, source }
-    };
-    let ca_key = KeyPair::generate().map_err(generate("the CA"))?;
-    let mut ca_params =
-        params(Vec::new(), "tracking team CA", args.days).map_err(generate("the CA"))?;
-    ca_params.is_ca = IsCa::Ca(BasicConstraints::Constrained(0));
-    ca_params.key_usages = vec![KeyUsagePurpose::KeyCertSign, KeyUsagePurpose::CrlSign];
-    let ca_cert = ca_params.self_signed(&ca_key).map_err(generate("the CA"))?;
-    let issuer = Issuer::new(ca_params, &ca_key);
-    let mut files = vec![
-        (args.out.join(CA_CERT), ca_cert.pem(), false),
-        (args.out.join(CA_KEY), ca_key.serialize_pem(), true),
-    ];
-    for machine in &args.machines {
-        let what = format!("machine `{}`", machine.name);
-        let key = KeyPair::generate().map_err(generate(&what))?;
-        let mut names = machine.addresses.clone();
-        names.extend(["127.0.0.1".to_owned(), "localhost".to_owned()]);
-        names.dedup();
-        let mut leaf = params(names, &machine.name, args.days).map_err(generate(&what))?;
-        leaf.key_usages = vec![KeyUsagePurpose::DigitalSignature];
-        leaf.extended_key_usages = vec![
-            ExtendedKeyUsagePurpose::ServerAuth,
-            ExtendedKeyUsagePurpose::ClientAuth,
-        ];
-        let cert = leaf.signed_by(&key, &issuer).map_err(generate(&what))?;
-        let folder = args.out.join(&machine.name);
-        let installed = match &args.installed_at {
-            Some(dir) => dir.join(&machine.name),
-            None => absolute(&folder),
-        };
-        files.push((folder.join(CA_CERT), ca_cert.pem(), false));
-        files.push((folder.join(CERT), cert.pem(), false));
-        files.push((folder.join(KEY), key.serialize_pem(), true));
-        files.push((folder.join(ZENOH_CONFIG), zenoh_config(&installed), false));
-    }
+    let files = issue::files(args)?;
     for (path, text, secret) in files {
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).map_err(|source| CertsError::CreateDir {
@@ -165,33 +133,103 @@ pub fn make_certs(args: &CertsArgs) -> Result<(), CertsError> {
     Ok(())
 }
 
-/// Certificate parameters named `common_name`, valid from an hour ago (clocks of a team
-/// differ) for `days` days, for `names` (IP addresses or DNS names).
-fn params(
-    names: Vec<String>,
-    common_name: &str,
-    days: u32,
-) -> Result<CertificateParams, rcgen::Error> {
-    let mut params = CertificateParams::new(names)?;
-    let mut subject = DistinguishedName::new();
-    subject.push(DnType::CommonName, common_name);
-    params.distinguished_name = subject;
-    let now = rcgen::date_time_ymd(1970, 1, 1) + std::time::Duration::from_secs(unix_seconds());
-    params.not_before = now - std::time::Duration::from_secs(3600);
-    params.not_after = now + std::time::Duration::from_secs(u64::from(days) * 86_400);
-    Ok(params)
+/// A file to write: its path, its text, and whether it is a secret (a key: mode 0600).
+type Files = Vec<(PathBuf, String, bool)>;
+
+/// The CA and the machines' certificates, keys and configs, made with `rcgen`.
+#[cfg(feature = "tls")]
+mod issue {
+    use super::{
+        CA_CERT, CA_KEY, CERT, CertsArgs, CertsError, Files, KEY, ZENOH_CONFIG, absolute,
+        zenoh_config,
+    };
+    use rcgen::{
+        BasicConstraints, CertificateParams, DistinguishedName, DnType, ExtendedKeyUsagePurpose,
+        IsCa, Issuer, KeyPair, KeyUsagePurpose,
+    };
+
+    pub(super) fn files(args: &CertsArgs) -> Result<Files, CertsError> {
+        let generate = |what: &str| {
+            let what = what.to_owned();
+            move |source| CertsError::Generate { what, source }
+        };
+        let ca_key = KeyPair::generate().map_err(generate("the CA"))?;
+        let mut ca_params =
+            params(Vec::new(), "tracking team CA", args.days).map_err(generate("the CA"))?;
+        ca_params.is_ca = IsCa::Ca(BasicConstraints::Constrained(0));
+        ca_params.key_usages = vec![KeyUsagePurpose::KeyCertSign, KeyUsagePurpose::CrlSign];
+        let ca_cert = ca_params.self_signed(&ca_key).map_err(generate("the CA"))?;
+        let issuer = Issuer::new(ca_params, &ca_key);
+        let mut files: Files = vec![
+            (args.out.join(CA_CERT), ca_cert.pem(), false),
+            (args.out.join(CA_KEY), ca_key.serialize_pem(), true),
+        ];
+        for machine in &args.machines {
+            let what = format!("machine `{}`", machine.name);
+            let key = KeyPair::generate().map_err(generate(&what))?;
+            let mut names = machine.addresses.clone();
+            names.extend(["127.0.0.1".to_owned(), "localhost".to_owned()]);
+            names.dedup();
+            let mut leaf = params(names, &machine.name, args.days).map_err(generate(&what))?;
+            leaf.key_usages = vec![KeyUsagePurpose::DigitalSignature];
+            leaf.extended_key_usages = vec![
+                ExtendedKeyUsagePurpose::ServerAuth,
+                ExtendedKeyUsagePurpose::ClientAuth,
+            ];
+            let cert = leaf.signed_by(&key, &issuer).map_err(generate(&what))?;
+            let folder = args.out.join(&machine.name);
+            let installed = match &args.installed_at {
+                Some(dir) => dir.join(&machine.name),
+                None => absolute(&folder),
+            };
+            files.push((folder.join(CA_CERT), ca_cert.pem(), false));
+            files.push((folder.join(CERT), cert.pem(), false));
+            files.push((folder.join(KEY), key.serialize_pem(), true));
+            files.push((folder.join(ZENOH_CONFIG), zenoh_config(&installed), false));
+        }
+        Ok(files)
+    }
+
+    /// Certificate parameters named `common_name`, valid from an hour ago (clocks of a team
+    /// differ) for `days` days, for `names` (IP addresses or DNS names).
+    fn params(
+        names: Vec<String>,
+        common_name: &str,
+        days: u32,
+    ) -> Result<CertificateParams, rcgen::Error> {
+        let mut params = CertificateParams::new(names)?;
+        let mut subject = DistinguishedName::new();
+        subject.push(DnType::CommonName, common_name);
+        params.distinguished_name = subject;
+        let now = rcgen::date_time_ymd(1970, 1, 1) + std::time::Duration::from_secs(unix_seconds());
+        params.not_before = now - std::time::Duration::from_secs(3600);
+        params.not_after = now + std::time::Duration::from_secs(u64::from(days) * 86_400);
+        Ok(params)
+    }
+
+    fn unix_seconds() -> u64 {
+        support::unix_time_ns() / 1_000_000_000
+    }
 }
 
-fn unix_seconds() -> u64 {
-    support::unix_time_ns() / 1_000_000_000
+/// Without the `tls` feature: nothing is made.
+#[cfg(not(feature = "tls"))]
+mod issue {
+    use super::{CertsArgs, CertsError, Files};
+
+    pub(super) fn files(_: &CertsArgs) -> Result<Files, CertsError> {
+        Err(CertsError::NoTls)
+    }
 }
 
+#[cfg_attr(not(feature = "tls"), allow(dead_code))]
 fn absolute(path: &Path) -> PathBuf {
     std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf())
 }
 
 /// The zenoh config of a machine whose files are in `dir`: mutual TLS, the team's CA the only
 /// one trusted, server names checked against the addresses connected to.
+#[cfg_attr(not(feature = "tls"), allow(dead_code))]
 fn zenoh_config(dir: &Path) -> String {
     let file = |name: &str| serde_json::to_string(&dir.join(name).display().to_string()).unwrap();
     format!(

@@ -97,6 +97,89 @@ fn measure(run: &RunName, links: u32) -> Result<(), Box<dyn Error>> {
         per_link(send),
         per_link(receive)
     );
+    outbox(run, links)
+}
+
+/// The other design: every robot publishes once into an outbox of its own, made at start-up,
+/// and a robot links to a neighbour by subscribing to the neighbour's outbox. Times the
+/// link (the outbox service opened, a subscriber created) and the first message over it
+/// (the publisher's send, which connects to the new subscriber, and the receive).
+fn outbox(run: &RunName, links: u32) -> Result<(), Box<dyn Error>> {
+    let owner = run.node("outbox-owner")?;
+    let receiver = run.node("outbox-receiver")?;
+    let name = |i: u32| {
+        iceoryx2::prelude::ServiceName::new(&format!("tt/{run}/robot/{i}/outbox"))
+            .map_err(|e| format!("{e:?}"))
+    };
+    let builder = |node: &Node<Ipc>, i: u32| -> Result<_, Box<dyn Error>> {
+        Ok(node
+            .service_builder(&name(i)?)
+            .publish_subscribe::<[f32]>()
+            .user_header::<WireGnnHeader>()
+            .max_publishers(1)
+            .max_subscribers(wire::MAX_ROBOTS)
+            .max_nodes(wire::MAX_ROBOTS + 8)
+            .subscriber_max_buffer_size(8)
+            .history_size(4)
+            .enable_safe_overflow(true))
+    };
+    let mut publishers = Vec::new();
+    let start = Instant::now();
+    for i in 0..links {
+        let service = builder(&owner, i)?.create()?;
+        let publisher = service
+            .publisher_builder()
+            .initial_max_slice_len(64)
+            .create()?;
+        publishers.push((service, publisher));
+    }
+    let made = start.elapsed();
+    let (mut service_time, mut subscriber_time) = (Duration::ZERO, Duration::ZERO);
+    let mut subscribers = Vec::new();
+    for i in 0..links {
+        let service = timed(&mut service_time, || {
+            builder(&receiver, i)?
+                .open()
+                .map_err(Box::<dyn Error>::from)
+        })?;
+        let subscriber = timed(&mut subscriber_time, || {
+            service.subscriber_builder().create()
+        })?;
+        subscribers.push((service, subscriber));
+    }
+    let (mut send, mut receive) = (Duration::ZERO, Duration::ZERO);
+    for ((_, publisher), (_, subscriber)) in publishers.iter().zip(&subscribers) {
+        timed(&mut send, || -> Result<(), Box<dyn Error>> {
+            publisher
+                .loan_slice_uninit(64)?
+                .write_from_fn(|_| 1.0)
+                .send()?;
+            Ok(())
+        })?;
+        let got = timed(&mut receive, || subscriber.receive())?;
+        if got.is_none() {
+            return Err("a message sent into an outbox did not arrive".into());
+        }
+    }
+    let per_link = |d: Duration| d.as_secs_f64() * 1e6 / f64::from(links);
+    println!("an outbox per robot instead, mean of {links} (us):");
+    println!(
+        "  outbox and its publisher, at start-up {:7.1}",
+        per_link(made)
+    );
+    println!(
+        "  a link: outbox service opened         {:7.1}",
+        per_link(service_time)
+    );
+    println!(
+        "  a link: subscriber                    {:7.1}",
+        per_link(subscriber_time)
+    );
+    println!(
+        "first message: send {:.1}, receive {:.1}",
+        per_link(send),
+        per_link(receive)
+    );
     Ok(())
 }
 

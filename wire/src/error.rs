@@ -15,6 +15,10 @@ pub enum WireError {
     Iceoryx { what: String, detail: String },
     #[error("zenoh could not {what}: {detail}")]
     Zenoh { what: String, detail: String },
+    #[error(
+        "{0} needs zenoh's TLS transport, which this build leaves out: build with `--features tls` (docs/deployment.md, \"Encryption\")"
+    )]
+    NoTls(String),
     #[error("run `{run}` already has a live `{node}` on the zenoh network")]
     NodeTaken { run: String, node: String },
     #[error(

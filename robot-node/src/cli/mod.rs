@@ -174,6 +174,7 @@ impl NodeError {
                 | NodeError::Clock(_)
                 | NodeError::ClockWithWorld
                 | NodeError::SensorLog(_)
+                | NodeError::Zenoh(wire::WireError::NoTls(_))
         )
     }
 }

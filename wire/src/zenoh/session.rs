@@ -52,6 +52,11 @@ impl ZenohEndpoints {
                 .insert_json5(key, &value)
                 .map_err(|e| zenoh_error(format!("set `{key}` to {value}"), e))?;
         }
+        if let Some(endpoints) = tls_endpoints(&config)
+            && !cfg!(feature = "tls")
+        {
+            return Err(WireError::NoTls(endpoints));
+        }
         Ok(config)
     }
 
@@ -59,6 +64,20 @@ impl ZenohEndpoints {
     pub fn is_set(&self) -> bool {
         !self.listen.is_empty() || !self.connect.is_empty() || self.config.is_some()
     }
+}
+
+/// The endpoints of `config` that are `tls/` ones, said as an error names them; `None` if
+/// there are none.
+fn tls_endpoints(config: &zenoh::Config) -> Option<String> {
+    ["listen/endpoints", "connect/endpoints"]
+        .into_iter()
+        .filter_map(|key| {
+            let endpoints = config.get_json(key).ok()?;
+            endpoints
+                .contains("\"tls/")
+                .then(|| format!("`{key}` {endpoints}"))
+        })
+        .reduce(|a, b| format!("{a} and {b}"))
 }
 
 /// A peer session on `endpoints`.
@@ -85,4 +104,29 @@ pub fn listening_on(session: &Session) -> Vec<String> {
         .into_iter()
         .map(|l| l.to_string())
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tls_endpoints_are_found_where_a_build_without_tls_must_refuse_them() {
+        let tcp = ZenohEndpoints {
+            listen: vec!["tcp/0.0.0.0:0".into()],
+            connect: vec!["tcp/127.0.0.1:7447".into()],
+            config: None,
+        };
+        let mut config = zenoh::Config::default();
+        config
+            .insert_json5("listen/endpoints", r#"["tcp/0.0.0.0:0"]"#)
+            .unwrap();
+        assert_eq!(tls_endpoints(&config), None);
+        config
+            .insert_json5("connect/endpoints", r#"["tls/10.0.0.1:7447"]"#)
+            .unwrap();
+        let found = tls_endpoints(&config).expect("a tls/ endpoint");
+        assert!(found.contains("connect/endpoints") && found.contains("tls/10.0.0.1:7447"));
+        assert!(tcp.config("peer").is_ok());
+    }
 }

@@ -138,6 +138,7 @@ impl ServeError {
                 | ServeError::AlreadyServed(_)
                 | ServeError::Hosts(_)
                 | ServeError::LiveView(_)
+                | ServeError::Wire(WireError::NoTls(_))
         )
     }
 }
