@@ -4,7 +4,8 @@
 # /tmp), with docs/deployment.md's commands: robot j on machine j % 2, the router and
 # world-sim on machine A. Runs alternate TCP/TLS so both see the same machine load.
 # Needs root. Usage: scripts/tls_latency.sh [BIN_DIR] [ROBOTS] [STEPS] [REPEATS]
-# (defaults: target/release 10 200 5). Prints a markdown table: per transport, the medians
+# (defaults: target/release 10 200 5), the binaries built with TLS
+# (`cargo build --release --workspace --features tls`). Prints a markdown table: per transport, the medians
 # over the runs of each run's decision p50 and p90 (every robot-step of the record), and
 # TLS's p90 as a ratio to TCP's; every run must complete with no missing action.
 set -euo pipefail
