@@ -8,7 +8,7 @@
 //! listener whose certificate it did not sign is refused by every process.
 
 //!
-//! Making them needs the `tls` feature (`cargo build --release -p launch --features tls`);
+//! Making them needs the `tls` feature (`cargo build --release --workspace --features tls`);
 //! without it the command says so and makes nothing.
 
 use clap::Args;
@@ -75,7 +75,7 @@ pub enum CertsError {
     #[error("cannot make the certificate of {what}: {source}")]
     Generate { what: String, source: rcgen::Error },
     #[error(
-        "this launch was built without TLS: build it with `cargo build --release -p launch --features tls`"
+        "this launch was built without TLS: build the team's binaries with `cargo build --release --workspace --features tls`"
     )]
     NoTls,
     #[error(transparent)]

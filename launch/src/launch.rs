@@ -68,7 +68,13 @@ pub enum LaunchError {
 impl LaunchError {
     /// Whether what the user asked is at fault (exit code 2), not the run (1).
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, LaunchError::Input(_) | LaunchError::Config(_))
+        match self {
+            LaunchError::Input(_) | LaunchError::Config(_) => true,
+            LaunchError::Wire(e) | LaunchError::Recorder(recorder::RecorderError::Wire(e)) => {
+                e.is_bad_input()
+            }
+            _ => false,
+        }
     }
 }
 
@@ -81,7 +87,7 @@ pub fn launch(args: &LaunchArgs) -> Result<ExitCode, LaunchError> {
     if run_is_active(&config.run)? {
         return Err(LaunchError::AlreadyActive(config.run));
     }
-    let cleanup = cleanup::CleanupOnDrop(config.run.clone());
+    let cleanup = cleanup::CleanupOnDrop::new(config.run.clone());
     cleanup::remove_run_resources(&config.run).map_err(|error| LaunchError::Leftovers {
         run: config.run.clone(),
         error,

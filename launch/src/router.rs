@@ -32,7 +32,7 @@ pub fn print_members(run: &wire::RunName, endpoints: &ZenohEndpoints) -> ExitCod
         }
         Err(e) => {
             eprintln!("launch members: {e}");
-            ExitCode::FAILURE
+            ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
         }
     }
 }

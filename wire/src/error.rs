@@ -45,6 +45,13 @@ pub enum WireError {
     },
 }
 
+impl WireError {
+    /// Whether what the user asked is at fault (a process exits with 2), not the run.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(self, WireError::BadRunName(_) | WireError::NoTls(_))
+    }
+}
+
 /// A failed system call of the run's own sockets and files, as a `map_err` argument: the
 /// error says what could not be done.
 pub(crate) fn os(what: impl Into<String>) -> impl FnOnce(std::io::Error) -> WireError {

@@ -213,6 +213,7 @@ impl CliError {
             | CliError::NoBatch
             | CliError::Architecture(_) => true,
             CliError::Key(e) => matches!(e, S::Read { .. } | S::NotAKey { .. }),
+            CliError::Push(PushError::Wire(e)) => e.is_bad_input(),
             CliError::Push(e) => matches!(e, PushError::NoRun(_) | PushError::TooLarge(_)),
             CliError::Paper(PaperError::ReadReport { .. } | PaperError::BadReport { .. }) => true,
             CliError::Eval(e) | CliError::Paper(PaperError::Eval(e)) => {

@@ -52,11 +52,7 @@ impl ZenohEndpoints {
                 .insert_json5(key, &value)
                 .map_err(|e| zenoh_error(format!("set `{key}` to {value}"), e))?;
         }
-        if let Some(endpoints) = tls_endpoints(&config)
-            && !cfg!(feature = "tls")
-        {
-            return Err(WireError::NoTls(endpoints));
-        }
+        refuse_tls_unless_built(&config, cfg!(feature = "tls"))?;
         Ok(config)
     }
 
@@ -66,10 +62,11 @@ impl ZenohEndpoints {
     }
 }
 
-/// The endpoints of `config` that are `tls/` ones, said as an error names them; `None` if
-/// there are none.
-fn tls_endpoints(config: &zenoh::Config) -> Option<String> {
-    ["listen/endpoints", "connect/endpoints"]
+/// Refuses a `config` with `tls/` endpoints in a build without zenoh's TLS transport
+/// (`tls_built`: the `tls` feature), naming them; zenoh itself would only say the protocol
+/// is unknown.
+fn refuse_tls_unless_built(config: &zenoh::Config, tls_built: bool) -> Result<(), WireError> {
+    let tls = ["listen/endpoints", "connect/endpoints"]
         .into_iter()
         .filter_map(|key| {
             let endpoints = config.get_json(key).ok()?;
@@ -77,7 +74,11 @@ fn tls_endpoints(config: &zenoh::Config) -> Option<String> {
                 .contains("\"tls/")
                 .then(|| format!("`{key}` {endpoints}"))
         })
-        .reduce(|a, b| format!("{a} and {b}"))
+        .reduce(|a, b| format!("{a} and {b}"));
+    match tls {
+        Some(endpoints) if !tls_built => Err(WireError::NoTls(endpoints)),
+        _ => Ok(()),
+    }
 }
 
 /// A peer session on `endpoints`.
@@ -111,22 +112,20 @@ mod tests {
     use super::*;
 
     #[test]
-    fn tls_endpoints_are_found_where_a_build_without_tls_must_refuse_them() {
-        let tcp = ZenohEndpoints {
-            listen: vec!["tcp/0.0.0.0:0".into()],
-            connect: vec!["tcp/127.0.0.1:7447".into()],
-            config: None,
-        };
+    fn a_build_without_tls_refuses_tls_endpoints_and_names_them() {
         let mut config = zenoh::Config::default();
         config
             .insert_json5("listen/endpoints", r#"["tcp/0.0.0.0:0"]"#)
             .unwrap();
-        assert_eq!(tls_endpoints(&config), None);
+        assert!(refuse_tls_unless_built(&config, false).is_ok());
         config
             .insert_json5("connect/endpoints", r#"["tls/10.0.0.1:7447"]"#)
             .unwrap();
-        let found = tls_endpoints(&config).expect("a tls/ endpoint");
-        assert!(found.contains("connect/endpoints") && found.contains("tls/10.0.0.1:7447"));
-        assert!(tcp.config("peer").is_ok());
+        assert!(refuse_tls_unless_built(&config, true).is_ok());
+        let refused = refuse_tls_unless_built(&config, false).unwrap_err();
+        assert!(refused.is_bad_input());
+        let said = refused.to_string();
+        assert!(said.contains("connect/endpoints") && said.contains("tls/10.0.0.1:7447"));
+        assert!(said.contains("--features tls"), "{said}");
     }
 }
