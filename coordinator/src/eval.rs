@@ -90,7 +90,9 @@ impl Policy for GnnPolicy {
             Messages::Cut => CommGraph::from_neighbours(vec![Vec::new(); case.graph.len()]),
         };
         let team = TeamInputs::from_observations(&observations, graph, &self.features);
-        let logits = simulate_team(&self.model, &team.features, &team.graph)
+        let targets: Vec<&[tracking::SensedTarget]> =
+            observations.iter().map(|o| &o.targets[..]).collect();
+        let logits = simulate_team(&self.model, &team.features, &targets, &team.graph)
             .expect("features have the model's width");
         let world = case.world;
         let chosen: Vec<Primitive> = logits.iter().map(|l| argmax(l)).collect();

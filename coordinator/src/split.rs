@@ -5,7 +5,8 @@ use crate::dataset::Example;
 use crate::inputs::TeamInputs;
 use crate::soft_labels::soft_labels;
 use burn::prelude::*;
-use gnn::Gnn;
+use gnn::{Gnn, IntentTensors};
+use models::intent::TeamIntent;
 use models::{GsoRule, argmax};
 use tracking::{CoverageTable, Primitive};
 
@@ -16,6 +17,8 @@ pub(crate) struct SplitOptions {
     pub tables: bool,
     /// Compute soft labels at this temperature ([`crate::soft_labels`]).
     pub soft_labels: Option<f32>,
+    /// Keep each team's intent inputs, for a network with the intent round.
+    pub intent: bool,
 }
 
 /// The teams of one split as network inputs, with the expert's labels.
@@ -29,6 +32,7 @@ pub(crate) struct Split {
     soft: Vec<f32>,
     tables: Vec<CoverageTable>,
     expert_covered: Vec<usize>,
+    intent: Vec<TeamIntent>,
 }
 
 /// One batch of teams: features `[B, N, F]`, operator `[B, N, N]`, labels `[B N]` and, if the
@@ -38,6 +42,7 @@ pub(crate) struct Batch {
     pub s: Tensor<3>,
     pub y: Tensor<1, Int>,
     pub soft: Option<Tensor<2>>,
+    pub intent: Option<IntentTensors>,
 }
 
 /// One part of a split, as a thread computes it.
@@ -48,6 +53,7 @@ struct Part {
     soft: Vec<f32>,
     tables: Vec<CoverageTable>,
     expert: Vec<usize>,
+    intent: Vec<TeamIntent>,
 }
 
 impl Split {
@@ -83,6 +89,7 @@ impl Split {
             soft: Vec::new(),
             tables: Vec::new(),
             expert_covered: Vec::new(),
+            intent: Vec::new(),
         };
         for p in parts {
             split.features.extend(p.features);
@@ -90,6 +97,7 @@ impl Split {
             split.soft.extend(p.soft);
             split.tables.extend(p.tables);
             split.expert_covered.extend(p.expert);
+            split.intent.extend(p.intent);
         }
         split
     }
@@ -115,12 +123,17 @@ impl Split {
             }
         }
         let b = ids.len();
+        let intent = (!self.intent.is_empty()).then(|| {
+            let teams: Vec<&TeamIntent> = ids.iter().map(|&i| &self.intent[i]).collect();
+            IntentTensors::of(&teams, n, device)
+        });
         Batch {
             x: Tensor::from_data(TensorData::new(x, [b, n, f]), device),
             s: Tensor::from_data(TensorData::new(s, [b, n, n]), device),
             y: Tensor::from_data(TensorData::new(y, [b * n]), device),
             soft: (!soft.is_empty())
                 .then(|| Tensor::from_data(TensorData::new(soft, [b * n, k]), device)),
+            intent,
         }
     }
 }
@@ -134,9 +147,13 @@ fn part(
 ) -> Part {
     let mut part = Part::default();
     for ex in examples {
-        let team = TeamInputs::of(&ex.world, set);
+        let observations = ex.world.observations(0);
+        let team = TeamInputs::from_observations(&observations, ex.world.graph(), set);
         part.features.extend_from_slice(&team.features);
         part.gso.extend_from_slice(&team.gso(rule));
+        if options.intent {
+            part.intent.push(TeamIntent::of(&observations, &team.graph));
+        }
         if options.tables || options.soft_labels.is_some() {
             let table = ex.world.coverage_table();
             if let Some(temperature) = options.soft_labels {
@@ -160,7 +177,7 @@ pub(crate) fn score(gnn: &Gnn, split: &Split, device: &Device) -> (f64, f64) {
     for chunk in ids.chunks(256) {
         let batch = split.batch(chunk, device);
         let logits: Vec<f32> = gnn
-            .forward_batch(batch.x, batch.s)
+            .forward_batch(batch.x, batch.s, batch.intent.as_ref())
             .into_data()
             .try_into_vec_as::<f32>()
             .expect("f32 logits");

@@ -23,6 +23,10 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use std::time::Instant;
 
+/// Weight of the provisional logits' loss beside the final logits' one, with the intent
+/// round.
+const PROVISIONAL_LOSS_WEIGHT: f32 = 0.5;
+
 /// How to train.
 #[derive(Clone, Debug, Serialize)]
 pub struct TrainOptions {
@@ -47,6 +51,8 @@ pub struct TrainOptions {
     /// label a robot ([`crate::soft_labels`]). The loss then bottoms out at the labels'
     /// entropy, not at zero.
     pub soft_labels: Option<f32>,
+    /// Hidden width of the intent head: adds the intent round ([`models::intent`]).
+    pub intent: Option<usize>,
 }
 
 impl TrainOptions {
@@ -59,6 +65,7 @@ impl TrainOptions {
             gso: self.gso,
             mlp: self.mlp.clone().unwrap_or(paper.mlp),
             filters: self.filters.clone().unwrap_or(paper.filters),
+            intent: self.intent,
             ..paper
         }
     }
@@ -192,9 +199,9 @@ fn train_epoch(
     let (mut loss_sum, mut correct, mut rows) = (0.0f64, 0usize, 0usize);
     for ids in order.chunks(batch) {
         let batch = train_split.batch(ids, device);
-        let logits = gnn
-            .forward_batch(batch.x, batch.s)
-            .reshape([ids.len() * train_split.robots, 5]);
+        let rows_of = |t: Tensor<3>| t.reshape([ids.len() * train_split.robots, 5]);
+        let (logits, provisional) = gnn.forward_rounds(batch.x, batch.s, batch.intent.as_ref());
+        let logits = rows_of(logits);
         let predicted = logits
             .clone()
             .argmax(1)
@@ -205,14 +212,19 @@ fn train_epoch(
             .sum()
             .into_scalar::<i64>() as usize;
         rows += ids.len() * train_split.robots;
-        let loss = match batch.soft {
+        let loss_of = |logits: Tensor<2>| match &batch.soft {
             // Cross-entropy against a distribution: the mean over robots of -sum q log p.
-            Some(q) => (burn::tensor::activation::log_softmax(logits, 1) * q)
+            Some(q) => (burn::tensor::activation::log_softmax(logits, 1) * q.clone())
                 .sum_dim(1)
                 .mean()
                 .neg(),
-            None => optimization.loss.forward(logits, batch.y),
+            None => optimization.loss.forward(logits, batch.y.clone()),
         };
+        let mut loss = loss_of(logits);
+        if let Some(provisional) = provisional {
+            // The provisional choice is what neighbours are told: it too learns the expert.
+            loss = loss + loss_of(rows_of(provisional)) * PROVISIONAL_LOSS_WEIGHT;
+        }
         loss_sum += f64::from(loss.clone().into_scalar::<f32>()) * ids.len() as f64;
         let grads = GradientsParams::from_grads(loss.backward(), &gnn);
         gnn = optimization
@@ -267,6 +279,7 @@ fn splits(
             SplitOptions {
                 tables: false,
                 soft_labels: options.soft_labels,
+                intent: options.intent.is_some(),
             },
         ),
         Split::new(
@@ -276,6 +289,7 @@ fn splits(
             SplitOptions {
                 tables: true,
                 soft_labels: None,
+                intent: options.intent.is_some(),
             },
         ),
         train_set.len(),

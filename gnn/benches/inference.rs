@@ -75,7 +75,7 @@ fn staged(c: &mut Criterion) {
         let mut robot = RobotInference::new(Arc::clone(&model));
         c.bench_function(&format!("staged/{set} one robot, 3 neighbours"), |b| {
             b.iter(|| {
-                robot.start(0, 3, black_box(&x), 3).unwrap();
+                robot.start(0, 3, black_box(&x), 3, &[]).unwrap();
                 robot.absorb(&in8).unwrap();
                 match robot.absorb(&in32).unwrap() {
                     Step::Done { action, .. } => black_box(action),
@@ -104,6 +104,7 @@ fn batched(c: &mut Criterion) {
             let logits = gnn.forward(
                 feature_tensor(&rows, config.width(), &device),
                 gso_tensor(gso, &inst.graph, &device),
+                None,
             );
             black_box(logits.into_data())
         })

@@ -9,7 +9,9 @@
 //! Per robot, an MLP (ReLU after every layer) turns features into a local vector; graph
 //! filters mix vectors over the communication graph, `y = relu(b + sum_{k<K} S^k x H_k)`;
 //! a linear head gives five logits. With `K = 2` taps a filter needs one exchange with the
-//! neighbours, which is the paper's one hop.
+//! neighbours, which is the paper's one hop. With the intent round
+//! ([`models::intent`]), those logits are provisional: an intent head corrects them from what
+//! the neighbours mean to take ([`IntentTensors`]).
 //!
 //! The module computes exactly what the per-robot [`staged`](models::staged) path computes
 //! (the same order of operations up to floating-point summation order), which the tests
@@ -20,7 +22,8 @@ use burn::nn::{Linear, LinearConfig};
 use burn::prelude::*;
 use burn::tensor::activation::{leaky_relu, relu};
 use models::gso::{ATTENTION_SLOPE, GsoRule};
-use models::weights::{AttentionWeights, Dense, GraphFilterWeights};
+use models::intent::{SIGNALS, TeamIntent};
+use models::weights::{AttentionWeights, Dense, GraphFilterWeights, IntentWeights};
 use models::{ACTIONS, Bundle, BundleError, GnnConfig, Manifest, Weights, WeightsError};
 
 /// One graph filter: tap `k` is a bias-free linear map `H_k`, except tap 0 which carries `b`.
@@ -83,12 +86,75 @@ impl GraphFilter {
     }
 }
 
+/// The intent head: `out(relu(hidden([h, signals])))`, added to the head's logits.
+#[derive(Module, Debug)]
+pub struct IntentHead {
+    hidden: Linear,
+    out: Linear,
+}
+
+/// A batch's inputs to the intent round, from [`TeamIntent`]: each robot's target counts
+/// `cover: [B, N, 5]` and the overlap counts with neighbours of lower and of higher id,
+/// `lower`, `higher: [B, 5N, 5N]` (row `5i + a`, column `5j + c`).
+#[derive(Clone, Debug)]
+pub struct IntentTensors {
+    pub cover: Tensor<3>,
+    pub lower: Tensor<3>,
+    pub higher: Tensor<3>,
+}
+
+impl IntentTensors {
+    /// The tensors of `teams`, each of `robots` robots, on `device`.
+    pub fn of(teams: &[&TeamIntent], robots: usize, device: &Device) -> IntentTensors {
+        let side = robots * ACTIONS;
+        let mut cover = Vec::with_capacity(teams.len() * side);
+        let (mut lower, mut higher) = (Vec::new(), Vec::new());
+        for team in teams {
+            cover.extend_from_slice(&team.cover);
+            let (l, h) = team.dense(robots);
+            lower.extend(l);
+            higher.extend(h);
+        }
+        let b = teams.len();
+        let tensor =
+            |v: Vec<f32>, shape: [usize; 3]| Tensor::from_data(TensorData::new(v, shape), device);
+        IntentTensors {
+            cover: tensor(cover, [b, robots, ACTIONS]),
+            lower: tensor(lower, [b, side, side]),
+            higher: tensor(higher, [b, side, side]),
+        }
+    }
+}
+
+impl IntentHead {
+    /// The corrected logits from the provisional ones, the head's input `h: [B, N, F]` and
+    /// the team's intent inputs.
+    fn forward(&self, h: Tensor<3>, logits: Tensor<3>, inputs: &IntentTensors) -> Tensor<3> {
+        let [b, n, _] = logits.dims();
+        let p = burn::tensor::activation::softmax(logits.clone(), 2).reshape([b, n * ACTIONS, 1]);
+        let expected =
+            |overlap: &Tensor<3>| overlap.clone().matmul(p.clone()).reshape([b, n, ACTIONS]);
+        let signals = Tensor::cat(
+            vec![
+                h,
+                logits.clone(),
+                inputs.cover.clone(),
+                expected(&inputs.lower),
+                expected(&inputs.higher),
+            ],
+            2,
+        );
+        logits + self.out.forward(relu(self.hidden.forward(signals)))
+    }
+}
+
 /// The network. Create it with [`Gnn::new`] (random) or [`Gnn::from_weights`].
 #[derive(Module, Debug)]
 pub struct Gnn {
     mlp: Vec<Linear>,
     filters: Vec<GraphFilter>,
     head: Linear,
+    intent: Option<IntentHead>,
 }
 
 impl Gnn {
@@ -115,7 +181,21 @@ impl Gnn {
             width = out;
         }
         let head = LinearConfig::new(width, ACTIONS).init(device);
-        Ok(Gnn { mlp, filters, head })
+        let intent = config.intent.map(|hidden| IntentHead {
+            hidden: LinearConfig::new(width + SIGNALS, hidden).init(device),
+            out: LinearConfig::new(hidden, ACTIONS).init(device),
+        });
+        Ok(Gnn {
+            mlp,
+            filters,
+            head,
+            intent,
+        })
+    }
+
+    /// Whether the network has the intent round (its forward needs [`IntentTensors`]).
+    pub fn has_intent(&self) -> bool {
+        self.intent.is_some()
     }
 
     /// The network holding `bundle`'s weights, on `device`.
@@ -169,6 +249,10 @@ impl Gnn {
             mlp: weights.mlp.iter().map(dense).collect(),
             filters,
             head: dense(&weights.head),
+            intent: weights.intent.as_ref().map(|i| IntentHead {
+                hidden: dense(&i.hidden),
+                out: dense(&i.out),
+            }),
         }
     }
 
@@ -218,14 +302,35 @@ impl Gnn {
             mlp: self.mlp.iter().map(dense).collect(),
             filters,
             head: dense(&self.head),
+            intent: self.intent.as_ref().map(|i| IntentWeights {
+                hidden: dense(&i.hidden),
+                out: dense(&i.out),
+            }),
         }
     }
 
     /// Logits `[B, N, 5]` for a batch of `B` teams of `N` robots: features `x: [B, N, F]`,
     /// shift operators `s: [B, N, N]` (see [`gso_tensor`]). Teams of different sizes can share
     /// a batch by padding with isolated robots (zero rows and columns of `s`) whose outputs
-    /// the loss ignores.
-    pub fn forward_batch(&self, x: Tensor<3>, s: Tensor<3>) -> Tensor<3> {
+    /// the loss ignores. A network with the intent round needs `intent` (and panics without
+    /// it); one without ignores it.
+    pub fn forward_batch(
+        &self,
+        x: Tensor<3>,
+        s: Tensor<3>,
+        intent: Option<&IntentTensors>,
+    ) -> Tensor<3> {
+        self.forward_rounds(x, s, intent).0
+    }
+
+    /// The logits as [`forward_batch`](Self::forward_batch), and with the intent round also
+    /// the provisional logits the intent head corrected (which training can supervise).
+    pub fn forward_rounds(
+        &self,
+        x: Tensor<3>,
+        s: Tensor<3>,
+        intent: Option<&IntentTensors>,
+    ) -> (Tensor<3>, Option<Tensor<3>>) {
         let mut h = x;
         for layer in &self.mlp {
             h = relu(layer.forward(h));
@@ -233,12 +338,20 @@ impl Gnn {
         for filter in &self.filters {
             h = filter.forward(h, &s);
         }
-        self.head.forward(h)
+        let logits = self.head.forward(h.clone());
+        match &self.intent {
+            Some(head) => {
+                let inputs = intent.expect("a network with the intent round needs its inputs");
+                (head.forward(h, logits.clone(), inputs), Some(logits))
+            }
+            None => (logits, None),
+        }
     }
 
-    /// Logits `[N, 5]` for one team: features `[N, F]`, shift operator `[N, N]`.
-    pub fn forward(&self, x: Tensor<2>, s: Tensor<2>) -> Tensor<2> {
-        let logits = self.forward_batch(x.unsqueeze_dim(0), s.unsqueeze_dim(0));
+    /// Logits `[N, 5]` for one team: features `[N, F]`, shift operator `[N, N]`, and with
+    /// the intent round its inputs (a batch of one team).
+    pub fn forward(&self, x: Tensor<2>, s: Tensor<2>, intent: Option<&IntentTensors>) -> Tensor<2> {
+        let logits = self.forward_batch(x.unsqueeze_dim(0), s.unsqueeze_dim(0), intent);
         logits.squeeze_dim(0)
     }
 }

@@ -20,6 +20,10 @@ pub struct GnnConfig {
     pub taps: usize,
     /// How neighbours' vectors are weighted.
     pub gso: GsoRule,
+    /// Hidden width of the intent head, when the network has the intent round
+    /// ([`crate::intent`]): one more exchange, in which robots send what they mean to take.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub intent: Option<usize>,
 }
 
 impl GnnConfig {
@@ -32,6 +36,7 @@ impl GnnConfig {
             filters: vec![32, 128],
             taps: 2,
             gso: GsoRule::Symmetric,
+            intent: None,
         }
     }
 
@@ -59,6 +64,9 @@ impl GnnConfig {
                 return zero(format!("filter {i}"));
             }
         }
+        if self.intent == Some(0) {
+            return zero("intent head".into());
+        }
         Ok(())
     }
 
@@ -70,8 +78,9 @@ impl GnnConfig {
             .sum()
     }
 
-    /// Length of the longest vector a robot sends its neighbours: the input of a filter
-    /// (0 with `K = 1`, when nothing is exchanged).
+    /// Length of the longest vector a robot sends its neighbours in the filters' exchanges:
+    /// the input of a filter (0 with `K = 1`, when nothing is exchanged). An intent message
+    /// is as long as the targets its sender sees.
     pub fn widest_message(&self) -> usize {
         if self.taps < 2 {
             return 0;
@@ -80,6 +89,17 @@ impl GnnConfig {
             .map(|l| self.filter_input(l))
             .max()
             .unwrap_or(0)
+    }
+
+    /// Exchanges with neighbours per decision: `filters * (K - 1)`, plus one for the intent
+    /// round.
+    pub fn exchanges(&self) -> usize {
+        self.filters.len() * (self.taps - 1) + usize::from(self.intent.is_some())
+    }
+
+    /// Width of the vector entering the head: the last filter's output.
+    pub fn head_input(&self) -> usize {
+        self.filter_input(self.filters.len())
     }
 
     /// Width of the vector entering filter `l`.

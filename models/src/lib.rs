@@ -10,6 +10,8 @@
 //! - [`weights`]: the network's parameters as plain `f32` arrays, the form that is stored,
 //!   shipped and used at run time; converted to and from the burn module.
 //! - [`bundle`]: weights plus a manifest in one validated, checksummed byte blob.
+//! - [`intent`]: the optional intent round, in which robots send what they mean to take and
+//!   correct their choice by what their neighbours will cover.
 //! - [`staged`]: one robot's share of a forward pass, driven hop by hop with its neighbours'
 //!   messages, in plain Rust so a robot process needs no tensor library: without the `burn`
 //!   feature this crate does not depend on burn at all.
@@ -18,6 +20,7 @@ pub mod architecture;
 pub mod bundle;
 pub mod features;
 pub mod gso;
+pub mod intent;
 pub mod signing;
 pub mod staged;
 pub mod weights;
@@ -27,7 +30,9 @@ pub use bundle::{Bundle, BundleError, FORMAT_VERSION, Manifest, Training};
 pub use features::{FeatureConfig, FeatureSet};
 pub use gso::GsoRule;
 pub use staged::{RobotInference, StagedError, StagedModel, Step, simulate_team};
-pub use weights::{AttentionWeights, Dense, GraphFilterWeights, Weights, WeightsError};
+pub use weights::{
+    AttentionWeights, Dense, GraphFilterWeights, IntentWeights, Weights, WeightsError,
+};
 
 /// Number of network outputs: one logit per motion primitive.
 pub const ACTIONS: usize = tracking::Primitive::COUNT;

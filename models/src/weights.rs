@@ -12,10 +12,14 @@
 //! - with the [`Attention`](crate::GsoRule::Attention) operator,
 //!   `filter.{l}.attention.own` and `filter.{l}.attention.neighbour` (`[input]` each): the
 //!   vectors `a` and `c` that score each neighbour;
-//! - `head.weight`, `head.bias`: the linear map to the five logits.
+//! - `head.weight`, `head.bias`: the linear map to the five logits;
+//! - with the intent round ([`crate::intent`]), `intent.hidden.weight`, `intent.hidden.bias`
+//!   (`[head input + SIGNALS, hidden]`, ReLU after) and `intent.out.weight`,
+//!   `intent.out.bias` (`[hidden, 5]`): the correction added to the head's logits.
 
 use crate::ACTIONS;
 use crate::architecture::GnnConfig;
+use crate::intent::SIGNALS;
 use thiserror::Error;
 
 /// Weights that do not fit an architecture, or that hold unusable numbers.
@@ -96,12 +100,30 @@ pub(crate) fn dot(a: &[f32], b: &[f32]) -> f32 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+/// The intent head: `out(relu(hidden([h, signals])))`, added to the head's logits.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IntentWeights {
+    pub hidden: Dense,
+    pub out: Dense,
+}
+
 /// All parameters of a network (the burn `Gnn`, or the staged inference).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Weights {
     pub mlp: Vec<Dense>,
     pub filters: Vec<GraphFilterWeights>,
     pub head: Dense,
+    pub intent: Option<IntentWeights>,
+}
+
+/// The names of the intent head's two layers.
+const INTENT_LAYERS: [&str; 2] = ["intent.hidden", "intent.out"];
+
+/// `(input, output)` of the intent head's two layers for `config`.
+fn intent_shapes(config: &GnnConfig) -> Option<[(usize, usize); 2]> {
+    config
+        .intent
+        .map(|hidden| [(config.head_input() + SIGNALS, hidden), (hidden, ACTIONS)])
 }
 
 /// A named tensor: name, shape, values.
@@ -130,6 +152,13 @@ impl Weights {
         }
         layout.push(("head.weight".into(), vec![width, ACTIONS]));
         layout.push(("head.bias".into(), vec![ACTIONS]));
+        for (name, (input, output)) in INTENT_LAYERS
+            .iter()
+            .zip(intent_shapes(config).iter().flatten())
+        {
+            layout.push((format!("{name}.weight"), vec![*input, *output]));
+            layout.push((format!("{name}.bias"), vec![*output]));
+        }
         layout
     }
 
@@ -203,7 +232,27 @@ impl Weights {
             weight: take("head.weight", &[width, ACTIONS])?,
             bias: take("head.bias", &[ACTIONS])?,
         };
-        Ok(Weights { mlp, filters, head })
+        let mut dense = |name: &str, (input, output): (usize, usize)| {
+            Ok::<_, WeightsError>(Dense {
+                input,
+                output,
+                weight: take(&format!("{name}.weight"), &[input, output])?,
+                bias: take(&format!("{name}.bias"), &[output])?,
+            })
+        };
+        let intent = match intent_shapes(config) {
+            Some([hidden, out]) => Some(IntentWeights {
+                hidden: dense(INTENT_LAYERS[0], hidden)?,
+                out: dense(INTENT_LAYERS[1], out)?,
+            }),
+            None => None,
+        };
+        Ok(Weights {
+            mlp,
+            filters,
+            head,
+            intent,
+        })
     }
 
     /// Every tensor with its name and shape, in [`Weights::layout`] order.
@@ -239,9 +288,19 @@ impl Weights {
                 ));
             }
         }
-        let h = &self.head;
-        out.push(("head.weight".into(), vec![h.input, h.output], &h.weight[..]));
-        out.push(("head.bias".into(), vec![h.output], &h.bias[..]));
+        let layers = std::iter::once(("head", &self.head)).chain(
+            self.intent
+                .iter()
+                .flat_map(|i| INTENT_LAYERS.into_iter().zip([&i.hidden, &i.out])),
+        );
+        for (name, d) in layers {
+            out.push((
+                format!("{name}.weight"),
+                vec![d.input, d.output],
+                &d.weight[..],
+            ));
+            out.push((format!("{name}.bias"), vec![d.output], &d.bias[..]));
+        }
         out
     }
 
@@ -310,6 +369,28 @@ mod tests {
         assert_eq!(w.filters[1].attention.as_ref().unwrap().own.len(), 32);
         let back: Vec<_> = w.tensors().into_iter().map(|(n, s, _)| (n, s)).collect();
         assert_eq!(back, Weights::layout(&config));
+    }
+
+    #[test]
+    fn the_intent_head_reads_the_last_filter_and_the_signals() {
+        let mut config = GnnConfig::paper(FeatureSet::Rich.width());
+        let plain = config.parameter_count();
+        config.intent = Some(16);
+        assert_eq!(
+            config.parameter_count(),
+            plain + (128 + SIGNALS) * 16 + 16 + 16 * ACTIONS + ACTIONS
+        );
+        let tensors = counting(&config);
+        let w = Weights::from_tensors(&config, borrow(&tensors)).unwrap();
+        assert_eq!(w.intent.as_ref().unwrap().hidden.input, 128 + SIGNALS);
+        let back: Vec<_> = w.tensors().into_iter().map(|(n, s, _)| (n, s)).collect();
+        assert_eq!(back, Weights::layout(&config));
+        // Without the round, its tensors are not part of the network.
+        config.intent = None;
+        assert!(matches!(
+            Weights::from_tensors(&config, borrow(&tensors)),
+            Err(WeightsError::Unexpected { .. })
+        ));
     }
 
     #[test]

@@ -100,6 +100,11 @@ pub enum Command {
         /// the expert's one label.
         #[arg(long, value_name = "T", value_parser = parse_temperature)]
         soft_labels: Option<f32>,
+        /// Add the intent round with a head of this hidden width: after the filters, robots
+        /// send their provisional choice and the targets they could cover, and each corrects
+        /// its choice by what its neighbours will cover (one more exchange).
+        #[arg(long, value_name = "WIDTH", value_parser = clap::value_parser!(u32).range(1..=4096))]
+        intent: Option<u32>,
     },
     /// Compare the GNN with the classical planners on random instances.
     Eval(EvalArgs),
@@ -310,6 +315,7 @@ pub fn run(command: Command) -> Result<(), CliError> {
             dagger_episodes,
             dagger_steps,
             soft_labels,
+            intent,
         } => {
             let options = TrainOptions {
                 epochs,
@@ -325,6 +331,7 @@ pub fn run(command: Command) -> Result<(), CliError> {
                 max_train,
                 max_validation,
                 soft_labels,
+                intent: intent.map(|w| w as usize),
             };
             let dagger = (dagger > 0).then_some(crate::dagger::DaggerOptions {
                 rounds: dagger,

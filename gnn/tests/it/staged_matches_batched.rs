@@ -5,7 +5,8 @@
 use crate::common;
 
 use burn::prelude::*;
-use gnn::{Gnn, feature_tensor, gso_tensor};
+use gnn::{Gnn, IntentTensors, feature_tensor, gso_tensor};
+use models::intent::TeamIntent;
 use models::staged::simulate_team;
 use models::{
     Bundle, FeatureConfig, FeatureSet, GnnConfig, GsoRule, Manifest, StagedModel, argmax,
@@ -16,6 +17,16 @@ use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
 
 fn bundle(set: FeatureSet, gso: GsoRule, taps: usize, seed: u64) -> Bundle {
+    bundle_with(set, gso, taps, None, seed)
+}
+
+fn bundle_with(
+    set: FeatureSet,
+    gso: GsoRule,
+    taps: usize,
+    intent: Option<usize>,
+    seed: u64,
+) -> Bundle {
     // Until `to_bundle` has read (and so drawn) every parameter.
     let _seeded = crate::seeded::lock();
     let device = Device::flex();
@@ -23,6 +34,7 @@ fn bundle(set: FeatureSet, gso: GsoRule, taps: usize, seed: u64) -> Bundle {
     let mut config = GnnConfig::for_features(set);
     config.gso = gso;
     config.taps = taps;
+    config.intent = intent;
     let gnn = Gnn::new(&config, &device).unwrap();
     let manifest = Manifest::new(config, FeatureConfig::paper(set), Training::default());
     gnn.to_bundle(manifest).unwrap()
@@ -59,11 +71,12 @@ fn staged_equals_batched_on_random_instances() {
                         .forward(
                             feature_tensor(&rows, features.width(), &device),
                             gso_tensor(gso, &inst.graph, &device),
+                            None,
                         )
                         .into_data()
                         .try_into_vec_as::<f32>()
                         .unwrap();
-                    let local = simulate_team(&staged, &rows, &inst.graph).unwrap();
+                    let local = simulate_team(&staged, &rows, &[], &inst.graph).unwrap();
                     for (i, logits) in local.iter().enumerate() {
                         let reference = &batched[i * 5..(i + 1) * 5];
                         for (a, b) in logits.iter().zip(reference) {
@@ -91,6 +104,86 @@ fn staged_equals_batched_on_random_instances() {
     assert!(linked > 200, "the instances exercise the exchanges");
 }
 
+#[test]
+fn the_intent_round_staged_equals_batched() {
+    let device = Device::flex();
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let (mut robots_checked, mut shared, mut corrected) = (0, 0, 0);
+    for set in FeatureSet::ALL {
+        for (gso, taps) in [
+            (GsoRule::Symmetric, 1),
+            (GsoRule::Symmetric, 2),
+            (GsoRule::Attention, 2),
+        ] {
+            let bundle = bundle_with(set, gso, taps, Some(16), 100 + robots_checked as u64);
+            let gnn = Gnn::from_bundle(&bundle, &device);
+            let staged = Arc::new(StagedModel::new(&bundle));
+            assert_eq!(staged.exchanges(), 2 * (taps - 1) + 1);
+            let features = bundle.manifest().features;
+            for (n, side) in [(6, 25), (20, 45), (40, 60)] {
+                let inst = common::instance(&mut rng, n, side, 4.0 / 99.0);
+                let rows: Vec<f32> = inst
+                    .observations
+                    .iter()
+                    .flat_map(|o| features.extract(o))
+                    .collect();
+                let team = TeamIntent::of(&inst.observations, &inst.graph);
+                shared += team
+                    .edges
+                    .iter()
+                    .filter(|e| e.2.iter().flatten().any(|&c| c > 0))
+                    .count();
+                let batched = |graph: &tracking::graph::CommGraph| {
+                    let team = TeamIntent::of(&inst.observations, graph);
+                    gnn.forward(
+                        feature_tensor(&rows, features.width(), &device),
+                        gso_tensor(gso, graph, &device),
+                        Some(&IntentTensors::of(&[&team], n, &device)),
+                    )
+                    .into_data()
+                    .try_into_vec_as::<f32>()
+                    .unwrap()
+                };
+                let reference = batched(&inst.graph);
+                let targets: Vec<&[tracking::SensedTarget]> =
+                    inst.observations.iter().map(|o| &o.targets[..]).collect();
+                let local = simulate_team(&staged, &rows, &targets, &inst.graph).unwrap();
+                // With every message cut, the intents are gone too: the round must matter.
+                let cut = tracking::graph::CommGraph::from_neighbours(vec![Vec::new(); n]);
+                let alone = batched(&cut);
+                for (i, logits) in local.iter().enumerate() {
+                    let want = &reference[i * 5..(i + 1) * 5];
+                    for (a, b) in logits.iter().zip(want) {
+                        assert!(
+                            (a - b).abs() <= 1e-4,
+                            "{set}/{gso}/K={taps} robot {i}: {logits:?} vs {want:?}"
+                        );
+                    }
+                    assert_eq!(argmax(logits), argmax(want));
+                    if inst.graph.neighbours(i).is_empty() {
+                        continue;
+                    }
+                    corrected += usize::from(
+                        want.iter()
+                            .zip(&alone[i * 5..(i + 1) * 5])
+                            .any(|(a, b)| (a - b).abs() > 1e-4),
+                    );
+                    robots_checked += 1;
+                }
+            }
+        }
+    }
+    assert!(
+        robots_checked > 100,
+        "{robots_checked} linked robots checked"
+    );
+    assert!(shared > 50, "only {shared} linked pairs share a target");
+    assert!(
+        corrected > 50,
+        "only {corrected} robots' logits depend on their neighbours"
+    );
+}
+
 /// Robot `sender`'s message of step 0 at `(layer, hop)`.
 fn message(sender: u32, degree: u32, layer: u16, vector: &[f32]) -> tracking::GnnMessage {
     tracking::GnnMessage {
@@ -112,7 +205,7 @@ fn messages_arrive_in_any_order() {
     let vectors: Vec<Vec<f32>> = (0..4).map(|i| vec![i as f32 * 0.25; 8]).collect();
     let run = |order: &[usize]| {
         let mut robot = RobotInference::new(Arc::clone(&model));
-        let Step::Send(m) = robot.start(0, 7, &features, 4).unwrap() else {
+        let Step::Send(m) = robot.start(0, 7, &features, 4, &[]).unwrap() else {
             panic!("K = 2 exchanges")
         };
         assert_eq!(
@@ -149,13 +242,13 @@ fn out_of_turn_and_malformed_messages_are_rejected() {
     let mut robot = RobotInference::new(Arc::clone(&model));
     assert_eq!(robot.absorb(&[]), Err(StagedError::NotStarted));
     assert_eq!(
-        robot.start(0, 1, &[0.0; 59], 1).err(),
+        robot.start(0, 1, &[0.0; 59], 1, &[]).err(),
         Some(StagedError::FeatureLength {
             expected: 60,
             found: 59
         })
     );
-    robot.start(0, 1, &[0.5; 60], 1).unwrap();
+    robot.start(0, 1, &[0.5; 60], 1, &[]).unwrap();
     let ok = [0.0; 8];
     assert!(matches!(
         robot.absorb(&[message(2, 1, 1, &ok)]),

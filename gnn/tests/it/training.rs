@@ -20,6 +20,7 @@ fn adam_steps_reduce_the_loss() {
         filters: vec![16],
         taps: 2,
         gso: GsoRule::Symmetric,
+        intent: None,
     };
     let mut gnn = Gnn::new(&config, &device).unwrap();
 
@@ -57,7 +58,9 @@ fn adam_steps_reduce_the_loss() {
         .init()
         .unwrap();
     let loss_of = |gnn: &Gnn| {
-        let logits = gnn.forward_batch(x.clone(), s.clone()).reshape([b * n, 5]);
+        let logits = gnn
+            .forward_batch(x.clone(), s.clone(), None)
+            .reshape([b * n, 5]);
         loss_fn.forward(logits, targets.clone())
     };
     let initial = loss_of(&gnn).into_scalar::<f32>();

@@ -80,7 +80,13 @@ impl Policy for Gnn {
         let model = Arc::clone(inference.model());
         self.features.resize(model.features().width(), 0.0);
         model.features().extract_into(obs, &mut self.features);
-        let mut step = inference.start(obs.step, obs.robot, &self.features, near.len() as u32)?;
+        let mut step = inference.start(
+            obs.step,
+            obs.robot,
+            &self.features,
+            near.len() as u32,
+            &obs.targets,
+        )?;
         loop {
             let sent = match step {
                 Step::Done { action, logits } => {

@@ -441,16 +441,22 @@ pub fn batched_logits(
 ) -> Vec<[f32; 5]> {
     let device = burn::prelude::Device::flex();
     let features = bundle.manifest().features;
-    let rows: Vec<f32> = world
-        .observations(step)
+    let observations = world.observations(step);
+    let rows: Vec<f32> = observations
         .iter()
         .flat_map(|o| features.extract(o))
         .collect();
     let gnn = gnn::Gnn::from_bundle(bundle, &device);
+    let graph = world.graph();
+    let intent = gnn.has_intent().then(|| {
+        let team = models::intent::TeamIntent::of(&observations, &graph);
+        gnn::IntentTensors::of(&[&team], observations.len(), &device)
+    });
     let logits: Vec<f32> = gnn
         .forward(
             gnn::feature_tensor(&rows, features.width(), &device),
-            gnn::gso_tensor(bundle.manifest().architecture.gso, &world.graph(), &device),
+            gnn::gso_tensor(bundle.manifest().architecture.gso, &graph, &device),
+            intent.as_ref(),
         )
         .into_data()
         .try_into_vec_as::<f32>()

@@ -11,22 +11,29 @@
 //!    filter's first hop and kept for its later hops), applies that hop's tap, and returns
 //!    the next message, until the last filter is done.
 //! 3. The last `absorb` applies the head and returns [`Step::Done`] with the logits and the
-//!    action (argmax, ties to the lowest index).
+//!    action (argmax, ties to the lowest index); with the intent round
+//!    ([`intent`](crate::intent)), it returns the intent message instead (tagged
+//!    `(step, layer = number of filters, hop 1)`), and one more `absorb` corrects the logits.
 //!
 //! A filter with `K` taps takes `K - 1` exchanges; at hop `k` a robot sends `S^{k-1} x`
 //! restricted to itself, which its neighbours combine into `S^k x`. Everything is plain `f32`
 //! arithmetic on preallocated buffers: a step of the paper's network is a few microseconds.
 
+mod intent_round;
+mod team;
+
+pub use team::simulate_team;
+
 use crate::architecture::GnnConfig;
 use crate::bundle::Bundle;
 use crate::features::FeatureConfig;
 use crate::gso::{ATTENTION_SLOPE, GsoRule};
+use crate::intent;
 use crate::weights::{Weights, accumulate, dot};
 use crate::{ACTIONS, argmax};
 use std::sync::Arc;
 use thiserror::Error;
-use tracking::graph::CommGraph;
-use tracking::{GnnMessage, Primitive, RobotId};
+use tracking::{GnnMessage, Primitive, RobotId, SensedTarget, TargetId};
 
 /// A call that does not fit the inference's current stage or shapes.
 #[derive(Debug, Error, PartialEq, Eq)]
@@ -56,6 +63,10 @@ pub enum StagedError {
     },
     #[error("neighbour {id} appears twice in one exchange")]
     DuplicateNeighbour { id: RobotId },
+    #[error(
+        "neighbour {id} sent an intent message that is not one (probabilities, then ascending (target, mask) pairs)"
+    )]
+    MalformedIntent { id: RobotId },
 }
 
 /// A bundle's network, ready for per-robot inference. Share it between steps (and swap it
@@ -75,6 +86,8 @@ impl StagedModel {
             .chain(config.mlp.iter().copied())
             .chain(config.filters.iter().copied())
             .chain([ACTIONS])
+            .chain(config.intent.map(|_| config.head_input() + intent::SIGNALS))
+            .chain(config.intent)
             .max()
             .unwrap_or(ACTIONS);
         StagedModel {
@@ -94,9 +107,9 @@ impl StagedModel {
         &self.features
     }
 
-    /// Number of exchanges with neighbours per decision: `filters * (K - 1)`.
+    /// Number of exchanges with neighbours per decision (see [`GnnConfig::exchanges`]).
     pub fn exchanges(&self) -> usize {
-        self.config.filters.len() * (self.config.taps - 1)
+        self.config.exchanges()
     }
 }
 
@@ -116,7 +129,12 @@ pub enum Step {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Stage {
     Idle,
-    Waiting { layer: usize, hop: usize },
+    Waiting {
+        layer: usize,
+        hop: usize,
+    },
+    /// The intent message is out; the neighbours' intents correct the provisional logits.
+    Intent,
     Done,
 }
 
@@ -140,6 +158,8 @@ pub struct RobotInference {
     order: Vec<usize>,
     /// The current filter's learned weight of each neighbour, ascending by id (attention).
     edges: Vec<(RobotId, f32)>,
+    /// The robot's targets, `(id, primitive mask)` ascending by id (the intent round).
+    targets: Vec<(TargetId, u8)>,
     logits: [f32; ACTIONS],
 }
 
@@ -158,6 +178,7 @@ impl RobotInference {
             acc: vec![0.0; w],
             order: Vec::new(),
             edges: Vec::new(),
+            targets: Vec::new(),
             logits: [0.0; ACTIONS],
         }
     }
@@ -166,14 +187,16 @@ impl RobotInference {
         &self.model
     }
 
-    /// Begins robot `robot`'s decision of `step` from its `features` and its `degree` (the
-    /// number of neighbours within `r_c` it sees, which it also sends to them).
+    /// Begins robot `robot`'s decision of `step` from its `features`, its `degree` (the
+    /// number of neighbours within `r_c` it sees, which it also sends to them) and the
+    /// `targets` it observes (read only by the intent round).
     pub fn start(
         &mut self,
         step: u64,
         robot: RobotId,
         features: &[f32],
         degree: u32,
+        targets: &[SensedTarget],
     ) -> Result<Step, StagedError> {
         let model = Arc::clone(&self.model);
         let input = model.config.input;
@@ -186,6 +209,7 @@ impl RobotInference {
         self.step = step;
         self.robot = robot;
         self.degree = degree;
+        intent::sorted_targets(targets, &mut self.targets);
         let mut width = input;
         self.x[..width].copy_from_slice(features);
         for dense in &model.weights.mlp {
@@ -204,27 +228,16 @@ impl RobotInference {
         let (layer, hop) = match self.stage {
             Stage::Idle => return Err(StagedError::NotStarted),
             Stage::Done => return Err(StagedError::Finished),
+            Stage::Intent => return self.absorb_intents(neighbours),
             Stage::Waiting { layer, hop } => (layer, hop),
         };
         let model = Arc::clone(&self.model);
         let filter = &model.weights.filters[layer];
         let width = filter.input;
         for n in neighbours {
-            self.check(n, layer, hop, width)?;
+            self.check(n, layer, hop, Some(width))?;
         }
-        // Sum in ascending id order, as the batched product does, whatever the arrival order.
-        self.order.clear();
-        self.order.extend(0..neighbours.len());
-        self.order.sort_unstable_by_key(|&i| neighbours[i].sender);
-        if let Some(w) = self
-            .order
-            .windows(2)
-            .find(|w| neighbours[w[0]].sender == neighbours[w[1]].sender)
-        {
-            return Err(StagedError::DuplicateNeighbour {
-                id: neighbours[w[0]].sender,
-            });
-        }
+        self.sort_senders(neighbours)?;
         if hop == 1 {
             self.score_edges(&model, layer, neighbours);
         }
@@ -260,6 +273,24 @@ impl RobotInference {
         }
         relu_into(&self.acc[..filter.output], &mut self.x[..filter.output]);
         Ok(self.begin_layer(&model, layer + 1))
+    }
+
+    /// Orders `neighbours` by sender in `self.order`, so sums run in ascending id order, as
+    /// the batched product's do, whatever the arrival order; refuses a sender heard twice.
+    fn sort_senders(&mut self, neighbours: &[GnnMessage]) -> Result<(), StagedError> {
+        self.order.clear();
+        self.order.extend(0..neighbours.len());
+        self.order.sort_unstable_by_key(|&i| neighbours[i].sender);
+        match self
+            .order
+            .windows(2)
+            .find(|w| neighbours[w[0]].sender == neighbours[w[1]].sender)
+        {
+            Some(w) => Err(StagedError::DuplicateNeighbour {
+                id: neighbours[w[0]].sender,
+            }),
+            None => Ok(()),
+        }
     }
 
     /// With a learned operator, weighs the neighbours of filter `layer` from the vectors of
@@ -300,7 +331,7 @@ impl RobotInference {
         m: &GnnMessage,
         layer: usize,
         hop: usize,
-        width: usize,
+        width: Option<usize>,
     ) -> Result<(), StagedError> {
         if m.step != self.step {
             return Err(StagedError::WrongStep {
@@ -316,10 +347,10 @@ impl RobotInference {
                 found_hop: m.hop.into(),
             });
         }
-        if m.vector.len() != width {
+        if width.is_some_and(|w| m.vector.len() != w) {
             return Err(StagedError::VectorLength {
                 id: m.sender,
-                expected: width,
+                expected: width.unwrap_or_default(),
                 found: m.vector.len(),
             });
         }
@@ -348,6 +379,13 @@ impl RobotInference {
         }
         let head = &model.weights.head;
         head.apply(&self.x[..head.input], &mut self.logits);
+        if model.weights.intent.is_some() {
+            return self.send_intent(layer);
+        }
+        self.done()
+    }
+
+    fn done(&mut self) -> Step {
         self.stage = Stage::Done;
         Step::Done {
             logits: self.logits,
@@ -356,14 +394,18 @@ impl RobotInference {
     }
 
     fn send(&self, layer: usize, hop: usize, width: usize) -> Step {
-        Step::Send(GnnMessage {
+        Step::Send(self.message(layer, hop, self.z[..width].to_vec()))
+    }
+
+    fn message(&self, layer: usize, hop: usize, vector: Vec<f32>) -> GnnMessage {
+        GnnMessage {
             step: self.step,
             layer: layer as u16,
             hop: hop as u16,
             sender: self.robot,
             degree: self.degree,
-            vector: self.z[..width].to_vec(),
-        })
+            vector,
+        }
     }
 }
 
@@ -371,64 +413,4 @@ fn relu_into(from: &[f32], to: &mut [f32]) {
     for (t, f) in to.iter_mut().zip(from) {
         *t = f.max(0.0);
     }
-}
-
-/// Runs the staged path for a whole team in one process, passing messages along `graph` as
-/// the robot processes would: the reference the runtime is tested against, and a way to
-/// evaluate the exact run-time arithmetic without processes. `features` holds one row per
-/// robot.
-pub fn simulate_team(
-    model: &Arc<StagedModel>,
-    features: &[f32],
-    graph: &CommGraph,
-) -> Result<Vec<[f32; ACTIONS]>, StagedError> {
-    let n = graph.len();
-    let input = model.config.input;
-    if features.len() != n * input {
-        return Err(StagedError::FeatureLength {
-            expected: n * input,
-            found: features.len(),
-        });
-    }
-    let mut robots: Vec<RobotInference> = (0..n)
-        .map(|_| RobotInference::new(Arc::clone(model)))
-        .collect();
-    // One message per robot (None once a robot is done).
-    let mut outbox: Vec<Option<GnnMessage>> = Vec::with_capacity(n);
-    let mut logits = vec![[0.0; ACTIONS]; n];
-    let record = |step: Step, i: usize, logits: &mut Vec<[f32; ACTIONS]>| match step {
-        Step::Send(m) => Some(m),
-        Step::Done { logits: l, .. } => {
-            logits[i] = l;
-            None
-        }
-    };
-    for (i, robot) in robots.iter_mut().enumerate() {
-        let degree = graph.neighbours(i).len() as u32;
-        let step = robot.start(
-            0,
-            i as RobotId,
-            &features[i * input..(i + 1) * input],
-            degree,
-        )?;
-        outbox.push(record(step, i, &mut logits));
-    }
-    while outbox.iter().any(Option::is_some) {
-        let mut next = Vec::with_capacity(n);
-        for (i, robot) in robots.iter_mut().enumerate() {
-            if outbox[i].is_none() {
-                next.push(None);
-                continue;
-            }
-            let inbox: Vec<GnnMessage> = graph
-                .neighbours(i)
-                .iter()
-                .filter_map(|&j| outbox[j as usize].clone())
-                .collect();
-            let step = robot.absorb(&inbox)?;
-            next.push(record(step, i, &mut logits));
-        }
-        outbox = next;
-    }
-    Ok(logits)
 }
