@@ -94,7 +94,7 @@ impl GnnConfig {
     /// Exchanges with neighbours per decision: `filters * (K - 1)`, plus one for the intent
     /// round.
     pub fn exchanges(&self) -> usize {
-        self.filters.len() * (self.taps - 1) + usize::from(self.intent.is_some())
+        self.filters.len() * self.taps.saturating_sub(1) + usize::from(self.intent.is_some())
     }
 
     /// Width of the vector entering the head: the last filter's output.

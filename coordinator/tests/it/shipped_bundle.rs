@@ -1,5 +1,6 @@
 //! A regression guard for the shipped weights: on instances a bundle was never trained on, it
-//! must stay near the centralized greedy and above the decentralized greedy, on its preset.
+//! must stay near the centralized greedy and at least two points above the decentralized
+//! greedy, on its preset.
 
 use coordinator::eval::{GnnPolicy, Messages};
 use tracking::PolicyKind;
@@ -10,7 +11,7 @@ use world_sim::compare::{Classical, CompareSpec, Policy, compare};
 const HELD_OUT_SEED: u64 = 4_200_017;
 
 /// The bundle shipped for `preset` on 200 fresh instances at N = 20 and 50: at least `floor`
-/// of greedy, and above decent.
+/// of greedy, and two points above decent.
 fn check(preset: &str, floor: f64) {
     let scenario = Scenario::resolve(preset).unwrap();
     let bundle = models::shipped_bundle(&scenario.robot_config(1));
@@ -43,7 +44,7 @@ fn check(preset: &str, floor: f64) {
             "{preset}, N = {robots}: gnn {gnn:.4} of greedy"
         );
         assert!(
-            gnn > decent,
+            gnn >= decent + 0.02,
             "{preset}, N = {robots}: gnn {gnn:.4}, decent {decent:.4}"
         );
     }
@@ -51,10 +52,10 @@ fn check(preset: &str, floor: f64) {
 
 #[test]
 fn the_paper_bundle_stays_above_decent_and_near_greedy_on_fresh_instances() {
-    check("paper", 0.93);
+    check("paper", 0.935);
 }
 
 #[test]
 fn the_paper_text_bundle_stays_above_decent_and_near_greedy_on_fresh_instances() {
-    check("paper-text", 0.94);
+    check("paper-text", 0.945);
 }

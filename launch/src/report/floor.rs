@@ -35,8 +35,8 @@ pub struct Floor {
 }
 
 /// Exchanges with the neighbours in one decision of `policy` (the GNN's with the bundle at
-/// `weights`, else the shipped one): `K - 1` per graph filter, one for decent, none for
-/// the policies that do not talk. `None` if the bundle cannot be read.
+/// `weights`, else the shipped one): `K - 1` per graph filter and one for the intent round,
+/// one for decent, none for the policies that do not talk. `None` if the bundle cannot be read.
 pub fn exchanges(policy: PolicyKind, weights: Option<&Path>) -> Option<u32> {
     match policy {
         PolicyKind::Gnn => {
@@ -44,9 +44,7 @@ pub fn exchanges(policy: PolicyKind, weights: Option<&Path>) -> Option<u32> {
                 Some(path) => models::Bundle::load(path).ok()?,
                 None => models::default_bundle(),
             };
-            let architecture = &bundle.manifest().architecture;
-            let per_filter = architecture.taps.saturating_sub(1);
-            u32::try_from(architecture.filters.len() * per_filter).ok()
+            u32::try_from(bundle.manifest().architecture.exchanges()).ok()
         }
         PolicyKind::Decent => Some(1),
         _ => Some(0),
@@ -94,8 +92,8 @@ mod tests {
 
     #[test]
     fn a_decision_exchanges_once_per_filter_tap_after_the_first() {
-        // The shipped network: two graph filters of K = 2 taps.
-        assert_eq!(exchanges(PolicyKind::Gnn, None), Some(2));
+        // The shipped network: two graph filters of K = 2 taps, and the intent round.
+        assert_eq!(exchanges(PolicyKind::Gnn, None), Some(3));
         assert_eq!(exchanges(PolicyKind::Decent, None), Some(1));
         assert_eq!(exchanges(PolicyKind::Myopic, None), Some(0));
         assert_eq!(
