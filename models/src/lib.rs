@@ -97,6 +97,17 @@ mod tests {
     }
 
     #[test]
+    fn the_bundle_without_the_intent_round_is_valid_and_built_for_the_paper_preset() {
+        let bytes = include_bytes!("../weights/paper-two-exchanges.bundle");
+        let bundle = super::Bundle::from_bytes(bytes).unwrap();
+        let manifest = bundle.manifest();
+        assert_eq!(manifest.architecture.intent, None);
+        assert_eq!(manifest.architecture.exchanges(), 2);
+        let paper = tracking::RobotConfig::PAPER;
+        assert_eq!(manifest.features.check_robots(&paper), Ok(()));
+    }
+
+    #[test]
     fn each_preset_gets_the_bundle_built_for_its_robots() {
         let paper = tracking::RobotConfig::PAPER;
         assert_eq!(super::shipped_bundle(&paper), super::default_bundle());
