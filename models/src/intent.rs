@@ -18,6 +18,11 @@
 //!    per-primitive target counts and the two expected overlaps ([`SIGNALS`] values), and
 //!    adds its output to the provisional logits.
 //!
+//! Not to be confused with `tracking::IntentMessage`, the move a robot has *decided* to fly,
+//! which the safety layer's separation rule reads after the decision: the intent round is
+//! part of the decision, and its message is a [`tracking::GnnMessage`] like the
+//! filters' (tagged with layer = number of filters, hop 1).
+//!
 //! Everything a robot uses is its own observation and what its neighbours within `r_c` send,
 //! so the team's processes still compute one batched forward: the batched form takes the
 //! same counts as dense `[N x 5, N x 5]` matrices (see [`TeamIntent`]).
