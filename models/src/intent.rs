@@ -66,27 +66,26 @@ pub fn encode(p: &[f32; ACTIONS], targets: &[(TargetId, u8)], out: &mut Vec<f32>
     }
 }
 
-/// A neighbour's intent message, checked: its probabilities and its `(id, mask)` pairs.
+/// A neighbour's intent message, checked: its probabilities and its `[id, mask]` pairs.
 #[derive(Clone, Copy, Debug)]
 pub struct Intent<'a> {
     pub probabilities: [f32; ACTIONS],
-    pairs: &'a [f32],
+    pairs: &'a [[f32; 2]],
 }
 
 impl<'a> Intent<'a> {
     /// Reads an intent vector; `None` if it is not one (too short, odd, non-finite or
     /// non-integer pairs, ids not ascending).
     pub fn decode(vector: &'a [f32]) -> Option<Intent<'a>> {
-        let (p, pairs) = vector.split_at_checked(ACTIONS)?;
+        let (p, rest) = vector.split_at_checked(ACTIONS)?;
+        let (pairs, odd) = rest.as_chunks::<2>();
         let integral = |v: f32| v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v < 16_777_216.0;
         let valid = p.iter().all(|v| v.is_finite())
-            && pairs.len().is_multiple_of(2)
-            && pairs.iter().all(|&v| integral(v))
-            && pairs.chunks_exact(2).all(|c| c[1] < 32.0)
+            && odd.is_empty()
             && pairs
-                .chunks_exact(2)
-                .zip(pairs.chunks_exact(2).skip(1))
-                .all(|(a, b)| a[0] < b[0]);
+                .iter()
+                .all(|&[id, mask]| integral(id) && integral(mask) && mask < 32.0)
+            && pairs.windows(2).all(|w| w[0][0] < w[1][0]);
         valid.then(|| Intent {
             probabilities: p.try_into().expect("ACTIONS values"),
             pairs,
@@ -95,19 +94,18 @@ impl<'a> Intent<'a> {
 
     /// The mask the sender gave target `id`, if it sent it.
     fn mask_of(&self, id: TargetId) -> Option<u8> {
-        let count = self.pairs.len() / 2;
-        let (mut lo, mut hi) = (0, count);
-        while lo < hi {
-            let mid = (lo + hi) / 2;
-            let found = self.pairs[2 * mid] as TargetId;
-            match found.cmp(&id) {
-                std::cmp::Ordering::Equal => return Some(self.pairs[2 * mid + 1] as u8),
-                std::cmp::Ordering::Less => lo = mid + 1,
-                std::cmp::Ordering::Greater => hi = mid,
-            }
-        }
-        None
+        self.pairs
+            .binary_search_by_key(&id, |&[t, _]| t as TargetId)
+            .ok()
+            .map(|k| self.pairs[k][1] as u8)
     }
+}
+
+/// Targets each primitive of a robot covers (its `(id, mask)` pairs), `/ COUNT_SCALE`.
+pub fn cover(own: &[(TargetId, u8)]) -> [f32; ACTIONS] {
+    std::array::from_fn(|a| {
+        own.iter().filter(|(_, mask)| mask >> a & 1 == 1).count() as f32 / COUNT_SCALE
+    })
 }
 
 /// `counts[a][c] = |T_own(a) ∩ T_other(c)|`: how many targets primitive `a` of one robot and
@@ -144,14 +142,7 @@ pub fn signals<'a>(
 ) -> [f32; SIGNALS] {
     let mut s = [0.0; SIGNALS];
     s[..ACTIONS].copy_from_slice(logits);
-    for &(_, mask) in own {
-        for a in 0..ACTIONS {
-            s[ACTIONS + a] += f32::from(mask >> a & 1);
-        }
-    }
-    for v in &mut s[ACTIONS..2 * ACTIONS] {
-        *v /= COUNT_SCALE;
-    }
+    s[ACTIONS..2 * ACTIONS].copy_from_slice(&cover(own));
     for (sender, intent) in neighbours {
         let counts = overlap_counts(own, |id| intent.mask_of(id));
         let offset = if sender < robot { 2 } else { 3 } * ACTIONS;
@@ -191,10 +182,7 @@ impl TeamIntent {
             .collect();
         let mut team = TeamIntent::default();
         for own in &sorted {
-            for a in 0..ACTIONS {
-                let n = own.iter().filter(|(_, m)| m >> a & 1 == 1).count();
-                team.cover.push(n as f32 / COUNT_SCALE);
-            }
+            team.cover.extend(cover(own));
         }
         for (i, own) in sorted.iter().enumerate() {
             for &j in graph.neighbours(i) {
