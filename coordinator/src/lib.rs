@@ -5,6 +5,7 @@ pub mod cli;
 pub mod dagger;
 pub mod dataset;
 pub mod eval;
+pub mod expert;
 pub mod figures;
 pub mod inputs;
 pub mod paper;

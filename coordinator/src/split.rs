@@ -2,6 +2,7 @@
 //! labels and, for scoring, each team's coverage table.
 
 use crate::dataset::Example;
+use crate::expert::Expert;
 use crate::inputs::TeamInputs;
 use crate::soft_labels::soft_labels;
 use burn::prelude::*;
@@ -19,6 +20,8 @@ pub(crate) struct SplitOptions {
     pub soft_labels: Option<f32>,
     /// Keep each team's intent inputs, for a network with the intent round.
     pub intent: bool,
+    /// The labels learned from; the expert's coverage kept for scores stays greedy's.
+    pub expert: Expert,
 }
 
 /// The teams of one split as network inputs, with the expert's labels.
@@ -48,6 +51,7 @@ pub(crate) struct Batch {
 /// One part of a split, as a thread computes it.
 #[derive(Default)]
 struct Part {
+    labels: Vec<i64>,
     features: Vec<f32>,
     gso: Vec<f32>,
     soft: Vec<f32>,
@@ -82,16 +86,14 @@ impl Split {
             width,
             features: Vec::new(),
             gso: Vec::new(),
-            labels: examples
-                .iter()
-                .flat_map(|e| e.labels.iter().map(|&p| p as i64))
-                .collect(),
+            labels: Vec::new(),
             soft: Vec::new(),
             tables: Vec::new(),
             expert_covered: Vec::new(),
             intent: Vec::new(),
         };
         for p in parts {
+            split.labels.extend(p.labels);
             split.features.extend(p.features);
             split.gso.extend(p.gso);
             split.soft.extend(p.soft);
@@ -154,11 +156,17 @@ fn part(
         if options.intent {
             part.intent.push(TeamIntent::of(&observations, &team.graph));
         }
-        if options.tables || options.soft_labels.is_some() {
-            let table = ex.world.coverage_table();
+        let needs_table =
+            options.tables || options.soft_labels.is_some() || options.expert != Expert::Greedy;
+        let table = needs_table.then(|| ex.world.coverage_table());
+        let labels = match &table {
+            Some(table) => options.expert.labels(table, &ex.labels),
+            None => ex.labels.clone(),
+        };
+        part.labels.extend(labels.iter().map(|&p| p as i64));
+        if let Some(table) = table {
             if let Some(temperature) = options.soft_labels {
-                part.soft
-                    .extend(soft_labels(&table, &ex.labels, temperature));
+                part.soft.extend(soft_labels(&table, &labels, temperature));
             }
             if options.tables {
                 part.expert.push(table.objective(&ex.labels));

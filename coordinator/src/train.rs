@@ -6,6 +6,7 @@
 //! the best epoch by that ratio is kept (accuracy alone rewards copying easy robots).
 
 use crate::dataset::{Dataset, Example};
+use crate::expert::Expert;
 use crate::inputs::feature_config;
 use crate::split::{Split, SplitOptions, score};
 use burn::nn::loss::CrossEntropyLoss;
@@ -53,6 +54,8 @@ pub struct TrainOptions {
     pub soft_labels: Option<f32>,
     /// Hidden width of the intent head: adds the intent round ([`models::intent`]).
     pub intent: Option<usize>,
+    /// Whose labels the network learns ([`crate::expert`]).
+    pub expert: Expert,
 }
 
 impl TrainOptions {
@@ -280,6 +283,7 @@ fn splits(
                 tables: false,
                 soft_labels: options.soft_labels,
                 intent: options.intent.is_some(),
+                expert: options.expert,
             },
         ),
         Split::new(
@@ -290,6 +294,7 @@ fn splits(
                 tables: true,
                 soft_labels: None,
                 intent: options.intent.is_some(),
+                expert: options.expert,
             },
         ),
         train_set.len(),

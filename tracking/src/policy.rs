@@ -17,6 +17,8 @@ pub enum PolicyKind {
     Optimum,
     /// Centralized lazy greedy, the expert (the paper's Centrl-gre).
     Greedy,
+    /// Greedy improved by local search until no robot alone can add a target.
+    Polished,
     /// Decentralized greedy over 1-hop neighbourhoods (the paper's Decent-gre).
     Decent,
     /// Each robot its own best primitive, no communication.
@@ -28,9 +30,10 @@ pub enum PolicyKind {
 }
 
 impl PolicyKind {
-    pub const ALL: [PolicyKind; 6] = [
+    pub const ALL: [PolicyKind; 7] = [
         PolicyKind::Optimum,
         PolicyKind::Greedy,
+        PolicyKind::Polished,
         PolicyKind::Decent,
         PolicyKind::Myopic,
         PolicyKind::Random,
@@ -42,6 +45,7 @@ impl PolicyKind {
         match self {
             PolicyKind::Optimum => "optimum",
             PolicyKind::Greedy => "greedy",
+            PolicyKind::Polished => "polished",
             PolicyKind::Decent => "decent",
             PolicyKind::Myopic => "myopic",
             PolicyKind::Random => "random",
@@ -62,7 +66,10 @@ impl PolicyKind {
     /// Whether one robot can run it from its own observation and its neighbours' messages;
     /// the others need the whole team's coverage sets at once.
     pub fn runs_on_a_robot(self) -> bool {
-        !matches!(self, PolicyKind::Optimum | PolicyKind::Greedy)
+        !matches!(
+            self,
+            PolicyKind::Optimum | PolicyKind::Greedy | PolicyKind::Polished
+        )
     }
 
     /// The policies one robot can run, in registry order.

@@ -3,7 +3,7 @@
 use proptest::prelude::*;
 use tracking::coverage::{CoverageTable, CoveredTargets};
 use tracking::graph::CommGraph;
-use tracking::planner::{decent_choice, greedy, optimum, sequential_greedy};
+use tracking::planner::{decent_choice, greedy, optimum, polished, sequential_greedy};
 use tracking::{Primitive, RobotId};
 
 /// Five sets per robot over a small universe, so that sets overlap often.
@@ -91,6 +91,21 @@ proptest! {
         let gre = t.objective(&greedy(&t));
         prop_assert!(opt >= gre, "opt {} < greedy {}", opt, gre);
         prop_assert!(2 * gre >= opt, "greedy {} < opt {} / 2", gre, opt);
+    }
+
+    #[test]
+    fn polished_is_between_greedy_and_opt_and_no_robot_alone_improves_it(sets in sets(1..10, 30)) {
+        let t = table(&sets);
+        let actions = polished(&t);
+        let (pol, gre) = (t.objective(&actions), t.objective(&greedy(&t)));
+        prop_assert!(gre <= pol && pol <= t.objective(&optimum(&t)));
+        for robot in 0..t.robots() {
+            for p in Primitive::ALL {
+                let mut other = actions.clone();
+                other[robot] = p;
+                prop_assert!(t.objective(&other) <= pol, "robot {} gains by {:?}", robot, p);
+            }
+        }
     }
 
     #[test]

@@ -3,6 +3,7 @@
 
 use crate::dataset::DatasetError;
 use crate::eval::EvalError;
+use crate::expert::Expert;
 use crate::paper::PaperError;
 use crate::push::PushError;
 use crate::train::{TrainError, TrainOptions};
@@ -105,6 +106,10 @@ pub enum Command {
         /// its choice by what its neighbours will cover (one more exchange).
         #[arg(long, value_name = "WIDTH", value_parser = clap::value_parser!(u32).range(1..=4096))]
         intent: Option<u32>,
+        /// Learn greedy's labels, or greedy's improved by local search (`polished`: every
+        /// robot in turn to its best move with the others held); scores stay against greedy.
+        #[arg(long, value_enum, default_value_t = Expert::Greedy)]
+        expert: Expert,
     },
     /// Compare the GNN with the classical planners on random instances.
     Eval(EvalArgs),
@@ -316,6 +321,7 @@ pub fn run(command: Command) -> Result<(), CliError> {
             dagger_steps,
             soft_labels,
             intent,
+            expert,
         } => {
             let options = TrainOptions {
                 epochs,
@@ -332,6 +338,7 @@ pub fn run(command: Command) -> Result<(), CliError> {
                 max_validation,
                 soft_labels,
                 intent: intent.map(|w| w as usize),
+                expert,
             };
             let dagger = (dagger > 0).then_some(crate::dagger::DaggerOptions {
                 rounds: dagger,

@@ -4,6 +4,7 @@
 
 use coordinator::dataset::{Dataset, generate};
 use coordinator::eval::GnnPolicy;
+use coordinator::expert::Expert;
 use coordinator::train::{TrainOptions, train};
 use models::{FeatureSet, GsoRule};
 use tracking::PolicyKind;
@@ -27,6 +28,7 @@ fn tiny(epochs: usize, max_validation: usize) -> TrainOptions {
         max_validation,
         soft_labels: None,
         intent: None,
+        expert: Expert::Greedy,
     }
 }
 
@@ -89,9 +91,11 @@ fn a_dagger_round_adds_the_states_the_network_visited_and_records_them() {
     generate(&scenario, 6, 600, 3, &dir, 2).unwrap();
     let data = Dataset::load(&dir).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
-    // Towards marginal targets, as the shipped bundles are trained.
+    // Towards marginal targets, as the shipped bundles are trained, around the polished
+    // expert's choices.
     let options = TrainOptions {
         soft_labels: Some(0.3),
+        expert: Expert::Polished,
         ..tiny(1, 100)
     };
     let rounds = DaggerOptions {
@@ -119,4 +123,8 @@ fn a_dagger_round_adds_the_states_the_network_visited_and_records_them() {
     );
     let soft = &bundle.manifest().training.notes["options"]["soft_labels"];
     assert!((soft.as_f64().unwrap() - 0.3).abs() < 1e-6, "{soft}");
+    assert_eq!(
+        bundle.manifest().training.notes["options"]["expert"],
+        "polished"
+    );
 }

@@ -184,7 +184,7 @@ fn policy(args: &RobotArgs) -> Result<Box<dyn Policy>, NodeError> {
     Ok(match args.policy {
         PolicyKind::Decent => Box::new(Decent { robot: config }),
         PolicyKind::Myopic => Box::new(Myopic),
-        PolicyKind::Optimum | PolicyKind::Greedy => {
+        PolicyKind::Optimum | PolicyKind::Greedy | PolicyKind::Polished => {
             return Err(NodeError::Centralized(args.policy));
         }
         PolicyKind::Random => Box::new(Random::new(args.seed, args.id)),

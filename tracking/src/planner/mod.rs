@@ -2,18 +2,20 @@
 //!
 //! They are written once and called by the comparison, the data set, the evaluation and the
 //! robot runtime alike, and named by the registry ([`PolicyKind`], [`PLANNERS`]). [`greedy`]
-//! is the paper's expert (Centrl-gre), [`optimum`] the exact optimum (Opt), [`decent_choice`]
-//! what one robot of the decentralized greedy (Decent-gre) decides from its neighbourhood,
-//! [`myopic_choice`] what a robot decides alone, and [`random_moves`] the random baseline
-//! (Rand).
+//! is the paper's expert (Centrl-gre), [`polished`] greedy improved by local search,
+//! [`optimum`] the exact optimum (Opt), [`decent_choice`] what one robot of the
+//! decentralized greedy (Decent-gre) decides from its neighbourhood, [`myopic_choice`] what
+//! a robot decides alone, and [`random_moves`] the random baseline (Rand).
 
 mod decent;
 mod greedy;
 mod optimum;
+mod polish;
 
 pub use decent::{decent, decent_choice, neighbourhood_choice, sequential_greedy};
 pub use greedy::greedy;
 pub use optimum::optimum;
+pub use polish::{polish, polished};
 
 use crate::Primitive;
 use crate::coverage::{CoverageTable, CoveredTargets};
@@ -21,9 +23,10 @@ use crate::policy::{PolicyKind, UnknownPolicy};
 use rand::{Rng, RngExt};
 
 /// The classical planners of the registry ([`PolicyKind`]), in the order reports list them.
-pub const PLANNERS: [PolicyKind; 5] = [
+pub const PLANNERS: [PolicyKind; 6] = [
     PolicyKind::Optimum,
     PolicyKind::Greedy,
+    PolicyKind::Polished,
     PolicyKind::Decent,
     PolicyKind::Myopic,
     PolicyKind::Random,

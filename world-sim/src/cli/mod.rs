@@ -42,7 +42,7 @@ pub enum Command {
     Solve {
         #[arg(long)]
         instance: PathBuf,
-        /// optimum, greedy, decent, myopic or random.
+        /// optimum, greedy, polished (greedy then local search), decent, myopic or random.
         #[arg(long)]
         planner: Classical,
         /// Seed of the random planner's draws.

@@ -9,7 +9,7 @@ use tracking::PolicyKind;
 use tracking::graph::CommGraph;
 use tracking::planner::{
     NotAPlanner, as_planner, decent_choice, greedy, myopic_choice, optimum, parse_planner,
-    random_moves,
+    polished, random_moves,
 };
 use tracking::{CoverageTable, Primitive};
 
@@ -119,6 +119,7 @@ impl Policy for Classical {
         match self.0 {
             PolicyKind::Optimum => whole(&|| optimum(table)),
             PolicyKind::Greedy => whole(&|| greedy(table)),
+            PolicyKind::Polished => whole(&|| polished(table)),
             PolicyKind::Random => whole(&|| random_moves(n, &mut case.rng())),
             PolicyKind::Decent => per_robot(&|r| decent_choice(table, case.graph, r)),
             PolicyKind::Myopic => per_robot(&|r| myopic_choice(table, r)),
