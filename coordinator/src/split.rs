@@ -6,8 +6,8 @@ use crate::expert::Expert;
 use crate::inputs::TeamInputs;
 use crate::soft_labels::soft_labels;
 use burn::prelude::*;
-use gnn::{Gnn, IntentTensors};
-use models::intent::TeamIntent;
+use gnn::{ClaimsTensors, Gnn};
+use models::claims::TeamClaims;
 use models::{GsoRule, argmax};
 use tracking::{CoverageTable, Primitive};
 
@@ -18,8 +18,8 @@ pub(crate) struct SplitOptions {
     pub tables: bool,
     /// Compute soft labels at this temperature ([`crate::soft_labels`]).
     pub soft_labels: Option<f32>,
-    /// Keep each team's intent inputs, for a network with the intent round.
-    pub intent: bool,
+    /// Keep each team's claims inputs, for a network with the claims round.
+    pub claims: bool,
     /// The labels learned from; the expert's coverage kept for scores stays greedy's.
     pub expert: Expert,
 }
@@ -35,7 +35,7 @@ pub(crate) struct Split {
     soft: Vec<f32>,
     tables: Vec<CoverageTable>,
     expert_covered: Vec<usize>,
-    intent: Vec<TeamIntent>,
+    claims: Vec<TeamClaims>,
 }
 
 /// One batch of teams: features `[B, N, F]`, operator `[B, N, N]`, labels `[B N]` and, if the
@@ -45,7 +45,7 @@ pub(crate) struct Batch {
     pub s: Tensor<3>,
     pub y: Tensor<1, Int>,
     pub soft: Option<Tensor<2>>,
-    pub intent: Option<IntentTensors>,
+    pub claims: Option<ClaimsTensors>,
 }
 
 /// One part of a split, as a thread computes it.
@@ -57,7 +57,7 @@ struct Part {
     soft: Vec<f32>,
     tables: Vec<CoverageTable>,
     expert: Vec<usize>,
-    intent: Vec<TeamIntent>,
+    claims: Vec<TeamClaims>,
 }
 
 impl Split {
@@ -90,7 +90,7 @@ impl Split {
             soft: Vec::new(),
             tables: Vec::new(),
             expert_covered: Vec::new(),
-            intent: Vec::new(),
+            claims: Vec::new(),
         };
         for p in parts {
             split.labels.extend(p.labels);
@@ -99,7 +99,7 @@ impl Split {
             split.soft.extend(p.soft);
             split.tables.extend(p.tables);
             split.expert_covered.extend(p.expert);
-            split.intent.extend(p.intent);
+            split.claims.extend(p.claims);
         }
         split
     }
@@ -125,9 +125,9 @@ impl Split {
             }
         }
         let b = ids.len();
-        let intent = (!self.intent.is_empty()).then(|| {
-            let teams: Vec<&TeamIntent> = ids.iter().map(|&i| &self.intent[i]).collect();
-            IntentTensors::of(&teams, n, device)
+        let claims = (!self.claims.is_empty()).then(|| {
+            let teams: Vec<&TeamClaims> = ids.iter().map(|&i| &self.claims[i]).collect();
+            ClaimsTensors::of(&teams, n, device)
         });
         Batch {
             x: Tensor::from_data(TensorData::new(x, [b, n, f]), device),
@@ -135,7 +135,7 @@ impl Split {
             y: Tensor::from_data(TensorData::new(y, [b * n]), device),
             soft: (!soft.is_empty())
                 .then(|| Tensor::from_data(TensorData::new(soft, [b * n, k]), device)),
-            intent,
+            claims,
         }
     }
 }
@@ -153,8 +153,8 @@ fn part(
         let team = TeamInputs::from_observations(&observations, ex.world.graph(), set);
         part.features.extend_from_slice(&team.features);
         part.gso.extend_from_slice(&team.gso(rule));
-        if options.intent {
-            part.intent.push(TeamIntent::of(&observations, &team.graph));
+        if options.claims {
+            part.claims.push(TeamClaims::of(&observations, &team.graph));
         }
         let needs_table =
             options.tables || options.soft_labels.is_some() || options.expert != Expert::Greedy;
@@ -185,7 +185,7 @@ pub(crate) fn score(gnn: &Gnn, split: &Split, device: &Device) -> (f64, f64) {
     for chunk in ids.chunks(256) {
         let batch = split.batch(chunk, device);
         let logits: Vec<f32> = gnn
-            .forward_batch(batch.x, batch.s, batch.intent.as_ref())
+            .forward_batch(batch.x, batch.s, batch.claims.as_ref())
             .into_data()
             .try_into_vec_as::<f32>()
             .expect("f32 logits");

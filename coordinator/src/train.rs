@@ -24,7 +24,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use std::time::Instant;
 
-/// Weight of the provisional logits' loss beside the final logits' one, with the intent
+/// Weight of the provisional logits' loss beside the final logits' one, with the claims
 /// round.
 const PROVISIONAL_LOSS_WEIGHT: f32 = 0.5;
 
@@ -52,8 +52,8 @@ pub struct TrainOptions {
     /// label a robot ([`crate::soft_labels`]). The loss then bottoms out at the labels'
     /// entropy, not at zero.
     pub soft_labels: Option<f32>,
-    /// Hidden width of the intent head: adds the intent round ([`models::intent`]).
-    pub intent: Option<usize>,
+    /// Hidden width of the claims head: adds the claims round ([`models::claims`]).
+    pub claims: Option<usize>,
     /// Whose labels the network learns ([`crate::expert`]).
     pub expert: Expert,
 }
@@ -68,7 +68,7 @@ impl TrainOptions {
             gso: self.gso,
             mlp: self.mlp.clone().unwrap_or(paper.mlp),
             filters: self.filters.clone().unwrap_or(paper.filters),
-            intent: self.intent,
+            claims: self.claims,
             ..paper
         }
     }
@@ -203,7 +203,7 @@ fn train_epoch(
     for ids in order.chunks(batch) {
         let batch = train_split.batch(ids, device);
         let rows_of = |t: Tensor<3>| t.reshape([ids.len() * train_split.robots, 5]);
-        let (logits, provisional) = gnn.forward_rounds(batch.x, batch.s, batch.intent.as_ref());
+        let (logits, provisional) = gnn.forward_rounds(batch.x, batch.s, batch.claims.as_ref());
         let logits = rows_of(logits);
         let predicted = logits
             .clone()
@@ -282,7 +282,7 @@ fn splits(
             SplitOptions {
                 tables: false,
                 soft_labels: options.soft_labels,
-                intent: options.intent.is_some(),
+                claims: options.claims.is_some(),
                 expert: options.expert,
             },
         ),
@@ -293,7 +293,7 @@ fn splits(
             SplitOptions {
                 tables: true,
                 soft_labels: None,
-                intent: options.intent.is_some(),
+                claims: options.claims.is_some(),
                 expert: options.expert,
             },
         ),

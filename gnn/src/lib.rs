@@ -9,9 +9,9 @@
 //! Per robot, an MLP (ReLU after every layer) turns features into a local vector; graph
 //! filters mix vectors over the communication graph, `y = relu(b + sum_{k<K} S^k x H_k)`;
 //! a linear head gives five logits. With `K = 2` taps a filter needs one exchange with the
-//! neighbours, which is the paper's one hop. With the intent round
-//! ([`models::intent`]), those logits are provisional: an intent head corrects them from what
-//! the neighbours mean to take ([`IntentTensors`]).
+//! neighbours, which is the paper's one hop. With the claims round
+//! ([`models::claims`]), those logits are provisional: a claims head corrects them from what
+//! the neighbours mean to take ([`ClaimsTensors`]).
 //!
 //! The module computes exactly what the per-robot [`staged`](models::staged) path computes
 //! (the same order of operations up to floating-point summation order), which the tests
@@ -21,9 +21,9 @@ use burn::module::Param;
 use burn::nn::{Linear, LinearConfig};
 use burn::prelude::*;
 use burn::tensor::activation::{leaky_relu, relu};
+use models::claims::{SIGNALS, TeamClaims};
 use models::gso::{ATTENTION_SLOPE, GsoRule};
-use models::intent::{SIGNALS, TeamIntent};
-use models::weights::{AttentionWeights, Dense, GraphFilterWeights, IntentWeights};
+use models::weights::{AttentionWeights, ClaimsWeights, Dense, GraphFilterWeights};
 use models::{ACTIONS, Bundle, BundleError, GnnConfig, Manifest, Weights, WeightsError};
 
 /// One graph filter: tap `k` is a bias-free linear map `H_k`, except tap 0 which carries `b`.
@@ -86,26 +86,26 @@ impl GraphFilter {
     }
 }
 
-/// The intent head: `out(relu(hidden([h, signals])))`, added to the head's logits.
+/// The claims head: `out(relu(hidden([h, signals])))`, added to the head's logits.
 #[derive(Module, Debug)]
-pub struct IntentHead {
+pub struct ClaimsHead {
     hidden: Linear,
     out: Linear,
 }
 
-/// A batch's inputs to the intent round, from [`TeamIntent`]: each robot's target counts
+/// A batch's inputs to the claims round, from [`TeamClaims`]: each robot's target counts
 /// `cover: [B, N, 5]` and the overlap counts with neighbours of lower and of higher id,
 /// `lower`, `higher: [B, 5N, 5N]` (row `5i + a`, column `5j + c`).
 #[derive(Clone, Debug)]
-pub struct IntentTensors {
+pub struct ClaimsTensors {
     pub cover: Tensor<3>,
     pub lower: Tensor<3>,
     pub higher: Tensor<3>,
 }
 
-impl IntentTensors {
+impl ClaimsTensors {
     /// The tensors of `teams`, each of `robots` robots, on `device`.
-    pub fn of(teams: &[&TeamIntent], robots: usize, device: &Device) -> IntentTensors {
+    pub fn of(teams: &[&TeamClaims], robots: usize, device: &Device) -> ClaimsTensors {
         let side = robots * ACTIONS;
         let mut cover = Vec::with_capacity(teams.len() * side);
         let (mut lower, mut higher) = (Vec::new(), Vec::new());
@@ -118,7 +118,7 @@ impl IntentTensors {
         let b = teams.len();
         let tensor =
             |v: Vec<f32>, shape: [usize; 3]| Tensor::from_data(TensorData::new(v, shape), device);
-        IntentTensors {
+        ClaimsTensors {
             cover: tensor(cover, [b, robots, ACTIONS]),
             lower: tensor(lower, [b, side, side]),
             higher: tensor(higher, [b, side, side]),
@@ -126,10 +126,10 @@ impl IntentTensors {
     }
 }
 
-impl IntentHead {
+impl ClaimsHead {
     /// The corrected logits from the provisional ones, the head's input `h: [B, N, F]` and
-    /// the team's intent inputs.
-    fn forward(&self, h: Tensor<3>, logits: Tensor<3>, inputs: &IntentTensors) -> Tensor<3> {
+    /// the team's claims inputs.
+    fn forward(&self, h: Tensor<3>, logits: Tensor<3>, inputs: &ClaimsTensors) -> Tensor<3> {
         let [b, n, _] = logits.dims();
         let p = burn::tensor::activation::softmax(logits.clone(), 2).reshape([b, n * ACTIONS, 1]);
         let expected =
@@ -154,7 +154,7 @@ pub struct Gnn {
     mlp: Vec<Linear>,
     filters: Vec<GraphFilter>,
     head: Linear,
-    intent: Option<IntentHead>,
+    claims: Option<ClaimsHead>,
 }
 
 impl Gnn {
@@ -181,7 +181,7 @@ impl Gnn {
             width = out;
         }
         let head = LinearConfig::new(width, ACTIONS).init(device);
-        let intent = config.intent.map(|hidden| IntentHead {
+        let claims = config.claims.map(|hidden| ClaimsHead {
             hidden: LinearConfig::new(width + SIGNALS, hidden).init(device),
             out: LinearConfig::new(hidden, ACTIONS).init(device),
         });
@@ -189,13 +189,13 @@ impl Gnn {
             mlp,
             filters,
             head,
-            intent,
+            claims,
         })
     }
 
-    /// Whether the network has the intent round (its forward needs [`IntentTensors`]).
-    pub fn has_intent(&self) -> bool {
-        self.intent.is_some()
+    /// Whether the network has the claims round (its forward needs [`ClaimsTensors`]).
+    pub fn has_claims(&self) -> bool {
+        self.claims.is_some()
     }
 
     /// The network holding `bundle`'s weights, on `device`.
@@ -249,7 +249,7 @@ impl Gnn {
             mlp: weights.mlp.iter().map(dense).collect(),
             filters,
             head: dense(&weights.head),
-            intent: weights.intent.as_ref().map(|i| IntentHead {
+            claims: weights.claims.as_ref().map(|i| ClaimsHead {
                 hidden: dense(&i.hidden),
                 out: dense(&i.out),
             }),
@@ -302,7 +302,7 @@ impl Gnn {
             mlp: self.mlp.iter().map(dense).collect(),
             filters,
             head: dense(&self.head),
-            intent: self.intent.as_ref().map(|i| IntentWeights {
+            claims: self.claims.as_ref().map(|i| ClaimsWeights {
                 hidden: dense(&i.hidden),
                 out: dense(&i.out),
             }),
@@ -312,24 +312,24 @@ impl Gnn {
     /// Logits `[B, N, 5]` for a batch of `B` teams of `N` robots: features `x: [B, N, F]`,
     /// shift operators `s: [B, N, N]` (see [`gso_tensor`]). Teams of different sizes can share
     /// a batch by padding with isolated robots (zero rows and columns of `s`) whose outputs
-    /// the loss ignores. A network with the intent round needs `intent` (and panics without
+    /// the loss ignores. A network with the claims round needs `claims` (and panics without
     /// it); one without ignores it.
     pub fn forward_batch(
         &self,
         x: Tensor<3>,
         s: Tensor<3>,
-        intent: Option<&IntentTensors>,
+        claims: Option<&ClaimsTensors>,
     ) -> Tensor<3> {
-        self.forward_rounds(x, s, intent).0
+        self.forward_rounds(x, s, claims).0
     }
 
-    /// The logits as [`forward_batch`](Self::forward_batch), and with the intent round also
-    /// the provisional logits the intent head corrected (which training can supervise).
+    /// The logits as [`forward_batch`](Self::forward_batch), and with the claims round also
+    /// the provisional logits the claims head corrected (which training can supervise).
     pub fn forward_rounds(
         &self,
         x: Tensor<3>,
         s: Tensor<3>,
-        intent: Option<&IntentTensors>,
+        claims: Option<&ClaimsTensors>,
     ) -> (Tensor<3>, Option<Tensor<3>>) {
         let mut h = x;
         for layer in &self.mlp {
@@ -339,9 +339,9 @@ impl Gnn {
             h = filter.forward(h, &s);
         }
         let logits = self.head.forward(h.clone());
-        match &self.intent {
+        match &self.claims {
             Some(head) => {
-                let inputs = intent.expect("a network with the intent round needs its inputs");
+                let inputs = claims.expect("a network with the claims round needs its inputs");
                 (head.forward(h, logits.clone(), inputs), Some(logits))
             }
             None => (logits, None),
@@ -349,9 +349,9 @@ impl Gnn {
     }
 
     /// Logits `[N, 5]` for one team: features `[N, F]`, shift operator `[N, N]`, and with
-    /// the intent round its inputs (a batch of one team).
-    pub fn forward(&self, x: Tensor<2>, s: Tensor<2>, intent: Option<&IntentTensors>) -> Tensor<2> {
-        let logits = self.forward_batch(x.unsqueeze_dim(0), s.unsqueeze_dim(0), intent);
+    /// the claims round its inputs (a batch of one team).
+    pub fn forward(&self, x: Tensor<2>, s: Tensor<2>, claims: Option<&ClaimsTensors>) -> Tensor<2> {
+        let logits = self.forward_batch(x.unsqueeze_dim(0), s.unsqueeze_dim(0), claims);
         logits.squeeze_dim(0)
     }
 }

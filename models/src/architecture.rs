@@ -20,10 +20,10 @@ pub struct GnnConfig {
     pub taps: usize,
     /// How neighbours' vectors are weighted.
     pub gso: GsoRule,
-    /// Hidden width of the intent head, when the network has the intent round
-    /// ([`crate::intent`]): one more exchange, in which robots send what they mean to take.
+    /// Hidden width of the claims head, when the network has the claims round
+    /// ([`crate::claims`]): one more exchange, in which robots send what they mean to take.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub intent: Option<usize>,
+    pub claims: Option<usize>,
 }
 
 impl GnnConfig {
@@ -36,7 +36,7 @@ impl GnnConfig {
             filters: vec![32, 128],
             taps: 2,
             gso: GsoRule::Symmetric,
-            intent: None,
+            claims: None,
         }
     }
 
@@ -64,8 +64,8 @@ impl GnnConfig {
                 return zero(format!("filter {i}"));
             }
         }
-        if self.intent == Some(0) {
-            return zero("intent head".into());
+        if self.claims == Some(0) {
+            return zero("claims head".into());
         }
         Ok(())
     }
@@ -79,7 +79,7 @@ impl GnnConfig {
     }
 
     /// Length of the longest vector a robot sends its neighbours in the filters' exchanges:
-    /// the input of a filter (0 with `K = 1`, when nothing is exchanged). An intent message
+    /// the input of a filter (0 with `K = 1`, when nothing is exchanged). A claims message
     /// is as long as the targets its sender sees.
     pub fn widest_message(&self) -> usize {
         if self.taps < 2 {
@@ -91,10 +91,10 @@ impl GnnConfig {
             .unwrap_or(0)
     }
 
-    /// Exchanges with neighbours per decision: `filters * (K - 1)`, plus one for the intent
+    /// Exchanges with neighbours per decision: `filters * (K - 1)`, plus one for the claims
     /// round.
     pub fn exchanges(&self) -> usize {
-        self.filters.len() * self.taps.saturating_sub(1) + usize::from(self.intent.is_some())
+        self.filters.len() * self.taps.saturating_sub(1) + usize::from(self.claims.is_some())
     }
 
     /// Width of the vector entering the head: the last filter's output.

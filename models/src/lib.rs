@@ -10,7 +10,7 @@
 //! - [`weights`]: the network's parameters as plain `f32` arrays, the form that is stored,
 //!   shipped and used at run time; converted to and from the burn module.
 //! - [`bundle`]: weights plus a manifest in one validated, checksummed byte blob.
-//! - [`intent`]: the optional intent round, in which robots send what they mean to take and
+//! - [`claims`]: the optional claims round, in which robots send what they mean to take and
 //!   correct their choice by what their neighbours will cover.
 //! - [`staged`]: one robot's share of a forward pass, driven hop by hop with its neighbours'
 //!   messages, in plain Rust so a robot process needs no tensor library: without the `burn`
@@ -18,9 +18,9 @@
 
 pub mod architecture;
 pub mod bundle;
+pub mod claims;
 pub mod features;
 pub mod gso;
-pub mod intent;
 pub mod signing;
 pub mod staged;
 pub mod weights;
@@ -31,7 +31,7 @@ pub use features::{FeatureConfig, FeatureSet};
 pub use gso::GsoRule;
 pub use staged::{RobotInference, StagedError, StagedModel, Step, simulate_team};
 pub use weights::{
-    AttentionWeights, Dense, GraphFilterWeights, IntentWeights, Weights, WeightsError,
+    AttentionWeights, ClaimsWeights, Dense, GraphFilterWeights, Weights, WeightsError,
 };
 
 /// Number of network outputs: one logit per motion primitive.
@@ -93,15 +93,18 @@ mod tests {
                 manifest.training
             );
             assert!(manifest.metrics.contains_key("validation_ratio"));
+            // As written by this code: bundles converted by hand (renamed tensors, say)
+            // must not differ from what saving them again would give.
+            assert_eq!(bundle.to_bytes(), bytes, "{:?}", manifest.training.scenario);
         }
     }
 
     #[test]
-    fn the_bundle_without_the_intent_round_is_valid_and_built_for_the_paper_preset() {
+    fn the_bundle_without_the_claims_round_is_valid_and_built_for_the_paper_preset() {
         let bytes = include_bytes!("../weights/paper-two-exchanges.bundle");
         let bundle = super::Bundle::from_bytes(bytes).unwrap();
         let manifest = bundle.manifest();
-        assert_eq!(manifest.architecture.intent, None);
+        assert_eq!(manifest.architecture.claims, None);
         assert_eq!(manifest.architecture.exchanges(), 2);
         let paper = tracking::RobotConfig::PAPER;
         assert_eq!(manifest.features.check_robots(&paper), Ok(()));

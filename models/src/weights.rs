@@ -13,13 +13,13 @@
 //!   `filter.{l}.attention.own` and `filter.{l}.attention.neighbour` (`[input]` each): the
 //!   vectors `a` and `c` that score each neighbour;
 //! - `head.weight`, `head.bias`: the linear map to the five logits;
-//! - with the intent round ([`crate::intent`]), `intent.hidden.weight`, `intent.hidden.bias`
-//!   (`[head input + SIGNALS, hidden]`, ReLU after) and `intent.out.weight`,
-//!   `intent.out.bias` (`[hidden, 5]`): the correction added to the head's logits.
+//! - with the claims round ([`crate::claims`]), `claims.hidden.weight`, `claims.hidden.bias`
+//!   (`[head input + SIGNALS, hidden]`, ReLU after) and `claims.out.weight`,
+//!   `claims.out.bias` (`[hidden, 5]`): the correction added to the head's logits.
 
 use crate::ACTIONS;
 use crate::architecture::GnnConfig;
-use crate::intent::SIGNALS;
+use crate::claims::SIGNALS;
 use thiserror::Error;
 
 /// Weights that do not fit an architecture, or that hold unusable numbers.
@@ -100,9 +100,9 @@ pub(crate) fn dot(a: &[f32], b: &[f32]) -> f32 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// The intent head: `out(relu(hidden([h, signals])))`, added to the head's logits.
+/// The claims head: `out(relu(hidden([h, signals])))`, added to the head's logits.
 #[derive(Clone, Debug, PartialEq)]
-pub struct IntentWeights {
+pub struct ClaimsWeights {
     pub hidden: Dense,
     pub out: Dense,
 }
@@ -113,16 +113,16 @@ pub struct Weights {
     pub mlp: Vec<Dense>,
     pub filters: Vec<GraphFilterWeights>,
     pub head: Dense,
-    pub intent: Option<IntentWeights>,
+    pub claims: Option<ClaimsWeights>,
 }
 
-/// The names of the intent head's two layers.
-const INTENT_LAYERS: [&str; 2] = ["intent.hidden", "intent.out"];
+/// The names of the claims head's two layers.
+const CLAIMS_LAYERS: [&str; 2] = ["claims.hidden", "claims.out"];
 
-/// `(input, output)` of the intent head's two layers for `config`.
-fn intent_shapes(config: &GnnConfig) -> Option<[(usize, usize); 2]> {
+/// `(input, output)` of the claims head's two layers for `config`.
+fn claims_shapes(config: &GnnConfig) -> Option<[(usize, usize); 2]> {
     config
-        .intent
+        .claims
         .map(|hidden| [(config.head_input() + SIGNALS, hidden), (hidden, ACTIONS)])
 }
 
@@ -152,9 +152,9 @@ impl Weights {
         }
         layout.push(("head.weight".into(), vec![width, ACTIONS]));
         layout.push(("head.bias".into(), vec![ACTIONS]));
-        for (name, (input, output)) in INTENT_LAYERS
+        for (name, (input, output)) in CLAIMS_LAYERS
             .iter()
-            .zip(intent_shapes(config).iter().flatten())
+            .zip(claims_shapes(config).iter().flatten())
         {
             layout.push((format!("{name}.weight"), vec![*input, *output]));
             layout.push((format!("{name}.bias"), vec![*output]));
@@ -240,10 +240,10 @@ impl Weights {
                 bias: take(&format!("{name}.bias"), &[output])?,
             })
         };
-        let intent = match intent_shapes(config) {
-            Some([hidden, out]) => Some(IntentWeights {
-                hidden: dense(INTENT_LAYERS[0], hidden)?,
-                out: dense(INTENT_LAYERS[1], out)?,
+        let claims = match claims_shapes(config) {
+            Some([hidden, out]) => Some(ClaimsWeights {
+                hidden: dense(CLAIMS_LAYERS[0], hidden)?,
+                out: dense(CLAIMS_LAYERS[1], out)?,
             }),
             None => None,
         };
@@ -251,7 +251,7 @@ impl Weights {
             mlp,
             filters,
             head,
-            intent,
+            claims,
         })
     }
 
@@ -289,9 +289,9 @@ impl Weights {
             }
         }
         let layers = std::iter::once(("head", &self.head)).chain(
-            self.intent
+            self.claims
                 .iter()
-                .flat_map(|i| INTENT_LAYERS.into_iter().zip([&i.hidden, &i.out])),
+                .flat_map(|i| CLAIMS_LAYERS.into_iter().zip([&i.hidden, &i.out])),
         );
         for (name, d) in layers {
             out.push((
@@ -372,21 +372,21 @@ mod tests {
     }
 
     #[test]
-    fn the_intent_head_reads_the_last_filter_and_the_signals() {
+    fn the_claims_head_reads_the_last_filter_and_the_signals() {
         let mut config = GnnConfig::paper(FeatureSet::Rich.width());
         let plain = config.parameter_count();
-        config.intent = Some(16);
+        config.claims = Some(16);
         assert_eq!(
             config.parameter_count(),
             plain + (128 + SIGNALS) * 16 + 16 + 16 * ACTIONS + ACTIONS
         );
         let tensors = counting(&config);
         let w = Weights::from_tensors(&config, borrow(&tensors)).unwrap();
-        assert_eq!(w.intent.as_ref().unwrap().hidden.input, 128 + SIGNALS);
+        assert_eq!(w.claims.as_ref().unwrap().hidden.input, 128 + SIGNALS);
         let back: Vec<_> = w.tensors().into_iter().map(|(n, s, _)| (n, s)).collect();
         assert_eq!(back, Weights::layout(&config));
         // Without the round, its tensors are not part of the network.
-        config.intent = None;
+        config.claims = None;
         assert!(matches!(
             Weights::from_tensors(&config, borrow(&tensors)),
             Err(WeightsError::Unexpected { .. })

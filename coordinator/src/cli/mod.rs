@@ -101,11 +101,11 @@ pub enum Command {
         /// the expert's one label.
         #[arg(long, value_name = "T", value_parser = parse_temperature)]
         soft_labels: Option<f32>,
-        /// Add the intent round with a head of this hidden width: after the filters, robots
+        /// Add the claims round with a head of this hidden width: after the filters, robots
         /// send their provisional choice and the targets they could cover, and each corrects
         /// its choice by what its neighbours will cover (one more exchange).
         #[arg(long, value_name = "WIDTH", value_parser = clap::value_parser!(u32).range(1..=4096))]
-        intent: Option<u32>,
+        claims: Option<u32>,
         /// Learn greedy's labels, or greedy's improved by local search (`polished`: every
         /// robot in turn to its best move with the others held); scores stay against greedy.
         #[arg(long, value_enum, default_value_t = Expert::Greedy)]
@@ -320,7 +320,7 @@ pub fn run(command: Command) -> Result<(), CliError> {
             dagger_episodes,
             dagger_steps,
             soft_labels,
-            intent,
+            claims,
             expert,
         } => {
             let options = TrainOptions {
@@ -337,7 +337,7 @@ pub fn run(command: Command) -> Result<(), CliError> {
                 max_train,
                 max_validation,
                 soft_labels,
-                intent: intent.map(|w| w as usize),
+                claims: claims.map(|w| w as usize),
                 expert,
             };
             let dagger = (dagger > 0).then_some(crate::dagger::DaggerOptions {

@@ -27,7 +27,7 @@ fn tiny(epochs: usize, max_validation: usize) -> TrainOptions {
         max_train: None,
         max_validation,
         soft_labels: None,
-        intent: None,
+        claims: None,
         expert: Expert::Greedy,
     }
 }

@@ -5,8 +5,8 @@
 use crate::common;
 
 use burn::prelude::*;
-use gnn::{Gnn, IntentTensors, feature_tensor, gso_tensor};
-use models::intent::TeamIntent;
+use gnn::{ClaimsTensors, Gnn, feature_tensor, gso_tensor};
+use models::claims::TeamClaims;
 use models::staged::simulate_team;
 use models::{
     Bundle, FeatureConfig, FeatureSet, GnnConfig, GsoRule, Manifest, StagedModel, argmax,
@@ -24,7 +24,7 @@ fn bundle_with(
     set: FeatureSet,
     gso: GsoRule,
     taps: usize,
-    intent: Option<usize>,
+    claims: Option<usize>,
     seed: u64,
 ) -> Bundle {
     // Until `to_bundle` has read (and so drawn) every parameter.
@@ -34,7 +34,7 @@ fn bundle_with(
     let mut config = GnnConfig::for_features(set);
     config.gso = gso;
     config.taps = taps;
-    config.intent = intent;
+    config.claims = claims;
     let gnn = Gnn::new(&config, &device).unwrap();
     let manifest = Manifest::new(config, FeatureConfig::paper(set), Training::default());
     gnn.to_bundle(manifest).unwrap()
@@ -105,7 +105,7 @@ fn staged_equals_batched_on_random_instances() {
 }
 
 #[test]
-fn the_intent_round_staged_equals_batched() {
+fn the_claims_round_staged_equals_batched() {
     let device = Device::flex();
     let mut rng = ChaCha8Rng::seed_from_u64(12);
     let (mut robots_checked, mut shared, mut corrected) = (0, 0, 0);
@@ -127,18 +127,18 @@ fn the_intent_round_staged_equals_batched() {
                     .iter()
                     .flat_map(|o| features.extract(o))
                     .collect();
-                let team = TeamIntent::of(&inst.observations, &inst.graph);
+                let team = TeamClaims::of(&inst.observations, &inst.graph);
                 shared += team
                     .edges
                     .iter()
                     .filter(|e| e.2.iter().flatten().any(|&c| c > 0))
                     .count();
                 let batched = |graph: &tracking::graph::CommGraph| {
-                    let team = TeamIntent::of(&inst.observations, graph);
+                    let team = TeamClaims::of(&inst.observations, graph);
                     gnn.forward(
                         feature_tensor(&rows, features.width(), &device),
                         gso_tensor(gso, graph, &device),
-                        Some(&IntentTensors::of(&[&team], n, &device)),
+                        Some(&ClaimsTensors::of(&[&team], n, &device)),
                     )
                     .into_data()
                     .try_into_vec_as::<f32>()
@@ -148,7 +148,7 @@ fn the_intent_round_staged_equals_batched() {
                 let targets: Vec<&[tracking::SensedTarget]> =
                     inst.observations.iter().map(|o| &o.targets[..]).collect();
                 let local = simulate_team(&staged, &rows, &targets, &inst.graph).unwrap();
-                // With every message cut, the intents are gone too: the round must matter.
+                // With every message cut, the claims are gone too: the round must matter.
                 let cut = tracking::graph::CommGraph::from_neighbours(vec![Vec::new(); n]);
                 let alone = batched(&cut);
                 for (i, logits) in local.iter().enumerate() {

@@ -20,7 +20,7 @@ fn adam_steps_reduce_the_loss() {
         filters: vec![16],
         taps: 2,
         gso: GsoRule::Symmetric,
-        intent: None,
+        claims: None,
     };
     let mut gnn = Gnn::new(&config, &device).unwrap();
 

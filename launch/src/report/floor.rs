@@ -35,7 +35,7 @@ pub struct Floor {
 }
 
 /// Exchanges with the neighbours in one decision of `policy` (the GNN's with the bundle at
-/// `weights`, else the shipped one): `K - 1` per graph filter and one for the intent round,
+/// `weights`, else the shipped one): `K - 1` per graph filter and one for the claims round,
 /// one for decent, none for the policies that do not talk. `None` if the bundle cannot be read.
 pub fn exchanges(policy: PolicyKind, weights: Option<&Path>) -> Option<u32> {
     match policy {
@@ -92,7 +92,7 @@ mod tests {
 
     #[test]
     fn a_decision_exchanges_once_per_filter_tap_after_the_first() {
-        // The shipped network: two graph filters of K = 2 taps, and the intent round.
+        // The shipped network: two graph filters of K = 2 taps, and the claims round.
         assert_eq!(exchanges(PolicyKind::Gnn, None), Some(3));
         assert_eq!(exchanges(PolicyKind::Decent, None), Some(1));
         assert_eq!(exchanges(PolicyKind::Myopic, None), Some(0));

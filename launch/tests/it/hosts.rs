@@ -21,14 +21,14 @@ fn gnn_over_two_hosts_equals_the_batched_forward() {
 
 /// The wire follows the network: a bundle whose second layer's exchange sends 300 values
 /// (past the 64 a publisher first has room for, and past the 128 the wire used to cap), and
-/// whose intent round sends as many values as a robot sees targets, runs over iceoryx2
+/// whose claims round sends as many values as a robot sees targets, runs over iceoryx2
 /// within a host and zenoh between them, and the invariant holds.
 #[test]
 fn a_network_wider_than_any_shipped_one_equals_the_batched_forward_on_both_transports() {
     let shipped = models::default_bundle();
     let mut manifest = shipped.manifest().clone();
     manifest.architecture.filters = vec![300, 16];
-    manifest.architecture.intent = Some(24);
+    manifest.architecture.claims = Some(24);
     let device = burn::prelude::Device::flex();
     device.seed(5);
     let gnn = gnn::Gnn::new(&manifest.architecture, &device).unwrap();

@@ -11,24 +11,24 @@
 //!    filter's first hop and kept for its later hops), applies that hop's tap, and returns
 //!    the next message, until the last filter is done.
 //! 3. The last `absorb` applies the head and returns [`Step::Done`] with the logits and the
-//!    action (argmax, ties to the lowest index); with the intent round
-//!    ([`intent`](crate::intent)), it returns the intent message instead (tagged
+//!    action (argmax, ties to the lowest index); with the claims round
+//!    ([`claims`](crate::claims)), it returns the claims message instead (tagged
 //!    `(step, layer = number of filters, hop 1)`), and one more `absorb` corrects the logits.
 //!
 //! A filter with `K` taps takes `K - 1` exchanges; at hop `k` a robot sends `S^{k-1} x`
 //! restricted to itself, which its neighbours combine into `S^k x`. Everything is plain `f32`
 //! arithmetic on preallocated buffers: a step of the paper's network is a few microseconds.
 
-mod intent_round;
+mod claims_round;
 mod team;
 
 pub use team::simulate_team;
 
 use crate::architecture::GnnConfig;
 use crate::bundle::Bundle;
+use crate::claims;
 use crate::features::FeatureConfig;
 use crate::gso::{ATTENTION_SLOPE, GsoRule};
-use crate::intent;
 use crate::weights::{Weights, accumulate, dot};
 use crate::{ACTIONS, argmax};
 use std::sync::Arc;
@@ -64,9 +64,9 @@ pub enum StagedError {
     #[error("neighbour {id} appears twice in one exchange")]
     DuplicateNeighbour { id: RobotId },
     #[error(
-        "neighbour {id} sent an intent message that is not one (probabilities, then ascending (target, mask) pairs)"
+        "neighbour {id} sent a claims message that is not one (probabilities, then ascending (target, mask) pairs)"
     )]
-    MalformedIntent { id: RobotId },
+    MalformedClaims { id: RobotId },
 }
 
 /// A bundle's network, ready for per-robot inference. Share it between steps (and swap it
@@ -86,8 +86,8 @@ impl StagedModel {
             .chain(config.mlp.iter().copied())
             .chain(config.filters.iter().copied())
             .chain([ACTIONS])
-            .chain(config.intent.map(|_| config.head_input() + intent::SIGNALS))
-            .chain(config.intent)
+            .chain(config.claims.map(|_| config.head_input() + claims::SIGNALS))
+            .chain(config.claims)
             .max()
             .unwrap_or(ACTIONS);
         StagedModel {
@@ -133,8 +133,8 @@ enum Stage {
         layer: usize,
         hop: usize,
     },
-    /// The intent message is out; the neighbours' intents correct the provisional logits.
-    Intent,
+    /// The claims message is out; the neighbours' claims correct the provisional logits.
+    Claims,
     Done,
 }
 
@@ -158,7 +158,7 @@ pub struct RobotInference {
     order: Vec<usize>,
     /// The current filter's learned weight of each neighbour, ascending by id (attention).
     edges: Vec<(RobotId, f32)>,
-    /// The robot's targets, `(id, primitive mask)` ascending by id (the intent round).
+    /// The robot's targets, `(id, primitive mask)` ascending by id (the claims round).
     targets: Vec<(TargetId, u8)>,
     logits: [f32; ACTIONS],
 }
@@ -189,7 +189,7 @@ impl RobotInference {
 
     /// Begins robot `robot`'s decision of `step` from its `features`, its `degree` (the
     /// number of neighbours within `r_c` it sees, which it also sends to them) and the
-    /// `targets` it observes (read only by the intent round).
+    /// `targets` it observes (read only by the claims round).
     pub fn start(
         &mut self,
         step: u64,
@@ -209,7 +209,7 @@ impl RobotInference {
         self.step = step;
         self.robot = robot;
         self.degree = degree;
-        intent::sorted_targets(targets, &mut self.targets);
+        claims::sorted_targets(targets, &mut self.targets);
         let mut width = input;
         self.x[..width].copy_from_slice(features);
         for dense in &model.weights.mlp {
@@ -228,7 +228,7 @@ impl RobotInference {
         let (layer, hop) = match self.stage {
             Stage::Idle => return Err(StagedError::NotStarted),
             Stage::Done => return Err(StagedError::Finished),
-            Stage::Intent => return self.absorb_intents(neighbours),
+            Stage::Claims => return self.absorb_claims(neighbours),
             Stage::Waiting { layer, hop } => (layer, hop),
         };
         let model = Arc::clone(&self.model);
@@ -379,8 +379,8 @@ impl RobotInference {
         }
         let head = &model.weights.head;
         head.apply(&self.x[..head.input], &mut self.logits);
-        if model.weights.intent.is_some() {
-            return self.send_intent(layer);
+        if model.weights.claims.is_some() {
+            return self.send_claims(layer);
         }
         self.done()
     }

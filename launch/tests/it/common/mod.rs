@@ -448,15 +448,15 @@ pub fn batched_logits(
         .collect();
     let gnn = gnn::Gnn::from_bundle(bundle, &device);
     let graph = world.graph();
-    let intent = gnn.has_intent().then(|| {
-        let team = models::intent::TeamIntent::of(&observations, &graph);
-        gnn::IntentTensors::of(&[&team], observations.len(), &device)
+    let claims = gnn.has_claims().then(|| {
+        let team = models::claims::TeamClaims::of(&observations, &graph);
+        gnn::ClaimsTensors::of(&[&team], observations.len(), &device)
     });
     let logits: Vec<f32> = gnn
         .forward(
             gnn::feature_tensor(&rows, features.width(), &device),
             gnn::gso_tensor(bundle.manifest().architecture.gso, &graph, &device),
-            intent.as_ref(),
+            claims.as_ref(),
         )
         .into_data()
         .try_into_vec_as::<f32>()

@@ -1,9 +1,9 @@
-//! The intent round: after the graph filters, robots tell their neighbours what they mean to
+//! The claims round: after the graph filters, robots tell their neighbours what they mean to
 //! take, and each corrects its choice by what the others will cover.
 //!
 //! The filters' messages are learned vectors: nothing ties their values to *which* targets a
 //! neighbour will see, and a robot cannot tell whether a neighbour's likely move duplicates
-//! its own. Decentralized greedy can, because its robots send their coverage sets. The intent
+//! its own. Decentralized greedy can, because its robots send their coverage sets. The claims
 //! round gives the network the same information, softly and in one more exchange:
 //!
 //! 1. The head's logits are the *provisional* choice; `p = softmax(logits)`.
@@ -18,20 +18,19 @@
 //!    per-primitive target counts and the two expected overlaps ([`SIGNALS`] values), and
 //!    adds its output to the provisional logits.
 //!
-//! Not to be confused with `tracking::IntentMessage`, the move a robot has *decided* to fly,
-//! which the safety layer's separation rule reads after the decision: the intent round is
-//! part of the decision, and its message is a [`tracking::GnnMessage`] like the
-//! filters' (tagged with layer = number of filters, hop 1).
+//! A claim is provisional, part of the decision; `tracking::IntentMessage`, the move a robot
+//! has *decided* to fly, is what the safety layer exchanges after it. A claims message is a
+//! [`tracking::GnnMessage`] like the filters' (tagged with layer = number of filters, hop 1).
 //!
 //! Everything a robot uses is its own observation and what its neighbours within `r_c` send,
 //! so the team's processes still compute one batched forward: the batched form takes the
-//! same counts as dense `[N x 5, N x 5]` matrices (see [`TeamIntent`]).
+//! same counts as dense `[N x 5, N x 5]` matrices (see [`TeamClaims`]).
 
 use crate::ACTIONS;
 use tracking::graph::CommGraph;
 use tracking::{Observation, RobotId, SensedTarget, TargetId};
 
-/// Values the intent head reads besides the last filter's output: provisional logits, own
+/// Values the claims head reads besides the last filter's output: provisional logits, own
 /// target counts, expected overlap with lower-id and with higher-id neighbours, 5 each.
 pub const SIGNALS: usize = 4 * ACTIONS;
 
@@ -56,7 +55,7 @@ pub fn sorted_targets(targets: &[SensedTarget], out: &mut Vec<(TargetId, u8)>) {
     out.sort_unstable();
 }
 
-/// The intent message's vector: `p`, then each `(id, mask)` of `targets` (ascending by id).
+/// The claims message's vector: `p`, then each `(id, mask)` of `targets` (ascending by id).
 pub fn encode(p: &[f32; ACTIONS], targets: &[(TargetId, u8)], out: &mut Vec<f32>) {
     out.clear();
     out.extend_from_slice(p);
@@ -66,17 +65,17 @@ pub fn encode(p: &[f32; ACTIONS], targets: &[(TargetId, u8)], out: &mut Vec<f32>
     }
 }
 
-/// A neighbour's intent message, checked: its probabilities and its `[id, mask]` pairs.
+/// A neighbour's claims message, checked: its probabilities and its `[id, mask]` pairs.
 #[derive(Clone, Copy, Debug)]
-pub struct Intent<'a> {
+pub struct Claims<'a> {
     pub probabilities: [f32; ACTIONS],
     pairs: &'a [[f32; 2]],
 }
 
-impl<'a> Intent<'a> {
-    /// Reads an intent vector; `None` if it is not one (too short, odd, non-finite or
+impl<'a> Claims<'a> {
+    /// Reads a claims vector; `None` if it is not one (too short, odd, non-finite or
     /// non-integer pairs, ids not ascending).
-    pub fn decode(vector: &'a [f32]) -> Option<Intent<'a>> {
+    pub fn decode(vector: &'a [f32]) -> Option<Claims<'a>> {
         let (p, rest) = vector.split_at_checked(ACTIONS)?;
         let (pairs, odd) = rest.as_chunks::<2>();
         let integral = |v: f32| v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v < 16_777_216.0;
@@ -86,7 +85,7 @@ impl<'a> Intent<'a> {
                 .iter()
                 .all(|&[id, mask]| integral(id) && integral(mask) && mask < 32.0)
             && pairs.windows(2).all(|w| w[0][0] < w[1][0]);
-        valid.then(|| Intent {
+        valid.then(|| Claims {
             probabilities: p.try_into().expect("ACTIONS values"),
             pairs,
         })
@@ -131,25 +130,25 @@ pub fn overlap_counts(
     counts
 }
 
-/// The intent head's signals for one robot, from its provisional logits, its own targets and
-/// its neighbours' intents (`(sender, intent)`, any order): what the staged path feeds the
-/// intent head.
+/// The claims head's signals for one robot, from its provisional logits, its own targets and
+/// its neighbours' claims (`(sender, claims)`, any order): what the staged path feeds the
+/// claims head.
 pub fn signals<'a>(
     robot: RobotId,
     logits: &[f32; ACTIONS],
     own: &[(TargetId, u8)],
-    neighbours: impl Iterator<Item = (RobotId, Intent<'a>)>,
+    neighbours: impl Iterator<Item = (RobotId, Claims<'a>)>,
 ) -> [f32; SIGNALS] {
     let mut s = [0.0; SIGNALS];
     s[..ACTIONS].copy_from_slice(logits);
     s[ACTIONS..2 * ACTIONS].copy_from_slice(&cover(own));
-    for (sender, intent) in neighbours {
-        let counts = overlap_counts(own, |id| intent.mask_of(id));
+    for (sender, claims) in neighbours {
+        let counts = overlap_counts(own, |id| claims.mask_of(id));
         let offset = if sender < robot { 2 } else { 3 } * ACTIONS;
         for (a, row) in counts.iter().enumerate() {
             let expected: f32 = row
                 .iter()
-                .zip(&intent.probabilities)
+                .zip(&claims.probabilities)
                 .map(|(&n, p)| f32::from(n) * p)
                 .sum();
             s[offset + a] += expected / COUNT_SCALE;
@@ -158,10 +157,10 @@ pub fn signals<'a>(
     s
 }
 
-/// A team's intent inputs for the batched forward: each robot's target counts and the
+/// A team's claims inputs for the batched forward: each robot's target counts and the
 /// overlap counts of each linked pair, from the robots' own observations.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct TeamIntent {
+pub struct TeamClaims {
     /// `[N, 5]`: targets each robot's primitives cover, `/ COUNT_SCALE`.
     pub cover: Vec<f32>,
     /// `(i, j, counts)` for each robot `i` and neighbour `j`: `counts[a][c]` as in
@@ -169,9 +168,9 @@ pub struct TeamIntent {
     pub edges: Vec<(u32, u32, [[u8; ACTIONS]; ACTIONS])>,
 }
 
-impl TeamIntent {
-    /// The intent inputs of the team that observed `observations`, linked by `graph`.
-    pub fn of(observations: &[Observation], graph: &CommGraph) -> TeamIntent {
+impl TeamClaims {
+    /// The claims inputs of the team that observed `observations`, linked by `graph`.
+    pub fn of(observations: &[Observation], graph: &CommGraph) -> TeamClaims {
         let sorted: Vec<Vec<(TargetId, u8)>> = observations
             .iter()
             .map(|o| {
@@ -180,7 +179,7 @@ impl TeamIntent {
                 v
             })
             .collect();
-        let mut team = TeamIntent::default();
+        let mut team = TeamClaims::default();
         for own in &sorted {
             team.cover.extend(cover(own));
         }
@@ -240,33 +239,33 @@ mod tests {
         let p = [0.5, 0.0, 0.5, 0.0, 0.0];
         encode(&p, &theirs, &mut vector);
         assert_eq!(vector, [0.5, 0.0, 0.5, 0.0, 0.0, 4.0, 31.0, 9.0, 4.0]);
-        let intent = Intent::decode(&vector).unwrap();
-        let counts = overlap_counts(&mine, |id| intent.mask_of(id));
+        let claims = Claims::decode(&vector).unwrap();
+        let counts = overlap_counts(&mine, |id| claims.mask_of(id));
         // Target 9: my primitives 0 and 1, their primitive 2.
         assert_eq!(counts[0], [0, 0, 1, 0, 0]);
         assert_eq!(counts[1], [0, 0, 1, 0, 0]);
         assert_eq!(counts[2], [0; 5]);
         let logits = [1.0, 2.0, 3.0, 4.0, 5.0];
-        let lower = signals(7, &logits, &mine, [(3, intent)].into_iter());
+        let lower = signals(7, &logits, &mine, [(3, claims)].into_iter());
         assert_eq!(&lower[..5], &logits);
         assert_eq!(&lower[5..10], &[0.2, 0.1, 0.0, 0.0, 0.0]);
         assert_eq!(&lower[10..15], &[0.05, 0.05, 0.0, 0.0, 0.0]);
         assert_eq!(&lower[15..], &[0.0; 5]);
-        let higher = signals(1, &logits, &mine, [(3, intent)].into_iter());
+        let higher = signals(1, &logits, &mine, [(3, claims)].into_iter());
         assert_eq!(&higher[10..15], &[0.0; 5]);
         assert_eq!(&higher[15..], &[0.05, 0.05, 0.0, 0.0, 0.0]);
     }
 
     #[test]
-    fn malformed_intents_are_refused() {
-        assert!(Intent::decode(&[0.2; 4]).is_none());
-        assert!(Intent::decode(&[0.2, 0.2, 0.2, 0.2, 0.2, 3.0]).is_none());
-        assert!(Intent::decode(&[0.2, 0.2, 0.2, f32::NAN, 0.2]).is_none());
-        assert!(Intent::decode(&[0.2, 0.2, 0.2, 0.2, 0.2, 3.5, 1.0]).is_none());
-        assert!(Intent::decode(&[0.2, 0.2, 0.2, 0.2, 0.2, 3.0, 40.0]).is_none());
+    fn malformed_claims_are_refused() {
+        assert!(Claims::decode(&[0.2; 4]).is_none());
+        assert!(Claims::decode(&[0.2, 0.2, 0.2, 0.2, 0.2, 3.0]).is_none());
+        assert!(Claims::decode(&[0.2, 0.2, 0.2, f32::NAN, 0.2]).is_none());
+        assert!(Claims::decode(&[0.2, 0.2, 0.2, 0.2, 0.2, 3.5, 1.0]).is_none());
+        assert!(Claims::decode(&[0.2, 0.2, 0.2, 0.2, 0.2, 3.0, 40.0]).is_none());
         let unsorted = [0.2, 0.2, 0.2, 0.2, 0.2, 5.0, 1.0, 3.0, 1.0];
-        assert!(Intent::decode(&unsorted).is_none());
-        assert!(Intent::decode(&[0.2; 5]).is_some());
+        assert!(Claims::decode(&unsorted).is_none());
+        assert!(Claims::decode(&[0.2; 5]).is_some());
     }
 
     #[test]

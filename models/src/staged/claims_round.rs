@@ -1,53 +1,50 @@
-//! The intent round's share of a robot's inference ([`crate::intent`]): the intent message
-//! after the head, and the correction of the provisional logits by the neighbours' intents.
+//! The claims round's share of a robot's inference ([`crate::claims`]): the claims message
+//! after the head, and the correction of the provisional logits by the neighbours' claims.
 
 use super::{RobotInference, Stage, StagedError, Step, relu_into};
 use crate::ACTIONS;
-use crate::intent::{self, Intent};
+use crate::claims::{self, Claims};
 use std::sync::Arc;
 use tracking::GnnMessage;
 
 impl RobotInference {
     /// After the head: sends the provisional choice and the robot's targets, tagged
     /// `(layer, hop 1)` with `layer` the number of filters.
-    pub(super) fn send_intent(&mut self, layer: usize) -> Step {
+    pub(super) fn send_claims(&mut self, layer: usize) -> Step {
         let mut vector = Vec::with_capacity(ACTIONS + 2 * self.targets.len());
-        intent::encode(
-            &intent::probabilities(&self.logits),
+        claims::encode(
+            &claims::probabilities(&self.logits),
             &self.targets,
             &mut vector,
         );
-        self.stage = Stage::Intent;
+        self.stage = Stage::Claims;
         Step::Send(self.message(layer, 1, vector))
     }
 
-    /// The intent round's end: the neighbours' intents (and the robot's own targets) give the
-    /// intent head's signals, whose output corrects the provisional logits.
-    pub(super) fn absorb_intents(
-        &mut self,
-        neighbours: &[GnnMessage],
-    ) -> Result<Step, StagedError> {
+    /// The claims round's end: the neighbours' claims (and the robot's own targets) give the
+    /// claims head's signals, whose output corrects the provisional logits.
+    pub(super) fn absorb_claims(&mut self, neighbours: &[GnnMessage]) -> Result<Step, StagedError> {
         let model = Arc::clone(&self.model);
         let layer = model.config.filters.len();
-        let mut intents = Vec::with_capacity(neighbours.len());
+        let mut heard = Vec::with_capacity(neighbours.len());
         for n in neighbours {
             self.check(n, layer, 1, None)?;
-            let intent =
-                Intent::decode(&n.vector).ok_or(StagedError::MalformedIntent { id: n.sender })?;
-            intents.push((n.sender, intent));
+            let claims =
+                Claims::decode(&n.vector).ok_or(StagedError::MalformedClaims { id: n.sender })?;
+            heard.push((n.sender, claims));
         }
         self.sort_senders(neighbours)?;
-        let signals = intent::signals(
+        let signals = claims::signals(
             self.robot,
             &self.logits,
             &self.targets,
-            self.order.iter().map(|&i| intents[i]),
+            self.order.iter().map(|&i| heard[i]),
         );
         let head = model
             .weights
-            .intent
+            .claims
             .as_ref()
-            .expect("an intent stage has an intent head");
+            .expect("a claims stage has a claims head");
         let width = model.config.head_input();
         self.z[..width].copy_from_slice(&self.x[..width]);
         self.z[width..width + signals.len()].copy_from_slice(&signals);
