@@ -61,9 +61,12 @@ pub fn open_existing_gnn_inbox(
     })
 }
 
-/// Values a publisher on a GNN inbox has room for at first: the widest message of the
-/// shipped networks.
-pub const GNN_INITIAL_VECTOR: usize = 64;
+/// Values a publisher on a GNN inbox has room for at first: the shipped networks' widest
+/// message, a claims message (5 values and 2 per target its sender sees: 83 for the 39
+/// targets seen at most over 4,000 readings of the `paper` preset), with room to spare. A
+/// narrower start would open every link's publisher again, wider, at the first claims
+/// message past it.
+pub const GNN_INITIAL_VECTOR: usize = 128;
 
 fn what(robot: RobotId, run: &RunName) -> String {
     format!("open the gnn inbox of robot {robot} of run `{run}`")

@@ -20,7 +20,7 @@ fn gnn_over_two_hosts_equals_the_batched_forward() {
 }
 
 /// The wire follows the network: a bundle whose second layer's exchange sends 300 values
-/// (past the 64 a publisher first has room for, and past the 128 the wire used to cap), and
+/// (past the 128 a publisher first has room for, which the wire also used to cap), and
 /// whose claims round sends as many values as a robot sees targets, runs over iceoryx2
 /// within a host and zenoh between them, and the invariant holds.
 #[test]
