@@ -180,13 +180,13 @@ pub enum Trials {
     Episodes { episodes: usize, steps: u64 },
 }
 
-/// The planners compared by default: the optimum joins when every team is small enough for
-/// it.
+/// The planners compared by default, the paper's: the optimum joins when every team is
+/// small enough for it (`polished` only when asked for).
 pub fn default_planners(robots: &[usize]) -> Vec<PolicyKind> {
     let small = robots.iter().all(|&n| n <= 10);
     PLANNERS
         .into_iter()
-        .filter(|&p| small || p != PolicyKind::Optimum)
+        .filter(|&p| p != PolicyKind::Polished && (small || p != PolicyKind::Optimum))
         .collect()
 }
 

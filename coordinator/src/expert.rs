@@ -3,7 +3,8 @@
 //! Data sets and DAgger store greedy's labels (the paper's expert). Training can learn
 //! instead from greedy's choices improved by local search ([`tracking::planner::polish`]):
 //! a joint choice no robot alone can improve, which covers at least as much as greedy's.
-//! Scores stay against greedy either way, so ratios compare across experts.
+//! Coverage ratios stay against greedy either way, so they compare across experts; accuracy
+//! is against the labels learned.
 
 use serde::Serialize;
 use tracking::{CoverageTable, Primitive, planner};

@@ -177,8 +177,8 @@ fn part(
     part
 }
 
-/// Accuracy against the expert and coverage ratio to the expert of `gnn` on `split` (which
-/// must hold its tables).
+/// Accuracy against the labels learned and coverage ratio to greedy's of `gnn` on `split`
+/// (which must hold its tables).
 pub(crate) fn score(gnn: &Gnn, split: &Split, device: &Device) -> (f64, f64) {
     let ids: Vec<usize> = (0..split.len()).collect();
     let (mut correct, mut covered, mut expert) = (0usize, 0usize, 0usize);

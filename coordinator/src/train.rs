@@ -1,4 +1,4 @@
-//! Imitation training: the GNN learns the greedy expert's choices with burn.
+//! Imitation training: the GNN learns the expert's choices ([`crate::expert`]) with burn.
 //!
 //! Adam with cosine annealing of the learning rate over all steps, cross-entropy over every
 //! robot of every team in a batch. After each epoch the network is scored on validation

@@ -22,7 +22,8 @@ pub struct GnnConfig {
     pub gso: GsoRule,
     /// Hidden width of the claims head, when the network has the claims round
     /// ([`crate::claims`]): one more exchange, in which robots send what they mean to take.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Read as `intent` too, its name in bundles saved before 2026-12-25.
+    #[serde(default, skip_serializing_if = "Option::is_none", alias = "intent")]
     pub claims: Option<usize>,
 }
 

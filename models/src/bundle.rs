@@ -273,7 +273,7 @@ impl Bundle {
                 .chunks_exact(4)
                 .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
                 .collect();
-            named.push((name, view.shape().to_vec(), values));
+            named.push((current_name(name), view.shape().to_vec(), values));
         }
         let weights = Weights::from_tensors(
             &manifest.architecture,
@@ -335,5 +335,15 @@ impl<'a> Reader<'a> {
     fn array<const N: usize>(&mut self, section: &'static str) -> Result<[u8; N], BundleError> {
         let slice = self.take(section, N as u64)?;
         Ok(slice.try_into().expect("took N bytes"))
+    }
+}
+
+/// A tensor's name as this version calls it: bundles saved before the claims round was
+/// renamed (2026-12-25) name its layers `intent.*`; they load unchanged, and save as
+/// `claims.*`.
+fn current_name(name: String) -> String {
+    match name.strip_prefix("intent.") {
+        Some(rest) => format!("claims.{rest}"),
+        None => name,
     }
 }

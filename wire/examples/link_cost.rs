@@ -14,8 +14,8 @@ use iceoryx2::port::publisher::Publisher;
 use std::error::Error;
 use std::time::{Duration, Instant};
 use wire::{
-    Ipc, RadioWaker, RadioWakes, RunName, WireGnnHeader, cleanup_run, open_existing_gnn_inbox,
-    open_gnn_inbox, quiet_iceoryx_log, wait_readable,
+    GNN_INITIAL_VECTOR, Ipc, RadioWaker, RadioWakes, RunName, WireGnnHeader, cleanup_run,
+    open_existing_gnn_inbox, open_gnn_inbox, quiet_iceoryx_log, wait_readable,
 };
 
 type Link = (RadioWaker, Publisher<Ipc, [f32], WireGnnHeader>);
@@ -129,7 +129,7 @@ fn outbox(run: &RunName, links: u32) -> Result<(), Box<dyn Error>> {
         let service = builder(&owner, i)?.create()?;
         let publisher = service
             .publisher_builder()
-            .initial_max_slice_len(64)
+            .initial_max_slice_len(GNN_INITIAL_VECTOR)
             .create()?;
         publishers.push((service, publisher));
     }
@@ -196,7 +196,10 @@ fn open_link(
     })?
     .ok_or("no inbox")?;
     let publisher = timed(&mut parts.publisher, || {
-        inbox.publisher_builder().initial_max_slice_len(64).create()
+        inbox
+            .publisher_builder()
+            .initial_max_slice_len(GNN_INITIAL_VECTOR)
+            .create()
     })?;
     Ok((waker, publisher))
 }

@@ -107,7 +107,7 @@ pub enum Command {
         #[arg(long, value_name = "WIDTH", value_parser = clap::value_parser!(u32).range(1..=4096))]
         claims: Option<u32>,
         /// Learn greedy's labels, or greedy's improved by local search (`polished`: every
-        /// robot in turn to its best move with the others held); scores stay against greedy.
+        /// robot in turn to its best move with the others held); coverage ratios stay against greedy.
         #[arg(long, value_enum, default_value_t = Expert::Greedy)]
         expert: Expert,
     },

@@ -236,3 +236,30 @@ fn manifest_names_rules_and_sets_in_plain_words() {
     assert!(json.contains(r#""taps":2"#), "{json}");
     let _: Weights = sample().weights().clone();
 }
+
+/// `bytes` with every `from` replaced by `to`, which must be as long (so that offsets hold).
+fn renamed(bytes: &[u8], from: &[u8], to: &[u8]) -> Vec<u8> {
+    assert_eq!(from.len(), to.len());
+    let mut out = bytes.to_vec();
+    let mut at = 0;
+    while let Some(i) = out[at..].windows(from.len()).position(|w| w == from) {
+        out[at + i..at + i + to.len()].copy_from_slice(to);
+        at += i + to.len();
+    }
+    out
+}
+
+#[test]
+fn a_bundle_saved_before_the_claims_rename_loads_as_today() {
+    let (manifest, tensors) = parts(models::DEFAULT_BUNDLE);
+    // The shipped default as it was saved before 2026-12-25: `intent` in the manifest, and
+    // in the names of the safetensors header (the first 8 bytes give its length).
+    let manifest = renamed(&manifest, b"\"claims\":", b"\"intent\":");
+    let header = 8 + u64::from_le_bytes(tensors[..8].try_into().unwrap()) as usize;
+    let mut old_tensors = renamed(&tensors[..header], b"\"claims.", b"\"intent.");
+    old_tensors.extend_from_slice(&tensors[header..]);
+    assert_ne!(old_tensors, tensors);
+    let old = Bundle::from_bytes(&assemble(&manifest, &old_tensors)).unwrap();
+    assert_eq!(old.manifest().architecture.claims, Some(32));
+    assert_eq!(old.weights(), models::default_bundle().weights());
+}

@@ -20,8 +20,9 @@ pub fn polished(table: &CoverageTable) -> Vec<Primitive> {
 }
 
 /// Improves `actions` in place until no robot alone can add a target; returns how many
-/// switches it made. Robots are visited in id order, and a robot takes the lowest
-/// primitive of largest gain, so the result is a function of the input.
+/// switches it made. Robots are visited in id order, and a robot switches only for a
+/// strictly larger gain, to the lowest such primitive of largest gain, so the result is a
+/// function of the input.
 pub fn polish(table: &CoverageTable, actions: &mut [Primitive]) -> usize {
     debug_assert_eq!(actions.len(), table.robots());
     let mut cover = CoverCounts::new(table.target_bound());

@@ -109,7 +109,9 @@ fn solve_prints_planner_actions_covered_and_seconds() {
     let dir = tmp.path();
     let file = write(dir, "good.json", GOOD);
     let mut covered = std::collections::HashMap::new();
-    for planner in ["optimum", "greedy", "decent", "myopic", "random"] {
+    for planner in [
+        "optimum", "greedy", "polished", "decent", "myopic", "random",
+    ] {
         let started = std::time::Instant::now();
         let out = world_sim(&[
             "solve",
@@ -146,7 +148,8 @@ fn solve_prints_planner_actions_covered_and_seconds() {
             );
         }
     }
-    assert!(covered["optimum"] >= covered["greedy"]);
+    assert!(covered["optimum"] >= covered["polished"]);
+    assert!(covered["polished"] >= covered["greedy"]);
     assert!(covered["greedy"] >= covered["random"]);
 }
 
