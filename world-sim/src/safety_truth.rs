@@ -39,15 +39,7 @@ impl World {
                 to: geometry.destination(from, p),
             })
             .collect();
-        let mut closest: Option<f64> = None;
-        let mut too_close = 0;
-        for (i, a) in paths.iter().enumerate() {
-            for &b in &paths[i + 1..] {
-                let d = a.closest(b);
-                closest = Some(closest.map_or(d, |c| c.min(d)));
-                too_close += u32::from(!a.clear_of(b, self.safety.min_separation));
-            }
-        }
+        let (closest, too_close) = closest_and_too_close(&paths, self.safety.min_separation);
         SafetyTruth {
             closest_robots: closest.map(|d| d as f32),
             too_close,
@@ -56,10 +48,45 @@ impl World {
     }
 }
 
+/// The smallest distance between two of `paths` flown together, and how many pairs come
+/// closer than `min_separation`: every pair's answer, without looking at every pair. Two
+/// paths are at least as far apart as the gap between their x extents, so a sweep over
+/// the paths by their leftmost x stops at the first one too far right to beat the closest
+/// pair so far or to come within the separation (a team spread over its area meets O(N)
+/// pairs a step instead of N²/2).
+fn closest_and_too_close(paths: &[Path], min_separation: u32) -> (Option<f64>, u32) {
+    let extent = |p: &Path| (p.from.x.min(p.to.x), p.from.x.max(p.to.x));
+    let mut order: Vec<(i32, i32, Path)> = paths
+        .iter()
+        .map(|p| {
+            let (left, right) = extent(p);
+            (left, right, *p)
+        })
+        .collect();
+    order.sort_unstable_by_key(|&(left, ..)| left);
+    let mut closest: Option<f64> = None;
+    let mut too_close = 0;
+    for (i, &(_, right, a)) in order.iter().enumerate() {
+        for &(left, _, b) in &order[i + 1..] {
+            let gap = f64::from(left - right);
+            let reach = closest.map_or(f64::INFINITY, |c| c.max(f64::from(min_separation)));
+            if gap > reach {
+                break;
+            }
+            let d = a.closest(b);
+            closest = Some(closest.map_or(d, |c| c.min(d)));
+            too_close += u32::from(!a.clear_of(b, min_separation));
+        }
+    }
+    (closest, too_close)
+}
+
 #[cfg(test)]
 mod tests {
+    use super::closest_and_too_close;
     use crate::scenario::Scenario;
     use crate::world::World;
+    use tracking::safety::separation::Path;
     use tracking::{Cell, Geometry, Grid, Primitive};
 
     #[test]
@@ -86,5 +113,41 @@ mod tests {
         let world = World::from_positions(&scenario, geometry, crossing, Vec::new());
         let truth = world.safety_truth(&[Primitive::Right, Primitive::Down]);
         assert_eq!((truth.too_close, truth.closest_robots), (1, Some(0.0)));
+    }
+
+    #[test]
+    fn the_sweep_gives_what_every_pair_gives() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for trial in 0..300 {
+            let n = rng.random_range(0..40);
+            let side = rng.random_range(5..200);
+            let paths: Vec<Path> = (0..n)
+                .map(|_| {
+                    let from = Cell::new(rng.random_range(0..side), rng.random_range(0..side));
+                    let (dx, dy) =
+                        [(0, 0), (20, 0), (-20, 0), (0, 20), (0, -20)][rng.random_range(0..5)];
+                    Path {
+                        from,
+                        to: Cell::new(from.x + dx, from.y + dy),
+                    }
+                })
+                .collect();
+            let separation = rng.random_range(0..6);
+            let mut closest: Option<f64> = None;
+            let mut too_close = 0;
+            for (i, a) in paths.iter().enumerate() {
+                for &b in &paths[i + 1..] {
+                    let d = a.closest(b);
+                    closest = Some(closest.map_or(d, |c| c.min(d)));
+                    too_close += u32::from(!a.clear_of(b, separation));
+                }
+            }
+            assert_eq!(
+                closest_and_too_close(&paths, separation),
+                (closest, too_close),
+                "trial {trial}"
+            );
+        }
     }
 }
