@@ -55,13 +55,10 @@ impl World {
 /// pair so far or to come within the separation (a team spread over its area meets O(N)
 /// pairs a step instead of N²/2).
 fn closest_and_too_close(paths: &[Path], min_separation: u32) -> (Option<f64>, u32) {
-    let extent = |p: &Path| (p.from.x.min(p.to.x), p.from.x.max(p.to.x));
+    // Each path with its x extent, `(left, right, path)`.
     let mut order: Vec<(i32, i32, Path)> = paths
         .iter()
-        .map(|p| {
-            let (left, right) = extent(p);
-            (left, right, *p)
-        })
+        .map(|p| (p.from.x.min(p.to.x), p.from.x.max(p.to.x), *p))
         .collect();
     order.sort_unstable_by_key(|&(left, ..)| left);
     let mut closest: Option<f64> = None;
