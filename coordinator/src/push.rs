@@ -18,9 +18,9 @@ use std::time::{Duration, Instant};
 use tracking::ActionReport;
 pub use tracking::rollout::PushOutcome;
 use tracking::rollout::{PushedWeights, holding, next_version, push_outcome};
-use wire::zenoh::{Mailbox, action_key, encode_weights, weights_key};
+use wire::zenoh::{Mailbox, action_key, encode_slice, weights_key};
 use wire::{
-    COORDINATOR_NODE, Ipc, Message, RunName, Topic, WireAction, WireError, encode_weights_header,
+    COORDINATOR_NODE, Ipc, Message, RunName, SliceMessage, Topic, WireAction, WireError,
     open_topic, open_weights, run_is_active,
 };
 use zenoh::Wait;
@@ -227,12 +227,9 @@ pub fn push(push: &Push<'_>) -> Result<PushOutcome, PushError> {
     };
     pushed.signature = key.map(|k| k.sign(&pushed.signed_message()));
     let version = pushed.version;
-    let publisher = wire::publish_weights(
-        &open_weights(&node, run)?,
-        encode_weights_header(&pushed, run.id()),
-        bytes,
-    )?;
-    let network_payload = network.map(|_| encode_weights(&pushed, run.id()));
+    let (header, _) = pushed.to_parts(run.id());
+    let publisher = wire::publish_weights(&open_weights(&node, run)?, header, bytes)?;
+    let network_payload = network.map(|_| encode_slice(&pushed, run.id()));
     let network_publisher = match (network, &network_payload) {
         (Some(session), Some(payload)) => Some(put_weights(session, run, payload.clone())?),
         _ => None,

@@ -45,6 +45,7 @@ mod payload;
 mod radio_wake;
 pub mod ros2;
 mod service;
+mod slice_port;
 mod team_bundle;
 mod topic;
 mod wake;
@@ -56,10 +57,7 @@ pub use cleanup::{
     services, tidy_domain,
 };
 pub use clock::monotonic_ns;
-pub use convert::{
-    Discarded, Message, decode_vector, decode_weights, detections_payload, encode_gnn,
-    encode_intent, encode_weights_header,
-};
+pub use convert::{Discarded, Message, SliceMessage, decode_vector, detections_payload};
 pub use error::{WireError, iceoryx, zenoh as zenoh_error};
 pub use fields::{Capped, Fields, Pad, Reader, Writer};
 pub use gnn_inbox::{GNN_INITIAL_VECTOR, GnnInbox, open_existing_gnn_inbox, open_gnn_inbox};
@@ -70,6 +68,7 @@ pub use service::{
     COORDINATOR_NODE, Ipc, PubSub, RECORDER_NODE, RunName, SIM_NODE, quiet_iceoryx_log,
     robot_node_name,
 };
+pub use slice_port::{SlicePublisher, send_parts, send_slice};
 pub use team_bundle::TeamBundle;
 pub use topic::{
     EventLimits, EventService, PubSubLimits, Topic, Wake, open_existing_topic, open_existing_wake,

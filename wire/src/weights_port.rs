@@ -2,11 +2,12 @@
 //! world-sim's copy for late joiners both do.
 
 use crate::service::RunName;
+use crate::slice_port::{SlicePublisher, send_parts};
 use crate::topic::{TopicKind, with_limits};
 use crate::{Ipc, WireError, WireWeightsHeader, iceoryx};
 use iceoryx2::node::Node;
-use iceoryx2::port::publisher::Publisher;
 use iceoryx2::service::port_factory::publish_subscribe;
+use tracking::rollout::PushedWeights;
 
 /// The opened weights service: bundle bytes with a [`WireWeightsHeader`].
 pub type WeightsService = publish_subscribe::PortFactory<Ipc, [u8], WireWeightsHeader>;
@@ -24,7 +25,7 @@ pub fn open_weights(node: &Node<Ipc>, run: &RunName) -> Result<WeightsService, W
 }
 
 /// A publisher of weights bundles.
-pub type WeightsPublisher = Publisher<Ipc, [u8], WireWeightsHeader>;
+pub type WeightsPublisher = SlicePublisher<PushedWeights>;
 
 /// Sends `bytes` under `header` on `service` from a new publisher, which is returned: while
 /// it lives, subscribers that connect later receive the bundle from its history.
@@ -38,13 +39,6 @@ pub fn publish_weights(
         .initial_max_slice_len(bytes.len().max(1))
         .create()
         .map_err(|e| iceoryx("create a weights publisher", e))?;
-    let mut sample = publisher
-        .loan_slice_uninit(bytes.len())
-        .map_err(|e| iceoryx("loan a weights sample", e))?;
-    *sample.user_header_mut() = header;
-    sample
-        .write_from_slice(bytes)
-        .send()
-        .map_err(|e| iceoryx("send the weights", e))?;
+    send_parts(&publisher, header, bytes)?;
     Ok(publisher)
 }

@@ -3,7 +3,8 @@
 //! it for the episode, and rings the neighbour's [`RadioWakes`] after a message if the
 //! neighbour has looked at its inboxes since it was last rung; a GNN
 //! publisher is opened again, wider, the first time the network sends a wider vector.
-//! Intents travel in the GNN inbox (`wire::encode_intent`), on the same links.
+//! Intents travel in the GNN inbox (`wire::SliceMessage` for `tracking::IntentMessage`), on
+//! the same links.
 //!
 //! Opening a link costs 0.2-1 ms of CPU (iceoryx2 reads the service's static config,
 //! writes a service tag and port files, creates a data segment): more than a step's
@@ -26,8 +27,8 @@ use tracking::CoverageMessage;
 use tracking::{MessageKind, MessagesSent, NeighbourMessage, RobotId};
 use wire::{
     GNN_INITIAL_VECTOR, Ipc, Message, RadioWaker, RadioWakes, RunName, Topic, WireCoverage,
-    WireError, WireGnnHeader, decode_vector, encode_gnn, encode_intent, iceoryx,
-    open_existing_gnn_inbox, open_existing_topic, open_gnn_inbox, open_topic,
+    WireGnnHeader, decode_vector, iceoryx, open_existing_gnn_inbox, open_existing_topic,
+    open_gnn_inbox, open_topic, send_slice,
 };
 
 /// How often [`IpcRadio::open_links`] looks again for inboxes that do not exist yet.
@@ -256,23 +257,6 @@ impl Inbox for IpcRadio {
     }
 }
 
-/// Sends `header` and `vector` on `publisher`, the vector as the sample's slice.
-fn send_vector(
-    publisher: &Publisher<Ipc, [f32], WireGnnHeader>,
-    header: WireGnnHeader,
-    vector: &[f32],
-) -> Result<(), WireError> {
-    let mut sample = publisher
-        .loan_slice_uninit(vector.len())
-        .map_err(|e| iceoryx("loan a gnn sample", e))?;
-    *sample.user_header_mut() = header;
-    sample
-        .write_from_slice(vector)
-        .send()
-        .map(drop)
-        .map_err(|e| iceoryx("send a gnn message", e))
-}
-
 fn receive_error(e: iceoryx2::port::ReceiveError) -> RadioError {
     RadioError::Transport(iceoryx("receive a neighbour message", e))
 }
@@ -306,14 +290,10 @@ impl Radio for IpcRadio {
                         .map(drop)
                         .map_err(|e| iceoryx("send a coverage message", e))
                 }),
-                NeighbourMessage::Gnn(m) => link
-                    .gnn
-                    .as_ref()
-                    .map(|p| send_vector(&p.port, encode_gnn(m, run), &m.vector)),
-                NeighbourMessage::Intent(m) => link.gnn.as_ref().map(|p| {
-                    let (header, vector) = encode_intent(m, run);
-                    send_vector(&p.port, header, &vector)
-                }),
+                NeighbourMessage::Gnn(m) => link.gnn.as_ref().map(|p| send_slice(&p.port, m, run)),
+                NeighbourMessage::Intent(m) => {
+                    link.gnn.as_ref().map(|p| send_slice(&p.port, m, run))
+                }
             };
             if let Some(Err(e)) = sent {
                 tracing::warn!(neighbour = j, "send failed: {e}");

@@ -5,7 +5,7 @@ use crate::weights::{PushedWeights, WeightsInbox, WeightsInboxError};
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::PortFactory;
 use std::time::{Duration, Instant};
-use wire::{Ipc, RunName, WeightsService, WireWeightsHeader, decode_weights, open_weights};
+use wire::{Ipc, RunName, SliceMessage, WeightsService, WireWeightsHeader, open_weights};
 
 /// How long a joining robot waits for a bundle that a publisher holds: the holder (world-sim
 /// or the launcher) connects new subscribers, and so hands them its bundle, every few
@@ -45,7 +45,7 @@ impl WeightsInbox for IpcWeights {
             .receive()
             .map_err(|e| wire::iceoryx("receive weights", e))?
         {
-            match decode_weights(sample.user_header(), sample.payload(), self.run_id) {
+            match PushedWeights::from_parts(sample.user_header(), sample.payload(), self.run_id) {
                 Ok(pushed) => newest = Some(pushed),
                 Err(why) => tracing::warn!("weights sample ignored: {why}"),
             }

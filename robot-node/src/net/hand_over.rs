@@ -13,7 +13,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use tracking::RobotId;
 use wire::RunName;
-use wire::zenoh::{decode_weights, encode_weights, team_weights_key, team_weights_query};
+use wire::zenoh::{decode_slice, encode_slice, team_weights_key, team_weights_query};
 use zenoh::Wait;
 use zenoh::bytes::ZBytes;
 use zenoh::query::{ConsolidationMode, QueryTarget, Queryable};
@@ -86,7 +86,7 @@ impl WeightsInbox for HandOver {
     fn adopted(&mut self, team: &PushedWeights) {
         self.inner.adopted(team);
         if let Ok(mut held) = self.team.lock() {
-            *held = Some(ZBytes::from(encode_weights(team, self.run_id)));
+            *held = Some(ZBytes::from(encode_slice(team, self.run_id)));
         }
         if let Err(e) = self.declare() {
             tracing::warn!(
@@ -118,7 +118,7 @@ pub fn ask_team(session: &zenoh::Session, run: &RunName) -> Option<PushedWeights
         let Ok(sample) = reply.result() else {
             continue;
         };
-        match decode_weights(&sample.payload().to_bytes(), run.id()) {
+        match decode_slice::<PushedWeights>(&sample.payload().to_bytes(), run.id()) {
             Ok(pushed) if newest.as_ref().is_none_or(|n| pushed.version > n.version) => {
                 newest = Some(pushed);
             }

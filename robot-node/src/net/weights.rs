@@ -5,7 +5,7 @@
 use super::hand_over::ask_team;
 use crate::weights::{PushedWeights, WeightsInbox, WeightsInboxError};
 use wire::RunName;
-use wire::zenoh::{Mailbox, decode_weights, weights_key};
+use wire::zenoh::{Mailbox, decode_slice, weights_key};
 
 /// Bundles queued at most; only the newest is offered.
 const QUEUE: usize = 2;
@@ -41,7 +41,7 @@ impl WeightsInbox for ZenohWeights {
         self.mailbox.take(&mut arrived);
         let mut newest = self.joined_on.take();
         for bytes in arrived {
-            match decode_weights(&bytes.to_bytes(), self.run_id) {
+            match decode_slice::<PushedWeights>(&bytes.to_bytes(), self.run_id) {
                 Ok(pushed) => newest = Some(pushed),
                 Err(why) => tracing::warn!("weights ignored: {why}"),
             }

@@ -4,8 +4,9 @@
 //! move's four coordinates (from x, y, then to x, y): it needs no inbox of its own, and on
 //! the links a GNN team's exchange has opened already.
 
-use super::{Discarded, Message, same_run};
+use super::{Discarded, Message, SliceMessage, same_run};
 use crate::payload::{MAX_SENSED_TARGETS, WireCoverage, WireCoverageEntry, WireGnnHeader};
+use std::borrow::Cow;
 use tracking::observation::Repair;
 use tracking::observation::validate::PRIMITIVE_BITS;
 use tracking::{Cell, CoverageMessage, GnnMessage, IntentMessage, NeighbourMessage, Tag};
@@ -52,76 +53,106 @@ impl Message for CoverageMessage {
     }
 }
 
-/// The header of `m` in run `run`. Its vector travels as the sample's payload, as long as
-/// the network's layer is wide: the wire does not cap it.
-pub fn encode_gnn(m: &GnnMessage, run: u64) -> WireGnnHeader {
-    WireGnnHeader {
-        run,
-        step: m.step,
-        layer: m.layer,
-        hop: m.hop,
-        sender: m.sender,
-        degree: m.degree,
+/// A GNN exchange's vector is the sample's slice, as long as the network's layer is wide:
+/// the wire does not cap it.
+impl SliceMessage for GnnMessage {
+    type Header = WireGnnHeader;
+    type Value = f32;
+
+    fn to_parts(&self, run: u64) -> (WireGnnHeader, Cow<'_, [f32]>) {
+        let header = header(run, self.tag(), self.sender, self.degree);
+        (header, Cow::Borrowed(&self.vector))
+    }
+
+    fn from_parts(header: &WireGnnHeader, vector: &[f32], run: u64) -> Result<Self, Discarded> {
+        finite(header, vector, run)?;
+        if header.layer == Tag::INTENT_LAYER {
+            return Err(Discarded::Malformed(format!(
+                "robot {}'s exchange at step {} is on the intents' layer",
+                header.sender, header.step
+            )));
+        }
+        Ok(GnnMessage {
+            step: header.step,
+            layer: header.layer,
+            hop: header.hop,
+            sender: header.sender,
+            degree: header.degree,
+            vector: vector.to_vec(),
+        })
     }
 }
 
-/// The header and vector of intent `m` in run `run`.
-pub fn encode_intent(m: &IntentMessage, run: u64) -> (WireGnnHeader, [f32; 4]) {
-    let header = WireGnnHeader {
-        run,
-        step: m.step,
-        layer: Tag::INTENT_LAYER,
-        hop: 0,
-        sender: m.sender,
-        degree: 0,
-    };
-    // Cells are far inside f32's exact integers (2^24).
-    let (from, to) = (m.from, m.endpoint);
-    (header, [from.x, from.y, to.x, to.y].map(|v| v as f32))
+/// An intent's vector is its move: from x, y, then to x, y.
+impl SliceMessage for IntentMessage {
+    type Header = WireGnnHeader;
+    type Value = f32;
+
+    fn to_parts(&self, run: u64) -> (WireGnnHeader, Cow<'_, [f32]>) {
+        let header = header(run, Tag::intent(self.step), self.sender, 0);
+        // Cells are far inside f32's exact integers (2^24).
+        let (from, to) = (self.from, self.endpoint);
+        let vector = [from.x, from.y, to.x, to.y].map(|v| v as f32);
+        (header, Cow::Owned(vector.to_vec()))
+    }
+
+    /// A vector that is not two cells is malformed.
+    fn from_parts(header: &WireGnnHeader, vector: &[f32], run: u64) -> Result<Self, Discarded> {
+        finite(header, vector, run)?;
+        let coordinate =
+            |v: f32| (v.fract() == 0.0 && v.abs() <= (1 << 24) as f32).then_some(v as i32);
+        let cells: Option<Vec<i32>> = vector.iter().map(|&v| coordinate(v)).collect();
+        match (header.layer, cells.as_deref()) {
+            (Tag::INTENT_LAYER, Some(&[fx, fy, x, y])) => Ok(IntentMessage {
+                step: header.step,
+                sender: header.sender,
+                from: Cell::new(fx, fy),
+                endpoint: Cell::new(x, y),
+            }),
+            _ => Err(Discarded::Malformed(format!(
+                "robot {}'s intent at step {} is not two cells on the intents' layer: {vector:?}",
+                header.sender, header.step
+            ))),
+        }
+    }
 }
 
-/// Reads the message of run `run` in a sample's header and vector: a GNN exchange, or an
-/// intent. A vector with a non-finite value is discarded, as is an intent whose vector is
-/// not two cells.
+/// The header of a vector message of run `run`.
+fn header(run: u64, tag: Tag, sender: u32, degree: u32) -> WireGnnHeader {
+    WireGnnHeader {
+        run,
+        step: tag.step,
+        layer: tag.layer,
+        hop: tag.hop,
+        sender,
+        degree,
+    }
+}
+
+/// Checks that a vector of run `run` is finite.
+fn finite(header: &WireGnnHeader, vector: &[f32], run: u64) -> Result<(), Discarded> {
+    same_run(run, header.run)?;
+    if vector.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(Discarded::NonFiniteVector {
+            sender: header.sender,
+            step: header.step,
+        })
+    }
+}
+
+/// Reads what a robot's GNN inbox carries, by the header's layer: a GNN exchange, or an
+/// intent.
 pub fn decode_vector(
     header: &WireGnnHeader,
     vector: &[f32],
     run: u64,
 ) -> Result<NeighbourMessage, Discarded> {
-    same_run(run, header.run)?;
-    if vector.iter().any(|v| !v.is_finite()) {
-        return Err(Discarded::NonFiniteVector {
-            sender: header.sender,
-            step: header.step,
-        });
-    }
-    if header.layer != Tag::INTENT_LAYER {
-        return Ok(NeighbourMessage::Gnn(gnn_of(header, vector)));
-    }
-    let coordinate = |v: f32| (v.fract() == 0.0 && v.abs() <= (1 << 24) as f32).then_some(v as i32);
-    let cells: Option<Vec<i32>> = vector.iter().map(|&v| coordinate(v)).collect();
-    match cells.as_deref() {
-        Some(&[fx, fy, x, y]) => Ok(NeighbourMessage::Intent(IntentMessage {
-            step: header.step,
-            sender: header.sender,
-            from: Cell::new(fx, fy),
-            endpoint: Cell::new(x, y),
-        })),
-        _ => Err(Discarded::Malformed(format!(
-            "robot {}'s intent at step {} is not two cells: {vector:?}",
-            header.sender, header.step
-        ))),
-    }
-}
-
-fn gnn_of(header: &WireGnnHeader, vector: &[f32]) -> GnnMessage {
-    GnnMessage {
-        step: header.step,
-        layer: header.layer,
-        hop: header.hop,
-        sender: header.sender,
-        degree: header.degree,
-        vector: vector.to_vec(),
+    if header.layer == Tag::INTENT_LAYER {
+        IntentMessage::from_parts(header, vector, run).map(NeighbourMessage::Intent)
+    } else {
+        GnnMessage::from_parts(header, vector, run).map(NeighbourMessage::Gnn)
     }
 }
 
@@ -139,7 +170,7 @@ mod tests {
             degree: 2,
             vector: vec![0.5, -1.0, 2.0],
         };
-        let header = encode_gnn(&gnn, 9);
+        let (header, _) = gnn.to_parts(9);
         let back = decode_vector(&header, &gnn.vector, 9).unwrap();
         assert_eq!(back, NeighbourMessage::Gnn(gnn.clone()));
         assert!(matches!(
@@ -155,7 +186,7 @@ mod tests {
             vector: (0..1000).map(|v| v as f32).collect(),
             ..gnn
         };
-        let header = encode_gnn(&wide, 9);
+        let (header, _) = wide.to_parts(9);
         let back = decode_vector(&header, &wide.vector, 9).unwrap();
         assert_eq!(back, NeighbourMessage::Gnn(wide));
 
@@ -178,9 +209,13 @@ mod tests {
             from: Cell::new(16, 97),
             endpoint: Cell::new(-4, 97),
         };
-        let (header, vector) = encode_intent(&intent, 9);
+        let (header, vector) = intent.to_parts(9);
         let back = decode_vector(&header, &vector, 9).unwrap();
         assert_eq!(back, NeighbourMessage::Intent(intent));
+        assert!(matches!(
+            GnnMessage::from_parts(&header, &vector, 9),
+            Err(Discarded::Malformed(_))
+        ));
         for bad in [
             &[1.5, 2.0, 3.0, 4.0][..],
             &[1.0, 2.0],

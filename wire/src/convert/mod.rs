@@ -2,8 +2,9 @@
 //! of message is encoded and decoded, for both transports (zenoh carries a payload's fields,
 //! `crate::fields`, so what is decided here about a field holds on both).
 //!
-//! A payload is fixed-size but for a GNN vector (a slice as long as the network makes it), so
-//! encoding detections or a coverage message may clip (the nearest entries are kept, and the
+//! A payload is fixed-size ([`Message`]) but for a GNN vector and a weights bundle, a header
+//! over a slice as long as the message ([`SliceMessage`]); so encoding detections or a
+//! coverage message may clip (the nearest entries are kept, and the
 //! clipping is reported). Decoding trusts nothing: counts are clipped to the capacity, a
 //! payload of another run is [`Discarded`], and so is a neighbour vector that is not finite.
 //! What is about the observation itself (non-finite offsets, bad masks, step order) is
@@ -22,11 +23,11 @@ mod weights;
 
 pub use crate::discarded::Discarded;
 pub use detections::detections_payload;
-pub use message::{decode_vector, encode_gnn, encode_intent};
-pub use weights::{decode_weights, encode_weights_header};
+pub use message::decode_vector;
 
 use crate::fields::Fields;
 use iceoryx2::prelude::ZeroCopySend;
+use std::borrow::Cow;
 use std::fmt::Debug;
 use tracking::observation::Repair;
 
@@ -52,6 +53,28 @@ pub trait Message: Sized {
         self.to_payload(run, &mut out);
         out
     }
+}
+
+/// A message whose payload is a header over as many values as the message holds (a GNN
+/// vector, a weights bundle): on iceoryx2 the sample's user header and its slice, on zenoh
+/// the header's fields, the values' count and the values (`crate::zenoh::encode_slice`).
+/// The conversions both ways exist once, here.
+pub trait SliceMessage: Sized {
+    /// The fixed-size part.
+    type Header: Fields + Default + Copy + Debug + ZeroCopySend + 'static;
+    /// One value of the slice.
+    type Value: Fields + Default + Copy + Debug + ZeroCopySend + 'static;
+
+    /// The header of `self` in run `run`, and the values under it.
+    fn to_parts(&self, run: u64) -> (Self::Header, Cow<'_, [Self::Value]>);
+
+    /// Reads a header of run `run` and the values under it: another run's, or one whose
+    /// values are not what the header says, is [`Discarded`].
+    fn from_parts(
+        header: &Self::Header,
+        values: &[Self::Value],
+        run: u64,
+    ) -> Result<Self, Discarded>;
 }
 
 /// Checks that a payload stamped `found` belongs to run `expected`.

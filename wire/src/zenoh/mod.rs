@@ -8,13 +8,13 @@
 //!
 //! | key | bytes | from -> to |
 //! |---|---|---|
-//! | `tt/R/v7/robot/i/inbox` | [`encode_message`] | neighbours on other hosts -> robot i |
-//! | `tt/R/v7/robot/i/observation` | [`encode`] of a `tracking::Reading` | world-sim -> robot i |
-//! | `tt/R/v7/action` | [`encode`] of a `tracking::ActionReport` | robots on other hosts -> world-sim |
-//! | `tt/R/v7/control` | [`encode`] of a `tracking::Control` | world-sim -> robots on other hosts |
-//! | `tt/R/v7/weights` | [`encode_weights`] | a coordinator -> robots on other hosts |
-//! | `tt/R/v7/robot/i/team-weights` | [`encode_weights`], queried | robot i -> a robot joining late |
-//! | `tt/R/alive/<node>/v7` | liveliness token | every process, while it lives |
+//! | `tt/R/v8/robot/i/inbox` | [`encode_message`] | neighbours on other hosts -> robot i |
+//! | `tt/R/v8/robot/i/observation` | [`encode`] of a `tracking::Reading` | world-sim -> robot i |
+//! | `tt/R/v8/action` | [`encode`] of a `tracking::ActionReport` | robots on other hosts -> world-sim |
+//! | `tt/R/v8/control` | [`encode`] of a `tracking::Control` | world-sim -> robots on other hosts |
+//! | `tt/R/v8/weights` | [`encode_slice`] of a `tracking::rollout::PushedWeights` | a coordinator -> robots on other hosts |
+//! | `tt/R/v8/robot/i/team-weights` | [`encode_slice`] of a `tracking::rollout::PushedWeights`, queried | robot i -> a robot joining late |
+//! | `tt/R/alive/<node>/v8` | liveliness token | every process, while it lives |
 
 mod bytes;
 mod mailbox;
@@ -22,7 +22,7 @@ mod presence;
 mod session;
 
 pub use bytes::{
-    decode, decode_message, decode_weights, encode, encode_message, encode_weights, payload_bytes,
+    decode, decode_message, decode_slice, encode, encode_message, encode_slice, payload_bytes,
 };
 pub use mailbox::Mailbox;
 pub use presence::{Presence, announce, members};
@@ -32,7 +32,7 @@ use crate::RunName;
 use tracking::RobotId;
 
 /// The version of the bytes on zenoh; part of every key.
-pub const FORMAT_VERSION: u32 = 7;
+pub const FORMAT_VERSION: u32 = 8;
 
 /// The key prefix of run `run`.
 pub fn run_prefix(run: &RunName) -> String {
@@ -83,8 +83,8 @@ mod tests {
     fn keys_are_isolated_per_run_and_format() {
         let a = RunName::new("a").unwrap();
         let ab = RunName::new("a_b").unwrap();
-        assert_eq!(inbox_key(&a, 3), "tt/a/v7/robot/3/inbox");
-        assert_eq!(observation_key(&a, 3), "tt/a/v7/robot/3/observation");
+        assert_eq!(inbox_key(&a, 3), "tt/a/v8/robot/3/inbox");
+        assert_eq!(observation_key(&a, 3), "tt/a/v8/robot/3/observation");
         for key in [
             inbox_key(&ab, 3),
             observation_key(&ab, 3),

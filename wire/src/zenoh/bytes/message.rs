@@ -3,9 +3,8 @@
 //! [`WireGnnHeader`](crate::WireGnnHeader) followed by a length `u32` and that many `f32`:
 //! a GNN exchange or an intent, as on shared memory).
 
-use super::{decode, encode, ended, written};
-use crate::convert::{Discarded, decode_vector, encode_gnn, encode_intent};
-use crate::fields::{Fields, Reader, from_bytes};
+use super::{decode, encode, encode_slice, read_parts};
+use crate::convert::{Discarded, decode_vector};
 use crate::payload::WireGnnHeader;
 use tracking::observation::Repair;
 use tracking::{CoverageMessage, NeighbourMessage};
@@ -20,22 +19,11 @@ pub fn encode_message(message: &NeighbourMessage, run: u64) -> (Vec<u8>, Vec<Rep
             let (bytes, repairs) = encode(m, run);
             ([&[COVERAGE][..], &bytes].concat(), repairs)
         }
-        NeighbourMessage::Gnn(m) => (vector_bytes(encode_gnn(m, run), &m.vector), Vec::new()),
+        NeighbourMessage::Gnn(m) => ([&[VECTOR][..], &encode_slice(m, run)].concat(), Vec::new()),
         NeighbourMessage::Intent(m) => {
-            let (header, vector) = encode_intent(m, run);
-            (vector_bytes(header, &vector), Vec::new())
+            ([&[VECTOR][..], &encode_slice(m, run)].concat(), Vec::new())
         }
     }
-}
-
-fn vector_bytes(header: WireGnnHeader, vector: &[f32]) -> Vec<u8> {
-    let mut w = written(&VECTOR);
-    header.put(&mut w);
-    (vector.len() as u32).put(&mut w);
-    for v in vector {
-        v.put(&mut w);
-    }
-    w.0
 }
 
 /// Reads a message of run `run`; bytes that do not hold one are [`Discarded::Malformed`], a
@@ -47,17 +35,7 @@ pub fn decode_message(bytes: &[u8], run: u64) -> Result<NeighbourMessage, Discar
     match kind {
         COVERAGE => decode::<CoverageMessage>(rest, run).map(NeighbourMessage::Coverage),
         VECTOR => {
-            let mut header = WireGnnHeader::default();
-            let mut r = Reader(from_bytes(rest, &mut header)?);
-            let mut len = 0u32;
-            u32::get(&mut r, &mut len)?;
-            let mut vector = Vec::with_capacity((len as usize).min(r.0.len() / 4));
-            for _ in 0..len {
-                let mut v = 0.0f32;
-                f32::get(&mut r, &mut v)?;
-                vector.push(v);
-            }
-            ended(r.0)?;
+            let (header, vector) = read_parts::<WireGnnHeader, f32>(rest)?;
             decode_vector(&header, &vector, run)
         }
         other => Err(Discarded::Malformed(format!(

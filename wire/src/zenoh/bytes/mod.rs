@@ -9,11 +9,9 @@ mod message;
 
 pub use message::{decode_message, encode_message};
 
-use crate::convert::{Discarded, Message, decode_weights as weights_of, encode_weights_header};
-use crate::fields::{Fields, Writer, from_bytes, to_bytes};
-use crate::payload::WireWeightsHeader;
+use crate::convert::{Discarded, Message, SliceMessage};
+use crate::fields::{Fields, Reader, Writer, from_bytes, to_bytes};
 use tracking::observation::Repair;
-use tracking::rollout::PushedWeights;
 
 /// The bytes of `m` in run `run`, and what had to be clipped to fit its payload.
 pub fn encode<M: Message>(m: &M, run: u64) -> (Vec<u8>, Vec<Repair>) {
@@ -35,16 +33,45 @@ pub fn decode<M: Message>(bytes: &[u8], run: u64) -> Result<M, Discarded> {
     M::from_payload(&payload, run)
 }
 
-/// The bytes of `pushed` in run `run`: its header's fields, then the bundle.
-pub fn encode_weights(pushed: &PushedWeights, run: u64) -> Vec<u8> {
-    to_bytes(&encode_weights_header(pushed, run), &pushed.bytes)
+/// The bytes of `m` in run `run`: its header's fields, the values' count, the values.
+pub fn encode_slice<M: SliceMessage>(m: &M, run: u64) -> Vec<u8> {
+    let (header, values) = m.to_parts(run);
+    let mut w = written(&header);
+    put_values(&values, &mut w);
+    w.0
 }
 
-/// The bundle pushed to run `run`, not yet validated.
-pub fn decode_weights(bytes: &[u8], run: u64) -> Result<PushedWeights, Discarded> {
-    let mut header = WireWeightsHeader::default();
-    let bundle = from_bytes(bytes, &mut header)?;
-    weights_of(&header, bundle, run)
+/// Reads a message of run `run`.
+pub fn decode_slice<M: SliceMessage>(bytes: &[u8], run: u64) -> Result<M, Discarded> {
+    let (header, values) = read_parts::<M::Header, M::Value>(bytes)?;
+    M::from_parts(&header, &values, run)
+}
+
+fn put_values<V: Fields>(values: &[V], w: &mut Writer) {
+    (values.len() as u32).put(w);
+    for v in values {
+        v.put(w);
+    }
+}
+
+/// A slice message's header and values, and nothing after them.
+fn read_parts<H: Fields + Default, V: Fields + Default>(
+    bytes: &[u8],
+) -> Result<(H, Vec<V>), Discarded> {
+    let mut header = H::default();
+    let mut r = Reader(from_bytes(bytes, &mut header)?);
+    let mut len = 0u32;
+    u32::get(&mut r, &mut len)?;
+    // No more room than the bytes can hold: a corrupt count allocates nothing.
+    let room = r.0.len() / std::mem::size_of::<V>().max(1);
+    let mut values = Vec::with_capacity((len as usize).min(room));
+    for _ in 0..len {
+        let mut v = V::default();
+        V::get(&mut r, &mut v)?;
+        values.push(v);
+    }
+    ended(r.0)?;
+    Ok((header, values))
 }
 
 /// Checks that nothing follows a message.
@@ -64,6 +91,7 @@ mod tests {
     use super::*;
     use nalgebra::Vector2;
     use std::time::Duration;
+    use tracking::rollout::PushedWeights;
     use tracking::{
         ActionReport, Control, DetectedTarget, Detections, MessagesSent, Primitive, Reading,
         SensedRobot,
@@ -183,18 +211,18 @@ mod tests {
             signature: None,
             switch_at: None,
         };
-        let bytes = encode_weights(&plain, 5);
-        assert_eq!(decode_weights(&bytes, 5).unwrap(), plain);
-        assert!(decode_weights(&bytes, 6).is_err());
-        never_misread(&bytes, |b| decode_weights(b, 5));
+        let bytes = encode_slice(&plain, 5);
+        assert_eq!(decode_slice::<PushedWeights>(&bytes, 5).unwrap(), plain);
+        assert!(decode_slice::<PushedWeights>(&bytes, 6).is_err());
+        never_misread(&bytes, |b| decode_slice::<PushedWeights>(b, 5));
         let scheduled = PushedWeights {
             version: 4,
             bytes: vec![1],
             signature: Some([9; 64]),
             switch_at: Some(77),
         };
-        let bytes = encode_weights(&scheduled, 5);
-        assert_eq!(decode_weights(&bytes, 5).unwrap(), scheduled);
-        assert!(decode_weights(&bytes[..40], 5).is_err());
+        let bytes = encode_slice(&scheduled, 5);
+        assert_eq!(decode_slice::<PushedWeights>(&bytes, 5).unwrap(), scheduled);
+        assert!(decode_slice::<PushedWeights>(&bytes[..40], 5).is_err());
     }
 }

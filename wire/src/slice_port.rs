@@ -1,0 +1,45 @@
+//! Slice messages on iceoryx2 ([`SliceMessage`]): a sample's user header over its slice, as
+//! long as the message.
+
+use crate::convert::SliceMessage;
+use crate::error::{WireError, iceoryx};
+use crate::service::Ipc;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::prelude::ZeroCopySend;
+use std::fmt::Debug;
+
+/// A publisher of messages `M`.
+pub type SlicePublisher<M> =
+    Publisher<Ipc, [<M as SliceMessage>::Value], <M as SliceMessage>::Header>;
+
+/// Sends `message` of run `run` on `publisher`, which must have room for its values.
+pub fn send_slice<M: SliceMessage>(
+    publisher: &SlicePublisher<M>,
+    message: &M,
+    run: u64,
+) -> Result<(), WireError> {
+    let (header, values) = message.to_parts(run);
+    send_parts(publisher, header, &values)
+}
+
+/// Sends `header` over `values` on `publisher`: a message already in its parts (one held
+/// as it was received, to be sent again).
+pub fn send_parts<H, V>(
+    publisher: &Publisher<Ipc, [V], H>,
+    header: H,
+    values: &[V],
+) -> Result<(), WireError>
+where
+    H: Default + Debug + ZeroCopySend + 'static,
+    V: Debug + Copy + ZeroCopySend + 'static,
+{
+    let mut sample = publisher
+        .loan_slice_uninit(values.len())
+        .map_err(|e| iceoryx(format!("loan a sample of {} values", values.len()), e))?;
+    *sample.user_header_mut() = header;
+    sample
+        .write_from_slice(values)
+        .send()
+        .map(drop)
+        .map_err(|e| iceoryx("send a sample", e))
+}
