@@ -170,50 +170,30 @@ impl Weights {
     ) -> Result<Weights, WeightsError> {
         config.validate()?;
         let layout = Weights::layout(config);
-        let mut found: std::collections::HashMap<String, (Vec<usize>, &[f32])> =
-            std::collections::HashMap::new();
+        let mut found = Found(std::collections::HashMap::new());
         for (name, shape, values) in tensors {
             if !layout.iter().any(|(n, _)| *n == name) {
                 return Err(WeightsError::Unexpected { name });
             }
-            found.insert(name, (shape, values));
+            found.0.insert(name, (shape, values));
         }
-        let mut take = |name: &str, expected: &[usize]| -> Result<Vec<f32>, WeightsError> {
-            let (shape, values) = found.remove(name).ok_or_else(|| WeightsError::Missing {
-                name: name.to_string(),
-            })?;
-            if shape != expected || values.len() != expected.iter().product::<usize>() {
-                return Err(WeightsError::Shape {
-                    name: name.to_string(),
-                    expected: expected.to_vec(),
-                    found: shape,
-                });
-            }
-            check_finite(name, values)?;
-            Ok(values.to_vec())
-        };
 
         let mut width = config.input;
         let mut mlp = Vec::with_capacity(config.mlp.len());
         for (i, &out) in config.mlp.iter().enumerate() {
-            mlp.push(Dense {
-                input: width,
-                output: out,
-                weight: take(&format!("mlp.{i}.weight"), &[width, out])?,
-                bias: take(&format!("mlp.{i}.bias"), &[out])?,
-            });
+            mlp.push(found.dense(&format!("mlp.{i}"), (width, out))?);
             width = out;
         }
         let mut filters = Vec::with_capacity(config.filters.len());
         for (l, &out) in config.filters.iter().enumerate() {
             let taps = (0..config.taps)
-                .map(|k| take(&format!("filter.{l}.tap.{k}.weight"), &[width, out]))
+                .map(|k| found.take(&format!("filter.{l}.tap.{k}.weight"), &[width, out]))
                 .collect::<Result<_, _>>()?;
-            let bias = take(&format!("filter.{l}.bias"), &[out])?;
+            let bias = found.take(&format!("filter.{l}.bias"), &[out])?;
             let attention = match config.gso.is_learned() {
                 true => Some(AttentionWeights {
-                    own: take(&format!("filter.{l}.attention.own"), &[width])?,
-                    neighbour: take(&format!("filter.{l}.attention.neighbour"), &[width])?,
+                    own: found.take(&format!("filter.{l}.attention.own"), &[width])?,
+                    neighbour: found.take(&format!("filter.{l}.attention.neighbour"), &[width])?,
                 }),
                 false => None,
             };
@@ -226,24 +206,11 @@ impl Weights {
             });
             width = out;
         }
-        let head = Dense {
-            input: width,
-            output: ACTIONS,
-            weight: take("head.weight", &[width, ACTIONS])?,
-            bias: take("head.bias", &[ACTIONS])?,
-        };
-        let mut dense = |name: &str, (input, output): (usize, usize)| {
-            Ok::<_, WeightsError>(Dense {
-                input,
-                output,
-                weight: take(&format!("{name}.weight"), &[input, output])?,
-                bias: take(&format!("{name}.bias"), &[output])?,
-            })
-        };
+        let head = found.dense("head", (width, ACTIONS))?;
         let claims = match claims_shapes(config) {
             Some([hidden, out]) => Some(ClaimsWeights {
-                hidden: dense(CLAIMS_LAYERS[0], hidden)?,
-                out: dense(CLAIMS_LAYERS[1], out)?,
+                hidden: found.dense(CLAIMS_LAYERS[0], hidden)?,
+                out: found.dense(CLAIMS_LAYERS[1], out)?,
             }),
             None => None,
         };
@@ -323,6 +290,40 @@ fn check_finite(name: &str, values: &[f32]) -> Result<(), WeightsError> {
             value: values[index],
         }),
         None => Ok(()),
+    }
+}
+
+/// The tensors of a bundle by name, each taken once with the shape its layer needs.
+struct Found<'a>(std::collections::HashMap<String, (Vec<usize>, &'a [f32])>);
+
+impl Found<'_> {
+    fn take(&mut self, name: &str, expected: &[usize]) -> Result<Vec<f32>, WeightsError> {
+        let (shape, values) = self.0.remove(name).ok_or_else(|| WeightsError::Missing {
+            name: name.to_string(),
+        })?;
+        if shape != expected || values.len() != expected.iter().product::<usize>() {
+            return Err(WeightsError::Shape {
+                name: name.to_string(),
+                expected: expected.to_vec(),
+                found: shape,
+            });
+        }
+        check_finite(name, values)?;
+        Ok(values.to_vec())
+    }
+
+    /// The dense layer `name` (its `.weight` and `.bias`) from `input` to `output` values.
+    fn dense(
+        &mut self,
+        name: &str,
+        (input, output): (usize, usize),
+    ) -> Result<Dense, WeightsError> {
+        Ok(Dense {
+            input,
+            output,
+            weight: self.take(&format!("{name}.weight"), &[input, output])?,
+            bias: self.take(&format!("{name}.bias"), &[output])?,
+        })
     }
 }
 

@@ -170,8 +170,12 @@ impl Ros2Sensor {
         if partial.detected.is_none() {
             partial.detected = detected;
         }
-        // Complete pairs of earlier slots become the stale fallback; the slot just played
-        // keeps its half pair a slot longer, for its other half to arrive late.
+        self.keep_latest_complete(playing);
+    }
+
+    /// Complete pairs of earlier slots become the stale fallback; the slot just played
+    /// keeps its half pair a slot longer, for its other half to arrive late.
+    fn keep_latest_complete(&mut self, playing: u64) {
         let earlier: Vec<u64> = self.slots.range(..playing).map(|(s, _)| *s).collect();
         for s in earlier {
             let complete = self.slots[&s].pose.is_some() && self.slots[&s].detected.is_some();

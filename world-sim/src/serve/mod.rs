@@ -286,25 +286,7 @@ fn play_step(
             .map_or(0.0, micros),
         weights_version: weights.version(),
         messages,
-        robots: slots
-            .iter()
-            .flatten()
-            .map(|r| RobotRecord {
-                id: r.action.robot,
-                decision_us: micros(r.action.decision),
-                compute_us: micros(r.action.compute),
-                wait_us: micros(r.action.wait),
-                runnable_us: micros(r.action.runnable),
-                weights_version: r.action.weights_version,
-                neighbours: r.action.neighbours,
-                missed: r.action.missed,
-                first_contacts_missed: r.action.first_contacts_missed,
-                staged_version: r.action.staged_version,
-                rejected_version: r.action.rejected_version,
-                sent: r.action.sent,
-                safety: r.action.safety.iter().collect(),
-            })
-            .collect(),
+        robots: slots.iter().flatten().map(robot_record).collect(),
         closest_robots: truth.closest_robots,
         too_close: truth.too_close,
         outside: truth.outside,
@@ -325,6 +307,26 @@ fn play_step(
     switch_weights(weights, step, &slots);
     episode.advance(&actions);
     Ok(())
+}
+
+/// What robot `r.action.robot` reported of its decision, as the record keeps it.
+fn robot_record(r: &Received) -> RobotRecord {
+    let a = &r.action;
+    RobotRecord {
+        id: a.robot,
+        decision_us: micros(a.decision),
+        compute_us: micros(a.compute),
+        wait_us: micros(a.wait),
+        runnable_us: micros(a.runnable),
+        weights_version: a.weights_version,
+        neighbours: a.neighbours,
+        missed: a.missed,
+        first_contacts_missed: a.first_contacts_missed,
+        staged_version: a.staged_version,
+        rejected_version: a.rejected_version,
+        sent: a.sent,
+        safety: a.safety.iter().collect(),
+    }
 }
 
 /// `world-sim serve`: opens the run, waits for the robots, plays the episode, stops the team;
