@@ -46,7 +46,7 @@ pub enum PushError {
         robots: usize,
         waited: Duration,
     },
-    #[error("the bundle is {0} bytes, more than a version header can state")]
+    #[error("the bundle is {0} bytes, more than the wire carries (4 GiB)")]
     TooLarge(usize),
 }
 
@@ -214,7 +214,8 @@ pub fn push(push: &Push<'_>) -> Result<PushOutcome, PushError> {
     if !run_is_active(run)? && !on_network() {
         return Err(PushError::NoRun(run.to_string()));
     }
-    u64::try_from(bytes.len()).map_err(|_| PushError::TooLarge(bytes.len()))?;
+    // zenoh counts a bundle's bytes in 32 bits.
+    u32::try_from(bytes.len()).map_err(|_| PushError::TooLarge(bytes.len()))?;
     let node = run.node(COORDINATOR_NODE)?;
     let mut team = TeamView::open(&node, run, network)?;
     let start = Instant::now();
@@ -227,8 +228,8 @@ pub fn push(push: &Push<'_>) -> Result<PushOutcome, PushError> {
     };
     pushed.signature = key.map(|k| k.sign(&pushed.signed_message()));
     let version = pushed.version;
-    let (header, _) = pushed.to_parts(run.id());
-    let publisher = wire::publish_weights(&open_weights(&node, run)?, header, bytes)?;
+    let (header, values) = pushed.to_parts(run.id());
+    let publisher = wire::publish_weights(&open_weights(&node, run)?, header, &values)?;
     let network_payload = network.map(|_| encode_slice(&pushed, run.id()));
     let network_publisher = match (network, &network_payload) {
         (Some(session), Some(payload)) => Some(put_weights(session, run, payload.clone())?),

@@ -169,14 +169,7 @@ impl Weights {
         tensors: impl IntoIterator<Item = NamedTensor<'a>>,
     ) -> Result<Weights, WeightsError> {
         config.validate()?;
-        let layout = Weights::layout(config);
-        let mut found = Found(std::collections::HashMap::new());
-        for (name, shape, values) in tensors {
-            if !layout.iter().any(|(n, _)| *n == name) {
-                return Err(WeightsError::Unexpected { name });
-            }
-            found.0.insert(name, (shape, values));
-        }
+        let mut found = Found::new(tensors, &Weights::layout(config))?;
 
         let mut width = config.input;
         let mut mlp = Vec::with_capacity(config.mlp.len());
@@ -296,7 +289,22 @@ fn check_finite(name: &str, values: &[f32]) -> Result<(), WeightsError> {
 /// The tensors of a bundle by name, each taken once with the shape its layer needs.
 struct Found<'a>(std::collections::HashMap<String, (Vec<usize>, &'a [f32])>);
 
-impl Found<'_> {
+impl<'a> Found<'a> {
+    /// The tensors by name; a name `layout` does not list is unexpected.
+    fn new(
+        tensors: impl IntoIterator<Item = NamedTensor<'a>>,
+        layout: &[(String, Vec<usize>)],
+    ) -> Result<Found<'a>, WeightsError> {
+        let mut found = std::collections::HashMap::new();
+        for (name, shape, values) in tensors {
+            if !layout.iter().any(|(n, _)| *n == name) {
+                return Err(WeightsError::Unexpected { name });
+            }
+            found.insert(name, (shape, values));
+        }
+        Ok(Found(found))
+    }
+
     fn take(&mut self, name: &str, expected: &[usize]) -> Result<Vec<f32>, WeightsError> {
         let (shape, values) = self.0.remove(name).ok_or_else(|| WeightsError::Missing {
             name: name.to_string(),

@@ -194,11 +194,10 @@ macro_rules! payload {
 }
 pub(crate) use payload;
 
-/// The zenoh bytes of `payload`, then `tail` (a slice message's values).
-pub(crate) fn to_bytes(payload: &impl Fields, tail: &[u8]) -> Vec<u8> {
+/// The zenoh bytes of `payload`.
+pub(crate) fn to_bytes(payload: &impl Fields) -> Vec<u8> {
     let mut w = Writer::default();
     payload.put(&mut w);
-    w.0.extend_from_slice(tail);
     w.0
 }
 

@@ -19,15 +19,16 @@ pub fn send_slice<M: SliceMessage>(
     run: u64,
 ) -> Result<(), WireError> {
     let (header, values) = message.to_parts(run);
-    send_parts(publisher, header, &values)
+    send_parts(publisher, header, &values, M::WHAT)
 }
 
-/// Sends `header` over `values` on `publisher`: a message already in its parts (one held
-/// as it was received, to be sent again).
+/// Sends `header` over `values` on `publisher`, `what` naming the message for an error: a
+/// message already in its parts (sent to several neighbours, or held as it was received).
 pub fn send_parts<H, V>(
     publisher: &Publisher<Ipc, [V], H>,
     header: H,
     values: &[V],
+    what: &str,
 ) -> Result<(), WireError>
 where
     H: Default + Debug + ZeroCopySend + 'static,
@@ -35,11 +36,11 @@ where
 {
     let mut sample = publisher
         .loan_slice_uninit(values.len())
-        .map_err(|e| iceoryx(format!("loan a sample of {} values", values.len()), e))?;
+        .map_err(|e| iceoryx(format!("loan {what} of {} values", values.len()), e))?;
     *sample.user_header_mut() = header;
     sample
         .write_from_slice(values)
         .send()
         .map(drop)
-        .map_err(|e| iceoryx("send a sample", e))
+        .map_err(|e| iceoryx(format!("send {what}"), e))
 }

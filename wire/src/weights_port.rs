@@ -1,6 +1,7 @@
 //! Publishing a weights bundle on a run's weights service: what a coordinator's push and
 //! world-sim's copy for late joiners both do.
 
+use crate::convert::SliceMessage;
 use crate::service::RunName;
 use crate::slice_port::{SlicePublisher, send_parts};
 use crate::topic::{TopicKind, with_limits};
@@ -39,6 +40,6 @@ pub fn publish_weights(
         .initial_max_slice_len(bytes.len().max(1))
         .create()
         .map_err(|e| iceoryx("create a weights publisher", e))?;
-    send_parts(&publisher, header, bytes)?;
+    send_parts(&publisher, header, bytes, PushedWeights::WHAT)?;
     Ok(publisher)
 }

@@ -9,6 +9,7 @@ use crate::write_file;
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// What `coordinator train` learns from, the network it trains and how.
 #[derive(clap::Args)]
 pub struct TrainArgs {
     /// A data set directory written by `coordinator dataset`.
@@ -113,9 +114,6 @@ impl TrainArgs {
 /// to `--history`.
 pub(super) fn train(args: &TrainArgs) -> Result<(), CliError> {
     let (options, dagger) = args.options();
-    let dagger = dagger.as_ref();
-    let (data, out, history) = (&args.data, &args.out, args.history.as_deref());
-    let options = &options;
     if options.epochs < 1 {
         return Err(CliError::NoEpochs);
     }
@@ -126,31 +124,32 @@ pub(super) fn train(args: &TrainArgs) -> Result<(), CliError> {
         .architecture()
         .validate()
         .map_err(CliError::Architecture)?;
-    let dataset = crate::dataset::Dataset::load(data).map_err(|source| CliError::ReadDataset {
-        path: data.to_path_buf(),
-        source,
-    })?;
+    let dataset =
+        crate::dataset::Dataset::load(&args.data).map_err(|source| CliError::ReadDataset {
+            path: args.data.clone(),
+            source,
+        })?;
     let start = Instant::now();
-    let (mut bundle, reports) = match dagger {
+    let (mut bundle, reports) = match &dagger {
         None => {
-            let (bundle, reports) = crate::train::train(&dataset, options)?;
+            let (bundle, reports) = crate::train::train(&dataset, &options)?;
             (bundle, serde_json::to_value(reports)?)
         }
         Some(dagger) => {
-            let (bundle, rounds) = crate::dagger::dagger(&dataset, options, dagger)?;
+            let (bundle, rounds) = crate::dagger::dagger(&dataset, &options, dagger)?;
             (bundle, serde_json::to_value(rounds)?)
         }
     };
     bundle
         .metrics_mut()
         .insert("train_seconds".into(), start.elapsed().as_secs_f64().into());
-    bundle.save(out)?;
-    if let Some(path) = history {
+    bundle.save(&args.out)?;
+    if let Some(path) = &args.history {
         write_file(path, serde_json::to_string_pretty(&reports)?.as_bytes())?;
     }
     println!(
         "wrote {} (validation coverage ratio {:.4}, {:.0} s)",
-        out.display(),
+        args.out.display(),
         bundle.manifest().metrics["validation_ratio"]
             .as_f64()
             .unwrap_or(f64::NAN),

@@ -23,12 +23,14 @@ use iceoryx2::port::subscriber::Subscriber;
 use std::collections::HashMap;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
-use tracking::CoverageMessage;
-use tracking::{MessageKind, MessagesSent, NeighbourMessage, RobotId};
+use tracking::{
+    CoverageMessage, GnnMessage, IntentMessage, MessageKind, MessagesSent, NeighbourMessage,
+    RobotId,
+};
 use wire::{
-    GNN_INITIAL_VECTOR, Ipc, Message, RadioWaker, RadioWakes, RunName, Topic, WireCoverage,
-    WireGnnHeader, decode_vector, iceoryx, open_existing_gnn_inbox, open_existing_topic,
-    open_gnn_inbox, open_topic, send_slice,
+    GNN_INITIAL_VECTOR, Ipc, Message, RadioWaker, RadioWakes, RunName, SliceMessage,
+    SlicePublisher, Topic, WireCoverage, WireGnnHeader, decode_vector, iceoryx,
+    open_existing_gnn_inbox, open_existing_topic, open_gnn_inbox, open_topic, send_parts,
 };
 
 /// How often [`IpcRadio::open_links`] looks again for inboxes that do not exist yet.
@@ -55,7 +57,7 @@ fn fill<P>(
 
 /// A publisher of GNN vectors of at most `capacity` values.
 struct GnnPublisher {
-    port: Publisher<Ipc, [f32], WireGnnHeader>,
+    port: SlicePublisher<GnnMessage>,
     capacity: usize,
 }
 
@@ -275,6 +277,12 @@ impl Radio for IpcRadio {
             self.retire_until(m.step);
         }
         let coverage = *self.coverage_out;
+        // A vector message's parts, made once for every neighbour.
+        let vector = match message {
+            NeighbourMessage::Coverage(_) => None,
+            NeighbourMessage::Gnn(m) => Some((m.to_parts(run), GnnMessage::WHAT)),
+            NeighbourMessage::Intent(m) => Some((m.to_parts(run), IntentMessage::WHAT)),
+        };
         for &j in to {
             if j == self.me {
                 continue;
@@ -284,16 +292,16 @@ impl Radio for IpcRadio {
                 continue;
             }
             let link = &self.links[&j];
-            let sent = match message {
-                NeighbourMessage::Coverage(_) => link.coverage.as_ref().map(|p| {
+            let sent = match &vector {
+                None => link.coverage.as_ref().map(|p| {
                     p.send_copy(coverage)
                         .map(drop)
                         .map_err(|e| iceoryx("send a coverage message", e))
                 }),
-                NeighbourMessage::Gnn(m) => link.gnn.as_ref().map(|p| send_slice(&p.port, m, run)),
-                NeighbourMessage::Intent(m) => {
-                    link.gnn.as_ref().map(|p| send_slice(&p.port, m, run))
-                }
+                Some(((header, values), what)) => link
+                    .gnn
+                    .as_ref()
+                    .map(|p| send_parts(&p.port, *header, values, what)),
             };
             if let Some(Err(e)) = sent {
                 tracing::warn!(neighbour = j, "send failed: {e}");

@@ -58,6 +58,7 @@ impl Message for CoverageMessage {
 impl SliceMessage for GnnMessage {
     type Header = WireGnnHeader;
     type Value = f32;
+    const WHAT: &'static str = "a gnn vector";
 
     fn to_parts(&self, run: u64) -> (WireGnnHeader, Cow<'_, [f32]>) {
         let header = header(run, self.tag(), self.sender, self.degree);
@@ -87,6 +88,7 @@ impl SliceMessage for GnnMessage {
 impl SliceMessage for IntentMessage {
     type Header = WireGnnHeader;
     type Value = f32;
+    const WHAT: &'static str = "an intent";
 
     fn to_parts(&self, run: u64) -> (WireGnnHeader, Cow<'_, [f32]>) {
         let header = header(run, Tag::intent(self.step), self.sender, 0);

@@ -2,9 +2,9 @@
 //! of message is encoded and decoded, for both transports (zenoh carries a payload's fields,
 //! `crate::fields`, so what is decided here about a field holds on both).
 //!
-//! A payload is fixed-size ([`Message`]) but for a GNN vector and a weights bundle, a header
-//! over a slice as long as the message ([`SliceMessage`]); so encoding detections or a
-//! coverage message may clip (the nearest entries are kept, and the
+//! A payload is fixed-size ([`Message`]) but for a GNN vector, an intent and a weights
+//! bundle, each a header over a slice as long as the message ([`SliceMessage`]); so encoding
+//! detections or a coverage message may clip (the nearest entries are kept, and the
 //! clipping is reported). Decoding trusts nothing: counts are clipped to the capacity, a
 //! payload of another run is [`Discarded`], and so is a neighbour vector that is not finite.
 //! What is about the observation itself (non-finite offsets, bad masks, step order) is
@@ -64,6 +64,8 @@ pub trait SliceMessage: Sized {
     type Header: Fields + Default + Copy + Debug + ZeroCopySend + 'static;
     /// One value of the slice.
     type Value: Fields + Default + Copy + Debug + ZeroCopySend + 'static;
+    /// What the message is, for error messages ("a gnn vector").
+    const WHAT: &'static str;
 
     /// The header of `self` in run `run`, and the values under it.
     fn to_parts(&self, run: u64) -> (Self::Header, Cow<'_, [Self::Value]>);

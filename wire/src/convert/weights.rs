@@ -9,6 +9,7 @@ use tracking::rollout::PushedWeights;
 impl SliceMessage for PushedWeights {
     type Header = WireWeightsHeader;
     type Value = u8;
+    const WHAT: &'static str = "a weights bundle";
 
     fn to_parts(&self, run: u64) -> (WireWeightsHeader, Cow<'_, [u8]>) {
         let header = WireWeightsHeader {

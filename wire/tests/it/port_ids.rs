@@ -1,4 +1,4 @@
-//! The vendored iceoryx2's port ids (patch 4, `vendor/README.md`): made without reading
+//! The vendored iceoryx2's port ids (patch 3, `vendor/README.md`): made without reading
 //! `/proc/self/status` each time, they must still be what upstream's are, this process's
 //! host pid and a creation time beside a counter, and never repeat.
 

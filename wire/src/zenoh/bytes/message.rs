@@ -3,8 +3,8 @@
 //! [`WireGnnHeader`](crate::WireGnnHeader) followed by a length `u32` and that many `f32`:
 //! a GNN exchange or an intent, as on shared memory).
 
-use super::{decode, encode, encode_slice, read_parts};
-use crate::convert::{Discarded, decode_vector};
+use super::{decode, encode, put_slice, read_parts, written};
+use crate::convert::{Discarded, SliceMessage, decode_vector};
 use crate::payload::WireGnnHeader;
 use tracking::observation::Repair;
 use tracking::{CoverageMessage, NeighbourMessage};
@@ -19,11 +19,16 @@ pub fn encode_message(message: &NeighbourMessage, run: u64) -> (Vec<u8>, Vec<Rep
             let (bytes, repairs) = encode(m, run);
             ([&[COVERAGE][..], &bytes].concat(), repairs)
         }
-        NeighbourMessage::Gnn(m) => ([&[VECTOR][..], &encode_slice(m, run)].concat(), Vec::new()),
-        NeighbourMessage::Intent(m) => {
-            ([&[VECTOR][..], &encode_slice(m, run)].concat(), Vec::new())
-        }
+        NeighbourMessage::Gnn(m) => (vector_bytes(m, run), Vec::new()),
+        NeighbourMessage::Intent(m) => (vector_bytes(m, run), Vec::new()),
     }
+}
+
+/// The kind, then the vector message's bytes.
+fn vector_bytes(m: &impl SliceMessage, run: u64) -> Vec<u8> {
+    let mut w = written(&VECTOR);
+    put_slice(m, run, &mut w);
+    w.0
 }
 
 /// Reads a message of run `run`; bytes that do not hold one are [`Discarded::Malformed`], a

@@ -22,7 +22,7 @@ pub fn encode<M: Message>(m: &M, run: u64) -> (Vec<u8>, Vec<Repair>) {
 
 /// The bytes of a payload already written (e.g. with [`crate::detections_payload`]).
 pub fn payload_bytes(payload: &impl Fields) -> Vec<u8> {
-    to_bytes(payload, &[])
+    to_bytes(payload)
 }
 
 /// Reads a message of run `run`.
@@ -35,10 +35,16 @@ pub fn decode<M: Message>(bytes: &[u8], run: u64) -> Result<M, Discarded> {
 
 /// The bytes of `m` in run `run`: its header's fields, the values' count, the values.
 pub fn encode_slice<M: SliceMessage>(m: &M, run: u64) -> Vec<u8> {
-    let (header, values) = m.to_parts(run);
-    let mut w = written(&header);
-    put_values(&values, &mut w);
+    let mut w = Writer::default();
+    put_slice(m, run, &mut w);
     w.0
+}
+
+/// Appends the bytes of `m` in run `run` to `w`.
+fn put_slice<M: SliceMessage>(m: &M, run: u64, w: &mut Writer) {
+    let (header, values) = m.to_parts(run);
+    header.put(w);
+    put_values(&values, w);
 }
 
 /// Reads a message of run `run`.
@@ -47,6 +53,8 @@ pub fn decode_slice<M: SliceMessage>(bytes: &[u8], run: u64) -> Result<M, Discar
     M::from_parts(&header, &values, run)
 }
 
+/// The count, then the values; a slice has at most `u32::MAX` values (a weights push is
+/// refused before that, `coordinator::push`).
 fn put_values<V: Fields>(values: &[V], w: &mut Writer) {
     (values.len() as u32).put(w);
     for v in values {
