@@ -68,7 +68,7 @@ pub use service::{
     COORDINATOR_NODE, Ipc, PubSub, RECORDER_NODE, RunName, SIM_NODE, quiet_iceoryx_log,
     robot_node_name,
 };
-pub use slice_port::{SlicePublisher, send_parts, send_slice};
+pub use slice_port::{SlicePublisher, send_parts};
 pub use team_bundle::TeamBundle;
 pub use topic::{
     EventLimits, EventService, PubSubLimits, Topic, Wake, open_existing_topic, open_existing_wake,

@@ -12,18 +12,9 @@ use std::fmt::Debug;
 pub type SlicePublisher<M> =
     Publisher<Ipc, [<M as SliceMessage>::Value], <M as SliceMessage>::Header>;
 
-/// Sends `message` of run `run` on `publisher`, which must have room for its values.
-pub fn send_slice<M: SliceMessage>(
-    publisher: &SlicePublisher<M>,
-    message: &M,
-    run: u64,
-) -> Result<(), WireError> {
-    let (header, values) = message.to_parts(run);
-    send_parts(publisher, header, &values, M::WHAT)
-}
-
-/// Sends `header` over `values` on `publisher`, `what` naming the message for an error: a
-/// message already in its parts (sent to several neighbours, or held as it was received).
+/// Sends `header` over `values` (a [`SliceMessage`]'s parts, made once for every neighbour,
+/// or a push held as it was received) on `publisher`, which must have room for them; `what`
+/// names the message in an error ([`SliceMessage::WHAT`]).
 pub fn send_parts<H, V>(
     publisher: &Publisher<Ipc, [V], H>,
     header: H,
