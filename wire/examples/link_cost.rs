@@ -8,9 +8,12 @@
 //!
 //! One process plays both sides: an owner creates N inboxes and binds N radio wake-ups (armed),
 //! a sender opens a link to each, then sends one message over every link. Times are means per link.
+//! Then two designs not taken, timed the same way: an outbox per robot that neighbours
+//! subscribe to, and a blackboard per robot that neighbours read.
 
 use iceoryx2::node::Node;
 use iceoryx2::port::publisher::Publisher;
+use iceoryx2::prelude::ZeroCopySend;
 use std::error::Error;
 use std::time::{Duration, Instant};
 use wire::{
@@ -177,6 +180,101 @@ fn outbox(run: &RunName, links: u32) -> Result<(), Box<dyn Error>> {
     );
     println!(
         "first message: send {:.1}, receive {:.1}",
+        per_link(send),
+        per_link(receive)
+    );
+    blackboard(run, links)
+}
+
+/// A blackboard value: one layer's message, at most [`GNN_INITIAL_VECTOR`] values (a
+/// blackboard's values have a fixed size).
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+struct Slot {
+    header: WireGnnHeader,
+    len: u32,
+    values: [f32; 128],
+}
+
+/// The third design: every robot writes its messages, one key per layer, into a
+/// blackboard of its own, made at start-up, and a robot links to a neighbour by opening the
+/// neighbour's blackboard and making a reader. No port per pair on the writer's side, no
+/// connection, no data segment per link; the latest value per key only.
+fn blackboard(run: &RunName, links: u32) -> Result<(), Box<dyn Error>> {
+    let owner = run.node("bb-owner")?;
+    let receiver = run.node("bb-receiver")?;
+    let name = |i: u32| {
+        iceoryx2::prelude::ServiceName::new(&format!("tt/{run}/robot/{i}/board"))
+            .map_err(|e| format!("{e:?}"))
+    };
+    let empty = Slot {
+        header: WireGnnHeader::default(),
+        len: 0,
+        values: [0.0; 128],
+    };
+    let mut writers = Vec::new();
+    let start = Instant::now();
+    for i in 0..links {
+        let service = owner
+            .service_builder(&name(i)?)
+            .blackboard_creator::<u32>()
+            .max_readers(wire::MAX_ROBOTS)
+            .max_nodes(wire::MAX_ROBOTS + 8)
+            .add::<Slot>(0, empty)
+            .add::<Slot>(1, empty)
+            .add::<Slot>(2, empty)
+            .add::<Slot>(3, empty)
+            .create()?;
+        let writer = service.writer_builder().create()?;
+        let entry = writer.entry::<Slot>(&0)?;
+        writers.push((service, writer, entry));
+    }
+    let made = start.elapsed();
+    let (mut service_time, mut reader_time) = (Duration::ZERO, Duration::ZERO);
+    let mut readers = Vec::new();
+    for i in 0..links {
+        let service = timed(&mut service_time, || {
+            receiver
+                .service_builder(&name(i)?)
+                .blackboard_opener::<u32>()
+                .max_readers(wire::MAX_ROBOTS)
+                .max_nodes(wire::MAX_ROBOTS + 8)
+                .open()
+                .map_err(Box::<dyn Error>::from)
+        })?;
+        let (reader, entry) = timed(&mut reader_time, || -> Result<_, Box<dyn Error>> {
+            let reader = service.reader_builder().create()?;
+            let entry = reader.entry::<Slot>(&0)?;
+            Ok((reader, entry))
+        })?;
+        readers.push((service, reader, entry));
+    }
+    let (mut send, mut receive) = (Duration::ZERO, Duration::ZERO);
+    for ((_, _, writer), (_, _, reader)) in writers.iter().zip(&readers) {
+        timed(&mut send, || {
+            let mut slot = empty;
+            slot.len = 64;
+            slot.values[..64].fill(1.0);
+            writer.update_with_copy(slot);
+        });
+        let got = timed(&mut receive, || reader.get());
+        if got.len != 64 {
+            return Err("a value written to a blackboard was not read".into());
+        }
+    }
+    let per_link = |d: Duration| d.as_secs_f64() * 1e6 / f64::from(links);
+    println!("a blackboard per robot instead, mean of {links} (us):");
+    println!("  board and its writer, at start-up {:7.1}", per_link(made));
+    println!(
+        "  a link: board service opened      {:7.1}",
+        per_link(service_time)
+    );
+    println!(
+        "  a link: reader and its entry      {:7.1}",
+        per_link(reader_time)
+    );
+    println!(
+        "first message: write {:.1}, read {:.1}",
         per_link(send),
         per_link(receive)
     );

@@ -41,6 +41,7 @@ mod error;
 mod fields;
 mod gnn_inbox;
 mod hosts;
+mod ipc;
 mod payload;
 mod radio_wake;
 pub mod ros2;

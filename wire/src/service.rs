@@ -14,6 +14,7 @@
 
 use super::payload::MAX_ROBOTS;
 use crate::error::{MAX_RUN_NAME, WireError, iceoryx};
+pub use crate::ipc::Ipc;
 use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeBuilder};
 use iceoryx2::prelude::{FileName, NodeName, Path, SemanticString, ServiceName};
@@ -21,8 +22,6 @@ use iceoryx2::service::port_factory::publish_subscribe;
 use std::fmt::{self, Debug};
 use tracking::RobotId;
 
-/// The iceoryx2 service flavour of every run: inter-process, one thread per port.
-pub type Ipc = iceoryx2::service::ipc::Service;
 /// An opened publish-subscribe service carrying `T`.
 pub type PubSub<T> = publish_subscribe::PortFactory<Ipc, T, ()>;
 
