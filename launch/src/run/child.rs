@@ -3,7 +3,7 @@
 //! reach a pid that was already reaped and reused: `Child::id()` is `None` once reaped.
 
 use super::memory::{MemorySample, Sampled};
-use super::memory_usage::MemoryUsage;
+use super::memory_usage::{MemoryError, MemoryUsage};
 use nix::sys::signal::Signal;
 use nix::unistd::Pid;
 use std::process::{ExitStatus, Stdio};
@@ -58,9 +58,11 @@ pub(super) struct Running {
 /// What the task owning a child is asked to do with it.
 enum Control {
     Signal(Signal),
-    /// Read its memory, tied to the simulator's `step`.
+    /// Read its memory, tied to the simulator's `step`; its `Pss` too when `pss` (or when
+    /// it was never read), else the last one read.
     SampleMemory {
         step: u64,
+        pss: bool,
     },
 }
 
@@ -70,9 +72,10 @@ impl Running {
         let _ = self.control.send(Control::Signal(signal));
     }
 
-    /// Asks for the child's memory, tied to `step`; it comes back as a [`ChildSample`].
-    pub fn sample_memory(&self, step: u64) {
-        let _ = self.control.send(Control::SampleMemory { step });
+    /// Asks for the child's memory, tied to `step`, its `Pss` read again if `pss`; it comes
+    /// back as a [`ChildSample`].
+    pub fn sample_memory(&self, step: u64, pss: bool) {
+        let _ = self.control.send(Control::SampleMemory { step, pss });
     }
 }
 
@@ -108,6 +111,7 @@ pub(super) fn adopt(
 ) -> Running {
     let (control, mut incoming) = mpsc::unbounded_channel::<Control>();
     tokio::spawn(async move {
+        let mut last_pss_kb = None;
         let status = loop {
             tokio::select! {
                 status = child.wait() => break status,
@@ -118,8 +122,9 @@ pub(super) fn adopt(
                             // A failure means it is already gone; its exit is on its way.
                             let _ = nix::sys::signal::kill(Pid::from_raw(pid as i32), signal);
                         }
-                        Control::SampleMemory { step } => match MemoryUsage::read(pid) {
+                        Control::SampleMemory { step, pss } => match read_memory(pid, pss, last_pss_kb) {
                             Ok(usage) => {
+                                last_pss_kb = Some(usage.pss_kb);
                                 let sample = MemorySample { step, usage };
                                 let _ = samples.send(ChildSample { who, pid, sample });
                             }
@@ -133,6 +138,14 @@ pub(super) fn adopt(
         let _ = exits.send(Exited { who, status });
     });
     Running { control }
+}
+
+/// Child `pid`'s memory now: its `Pss` read again if `pss` or never read, else `last_pss_kb`.
+fn read_memory(pid: u32, pss: bool, last_pss_kb: Option<u64>) -> Result<MemoryUsage, MemoryError> {
+    match last_pss_kb {
+        Some(pss_kb) if !pss => MemoryUsage::read_keeping_pss(pid, pss_kb),
+        _ => MemoryUsage::read(pid),
+    }
 }
 
 /// Forwards world-sim's stdout to the log; reads to the end so the pipe never fills and

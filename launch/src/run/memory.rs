@@ -102,6 +102,11 @@ impl std::fmt::Display for Sampled {
 pub struct MemoryReport {
     /// How often every process was sampled, in milliseconds (0: not sampled).
     pub interval_ms: u64,
+    /// Every how many samples a child's `pss_kb` was read again (a sample in between keeps
+    /// the last one read): 1 up to 16 children, more in a larger team, whose page tables
+    /// cost the kernel a walk at each read.
+    #[serde(default)]
+    pub pss_every: u64,
     /// Why there are no samples, when there are none.
     pub not_sampled: Option<String>,
     /// The launcher itself, which supervises and samples the team.

@@ -10,7 +10,9 @@
 //!   iceoryx2 segments in `/dev/shm` this process has touched).
 //! - `smaps_rollup`: `Pss`, the process's fair share of its pages, a shared page counting
 //!   `1/k` in each of its `k` mappers, so that summing it over the team counts every page
-//!   once.
+//!   once. The kernel walks every page table of the process to answer: 550 us of CPU for a
+//!   robot here against 58 us for `status`, so it is read less often in a large team
+//!   ([`pss_due`]), and a sample in between keeps the process's last `Pss`.
 
 use serde::{Deserialize, Serialize};
 
@@ -44,19 +46,44 @@ impl MemoryUsage {
         })
     }
 
-    /// The usage of process `pid` now.
+    /// Reads the usage from the text of `/proc/<pid>/status`, with a `Pss` read earlier.
+    pub fn parse_status(status: &str, pss_kb: u64) -> Result<MemoryUsage, MemoryError> {
+        let field = |key: &'static str| {
+            kb_field(status, key).ok_or(MemoryError::MissingField {
+                file: "status",
+                key,
+            })
+        };
+        Ok(MemoryUsage {
+            rss_kb: field("VmRSS")?,
+            anon_kb: field("RssAnon")?,
+            shmem_kb: field("RssShmem")?,
+            pss_kb,
+        })
+    }
+
+    /// The usage of process `pid` now, its `Pss` included.
     #[cfg(target_os = "linux")]
     pub fn read(pid: u32) -> Result<MemoryUsage, MemoryError> {
-        let read = |file: &'static str| {
-            std::fs::read_to_string(format!("/proc/{pid}/{file}"))
-                .map_err(|source| MemoryError::Read { pid, file, source })
-        };
-        MemoryUsage::parse(&read("status")?, &read("smaps_rollup")?)
+        MemoryUsage::parse(&proc_file(pid, "status")?, &proc_file(pid, "smaps_rollup")?)
+    }
+
+    /// The usage of process `pid` now, with the `Pss` it had when last read (`pss_kb`): one
+    /// cheap file instead of a walk of the process's page tables.
+    #[cfg(target_os = "linux")]
+    pub fn read_keeping_pss(pid: u32, pss_kb: u64) -> Result<MemoryUsage, MemoryError> {
+        MemoryUsage::parse_status(&proc_file(pid, "status")?, pss_kb)
     }
 
     /// Memory is read from `/proc`, which this system does not have.
     #[cfg(not(target_os = "linux"))]
     pub fn read(_pid: u32) -> Result<MemoryUsage, MemoryError> {
+        Err(MemoryError::Unsupported)
+    }
+
+    /// Memory is read from `/proc`, which this system does not have.
+    #[cfg(not(target_os = "linux"))]
+    pub fn read_keeping_pss(_pid: u32, _pss_kb: u64) -> Result<MemoryUsage, MemoryError> {
         Err(MemoryError::Unsupported)
     }
 
@@ -80,6 +107,31 @@ pub fn own_peak_rss_kb() -> Option<u64> {
 #[cfg(not(target_os = "linux"))]
 pub fn own_peak_rss_kb() -> Option<u64> {
     None
+}
+
+#[cfg(target_os = "linux")]
+fn proc_file(pid: u32, file: &'static str) -> Result<String, MemoryError> {
+    std::fs::read_to_string(format!("/proc/{pid}/{file}")).map_err(|source| MemoryError::Read {
+        pid,
+        file,
+        source,
+    })
+}
+
+/// Processes whose `Pss` one sampling round reads, at most: each of a larger team has it
+/// read every `ceil(processes / PSS_PER_ROUND)` rounds. At 256 robots and the default
+/// second, that is every 16 s, and sampling takes about 1 % of two cores instead of 7 %.
+pub const PSS_PER_ROUND: u64 = 16;
+
+/// How often, in rounds, each of `processes` has its `Pss` read.
+pub fn pss_every(processes: u64) -> u64 {
+    processes.div_ceil(PSS_PER_ROUND).max(1)
+}
+
+/// Whether round `round` (from 0) reads the `Pss` of a team of `processes`: the first round
+/// always does, then one round in [`pss_every`].
+pub fn pss_due(round: u64, processes: u64) -> bool {
+    round.is_multiple_of(pss_every(processes))
 }
 
 /// The value of a `Key:   1234 kB` line of a `/proc` file.
@@ -119,15 +171,26 @@ mod tests {
 
     #[test]
     fn proc_files_parse() {
-        assert_eq!(
-            MemoryUsage::parse(STATUS, SMAPS_ROLLUP).unwrap(),
-            MemoryUsage {
-                rss_kb: 9216,
-                anon_kb: 3072,
-                shmem_kb: 2048,
-                pss_kb: 5000,
-            }
-        );
+        let full = MemoryUsage {
+            rss_kb: 9216,
+            anon_kb: 3072,
+            shmem_kb: 2048,
+            pss_kb: 5000,
+        };
+        assert_eq!(MemoryUsage::parse(STATUS, SMAPS_ROLLUP).unwrap(), full);
+        assert_eq!(MemoryUsage::parse_status(STATUS, 5000).unwrap(), full);
+        assert!(MemoryUsage::parse_status(ZOMBIE_STATUS, 5000).is_err());
+    }
+
+    #[test]
+    fn a_large_team_has_its_pss_read_every_few_rounds() {
+        assert_eq!(pss_every(0), 1);
+        assert_eq!(pss_every(16), 1);
+        assert_eq!(pss_every(17), 2);
+        assert_eq!(pss_every(257), 17);
+        assert!((0..10).all(|round| pss_due(round, 10)));
+        let due: Vec<u64> = (0..40).filter(|&round| pss_due(round, 257)).collect();
+        assert_eq!(due, [0, 17, 34]);
     }
 
     #[test]
@@ -155,6 +218,9 @@ mod tests {
     fn this_process_reads() {
         let own = MemoryUsage::read(std::process::id()).unwrap();
         assert!(own.rss_kb > 0 && own.anon_kb > 0, "{own:?}");
+        let kept = MemoryUsage::read_keeping_pss(std::process::id(), 7).unwrap();
+        assert_eq!(kept.pss_kb, 7);
+        assert!(kept.rss_kb > 0 && kept.anon_kb > 0, "{kept:?}");
         assert!(own.anon_kb + own.shmem_kb <= own.rss_kb, "{own:?}");
         assert!(own.pss_kb <= own.rss_kb, "{own:?}");
         let peak = own_peak_rss_kb().unwrap();

@@ -250,7 +250,8 @@ impl Supervisor {
     fn sample_memory(&mut self) {
         let step = self.current_step();
         if (CLEAN_FROM_STEP..self.config.steps).contains(&step) {
-            self.memory.sample(step, self.running.values());
+            self.memory
+                .sample(step, self.config.steps, self.running.values());
         }
     }
 
