@@ -103,7 +103,8 @@ impl Sampler {
 /// Whether round `round` of a team of `children`, at `step` of `steps` (the round before at
 /// `last_step`), reads the children's `Pss`: when due, or when it may be the last round.
 fn reads_pss(round: u64, children: u64, last_step: Option<u64>, step: u64, steps: u64) -> bool {
-    let may_be_last = last_step.is_some_and(|last| step + step.saturating_sub(last) >= steps);
+    let may_be_last =
+        last_step.is_some_and(|last| step.saturating_add(step.saturating_sub(last)) >= steps);
     may_be_last || pss_due(round, children)
 }
 
