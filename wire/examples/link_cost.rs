@@ -193,7 +193,7 @@ fn outbox(run: &RunName, links: u32) -> Result<(), Box<dyn Error>> {
 struct Slot {
     header: WireGnnHeader,
     len: u32,
-    values: [f32; 128],
+    values: [f32; GNN_INITIAL_VECTOR],
 }
 
 /// The third design: every robot writes its messages, one key per layer, into a
@@ -210,7 +210,7 @@ fn blackboard(run: &RunName, links: u32) -> Result<(), Box<dyn Error>> {
     let empty = Slot {
         header: WireGnnHeader::default(),
         len: 0,
-        values: [0.0; 128],
+        values: [0.0; GNN_INITIAL_VECTOR],
     };
     let mut writers = Vec::new();
     let start = Instant::now();

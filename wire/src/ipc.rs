@@ -1,7 +1,8 @@
 //! The iceoryx2 service flavour every process of a run uses.
 //!
 //! It is iceoryx2's `ipc::Service` with one difference: the static description of a
-//! service, read by every process that opens it, is written in postcard instead of TOML.
+//! service, read by every process that opens it, and a node's details are written in
+//! postcard instead of TOML.
 //! A robot opens a neighbour's inbox the first time it messages it, in the middle of a
 //! decision, and parsing the TOML was a third of that opening's CPU: the inbox service
 //! opened in 168-173 us before, 108-111 us with postcard (`wire/examples/link_cost.rs`,
@@ -18,8 +19,8 @@ use iceoryx2_cal::{
 use std::fmt::Debug;
 
 /// The iceoryx2 service flavour of every run: inter-process, one thread per port, and
-/// service descriptions in postcard. Every process of a run must use it: a node or
-/// service of iceoryx2's own `ipc::Service` (TOML descriptions) cannot read them, nor can
+/// service descriptions and node details in postcard. Every process of a run must use it:
+/// a node or service of iceoryx2's own `ipc::Service` (TOML) cannot read them, nor can
 /// iceoryx2's `iox2` command-line tool.
 #[derive(Debug, Clone)]
 pub struct Ipc {}

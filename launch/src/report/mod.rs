@@ -237,6 +237,10 @@ mod tests {
         ] {
             older.as_object_mut().unwrap().remove(key);
         }
+        let mut without_pss_every = older.clone();
+        without_pss_every["memory"] = serde_json::json!({"interval_ms": 1000, "robots": []});
+        let back: Report = serde_json::from_value(without_pss_every).unwrap();
+        assert_eq!(back.memory.pss_every, 0);
         let back: Report = serde_json::from_value(older).unwrap();
         assert!(back.summary.per_step.is_empty());
         assert_eq!(back.summary.decision_histogram_us, None);

@@ -201,4 +201,14 @@ mod tests {
             "signal 15 (SIGTERM)"
         );
     }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_child_s_pss_is_read_when_asked_or_never_read_and_kept_otherwise() {
+        let pid = std::process::id();
+        let first = read_memory(pid, false, None).unwrap();
+        assert!(first.pss_kb > 0, "a first sample reads the Pss: {first:?}");
+        assert_eq!(read_memory(pid, false, Some(7)).unwrap().pss_kb, 7);
+        assert_ne!(read_memory(pid, true, Some(7)).unwrap().pss_kb, 7);
+    }
 }

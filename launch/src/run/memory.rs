@@ -104,7 +104,8 @@ pub struct MemoryReport {
     pub interval_ms: u64,
     /// Every how many samples a child's `pss_kb` was read again (a sample in between keeps
     /// the last one read): 1 up to 16 children, more in a larger team, whose page tables
-    /// cost the kernel a walk at each read.
+    /// cost the kernel a walk at each read. 0: nothing sampled, or a report from before
+    /// this field (which read it at every sample).
     #[serde(default)]
     pub pss_every: u64,
     /// Why there are no samples, when there are none.

@@ -11,8 +11,8 @@
 //! - `smaps_rollup`: `Pss`, the process's fair share of its pages, a shared page counting
 //!   `1/k` in each of its `k` mappers, so that summing it over the team counts every page
 //!   once. The kernel walks every page table of the process to answer: 550 us of CPU for a
-//!   robot here against 58 us for `status`, so it is read less often in a large team
-//!   ([`pss_due`]), and a sample in between keeps the process's last `Pss`.
+//!   robot here against 58 us for `status`, so a large team's children take turns to have
+//!   it read ([`pss_due`]), and a sample in between keeps the child's last `Pss`.
 
 use serde::{Deserialize, Serialize};
 
@@ -118,20 +118,22 @@ fn proc_file(pid: u32, file: &'static str) -> Result<String, MemoryError> {
     })
 }
 
-/// Processes whose `Pss` one sampling round reads, at most: each of a larger team has it
-/// read every `ceil(processes / PSS_PER_ROUND)` rounds. At 256 robots and the default
-/// second, that is every 16 s, and sampling takes about 1 % of two cores instead of 7 %.
+/// Children whose `Pss` one sampling round reads again, at most, but for a child's first
+/// sample (which always reads it) and a round that may be the last: in a larger team each
+/// child has it read every `ceil(children / PSS_PER_ROUND)` rounds, in turns. At 256
+/// robots (257 children with world-sim) and the default second, every 17 s, and sampling
+/// takes about 1 % of two cores instead of 7 %.
 pub const PSS_PER_ROUND: u64 = 16;
 
-/// How often, in rounds, each of `processes` has its `Pss` read.
-pub fn pss_every(processes: u64) -> u64 {
-    processes.div_ceil(PSS_PER_ROUND).max(1)
+/// How often, in rounds, each of `children` has its `Pss` read.
+pub fn pss_every(children: u64) -> u64 {
+    children.div_ceil(PSS_PER_ROUND).max(1)
 }
 
-/// Whether round `round` (from 0) reads the `Pss` of a team of `processes`: the first round
-/// always does, then one round in [`pss_every`].
-pub fn pss_due(round: u64, processes: u64) -> bool {
-    round.is_multiple_of(pss_every(processes))
+/// Whether round `round` (from 0) reads the `Pss` of child `index` of `children`: the
+/// children take turns, so that each round reads at most [`PSS_PER_ROUND`] of them.
+pub fn pss_due(round: u64, index: u64, children: u64) -> bool {
+    (round + index).is_multiple_of(pss_every(children))
 }
 
 /// The value of a `Key:   1234 kB` line of a `/proc` file.
@@ -183,14 +185,18 @@ mod tests {
     }
 
     #[test]
-    fn a_large_team_has_its_pss_read_every_few_rounds() {
+    fn a_large_team_has_its_pss_read_in_turns() {
         assert_eq!(pss_every(0), 1);
         assert_eq!(pss_every(16), 1);
         assert_eq!(pss_every(17), 2);
         assert_eq!(pss_every(257), 17);
-        assert!((0..10).all(|round| pss_due(round, 10)));
-        let due: Vec<u64> = (0..40).filter(|&round| pss_due(round, 257)).collect();
-        assert_eq!(due, [0, 17, 34]);
+        assert!((0..10).all(|round| (0..10).all(|i| pss_due(round, i, 10))));
+        for round in 0..40 {
+            let read = (0..257).filter(|&i| pss_due(round, i, 257)).count() as u64;
+            assert!(read <= PSS_PER_ROUND, "round {round} reads {read}");
+        }
+        let turns: Vec<u64> = (0..40).filter(|&round| pss_due(round, 5, 257)).collect();
+        assert_eq!(turns, [12, 29]);
     }
 
     #[test]

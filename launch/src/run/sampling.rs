@@ -54,9 +54,10 @@ impl Sampler {
     }
 
     /// Samples the launcher and asks every running child for its sample, all tied to `step`
-    /// of an episode of `steps`; the children's `Pss` only when due ([`pss_due`]) or when
-    /// this round may be the last (the episode would end before the next at the last
-    /// round's pace), so that the team's last samples have a `Pss` of their own.
+    /// of an episode of `steps`; a child's `Pss` only in its turn ([`pss_due`]) or when this
+    /// round may be the last (at the last rounds' pace the episode would end within the
+    /// next two), so that an episode that runs to its end at a steady pace ends with every
+    /// child's `Pss` read in its last round.
     pub fn sample<'a>(
         &mut self,
         step: u64,
@@ -64,7 +65,8 @@ impl Sampler {
         running: impl ExactSizeIterator<Item = &'a Running>,
     ) {
         let children = running.len() as u64;
-        let pss = reads_pss(self.rounds, children, self.last_step, step, steps);
+        let last = may_be_last(self.last_step, step, steps);
+        let round = self.rounds;
         self.rounds += 1;
         self.last_step = Some(step);
         self.memory.pss_every = pss_every(children);
@@ -76,8 +78,8 @@ impl Sampler {
             }
             Err(e) => tracing::debug!("the launcher's memory not sampled: {e}"),
         }
-        for child in running {
-            child.sample_memory(step, pss);
+        for (index, child) in (0u64..).zip(running) {
+            child.sample_memory(step, last || pss_due(round, index, children));
         }
     }
 
@@ -100,12 +102,13 @@ impl Sampler {
     }
 }
 
-/// Whether round `round` of a team of `children`, at `step` of `steps` (the round before at
-/// `last_step`), reads the children's `Pss`: when due, or when it may be the last round.
-fn reads_pss(round: u64, children: u64, last_step: Option<u64>, step: u64, steps: u64) -> bool {
-    let may_be_last =
-        last_step.is_some_and(|last| step.saturating_add(step.saturating_sub(last)) >= steps);
-    may_be_last || pss_due(round, children)
+/// Whether a round at `step` of `steps`, the round before it at `last_step`, may be the last:
+/// at that pace the episode would end within two more rounds.
+fn may_be_last(last_step: Option<u64>, step: u64, steps: u64) -> bool {
+    last_step.is_some_and(|last| {
+        let pace = step.saturating_sub(last);
+        step.saturating_add(pace.saturating_mul(2)) >= steps
+    })
 }
 
 /// The next tick of `ticker`; never, without one.
@@ -120,20 +123,21 @@ pub(super) async fn tick(ticker: &mut Option<Interval>) {
 
 #[cfg(test)]
 mod tests {
-    use super::reads_pss;
+    use super::may_be_last;
 
     #[test]
-    fn a_large_team_reads_pss_when_due_and_in_what_may_be_the_last_round() {
-        // 257 processes: due every 17 rounds; an episode of 300 steps, 25 steps a round.
-        let rounds: Vec<u64> = (0u64..12)
-            .filter(|&round| {
-                let step = 1 + 25 * round;
-                let last = round.checked_sub(1).map(|r| 1 + 25 * r);
-                reads_pss(round, 257, last, step, 300)
-            })
+    fn a_round_may_be_the_last_when_the_episode_ends_within_two_more_at_its_pace() {
+        // An episode of 300 steps sampled every 25 steps: rounds at 1, 26, ..., 276.
+        let last: Vec<u64> = (0u64..12)
+            .map(|round| 1 + 25 * round)
+            .filter(|&step| may_be_last(step.checked_sub(25), step, 300))
             .collect();
-        // Round 11 is at step 276: at that pace the next would be past the end.
-        assert_eq!(rounds, [0, 11]);
-        assert!((0..12).all(|round| reads_pss(round, 16, None, 1, 300)));
+        assert_eq!(last, [251, 276]);
+        assert!(!may_be_last(None, 299, 300), "the first round has no pace");
+        assert!(may_be_last(Some(1), u64::MAX - 1, u64::MAX), "no overflow");
+        assert!(
+            !may_be_last(Some(0), 1, u64::MAX),
+            "an endless episode never ends"
+        );
     }
 }
