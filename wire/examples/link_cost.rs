@@ -100,6 +100,11 @@ fn measure(run: &RunName, links: u32) -> Result<(), Box<dyn Error>> {
         per_link(send),
         per_link(receive)
     );
+    let all = parts.waker + parts.inbox_service + parts.publisher + send + receive;
+    println!(
+        "a link in all, with its first message: {:.1}",
+        per_link(all)
+    );
     outbox(run, links)
 }
 
@@ -182,6 +187,11 @@ fn outbox(run: &RunName, links: u32) -> Result<(), Box<dyn Error>> {
         "first message: send {:.1}, receive {:.1}",
         per_link(send),
         per_link(receive)
+    );
+    let all = service_time + subscriber_time + send + receive;
+    println!(
+        "a link in all, with its first message: {:.1} (and a waker)",
+        per_link(all)
     );
     blackboard(run, links)
 }
@@ -277,6 +287,11 @@ fn blackboard(run: &RunName, links: u32) -> Result<(), Box<dyn Error>> {
         "first message: write {:.1}, read {:.1}",
         per_link(send),
         per_link(receive)
+    );
+    let all = service_time + reader_time + send + receive;
+    println!(
+        "a link in all, with its first message: {:.1} (and a waker)",
+        per_link(all)
     );
     Ok(())
 }
