@@ -35,15 +35,12 @@ pub struct MemoryUsage {
 impl MemoryUsage {
     /// Reads the usage from the texts of `/proc/<pid>/status` and `/proc/<pid>/smaps_rollup`.
     pub fn parse(status: &str, smaps_rollup: &str) -> Result<MemoryUsage, MemoryError> {
-        let field = |text: &str, file: &'static str, key: &'static str| {
-            kb_field(text, key).ok_or(MemoryError::MissingField { file, key })
-        };
-        Ok(MemoryUsage {
-            rss_kb: field(status, "status", "VmRSS")?,
-            anon_kb: field(status, "status", "RssAnon")?,
-            shmem_kb: field(status, "status", "RssShmem")?,
-            pss_kb: field(smaps_rollup, "smaps_rollup", "Pss")?,
-        })
+        let usage = MemoryUsage::parse_status(status, 0)?;
+        let pss_kb = kb_field(smaps_rollup, "Pss").ok_or(MemoryError::MissingField {
+            file: "smaps_rollup",
+            key: "Pss",
+        })?;
+        Ok(MemoryUsage { pss_kb, ..usage })
     }
 
     /// Reads the usage from the text of `/proc/<pid>/status`, with a `Pss` read earlier.
