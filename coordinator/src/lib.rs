@@ -2,6 +2,7 @@
 //! team.
 
 pub mod cli;
+mod coverage_loss;
 pub mod dagger;
 pub mod dataset;
 pub mod eval;

@@ -1,6 +1,7 @@
 //! A split of a data set as the network's inputs: features, shift operators, the expert's
 //! labels and, for scoring, each team's coverage table.
 
+use crate::coverage_loss::{IncidenceTensor, TeamIncidence};
 use crate::dataset::Example;
 use crate::expert::Expert;
 use crate::inputs::TeamInputs;
@@ -20,6 +21,8 @@ pub(crate) struct SplitOptions {
     pub soft_labels: Option<f32>,
     /// Keep each team's claims inputs, for a network with the claims round.
     pub claims: bool,
+    /// Keep each team's incidence, for the coverage term of the loss.
+    pub incidence: bool,
     /// The labels learned from; the expert's coverage kept for scores stays greedy's.
     pub expert: Expert,
 }
@@ -36,6 +39,7 @@ pub(crate) struct Split {
     tables: Vec<CoverageTable>,
     expert_covered: Vec<usize>,
     claims: Vec<TeamClaims>,
+    incidence: Vec<TeamIncidence>,
 }
 
 /// One batch of teams: features `[B, N, F]`, operator `[B, N, N]`, labels `[B N]` and, if the
@@ -46,6 +50,7 @@ pub(crate) struct Batch {
     pub y: Tensor<1, Int>,
     pub soft: Option<Tensor<2>>,
     pub claims: Option<ClaimsTensors>,
+    pub incidence: Option<IncidenceTensor>,
 }
 
 /// One part of a split, as a thread computes it.
@@ -58,6 +63,7 @@ struct Part {
     tables: Vec<CoverageTable>,
     expert: Vec<usize>,
     claims: Vec<TeamClaims>,
+    incidence: Vec<TeamIncidence>,
 }
 
 impl Split {
@@ -91,6 +97,7 @@ impl Split {
             tables: Vec::new(),
             expert_covered: Vec::new(),
             claims: Vec::new(),
+            incidence: Vec::new(),
         };
         for p in parts {
             split.labels.extend(p.labels);
@@ -100,6 +107,7 @@ impl Split {
             split.tables.extend(p.tables);
             split.expert_covered.extend(p.expert);
             split.claims.extend(p.claims);
+            split.incidence.extend(p.incidence);
         }
         split
     }
@@ -129,6 +137,10 @@ impl Split {
             let teams: Vec<&TeamClaims> = ids.iter().map(|&i| &self.claims[i]).collect();
             ClaimsTensors::of(&teams, n, device)
         });
+        let incidence = (!self.incidence.is_empty()).then(|| {
+            let teams: Vec<&TeamIncidence> = ids.iter().map(|&i| &self.incidence[i]).collect();
+            IncidenceTensor::of(&teams, n, device)
+        });
         Batch {
             x: Tensor::from_data(TensorData::new(x, [b, n, f]), device),
             s: Tensor::from_data(TensorData::new(s, [b, n, n]), device),
@@ -136,6 +148,7 @@ impl Split {
             soft: (!soft.is_empty())
                 .then(|| Tensor::from_data(TensorData::new(soft, [b * n, k]), device)),
             claims,
+            incidence,
         }
     }
 }
@@ -156,8 +169,10 @@ fn part(
         if options.claims {
             part.claims.push(TeamClaims::of(&observations, &team.graph));
         }
-        let needs_table =
-            options.tables || options.soft_labels.is_some() || options.expert != Expert::Greedy;
+        let needs_table = options.tables
+            || options.incidence
+            || options.soft_labels.is_some()
+            || options.expert != Expert::Greedy;
         let table = needs_table.then(|| ex.world.coverage_table());
         let labels = match &table {
             Some(table) => options.expert.labels(table, &ex.labels),
@@ -167,6 +182,10 @@ fn part(
         if let Some(table) = table {
             if let Some(temperature) = options.soft_labels {
                 part.soft.extend(soft_labels(&table, &labels, temperature));
+            }
+            if options.incidence {
+                let greedy = table.objective(&ex.labels);
+                part.incidence.push(TeamIncidence::of(&table, greedy));
             }
             if options.tables {
                 part.expert.push(table.objective(&ex.labels));

@@ -5,6 +5,7 @@
 //! instances by what matters, the targets its choices cover relative to the expert's, and
 //! the best epoch by that ratio is kept (accuracy alone rewards copying easy robots).
 
+use crate::coverage_loss::expected_coverage;
 use crate::dataset::{Dataset, Example};
 use crate::expert::Expert;
 use crate::inputs::feature_config;
@@ -56,6 +57,9 @@ pub struct TrainOptions {
     pub claims: Option<usize>,
     /// Whose labels the network learns ([`crate::expert`]).
     pub expert: Expert,
+    /// Weight of the coverage term ([`crate::coverage_loss`]): the loss also counts the
+    /// share of greedy's targets the team would miss drawing from its softmax.
+    pub coverage_loss: Option<f32>,
 }
 
 impl TrainOptions {
@@ -94,6 +98,8 @@ pub enum TrainError {
     NoValidationInstances,
     #[error("soft labels need a temperature above zero, not {0}")]
     Temperature(f32),
+    #[error("the coverage term needs a finite weight of zero or more, not {0}")]
+    CoverageWeight(f32),
     #[error("learning-rate schedule: {0}")]
     Schedule(String),
     #[error(transparent)]
@@ -128,6 +134,7 @@ pub fn train(
         .init()
         .map_err(TrainError::Schedule)?,
         loss: CrossEntropyLossConfig::new().init(&device),
+        coverage_loss: options.coverage_loss,
     };
     let mut order: Vec<usize> = (0..train_split.len()).collect();
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
@@ -181,11 +188,13 @@ pub fn train(
 }
 
 /// What updates the network batch by batch: the optimizer, its learning-rate schedule and the
-/// loss.
+/// loss's terms.
 struct Optimization {
     optimizer: ModuleOptimizer,
     scheduler: ModuleLrScheduler,
     loss: CrossEntropyLoss,
+    /// The coverage term's weight, if any.
+    coverage_loss: Option<f32>,
 }
 
 /// One pass over the training teams in `order`, `batch` teams at a time: the updated network,
@@ -203,8 +212,9 @@ fn train_epoch(
     for ids in order.chunks(batch) {
         let batch = train_split.batch(ids, device);
         let rows_of = |t: Tensor<3>| t.reshape([ids.len() * train_split.robots, 5]);
-        let (logits, provisional) = gnn.forward_rounds(batch.x, batch.s, batch.claims.as_ref());
-        let logits = rows_of(logits);
+        let (team_logits, provisional) =
+            gnn.forward_rounds(batch.x, batch.s, batch.claims.as_ref());
+        let logits = rows_of(team_logits.clone());
         let predicted = logits
             .clone()
             .argmax(1)
@@ -224,6 +234,11 @@ fn train_epoch(
             None => optimization.loss.forward(logits, batch.y.clone()),
         };
         let mut loss = loss_of(logits);
+        if let (Some(weight), Some(incidence)) = (optimization.coverage_loss, &batch.incidence) {
+            let ratio = expected_coverage(team_logits, &incidence.incidence)
+                .div_scalar(incidence.greedy.max(1) as f32);
+            loss = loss + ratio.neg().add_scalar(1.0).mul_scalar(weight);
+        }
         if let Some(provisional) = provisional {
             // The provisional choice is what neighbours are told: it too learns the expert.
             loss = loss + loss_of(rows_of(provisional)) * PROVISIONAL_LOSS_WEIGHT;
@@ -247,6 +262,12 @@ fn splits(
 ) -> Result<(Split, Split, usize), TrainError> {
     if let Some(t) = options.soft_labels.filter(|t| !(*t > 0.0 && t.is_finite())) {
         return Err(TrainError::Temperature(t));
+    }
+    if let Some(w) = options
+        .coverage_loss
+        .filter(|w| !(*w >= 0.0 && w.is_finite()))
+    {
+        return Err(TrainError::CoverageWeight(w));
     }
     let (train_set, validation_set, _) = data.splits();
     let train_set = &train_set[..options.max_train.unwrap_or(usize::MAX).min(train_set.len())];
@@ -283,6 +304,7 @@ fn splits(
                 tables: false,
                 soft_labels: options.soft_labels,
                 claims: options.claims.is_some(),
+                incidence: options.coverage_loss.is_some(),
                 expert: options.expert,
             },
         ),
@@ -294,6 +316,7 @@ fn splits(
                 tables: true,
                 soft_labels: None,
                 claims: options.claims.is_some(),
+                incidence: false,
                 expert: options.expert,
             },
         ),

@@ -78,6 +78,10 @@ pub struct TrainArgs {
     /// robot in turn to its best move with the others held); coverage ratios stay against greedy.
     #[arg(long, value_enum, default_value_t = Expert::Greedy)]
     expert: Expert,
+    /// Also learn the team's coverage, with this weight: the share of greedy's targets the
+    /// team would miss if every robot drew from its softmax (`coordinator/src/coverage_loss.rs`).
+    #[arg(long, value_name = "WEIGHT")]
+    coverage_loss: Option<f32>,
 }
 
 impl TrainArgs {
@@ -99,6 +103,7 @@ impl TrainArgs {
             soft_labels: self.soft_labels,
             claims: self.claims.map(|w| w as usize),
             expert: self.expert,
+            coverage_loss: self.coverage_loss,
         };
         let dagger = (self.dagger > 0).then_some(DaggerOptions {
             rounds: self.dagger,

@@ -29,6 +29,7 @@ fn tiny(epochs: usize, max_validation: usize) -> TrainOptions {
         soft_labels: None,
         claims: None,
         expert: Expert::Greedy,
+        coverage_loss: None,
     }
 }
 
@@ -92,10 +93,11 @@ fn a_dagger_round_adds_the_states_the_network_visited_and_records_them() {
     let data = Dataset::load(&dir).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
     // Towards marginal targets, as the shipped bundles are trained, around the polished
-    // expert's choices.
+    // expert's choices, with the coverage term over the added states too.
     let options = TrainOptions {
         soft_labels: Some(0.3),
         expert: Expert::Polished,
+        coverage_loss: Some(16.0),
         ..tiny(1, 100)
     };
     let rounds = DaggerOptions {
@@ -126,5 +128,9 @@ fn a_dagger_round_adds_the_states_the_network_visited_and_records_them() {
     assert_eq!(
         bundle.manifest().training.notes["options"]["expert"],
         "polished"
+    );
+    assert_eq!(
+        bundle.manifest().training.notes["options"]["coverage_loss"],
+        16.0
     );
 }
