@@ -52,7 +52,7 @@ fn check(preset: &str, floor: f64) {
 
 #[test]
 fn the_paper_bundle_stays_above_decent_and_near_greedy_on_fresh_instances() {
-    check("paper", 0.935);
+    check("paper", 0.945);
 }
 
 #[test]
