@@ -80,7 +80,7 @@ pub struct TrainArgs {
     expert: Expert,
     /// Also learn the team's coverage, with this weight: the share of greedy's targets the
     /// team would miss if every robot drew from its softmax (`coordinator/src/coverage_loss.rs`).
-    #[arg(long, value_name = "WEIGHT")]
+    #[arg(long, value_name = "WEIGHT", value_parser = parse_weight, allow_negative_numbers = true)]
     coverage_loss: Option<f32>,
 }
 
@@ -172,6 +172,13 @@ fn parse_gso(s: &str) -> Result<models::GsoRule, String> {
     models::GsoRule::from_name(s).ok_or_else(|| {
         format!("unknown shift operator `{s}` (expected binary, mean, symmetric or attention)")
     })
+}
+
+fn parse_weight(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(w) if w >= 0.0 && w.is_finite() => Ok(w),
+        _ => Err(format!("`{s}` is not a weight of zero or more")),
+    }
 }
 
 fn parse_temperature(s: &str) -> Result<f32, String> {

@@ -31,6 +31,8 @@ fn bad_input_exits_2_and_a_failure_while_running_exits_1() {
     for (option, value, says) in [
         ("--mlp", "32,0", "mlp layer 1"),
         ("--soft-labels", "0", "temperature above zero"),
+        ("--coverage-loss", "-1", "weight of zero or more"),
+        ("--coverage-loss", "NaN", "weight of zero or more"),
     ] {
         let (code, stderr) = coordinator(&[
             "train",
