@@ -1,5 +1,5 @@
 //! A split of a data set as the network's inputs: features, shift operators, the expert's
-//! labels and, for scoring, each team's coverage table.
+//! labels and, for scoring, each team's coverage table (for the coverage term, its incidence).
 
 use crate::coverage_loss::{IncidenceTensor, TeamIncidence};
 use crate::dataset::Example;
