@@ -12,11 +12,11 @@
 //! the ratio the network is scored by.
 
 use burn::prelude::*;
-use tracking::{CoverageTable, Primitive};
+use tracking::{Observation, Primitive, TargetId};
 
-/// Which robots' primitives cover which targets, for one team: the targets any primitive of
-/// any robot reaches, numbered densely, and one entry per (target, robot) with the bit mask
-/// of that robot's primitives that cover it.
+/// Which robots' primitives cover which targets, for one team: the targets any robot
+/// observes, numbered densely, and one entry per (target, robot) with the observation's bit
+/// mask of that robot's primitives that cover it.
 #[derive(Clone, Debug)]
 pub(crate) struct TeamIncidence {
     targets: usize,
@@ -33,29 +33,19 @@ struct Entry {
 }
 
 impl TeamIncidence {
-    /// The incidence of `table`, with `greedy` the targets greedy's choices cover on it.
-    pub fn of(table: &CoverageTable, greedy: usize) -> TeamIncidence {
-        let mut dense = std::collections::HashMap::<u32, u32>::new();
+    /// The incidence of a team whose robots observe `observations` (in robot order), with
+    /// `greedy` the targets greedy's choices cover.
+    pub fn of(observations: &[Observation], greedy: usize) -> TeamIncidence {
+        let mut dense = std::collections::HashMap::<TargetId, u32>::new();
         let mut entries = Vec::new();
-        for robot in 0..table.robots() {
-            let first = entries.len();
-            for primitive in Primitive::ALL {
-                for &t in table.set(robot, primitive).members() {
-                    let next = dense.len() as u32;
-                    let target = *dense.entry(t).or_insert(next);
-                    let bit = 1u8 << primitive.index();
-                    match entries[first..]
-                        .iter_mut()
-                        .find(|e: &&mut Entry| e.target == target)
-                    {
-                        Some(e) => e.primitives |= bit,
-                        None => entries.push(Entry {
-                            target,
-                            robot: robot as u32,
-                            primitives: bit,
-                        }),
-                    }
-                }
+        for (robot, observation) in observations.iter().enumerate() {
+            for t in &observation.targets {
+                let next = dense.len() as u32;
+                entries.push(Entry {
+                    target: *dense.entry(t.id).or_insert(next),
+                    robot: robot as u32,
+                    primitives: t.primitives,
+                });
             }
         }
         TeamIncidence {
@@ -120,19 +110,30 @@ pub(crate) fn expected_coverage(logits: Tensor<3>, incidence: &Tensor<4>) -> Ten
 #[cfg(test)]
 mod tests {
     use super::*;
+    use tracking::SensedTarget;
 
     /// Robot 0 covers {0, 1} staying and {2} moving up; robot 1 covers {1} staying.
-    fn table() -> CoverageTable {
-        let empty: &[u32] = &[];
-        CoverageTable::from_sets([
-            [&[0u32, 1][..], &[2], empty, empty, empty],
-            [&[1u32][..], empty, empty, empty, empty],
-        ])
+    fn team() -> TeamIncidence {
+        let seen = |targets: &[(TargetId, u8)]| Observation {
+            targets: targets
+                .iter()
+                .map(|&(id, primitives)| SensedTarget {
+                    id,
+                    offset: Default::default(),
+                    primitives,
+                })
+                .collect(),
+            ..Observation::default()
+        };
+        TeamIncidence::of(
+            &[seen(&[(0, 0b1), (1, 0b1), (2, 0b10)]), seen(&[(1, 0b1)])],
+            2,
+        )
     }
 
     fn coverage(logits: [[f32; 5]; 2]) -> f32 {
         let device = Device::flex();
-        let team = TeamIncidence::of(&table(), 2);
+        let team = team();
         let tensor = IncidenceTensor::of(&[&team], 2, &device);
         let logits = Tensor::<3>::from_data(TensorData::new(logits.concat(), [1, 2, 5]), &device);
         expected_coverage(logits, &tensor.incidence).into_scalar::<f32>()
@@ -150,6 +151,34 @@ mod tests {
     }
 
     #[test]
+    fn on_a_drawn_team_one_hot_choices_count_what_the_coverage_table_counts() {
+        use rand::{RngExt, SeedableRng};
+        let scenario = world_sim::Scenario::resolve("paper").unwrap();
+        let world = world_sim::compare::draw_instance(&scenario, 7, 20, 0).unwrap();
+        let (table, observations) = (world.coverage_table(), world.observations(0));
+        let team = TeamIncidence::of(&observations, 0);
+        let device = Device::flex();
+        let tensor = IncidenceTensor::of(&[&team], 20, &device);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..20 {
+            let actions: Vec<Primitive> = (0..20)
+                .map(|_| Primitive::ALL[rng.random_range(0..Primitive::COUNT)])
+                .collect();
+            let logits: Vec<f32> = actions
+                .iter()
+                .flat_map(|a| Primitive::ALL.map(|p| if p == *a { 40.0 } else { -40.0 }))
+                .collect();
+            let logits = Tensor::<3>::from_data(TensorData::new(logits, [1, 20, 5]), &device);
+            let expected = expected_coverage(logits, &tensor.incidence).into_scalar::<f32>();
+            let covered = table.objective(&actions) as f32;
+            assert!(
+                (expected - covered).abs() < 1e-3,
+                "{expected} against {covered}"
+            );
+        }
+    }
+
+    #[test]
     fn uniform_choices_give_each_target_its_chance_of_being_covered() {
         // Robot 0 takes each primitive with 1/5: target 0 and 2 covered with 1/5 each;
         // target 1 missed by both with (4/5)^2.
@@ -160,7 +189,7 @@ mod tests {
     #[test]
     fn its_gradient_favours_the_primitives_that_add_targets() {
         let device = Device::flex().autodiff();
-        let team = TeamIncidence::of(&table(), 2);
+        let team = team();
         let tensor = IncidenceTensor::of(&[&team], 2, &device);
         let logits = Tensor::<3>::zeros([1, 2, 5], &device).require_grad();
         let grads = expected_coverage(logits.clone(), &tensor.incidence).backward();

@@ -185,7 +185,8 @@ fn part(
             }
             if options.incidence {
                 let greedy = table.objective(&ex.labels);
-                part.incidence.push(TeamIncidence::of(&table, greedy));
+                part.incidence
+                    .push(TeamIncidence::of(&observations, greedy));
             }
             if options.tables {
                 part.expert.push(table.objective(&ex.labels));
